@@ -1,0 +1,646 @@
+//! Safe glTF import into a [`PlantModel`].
+
+use std::collections::HashMap;
+use std::io::Cursor;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Mat3, Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+use image::RgbaImage;
+
+use super::resolve::{Resolver, split_glb};
+use super::{LoadLimits, PART_PREFIX};
+use crate::PlantError;
+use crate::model::{Material, PartKind, PlantModel, Primitive};
+
+/// Loads a `.gltf` or `.glb` file; external files must lie inside its folder.
+pub fn load_gltf(path: &Path, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
+    let file = path.display().to_string();
+    let io = |source| PlantError::Io {
+        file: file.clone(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.len() > limits.max_file_bytes {
+        return Err(PlantError::Gltf {
+            file,
+            why: format!(
+                "file is {} bytes, over the limit of {}",
+                meta.len(),
+                limits.max_file_bytes
+            ),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    let base = path.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
+    let base = base
+        .map(|b| {
+            b.canonicalize().map_err(|source| PlantError::Io {
+                file: file.clone(),
+                source,
+            })
+        })
+        .transpose()?;
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    load_inner(
+        &bytes,
+        Resolver {
+            base,
+            limits: *limits,
+        },
+        &name,
+    )
+    .map_err(|why| PlantError::Gltf { file, why })
+}
+
+/// Loads a model from bytes in memory; only embedded data (GLB blob, `data:` URIs) resolves.
+pub fn load_gltf_slice(
+    bytes: &[u8],
+    name: &str,
+    limits: &LoadLimits,
+) -> Result<PlantModel, PlantError> {
+    load_inner(
+        bytes,
+        Resolver {
+            base: None,
+            limits: *limits,
+        },
+        name,
+    )
+    .map_err(|why| PlantError::Gltf {
+        file: name.to_owned(),
+        why,
+    })
+}
+
+fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel, String> {
+    let (json, blob) = if bytes.starts_with(b"glTF") {
+        let chunks = split_glb(bytes)?;
+        (chunks.json, chunks.bin)
+    } else {
+        (bytes, None)
+    };
+    let root: gltf::json::Root =
+        gltf::json::deserialize::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    check_refs(&root)?;
+    let doc = gltf::Document::from_json_without_validation(root);
+    let buffers = load_buffers(&doc, blob, &resolver)?;
+    check_views(&doc, &buffers)?;
+    let mut loader = Loader {
+        doc: &doc,
+        buffers: &buffers,
+        resolver: &resolver,
+        images: HashMap::new(),
+        materials: Vec::new(),
+        material_map: HashMap::new(),
+    };
+    let mut primitives = Vec::new();
+    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        None => doc
+            .nodes()
+            .filter(|n| {
+                !doc.nodes()
+                    .any(|p| p.children().any(|c| c.index() == n.index()))
+            })
+            .collect(),
+    };
+    let scene_has_mesh = !roots.is_empty() && doc.nodes().any(|n| n.mesh().is_some());
+    let mut triangles = 0usize;
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    let mut visits = 0usize;
+    while let Some((node, parent, depth)) = stack.pop() {
+        visits += 1;
+        if depth > resolver.limits.max_node_depth || visits > 100_000 {
+            return Err(format!(
+                "node hierarchy deeper than {} or larger than 100000 visits",
+                resolver.limits.max_node_depth
+            ));
+        }
+        let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !m.is_finite() {
+            return Err(format!("node {} has a non-finite transform", node.index()));
+        }
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                if let Some(p) = loader.primitive(&prim, m, mesh.index())? {
+                    triangles += p.triangles();
+                    if triangles > resolver.limits.max_triangles {
+                        return Err(format!(
+                            "more than {} triangles",
+                            resolver.limits.max_triangles
+                        ));
+                    }
+                    primitives.push(p);
+                }
+            }
+        }
+        for c in node.children() {
+            stack.push((c, m, depth + 1));
+        }
+    }
+    if primitives.is_empty() && !scene_has_mesh {
+        // A library file with meshes but no nodes: take each mesh as it is.
+        for mesh in doc.meshes() {
+            for prim in mesh.primitives() {
+                if let Some(p) = loader.primitive(&prim, Mat4::IDENTITY, mesh.index())? {
+                    triangles += p.triangles();
+                    if triangles > resolver.limits.max_triangles {
+                        return Err(format!(
+                            "more than {} triangles",
+                            resolver.limits.max_triangles
+                        ));
+                    }
+                    primitives.push(p);
+                }
+            }
+        }
+    }
+    if primitives.is_empty() {
+        return Err("no triangle primitives with positions".into());
+    }
+    Ok(PlantModel {
+        name: name.to_owned(),
+        primitives,
+        materials: loader.materials,
+    })
+}
+
+/// Checks every reference the loader follows, so that the gltf crate's accessors (which
+/// unwrap indices) cannot panic. We do not run gltf's own validation: it rejects files the
+/// spec allows (accessors without bufferView, textures whose source is in an extension) and
+/// panics on an unresolved POSITION accessor.
+fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
+    let (na, nv, nb) = (
+        root.accessors.len(),
+        root.buffer_views.len(),
+        root.buffers.len(),
+    );
+    let (nm, nn, nt, ni, nmat) = (
+        root.meshes.len(),
+        root.nodes.len(),
+        root.textures.len(),
+        root.images.len(),
+        root.materials.len(),
+    );
+    let oob =
+        |what: String, i: usize, n: usize| format!("{what} refers to index {i}, but there are {n}");
+    for (i, a) in root.accessors.iter().enumerate() {
+        if let Some(v) = a.buffer_view.filter(|v| v.value() >= nv) {
+            return Err(oob(format!("accessor {i} bufferView"), v.value(), nv));
+        }
+        if let Some(sp) = &a.sparse {
+            let (vi, vv) = (
+                sp.indices.buffer_view.value(),
+                sp.values.buffer_view.value(),
+            );
+            if vi >= nv || vv >= nv {
+                return Err(oob(
+                    format!("accessor {i} sparse bufferView"),
+                    vi.max(vv),
+                    nv,
+                ));
+            }
+        }
+    }
+    for (i, v) in root.buffer_views.iter().enumerate() {
+        if v.buffer.value() >= nb {
+            return Err(oob(format!("bufferView {i} buffer"), v.buffer.value(), nb));
+        }
+    }
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let what = || format!("mesh {mi} primitive {pi}");
+            let refs = prim
+                .attributes
+                .values()
+                .map(|i| i.value())
+                .chain(prim.indices.iter().map(|i| i.value()));
+            if let Some(bad) = refs.into_iter().find(|&i| i >= na) {
+                return Err(oob(format!("{} accessor", what()), bad, na));
+            }
+            if let Some(m) = prim.material.filter(|m| m.value() >= nmat) {
+                return Err(oob(format!("{} material", what()), m.value(), nmat));
+            }
+        }
+    }
+    for (i, n) in root.nodes.iter().enumerate() {
+        if let Some(m) = n.mesh.filter(|m| m.value() >= nm) {
+            return Err(oob(format!("node {i} mesh"), m.value(), nm));
+        }
+        if let Some(c) = n.children.iter().flatten().find(|c| c.value() >= nn) {
+            return Err(oob(format!("node {i} child"), c.value(), nn));
+        }
+    }
+    for (i, sc) in root.scenes.iter().enumerate() {
+        if let Some(n) = sc.nodes.iter().find(|n| n.value() >= nn) {
+            return Err(oob(format!("scene {i} node"), n.value(), nn));
+        }
+    }
+    if let Some(sc) = root.scene.filter(|s| s.value() >= root.scenes.len()) {
+        return Err(oob("scene".into(), sc.value(), root.scenes.len()));
+    }
+    for (i, m) in root.materials.iter().enumerate() {
+        if let Some(t) = m
+            .pbr_metallic_roughness
+            .base_color_texture
+            .as_ref()
+            .filter(|t| t.index.value() >= nt)
+        {
+            return Err(oob(
+                format!("material {i} baseColorTexture"),
+                t.index.value(),
+                nt,
+            ));
+        }
+    }
+    for (i, img) in root.images.iter().enumerate() {
+        if let Some(v) = img.buffer_view.filter(|v| v.value() >= nv) {
+            return Err(oob(format!("image {i} bufferView"), v.value(), nv));
+        }
+    }
+    let _ = ni;
+    Ok(())
+}
+
+fn load_buffers(
+    doc: &gltf::Document,
+    blob: Option<&[u8]>,
+    resolver: &Resolver,
+) -> Result<Vec<Vec<u8>>, String> {
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let what = format!("buffer {}", b.index());
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => blob
+                .ok_or_else(|| format!("{what} refers to a GLB BIN chunk that is missing"))?
+                .to_vec(),
+            gltf::buffer::Source::Uri(uri) => resolver.fetch(uri, &what)?,
+        };
+        if data.len() < b.length() {
+            return Err(format!(
+                "{what} declares {} bytes but only {} are present",
+                b.length(),
+                data.len()
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+fn check_views(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String> {
+    for v in doc.views() {
+        let len = buffers.get(v.buffer().index()).map_or(0, Vec::len);
+        let end = v.offset().checked_add(v.length());
+        if end.is_none_or(|e| e > len) {
+            return Err(format!(
+                "bufferView {} (offset {}, length {}) runs past its buffer of {len} bytes",
+                v.index(),
+                v.offset(),
+                v.length()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that an accessor can be read without going past its view.
+fn check_accessor(
+    acc: &gltf::Accessor,
+    what: &str,
+    types: &[DataType],
+    dims: Dimensions,
+) -> Result<(), String> {
+    let name = format!("accessor {} ({what})", acc.index());
+    if acc.sparse().is_some() {
+        return Err(format!("{name}: sparse accessors are not supported"));
+    }
+    if !types.contains(&acc.data_type()) || acc.dimensions() != dims {
+        return Err(format!(
+            "{name}: expected {dims:?} of {types:?}, found {:?} of {:?}",
+            acc.dimensions(),
+            acc.data_type()
+        ));
+    }
+    if acc.count() == 0 {
+        return Err(format!("{name} is empty"));
+    }
+    if acc.count() > MAX_ELEMENTS {
+        return Err(format!(
+            "{name}: {} elements, over the limit of {MAX_ELEMENTS}",
+            acc.count()
+        ));
+    }
+    // Without a bufferView the spec says the data is all zeros.
+    let Some(view) = acc.view() else {
+        return Ok(());
+    };
+    let elem = acc.size();
+    let stride = view.stride().unwrap_or(elem);
+    if stride < elem {
+        return Err(format!(
+            "{name}: byteStride {stride} is smaller than the element size {elem}"
+        ));
+    }
+    let need = (acc.count() - 1)
+        .checked_mul(stride)
+        .and_then(|x| x.checked_add(elem))
+        .and_then(|x| x.checked_add(acc.offset()));
+    if need.is_none_or(|n| n > view.length()) {
+        return Err(format!(
+            "{name}: {} elements do not fit in bufferView {} of {} bytes",
+            acc.count(),
+            view.index(),
+            view.length()
+        ));
+    }
+    Ok(())
+}
+
+/// Most elements in one accessor (bounds what a view-less accessor makes us allocate).
+const MAX_ELEMENTS: usize = 16_000_000;
+
+/// Reads an accessor that [`check_accessor`] accepted: its elements, or zeros when it has no view.
+fn read_or_zeros<T: Copy>(
+    acc: &gltf::Accessor,
+    read: Option<impl Iterator<Item = T>>,
+    zero: T,
+) -> Vec<T> {
+    match (acc.view(), read) {
+        (Some(_), Some(it)) => it.collect(),
+        _ => vec![zero; acc.count()],
+    }
+}
+
+struct Loader<'a> {
+    doc: &'a gltf::Document,
+    buffers: &'a [Vec<u8>],
+    resolver: &'a Resolver,
+    images: HashMap<usize, Arc<RgbaImage>>,
+    materials: Vec<Material>,
+    material_map: HashMap<Option<usize>, (usize, PartKind)>,
+}
+
+impl Loader<'_> {
+    fn primitive(
+        &mut self,
+        prim: &gltf::Primitive,
+        m: Mat4,
+        mesh: usize,
+    ) -> Result<Option<Primitive>, String> {
+        if prim.mode() != Mode::Triangles {
+            return Ok(None); // points/lines/strips carry no surface we light
+        }
+        let what = format!("mesh {mesh} primitive {}", prim.index());
+        let pos_acc = prim
+            .get(&gltf::Semantic::Positions)
+            .ok_or_else(|| format!("{what} has no POSITION"))?;
+        check_accessor(&pos_acc, "POSITION", &[DataType::F32], Dimensions::Vec3)?;
+        let normal_acc = prim.get(&gltf::Semantic::Normals);
+        if let Some(a) = &normal_acc {
+            check_accessor(a, "NORMAL", &[DataType::F32], Dimensions::Vec3)?;
+        }
+        let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
+        if let Some(a) = &uv_acc {
+            check_accessor(
+                a,
+                "TEXCOORD_0",
+                &[DataType::F32, DataType::U8, DataType::U16],
+                Dimensions::Vec2,
+            )?;
+        }
+        if let Some(a) = prim.indices() {
+            check_accessor(
+                &a,
+                "indices",
+                &[DataType::U8, DataType::U16, DataType::U32],
+                Dimensions::Scalar,
+            )?;
+        }
+        let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
+        let positions = read_or_zeros(&pos_acc, reader.read_positions(), [0.0f32; 3]);
+        if let Some(i) = positions
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(format!("{what}: POSITION {i} is not finite (rejected)"));
+        }
+        let n = positions.len();
+        let indices: Vec<u32> = match prim.indices() {
+            Some(acc) => read_or_zeros(&acc, reader.read_indices().map(|r| r.into_u32()), 0),
+            None => (0..n as u32).collect(),
+        };
+        if let Some(bad) = indices.iter().find(|&&i| i as usize >= n) {
+            return Err(format!(
+                "{what}: index {bad} is out of range for {n} vertices"
+            ));
+        }
+        let indices: Vec<u32> = indices[..indices.len() / 3 * 3].to_vec();
+        let mut normals = match &normal_acc {
+            Some(acc) => read_or_zeros(acc, reader.read_normals(), [0.0f32; 3]),
+            None => Vec::new(),
+        };
+        if normals.len() != n {
+            normals = vertex_normals(&positions, &indices);
+        }
+        let mut uvs = match &uv_acc {
+            Some(acc) => read_or_zeros(
+                acc,
+                reader.read_tex_coords(0).map(|r| r.into_f32()),
+                [0.0f32; 2],
+            ),
+            None => Vec::new(),
+        };
+        if uvs.len() != n || uvs.iter().any(|uv| !uv.iter().all(|c| c.is_finite())) {
+            uvs = vec![[0.0, 0.0]; n];
+        }
+        // Into model space; a mirroring transform flips the winding back.
+        if m == Mat4::IDENTITY {
+            let normals = normals
+                .iter()
+                .map(|v| repair_normal(Vec3::from(*v)))
+                .collect();
+            let (material, part) = self.material(prim.material())?;
+            return Ok(Some(Primitive {
+                part: Some(part),
+                material,
+                positions,
+                normals,
+                uvs,
+                indices,
+            }));
+        }
+        let nm = Mat3::from_mat4(m).inverse().transpose();
+        let positions: Vec<[f32; 3]> = positions
+            .iter()
+            .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
+            .collect();
+        let normals: Vec<[f32; 3]> = normals
+            .iter()
+            .map(|v| repair_normal(nm * Vec3::from(*v)))
+            .collect();
+        let mut indices = indices;
+        if m.determinant() < 0.0 {
+            for t in indices.chunks_exact_mut(3) {
+                t.swap(1, 2);
+            }
+        }
+        let (material, part) = self.material(prim.material())?;
+        Ok(Some(Primitive {
+            part: Some(part),
+            material,
+            positions,
+            normals,
+            uvs,
+            indices,
+        }))
+    }
+
+    fn material(&mut self, mat: gltf::Material) -> Result<(usize, PartKind), String> {
+        if let Some(&hit) = self.material_map.get(&mat.index()) {
+            return Ok(hit);
+        }
+        let pbr = mat.pbr_metallic_roughness();
+        let factor = pbr.base_color_factor();
+        // A texture whose source lives only in an extension (or is missing) counts as none.
+        let json = self.doc.as_json();
+        let source = pbr
+            .base_color_texture()
+            .map(|t| json.textures[t.texture().index()].source.value())
+            .filter(|&s| s < json.images.len());
+        let image = match source {
+            Some(i) => self.image(i)?,
+            None => Arc::new(RgbaImage::from_pixel(1, 1, image::Rgba([255; 4]))),
+        };
+        let image = if factor.iter().all(|&f| f == 1.0) {
+            image
+        } else {
+            Arc::new(tint(&image, factor))
+        };
+        let cutoff = match mat.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => None,
+            gltf::material::AlphaMode::Mask => Some(mat.alpha_cutoff().unwrap_or(0.5)),
+            gltf::material::AlphaMode::Blend => Some(0.5),
+        };
+        let name = mat.name().unwrap_or("").to_owned();
+        let part = part_of(&name, cutoff.is_some(), mat.double_sided());
+        self.materials.push(Material {
+            name,
+            base_color: image,
+            alpha_cutoff: cutoff,
+            double_sided: mat.double_sided(),
+        });
+        let hit = (self.materials.len() - 1, part);
+        self.material_map.insert(mat.index(), hit);
+        Ok(hit)
+    }
+
+    fn image(&mut self, index: usize) -> Result<Arc<RgbaImage>, String> {
+        if let Some(img) = self.images.get(&index) {
+            return Ok(img.clone());
+        }
+        let what = format!("image {index}");
+        let img = self
+            .doc
+            .images()
+            .nth(index)
+            .ok_or_else(|| format!("{what} does not exist"))?;
+        let bytes = match img.source() {
+            gltf::image::Source::View { view, .. } => {
+                let buf = &self.buffers[view.buffer().index()];
+                buf[view.offset()..view.offset() + view.length()].to_vec()
+            }
+            gltf::image::Source::Uri { uri, .. } => self.resolver.fetch(uri, &what)?,
+        };
+        let limits = self.resolver.limits;
+        let mut reader = image::ImageReader::new(Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("{what}: {e}"))?;
+        let mut lim = image::Limits::default();
+        lim.max_image_width = Some(limits.max_image_side);
+        lim.max_image_height = Some(limits.max_image_side);
+        lim.max_alloc = Some(limits.max_image_bytes);
+        reader.limits(lim);
+        let decoded = reader
+            .decode()
+            .map_err(|e| format!("{what} cannot be decoded: {e}"))?;
+        let rgba = Arc::new(decoded.into_rgba8());
+        self.images.insert(index, rgba.clone());
+        Ok(rgba)
+    }
+}
+
+/// Part of a material: our own `sylva:` tag, else a guess from the name and alpha mode.
+fn part_of(name: &str, masked: bool, double_sided: bool) -> PartKind {
+    if let Some(tag) = name.strip_prefix(PART_PREFIX) {
+        if let Some(k) = PartKind::ALL.into_iter().find(|k| k.tag() == tag) {
+            return k;
+        }
+    }
+    let lower = name.to_ascii_lowercase();
+    if ["petal", "flower", "blossom", "bloom"]
+        .iter()
+        .any(|w| lower.contains(w))
+    {
+        PartKind::Petal
+    } else if ["leaf", "leaves", "foliage", "needle", "frond"]
+        .iter()
+        .any(|w| lower.contains(w))
+        || (masked && double_sided)
+    {
+        PartKind::Leaf
+    } else {
+        PartKind::Stem
+    }
+}
+
+/// Unit normals pass unchanged; others are normalised; non-finite or zero ones are repaired
+/// to +Y rather than rejected.
+fn repair_normal(n: Vec3) -> [f32; 3] {
+    let l2 = n.length_squared();
+    if !n.is_finite() || l2 < 1e-20 {
+        [0.0, 1.0, 0.0]
+    } else if (l2 - 1.0).abs() < 1e-6 {
+        n.to_array()
+    } else {
+        n.normalize().to_array()
+    }
+}
+
+fn tint(img: &RgbaImage, f: [f32; 4]) -> RgbaImage {
+    let mut out = img.clone();
+    for p in out.pixels_mut() {
+        for k in 0..4 {
+            p.0[k] = (p.0[k] as f32 * f[k].clamp(0.0, 1.0)).round() as u8;
+        }
+    }
+    out
+}
+
+/// Area-weighted vertex normals for models that ship none.
+fn vertex_normals(pos: &[[f32; 3]], idx: &[u32]) -> Vec<[f32; 3]> {
+    let mut acc = vec![Vec3::ZERO; pos.len()];
+    for t in idx.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(pos[i as usize]));
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            acc[i as usize] += n;
+        }
+    }
+    acc.into_iter()
+        .map(|n| n.normalize_or(Vec3::Y).to_array())
+        .collect()
+}

@@ -1,0 +1,311 @@
+//! Built-in species: L-systems, turtle and mesh settings, generated textures and optics.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::PlantError;
+use crate::lsystem::LSystem;
+use crate::mesh::{MeshParams, build_primitives};
+use crate::model::{Material, PlantModel};
+use crate::optics::{Falloff, Optics};
+use crate::texture::{self, Palette};
+use crate::turtle::{TurtleParams, interpret};
+
+/// A built-in species recipe.
+#[derive(Debug, Clone)]
+pub struct SpeciesRecipe {
+    /// Name, also the file stem of its `.glb`.
+    pub name: &'static str,
+    /// Axiom of the L-system.
+    pub axiom: &'static str,
+    /// Productions (see [`LSystem::add_rule`]).
+    pub rules: &'static [&'static str],
+    /// Derivation steps.
+    pub iterations: u32,
+    /// Seed for stochastic productions.
+    pub seed: u64,
+    /// Turtle geometry.
+    pub turtle: TurtleParams,
+    /// Mesh resolution.
+    pub mesh: MeshParams,
+    /// Which organ texture the leaves use.
+    pub leaf_texture: LeafTexture,
+    /// Petal colours, for flowering species.
+    pub petal: Option<Palette>,
+    /// Lighting parameters.
+    pub optics: Optics,
+}
+
+/// The texture family of a species' leaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LeafTexture {
+    /// A broad leaf of these colours.
+    Broad(Palette),
+    /// A conifer needle twig.
+    Needles,
+}
+
+/// The built-in species, in a fixed order.
+pub fn builtin() -> Vec<SpeciesRecipe> {
+    let base = TurtleParams::default();
+    vec![
+        SpeciesRecipe {
+            name: "broadleaf",
+            axiom: "!(1)FFA",
+            rules: &[
+                "A=(1)[&FL!A]/////[&FL!A]///////[&FL!A]",
+                "A=(0.35)[&FL!A]////////[&FL!A]",
+                "F=S/////F",
+                "S=F[&&L]",
+            ],
+            iterations: 6,
+            seed: 11,
+            turtle: TurtleParams {
+                angle_deg: 22.5,
+                step: 0.55,
+                width: 0.45,
+                width_decay: 0.68,
+                taper: 0.97,
+                leaf_size: (0.34, 0.2),
+                ..base.clone()
+            },
+            mesh: MeshParams {
+                sides: 6,
+                min_width: 0.02,
+                bark_repeat: 1.0,
+            },
+            leaf_texture: LeafTexture::Broad(texture::LEAF_GREEN),
+            petal: None,
+            optics: Optics {
+                falloff: Falloff::Sqrt,
+                transmission: 0.6,
+                specular: 0.25,
+                shininess: 24.0,
+            },
+        },
+        SpeciesRecipe {
+            name: "conifer",
+            axiom: "!(1)FT",
+            rules: &[
+                "T=F!(0.93)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(31)T",
+                "B=!(0.35)F(0.5)L[-(45)G][+(45)G]B",
+                "G=F(0.4)LG",
+            ],
+            iterations: 11,
+            seed: 5,
+            turtle: TurtleParams {
+                angle_deg: 20.0,
+                step: 0.7,
+                width: 0.4,
+                width_decay: 0.7,
+                taper: 0.985,
+                leaf_size: (0.55, 0.4),
+                ..base.clone()
+            },
+            mesh: MeshParams {
+                sides: 6,
+                min_width: 0.025,
+                bark_repeat: 1.0,
+            },
+            leaf_texture: LeafTexture::Needles,
+            petal: None,
+            optics: Optics {
+                falloff: Falloff::Quadratic,
+                transmission: 0.25,
+                specular: 0.15,
+                shininess: 16.0,
+            },
+        },
+        SpeciesRecipe {
+            name: "bush",
+            axiom: "!(1)A",
+            rules: &[
+                "A=(1)[&FL!A]/////[&FL!A]///////[&FL!A]",
+                "A=(0.5)[&FL!A]////////[&FL!A]",
+                "F=S/////F",
+                "S=F[&&L]",
+            ],
+            iterations: 5,
+            seed: 3,
+            turtle: TurtleParams {
+                angle_deg: 30.0,
+                step: 0.16,
+                width: 0.06,
+                width_decay: 0.7,
+                taper: 0.97,
+                leaf_size: (0.16, 0.1),
+                ..base.clone()
+            },
+            mesh: MeshParams {
+                sides: 5,
+                min_width: 0.008,
+                bark_repeat: 3.0,
+            },
+            leaf_texture: LeafTexture::Broad(texture::SHRUB_GREEN),
+            petal: None,
+            optics: Optics {
+                falloff: Falloff::Quadratic,
+                transmission: 0.45,
+                specular: 0.2,
+                shininess: 20.0,
+            },
+        },
+        flower("poppy", texture::PETAL_RED, 21),
+        flower("cornflower", texture::PETAL_BLUE, 22),
+        flower("buttercup", texture::PETAL_YELLOW, 23),
+    ]
+}
+
+fn flower(name: &'static str, petal: Palette, seed: u64) -> SpeciesRecipe {
+    SpeciesRecipe {
+        name,
+        axiom: "[&(8)S]/(137)[&(22)S]/(137)[&(15)S]/(137)[&(30)S]",
+        rules: &[
+            "S=(1)FF[&(55)L]/(137)FF[&(55)L]/(137)FFK",
+            "S=(1)FF[&(50)L]/(137)F[&(60)L]FK",
+            "K=[&(80)P]/(72)[&(80)P]/(72)[&(80)P]/(72)[&(80)P]/(72)[&(80)P]/(36)[&(50)P(0.7)]/(72)[&(50)P(0.7)]/(72)[&(50)P(0.7)]/(72)[&(50)P(0.7)]/(72)[&(50)P(0.7)]",
+        ],
+        iterations: 2,
+        seed,
+        turtle: TurtleParams {
+            angle_deg: 18.0,
+            step: 0.08,
+            width: 0.008,
+            width_decay: 0.8,
+            taper: 0.95,
+            leaf_size: (0.12, 0.05),
+            petal_size: (0.06, 0.045),
+        },
+        mesh: MeshParams {
+            sides: 4,
+            min_width: 0.0,
+            bark_repeat: 4.0,
+        },
+        leaf_texture: LeafTexture::Broad(texture::LEAF_GREEN),
+        petal: Some(petal),
+        optics: Optics {
+            falloff: Falloff::Linear,
+            transmission: 0.7,
+            specular: 0.3,
+            shininess: 32.0,
+        },
+    }
+}
+
+/// Stem colour of herbaceous species.
+const STEM_GREEN: Palette = Palette {
+    base: [0.20, 0.36, 0.12],
+    variation: [0.26, 0.42, 0.14],
+    vein: [0.3, 0.45, 0.2],
+};
+
+/// Counts of one derivation, as printed by `sylva lsystem --stats`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DerivationStats {
+    /// Length of the derived string.
+    pub symbols: usize,
+    /// Number of `F` drawn (branch segments).
+    pub segments: usize,
+    /// Leaves placed.
+    pub leaves: usize,
+    /// Petals placed.
+    pub petals: usize,
+    /// Triangles of the built mesh.
+    pub triangles: usize,
+    /// Bounding sphere of the built mesh.
+    pub bounding_sphere: crate::model::BoundingSphere,
+}
+
+impl SpeciesRecipe {
+    /// The L-system of this recipe.
+    pub fn lsystem(&self) -> Result<LSystem, PlantError> {
+        let mut sys = LSystem::new(self.axiom).with_seed(self.seed);
+        for r in self.rules {
+            sys.add_rule(r)?;
+        }
+        Ok(sys)
+    }
+
+    /// Derives, interprets and meshes the species with its generated textures.
+    pub fn build(&self) -> Result<(PlantModel, DerivationStats), PlantError> {
+        let text = self.lsystem()?.derive(self.iterations)?;
+        let skeleton = interpret(&text, &self.turtle)?;
+        let seed = self.seed as u32;
+        let herb = self.petal.is_some();
+        let stem_tex = if herb {
+            texture::leaf(seed, STEM_GREEN)
+        } else {
+            texture::bark(seed)
+        };
+        let stem_tex = if herb {
+            solid_centre(&stem_tex)
+        } else {
+            stem_tex
+        };
+        let leaf_tex = match self.leaf_texture {
+            LeafTexture::Broad(p) => texture::leaf(seed + 1, p),
+            LeafTexture::Needles => texture::needles(seed + 1),
+        };
+        let mut materials = vec![
+            Material {
+                name: "stem".into(),
+                base_color: Arc::new(stem_tex),
+                alpha_cutoff: None,
+                double_sided: false,
+            },
+            Material {
+                name: "leaf".into(),
+                base_color: Arc::new(leaf_tex),
+                alpha_cutoff: Some(0.5),
+                double_sided: true,
+            },
+        ];
+        if let Some(p) = self.petal {
+            materials.push(Material {
+                name: "petal".into(),
+                base_color: Arc::new(texture::petal(seed + 2, p)),
+                alpha_cutoff: Some(0.5),
+                double_sided: true,
+            });
+        }
+        let primitives = build_primitives(&skeleton, &self.mesh, [0, 1, 2]);
+        let model = PlantModel {
+            name: self.name.to_owned(),
+            primitives,
+            materials,
+        };
+        let stats = DerivationStats {
+            symbols: text.len(),
+            segments: skeleton.segments.len(),
+            leaves: skeleton
+                .organs
+                .iter()
+                .filter(|o| o.kind == crate::turtle::OrganKind::Leaf)
+                .count(),
+            petals: skeleton
+                .organs
+                .iter()
+                .filter(|o| o.kind == crate::turtle::OrganKind::Petal)
+                .count(),
+            triangles: model.triangles(),
+            bounding_sphere: model.bounding_sphere(),
+        };
+        Ok((model, stats))
+    }
+}
+
+/// A stem texture for herbs: the leaf texture's colours without its outline.
+fn solid_centre(img: &image::RgbaImage) -> image::RgbaImage {
+    let (w, h) = img.dimensions();
+    image::RgbaImage::from_fn(w, h, |x, y| {
+        let mut p = *img.get_pixel(w / 2 + (x % 4), (y % (h / 2)) + h / 4);
+        p.0[3] = 255;
+        p
+    })
+}
+
+/// Looks a built-in species up by name.
+pub fn recipe(name: &str) -> Option<SpeciesRecipe> {
+    builtin().into_iter().find(|r| r.name == name)
+}
