@@ -1,1 +1,284 @@
-fn main() {}
+//! `sylva`: render, inspect and benchmark large plant populations.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use glam::Vec3;
+use sylva::frame::{render_frame, renderer_for};
+use sylva::scene::Scene;
+use sylva_lighting::model::{Effects, Falloff};
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_plants::lsystem::LSystem;
+use sylva_plants::mesh::{MeshParams, build_primitives};
+use sylva_plants::turtle::{OrganKind, TurtleParams, interpret};
+use sylva_population::Camera;
+
+#[derive(Parser)]
+#[command(
+    name = "sylva",
+    version,
+    about = "Real-time rendering of large plant populations with natural lighting"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one frame of the default scene (terrain, plants, sky) to a PNG.
+    Render(RenderArgs),
+    /// Derive an L-system, interpret it with the 3D turtle and print counts as JSON.
+    Lsystem(LsystemArgs),
+    /// Built-in species: regenerate the shipped models and textures.
+    Species {
+        #[command(subcommand)]
+        command: SpeciesCommand,
+    },
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Number of plants scattered over the terrain.
+    #[arg(long, default_value_t = 2000)]
+    plants: usize,
+    /// Seed of the scene (terrain, scatter, species mix).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Frame width in pixels.
+    #[arg(long, default_value_t = 960)]
+    width: u32,
+    /// Frame height in pixels.
+    #[arg(long, default_value_t = 540)]
+    height: u32,
+    /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`.
+    #[arg(long, default_value = "200,28", value_parser = parse_pair)]
+    sun: (f32, f32),
+    /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency.
+    #[arg(long, default_value = "all")]
+    effects: String,
+    /// Override every species' luminance falloff: linear, quadratic or sqrt.
+    #[arg(long)]
+    luminance: Option<String>,
+    /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge).
+    #[arg(long, value_parser = parse_vec3)]
+    eye: Option<Vec3>,
+    /// Point looked at X,Y,Z.
+    #[arg(long, value_parser = parse_vec3)]
+    target: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 60.0)]
+    fov: f32,
+    /// Output PNG.
+    #[arg(long, default_value = "render.png")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct LsystemArgs {
+    /// Start string.
+    #[arg(long)]
+    axiom: String,
+    /// Production `A=successor` (repeatable; `A=(p)successor` for stochastic rules).
+    #[arg(long = "rule")]
+    rules: Vec<String>,
+    /// Derivation steps.
+    #[arg(long, default_value_t = 1)]
+    iterations: u32,
+    /// Turning angle in degrees.
+    #[arg(long, default_value_t = 25.7)]
+    angle: f32,
+    /// Seed for stochastic rules.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the counts as JSON (the default output).
+    #[arg(long)]
+    stats: bool,
+    /// Also print the derived string.
+    #[arg(long)]
+    print: bool,
+}
+
+#[derive(Subcommand)]
+enum SpeciesCommand {
+    /// Write every built-in species to DIR/<name>.glb and its textures to DIR/textures/.
+    Export {
+        /// Output folder.
+        #[arg(long, default_value = "data/plants")]
+        out: PathBuf,
+    },
+    /// List the built-in species with their counts.
+    List,
+}
+
+fn parse_pair(s: &str) -> Result<(f32, f32), String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e}"))?;
+    match v[..] {
+        [a, b] if a.is_finite() && b.is_finite() => Ok((a, b)),
+        _ => Err(format!("`{s}`: expected two finite numbers like 135,35")),
+    }
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e}"))?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!(
+            "`{s}`: expected three finite numbers like 0,1.7,80"
+        )),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("sylva: {}", chain.join(": "));
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(a) => render(a),
+        Command::Lsystem(a) => lsystem(a),
+        Command::Species { command } => match command {
+            SpeciesCommand::Export { out } => export_species(&out),
+            SpeciesCommand::List => {
+                for r in sylva_plants::species::builtin() {
+                    let (_, stats) = r.build()?;
+                    println!("{} {}", r.name, serde_json::to_string(&stats)?);
+                }
+                Ok(())
+            }
+        },
+    }
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
+    let falloff =
+        match &a.luminance {
+            Some(s) => Some(Falloff::parse(s).with_context(|| {
+                format!("--luminance `{s}`: expected linear, quadratic or sqrt")
+            })?),
+            None => None,
+        };
+    if a.plants > 50_000_000 {
+        bail!("--plants {}: at most 50,000,000", a.plants);
+    }
+    let scene = Scene::default_scene(a.plants, a.seed)?;
+    let gpu = Gpu::headless()?;
+    eprintln!("adapter: {}", gpu.describe());
+    let eye = a
+        .eye
+        .unwrap_or_else(|| scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7));
+    let target = a.target.unwrap_or_else(|| scene.eye_at(0.0, 0.0, 4.0));
+    let camera = Camera {
+        eye,
+        target,
+        fov_y_deg: a.fov,
+        aspect: a.width as f32 / a.height as f32,
+        near: 0.1,
+        far: 600.0,
+    };
+    let mut settings =
+        FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
+    settings.effects = effects;
+    settings.falloff_override = falloff;
+    let mut renderer = renderer_for(&gpu, &scene, a.width, a.height)?;
+    let (img, stats) = render_frame(&gpu, &mut renderer, &scene, &settings)?;
+    write_png(&img, &a.out)?;
+    eprintln!(
+        "wrote {} ({}×{}): {} plants visible, {} triangles, {} draw calls",
+        a.out.display(),
+        a.width,
+        a.height,
+        stats.instances,
+        stats.triangles,
+        stats.draw_calls
+    );
+    Ok(())
+}
+
+/// Writes a PNG through a temporary file, so an interrupted run leaves no half image.
+fn write_png(img: &image::RgbaImage, path: &std::path::Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    let tmp = path.with_extension("png.tmp");
+    img.save_with_format(&tmp, image::ImageFormat::Png)
+        .with_context(|| format!("{}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
+    Ok(())
+}
+
+fn lsystem(a: LsystemArgs) -> Result<()> {
+    let mut sys = LSystem::new(&a.axiom).with_seed(a.seed);
+    for r in &a.rules {
+        sys.add_rule(r).with_context(|| "--rule".to_string())?;
+    }
+    let text = sys.derive(a.iterations)?;
+    let params = TurtleParams {
+        angle_deg: a.angle,
+        ..Default::default()
+    };
+    let sk = interpret(&text, &params)?;
+    let prims = build_primitives(&sk, &MeshParams::default(), [0, 1, 2]);
+    let triangles: usize = prims.iter().map(|p| p.triangles()).sum();
+    let sphere =
+        sylva_plants::BoundingSphere::from_points(prims.iter().flat_map(|p| p.positions.iter()));
+    let mut out = serde_json::json!({
+        "symbols": text.chars().count(),
+        "segments": sk.segments.len(),
+        "leaves": sk.organs.iter().filter(|o| o.kind == OrganKind::Leaf).count(),
+        "petals": sk.organs.iter().filter(|o| o.kind == OrganKind::Petal).count(),
+        "triangles": triangles,
+        "bounding_sphere": { "center": sphere.center, "radius": sphere.radius, "diameter": sphere.diameter() },
+    });
+    if a.print {
+        out["string"] = serde_json::Value::String(text);
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+fn export_species(out: &std::path::Path) -> Result<()> {
+    let tex_dir = out.join("textures");
+    std::fs::create_dir_all(&tex_dir).with_context(|| format!("{}", tex_dir.display()))?;
+    for r in sylva_plants::species::builtin() {
+        let (model, stats) = r.build()?;
+        let path = out.join(format!("{}.glb", r.name));
+        sylva_plants::gltf_io::write_glb(&model, &path)?;
+        for m in &model.materials {
+            write_png(
+                &m.base_color,
+                &tex_dir.join(format!("{}_{}.png", r.name, m.name)),
+            )?;
+        }
+        println!(
+            "{} {} triangles {:?}",
+            path.display(),
+            stats.triangles,
+            model.triangle_counts()
+        );
+    }
+    write_png(
+        &sylva_plants::texture::ground(0x5eed ^ 1),
+        &tex_dir.join("ground.png"),
+    )?;
+    Ok(())
+}

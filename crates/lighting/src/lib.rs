@@ -1,1 +1,26 @@
-//! placeholder
+//! The Sylva lighting model: [`model`] is the CPU reference of every shading formula; the
+//! GPU side ([`gpu`], [`renderer`]) runs the shadow and lighting passes with their WGSL twins.
+
+pub mod gpu;
+pub mod model;
+pub mod renderer;
+pub mod shaders;
+pub mod shadow_fit;
+mod textures;
+
+pub use gpu::Gpu;
+pub use renderer::{FrameSettings, FrameStats, Renderer, SpeciesAsset};
+
+/// Errors of the GPU side.
+#[derive(Debug, thiserror::Error)]
+pub enum LightingError {
+    /// No adapter at all.
+    #[error("{}", gpu::NO_ADAPTER_HELP)]
+    NoAdapter,
+    /// Device creation, loss, mapping or validation.
+    #[error("GPU: {0}")]
+    Device(String),
+    /// Bad input to the renderer.
+    #[error("{0}")]
+    Invalid(String),
+}

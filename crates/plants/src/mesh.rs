@@ -41,7 +41,10 @@ pub fn add_branches(stem: &mut Primitive, skeleton: &Skeleton, params: &MeshPara
             continue;
         }
         let dir = axis / len;
-        let (a, b) = dir.any_orthonormal_pair();
+        // b = dir × a makes (a, b, dir) right-handed, so the rings wind counter-clockwise
+        // seen from outside.
+        let a = dir.any_orthogonal_vector().normalize();
+        let b = dir.cross(a);
         let base = stem.positions.len() as u32;
         let v1 = len * params.bark_repeat;
         // The slope of a cone tilts its normals along the axis.
@@ -74,8 +77,9 @@ pub fn add_organs(prim: &mut Primitive, skeleton: &Skeleton, kind: OrganKind) {
         prim.push_vertex(p + half, n, [1.0, 0.0]);
         prim.push_vertex(p + tip + half, n, [1.0, 1.0]);
         prim.push_vertex(p + tip - half, n, [0.0, 1.0]);
+        // Wound so that the front face is the side the normal points to.
         prim.indices
-            .extend_from_slice(&[i0, i0 + 1, i0 + 2, i0, i0 + 2, i0 + 3]);
+            .extend_from_slice(&[i0, i0 + 2, i0 + 1, i0, i0 + 3, i0 + 2]);
     }
 }
 
@@ -119,6 +123,15 @@ mod tests {
         assert_eq!(prims[1].triangles(), 2);
         for n in prims.iter().flat_map(|p| &p.normals) {
             assert!((Vec3::from(*n).length() - 1.0).abs() < 1e-5);
+        }
+        // Counter-clockwise triangles face the way their vertex normals point.
+        for p in &prims {
+            for t in p.indices.chunks(3) {
+                let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(p.positions[i as usize]));
+                let face = (b - a).cross(c - a);
+                let n = Vec3::from(p.normals[t[0] as usize]);
+                assert!(face.dot(n) > 0.0, "{:?}", p.part);
+            }
         }
     }
 }

@@ -1,0 +1,169 @@
+//! Headless GPU context: adapter choice (hardware first), device creation and readback.
+
+use image::RgbaImage;
+
+use crate::LightingError;
+
+/// The message for a machine without any usable adapter.
+pub const NO_ADAPTER_HELP: &str = "no GPU adapter found: install a Vulkan driver (Debian/Ubuntu: \
+`apt-get install mesa-vulkan-drivers libvulkan1` for the lavapipe software driver) or Mesa's GL \
+(`apt-get install libegl1 libgl1-mesa-dri` for llvmpipe); WGPU_BACKEND=vulkan|gl picks a backend";
+
+/// Device, queue and what was chosen.
+pub struct Gpu {
+    /// The wgpu instance.
+    pub instance: wgpu::Instance,
+    /// The chosen adapter.
+    pub adapter: wgpu::Adapter,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// Adapter name, backend and type.
+    pub info: wgpu::AdapterInfo,
+}
+
+/// Ranks adapters: hardware before software, then Vulkan/Metal/DX12 before GL.
+pub fn adapter_score(info: &wgpu::AdapterInfo) -> u32 {
+    let kind = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 50,
+        wgpu::DeviceType::IntegratedGpu => 40,
+        wgpu::DeviceType::VirtualGpu => 30,
+        wgpu::DeviceType::Other => 20,
+        wgpu::DeviceType::Cpu => 10,
+    };
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 2,
+        wgpu::Backend::Gl => 1,
+        _ => 0,
+    };
+    kind + backend
+}
+
+impl Gpu {
+    /// Creates a headless device on the best adapter. `WGPU_BACKEND` limits the backends
+    /// searched and `WGPU_ADAPTER_NAME` (a substring) picks an adapter by name.
+    pub fn headless() -> Result<Gpu, LightingError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let backends = wgpu::Backends::all().with_env();
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let wanted = std::env::var("WGPU_ADAPTER_NAME")
+            .ok()
+            .map(|s| s.to_lowercase());
+        let adapter = adapters
+            .into_iter()
+            .filter(|a| {
+                wanted
+                    .as_ref()
+                    .is_none_or(|w| a.get_info().name.to_lowercase().contains(w))
+            })
+            .max_by_key(|a| adapter_score(&a.get_info()))
+            .ok_or(LightingError::NoAdapter)?;
+        Self::from_adapter(instance, adapter)
+    }
+
+    /// Creates the device on a given adapter, asking for its full limits.
+    pub fn from_adapter(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+    ) -> Result<Gpu, LightingError> {
+        let info = adapter.get_info();
+        let optional =
+            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("sylva"),
+            required_features: adapter.features() & optional,
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| LightingError::Device(format!("{} ({:?}): {e}", info.name, info.backend)))?;
+        Ok(Gpu {
+            instance,
+            adapter,
+            device,
+            queue,
+            info,
+        })
+    }
+
+    /// One line naming the adapter, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+
+    /// Waits for all submitted work.
+    pub fn wait(&self) -> Result<(), LightingError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| LightingError::Device(format!("waiting for the GPU: {e}")))
+    }
+
+    /// Reads an `Rgba8Unorm(Srgb)` texture back into an image (rows are padded to 256 bytes
+    /// on the GPU side and unpadded here).
+    pub fn read_rgba8(&self, texture: &wgpu::Texture) -> Result<RgbaImage, LightingError> {
+        let (w, h) = (texture.width(), texture.height());
+        let unpadded = w * 4;
+        let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: padded as u64 * h as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_read(&buffer)?;
+        let mut out = Vec::with_capacity((unpadded * h) as usize);
+        for row in bytes.chunks_exact(padded as usize) {
+            out.extend_from_slice(&row[..unpadded as usize]);
+        }
+        RgbaImage::from_raw(w, h, out)
+            .ok_or_else(|| LightingError::Device("readback size mismatch".into()))
+    }
+
+    /// Maps a `MAP_READ` buffer and copies its contents out.
+    pub fn map_read(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, LightingError> {
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|_| LightingError::Device("map callback dropped".into()))?
+            .map_err(|e| LightingError::Device(format!("mapping a buffer: {e}")))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| LightingError::Device(format!("reading a mapped buffer: {e}")))?
+            .to_vec();
+        buffer.unmap();
+        Ok(data)
+    }
+}

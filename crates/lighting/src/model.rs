@@ -1,0 +1,475 @@
+//! The CPU reference of every shading formula (after Colditz). Each function has a WGSL twin
+//! of the same name in `shaders/model.wgsl`; a GPU test holds the two together.
+//!
+//! Conventions: vectors need not be unit length (they are normalised here); a zero vector
+//! and non-finite input give a defined, finite answer, documented per function. Arithmetic
+//! is done in f64 inside.
+
+use glam::{DVec3, Vec3};
+
+pub use sylva_plants::Falloff;
+
+fn unit(v: Vec3) -> Option<DVec3> {
+    let d = v.as_dvec3();
+    let l = d.length();
+    (l.is_finite() && l > 1e-30).then(|| d / l)
+}
+
+fn clamp01(x: f64) -> f64 {
+    if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) }
+}
+
+/// Leaf translucency as an RGB shift (Colditz, table of Fig. 10). Channels are clamped to
+/// [0, 1] first (NaN counts as 0). If green is the largest (ties go to green, then red):
+/// d = 1 − G, G = 1, R += d. Else if red is largest: d = 1 − R, R = 1, G += d. Else (blue):
+/// d = 1 − B, B = 1, R += d/2, G += d/2. The result is clamped to [0, 1].
+pub fn translucency(c: Vec3) -> Vec3 {
+    let (r, g, b) = (
+        clamp01(c.x as f64),
+        clamp01(c.y as f64),
+        clamp01(c.z as f64),
+    );
+    let (r, g, b) = if g >= r && g >= b {
+        let d = 1.0 - g;
+        (r + d, 1.0, b)
+    } else if r >= b {
+        let d = 1.0 - r;
+        (1.0, g + d, b)
+    } else {
+        let d = 1.0 - b;
+        (r + d * 0.5, g + d * 0.5, 1.0)
+    };
+    Vec3::new(clamp01(r) as f32, clamp01(g) as f32, clamp01(b) as f32)
+}
+
+/// The luminance term before falloff: with O = p − center and L the unit sun direction,
+/// len_ak = |O|·|cos α|, Lum = 0.5 ± len_ak / D (plus where cos α ≥ 0), clamped to [0, 1].
+/// Equivalently 0.5 + (O·L)/D. Defined answers: 0.5 when |O| = 0, when `diameter` ≤ 0 or is
+/// not finite (a degenerate sphere says nothing about the crown), and when `to_sun` is zero.
+pub fn luminance(p: Vec3, center: Vec3, diameter: f32, to_sun: Vec3) -> f32 {
+    let d = diameter as f64;
+    let Some(l) = unit(to_sun) else { return 0.5 };
+    if !(d.is_finite() && d > 0.0) {
+        return 0.5;
+    }
+    let o = p.as_dvec3() - center.as_dvec3();
+    if !o.is_finite() || o.length_squared() == 0.0 {
+        return 0.5;
+    }
+    let len_o = o.length();
+    let cos_a = o.dot(l) / len_o;
+    let len_ak = (len_o * cos_a).abs();
+    let lum = if cos_a >= 0.0 {
+        0.5 + len_ak / d
+    } else {
+        0.5 - len_ak / d
+    };
+    clamp01(lum) as f32
+}
+
+/// Diffuse with interval shift: clamp((N·L + s) / (1 + s), 0, 1). s = 1 is half-Lambert,
+/// s = 0 plain Lambert; negative s is treated as 0. NaN input gives 0.
+pub fn wrap_diffuse(n_dot_l: f32, shift: f32) -> f32 {
+    let s = if shift.is_nan() {
+        0.0
+    } else {
+        (shift as f64).max(0.0)
+    };
+    if s.is_infinite() {
+        return if n_dot_l.is_nan() { 0.0 } else { 1.0 };
+    }
+    clamp01((n_dot_l as f64 + s) / (1.0 + s)) as f32
+}
+
+/// Sun visibility: Vis = S + (1 − S)·Lum', with both clamped to [0, 1]. Attenuation by the
+/// luminance term happens only where the shadow map says shadow.
+pub fn sun_visibility(shadow: f32, lum: f32) -> f32 {
+    let s = clamp01(shadow as f64);
+    let l = clamp01(lum as f64);
+    clamp01(s + (1.0 - s) * l) as f32
+}
+
+/// Normal alignment for two-sided leaves: the unit normal flipped toward the viewer when
+/// N·V < 0. A zero normal gives +Y; a zero `to_eye` leaves the normal as it is.
+pub fn align_normal(n: Vec3, to_eye: Vec3) -> Vec3 {
+    let Some(n) = unit(n) else { return Vec3::Y };
+    match unit(to_eye) {
+        Some(v) if n.dot(v) < 0.0 => (-n).as_vec3(),
+        _ => n.as_vec3(),
+    }
+}
+
+/// Phong specular: max(R·V, 0)^shininess with R the sun direction mirrored about N; zero
+/// where the surface faces away from the sun or any vector is zero. Shininess below 1 is 1.
+pub fn phong_specular(n: Vec3, to_sun: Vec3, to_eye: Vec3, shininess: f32) -> f32 {
+    let (Some(n), Some(l), Some(v)) = (unit(n), unit(to_sun), unit(to_eye)) else {
+        return 0.0;
+    };
+    let ndl = n.dot(l);
+    if ndl <= 0.0 {
+        return 0.0;
+    }
+    let r = 2.0 * ndl * n - l;
+    let e = if shininess.is_nan() {
+        1.0
+    } else {
+        (shininess as f64).max(1.0)
+    };
+    clamp01(r.dot(v).max(0.0).powf(e)) as f32
+}
+
+/// Which terms of the model are on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Effects {
+    /// Constant ambient light.
+    pub ambient: bool,
+    /// Diffuse sun light.
+    pub diffuse: bool,
+    /// Interval shift of the diffuse term (off: plain Lambert).
+    pub shift: bool,
+    /// Phong specular.
+    pub specular: bool,
+    /// Two-sided normal alignment toward the viewer.
+    pub align: bool,
+    /// Shadow map.
+    pub shadows: bool,
+    /// Luminance term through the crown.
+    pub luminance: bool,
+    /// Leaf translucency.
+    pub translucency: bool,
+}
+
+impl Effects {
+    /// Every effect.
+    pub const ALL: Effects = Effects {
+        ambient: true,
+        diffuse: true,
+        shift: true,
+        specular: true,
+        align: true,
+        shadows: true,
+        luminance: true,
+        translucency: true,
+    };
+    /// No effect: texture colour alone (the paper's unlit picture).
+    pub const NONE: Effects = Effects {
+        ambient: false,
+        diffuse: false,
+        shift: false,
+        specular: false,
+        align: false,
+        shadows: false,
+        luminance: false,
+        translucency: false,
+    };
+    /// Plain Phong: ambient, Lambert diffuse, specular.
+    pub const PHONG: Effects = Effects {
+        ambient: true,
+        diffuse: true,
+        specular: true,
+        ..Effects::NONE
+    };
+
+    /// Names accepted by [`Effects::parse`], in order.
+    pub const NAMES: [&'static str; 8] = [
+        "ambient",
+        "diffuse",
+        "shift",
+        "specular",
+        "align",
+        "shadows",
+        "luminance",
+        "translucency",
+    ];
+
+    fn flags_mut(&mut self) -> [&mut bool; 8] {
+        [
+            &mut self.ambient,
+            &mut self.diffuse,
+            &mut self.shift,
+            &mut self.specular,
+            &mut self.align,
+            &mut self.shadows,
+            &mut self.luminance,
+            &mut self.translucency,
+        ]
+    }
+
+    /// Parses `all`, `none`, `phong` or a comma list of [`Effects::NAMES`].
+    pub fn parse(s: &str) -> Result<Effects, String> {
+        match s.trim() {
+            "all" => return Ok(Effects::ALL),
+            "none" | "" => return Ok(Effects::NONE),
+            "phong" => return Ok(Effects::PHONG),
+            _ => {}
+        }
+        let mut e = Effects::NONE;
+        for name in s.split(',').map(str::trim) {
+            let i = Effects::NAMES
+                .iter()
+                .position(|n| *n == name)
+                .ok_or_else(|| {
+                    format!(
+                        "unknown effect `{name}` (known: all, none, phong, {})",
+                        Effects::NAMES.join(", ")
+                    )
+                })?;
+            *e.flags_mut()[i] = true;
+        }
+        Ok(e)
+    }
+
+    /// Bit mask for the shaders, bit i for [`Effects::NAMES`]\[i].
+    pub fn bits(mut self) -> u32 {
+        self.flags_mut()
+            .iter()
+            .enumerate()
+            .fold(0, |acc, (i, f)| acc | ((**f as u32) << i))
+    }
+
+    /// Whether any lighting term is on (otherwise the colour is the texture's).
+    pub fn lit(&self) -> bool {
+        self.ambient || self.diffuse || self.specular || self.translucency
+    }
+}
+
+/// Light and material constants of one shading evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadeParams {
+    /// Effects switched on.
+    pub effects: Effects,
+    /// Ambient light colour (times albedo).
+    pub ambient: Vec3,
+    /// Sun colour.
+    pub sun: Vec3,
+    /// Interval shift used when `effects.shift` is on.
+    pub shift: f32,
+    /// Specular strength.
+    pub specular: f32,
+    /// Phong exponent.
+    pub shininess: f32,
+    /// Translucency weight (species transmission factor).
+    pub transmission: f32,
+    /// Luminance falloff.
+    pub falloff: Falloff,
+    /// Whether the surface is a two-sided leaf or petal (alignment and translucency apply).
+    pub two_sided: bool,
+}
+
+/// Per-fragment inputs of one shading evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadeInput {
+    /// Texture colour (linear RGB).
+    pub albedo: Vec3,
+    /// Surface normal, already aligned if the caller used the rasteriser's facing.
+    pub normal: Vec3,
+    /// Toward the sun.
+    pub to_sun: Vec3,
+    /// Toward the eye.
+    pub to_eye: Vec3,
+    /// Shadow-map visibility S in [0, 1] (1 = lit).
+    pub shadow: f32,
+    /// Luminance term before falloff (from [`luminance`]).
+    pub lum: f32,
+}
+
+/// The full model for one fragment: albedo·(ambient + sun·d·Vis) + sun·spec·S + sun·trans,
+/// where d is the (shifted) diffuse term, Vis the sun visibility, and trans the translucent
+/// colour weighted by (−N'·L)·Vis·transmission on the side facing away from the sun. With the
+/// sun below the horizon only ambient remains. With no lighting effect the albedo is returned.
+pub fn shade(p: &ShadeParams, i: &ShadeInput) -> Vec3 {
+    let e = p.effects;
+    if !e.lit() {
+        return i.albedo;
+    }
+    let n = if e.align && p.two_sided {
+        align_normal(i.normal, i.to_eye)
+    } else {
+        unit(i.normal).map_or(Vec3::Y, |n| n.as_vec3())
+    };
+    let l = unit(i.to_sun).map_or(Vec3::ZERO, |l| l.as_vec3());
+    let albedo = i.albedo.as_dvec3();
+    let mut c = if e.ambient {
+        albedo * p.ambient.as_dvec3()
+    } else {
+        DVec3::ZERO
+    };
+    if l.y > 0.0 {
+        let s = if e.shadows {
+            clamp01(i.shadow as f64) as f32
+        } else {
+            1.0
+        };
+        let vis = if e.luminance {
+            sun_visibility(s, p.falloff.apply(i.lum))
+        } else {
+            s
+        } as f64;
+        let ndl = n.as_dvec3().dot(l.as_dvec3()) as f32;
+        let sun = p.sun.as_dvec3();
+        if e.diffuse {
+            let d = wrap_diffuse(ndl, if e.shift { p.shift } else { 0.0 }) as f64;
+            c += albedo * sun * d * vis;
+        }
+        if e.specular {
+            c += sun
+                * (p.specular as f64
+                    * phong_specular(n, l, i.to_eye, p.shininess) as f64
+                    * s as f64);
+        }
+        if e.translucency && p.two_sided && ndl < 0.0 {
+            let t = translucency(i.albedo).as_dvec3();
+            c += sun * t * (-ndl as f64) * vis * p.transmission as f64;
+        }
+    }
+    let c = c.as_vec3();
+    if c.is_finite() { c } else { Vec3::ZERO }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rgb8(r: u8, g: u8, b: u8) -> Vec3 {
+        Vec3::new(r as f32, g as f32, b as f32) / 255.0
+    }
+
+    #[test]
+    fn translucency_table_of_the_paper() {
+        let cases = [
+            ((40, 110, 25), (185, 255, 25)),
+            ((145, 30, 15), (255, 140, 15)),
+            ((25, 35, 145), (80, 90, 255)),
+            ((215, 220, 30), (250, 255, 30)),
+        ];
+        for ((r, g, b), want) in cases {
+            let out = translucency(rgb8(r, g, b)) * 255.0;
+            let got = (
+                out.x.round() as u8,
+                out.y.round() as u8,
+                out.z.round() as u8,
+            );
+            assert_eq!(got, want, "for ({r},{g},{b})");
+        }
+    }
+
+    #[test]
+    fn translucency_edges() {
+        assert_eq!(translucency(Vec3::ZERO), Vec3::new(1.0, 1.0, 0.0)); // tie → green
+        assert_eq!(translucency(Vec3::ONE), Vec3::ONE);
+        assert_eq!(
+            translucency(Vec3::new(0.5, 0.2, 0.5)),
+            Vec3::new(1.0, 0.7, 0.5)
+        ); // R/B tie → red
+        assert_eq!(
+            translucency(Vec3::new(f32::NAN, 2.0, -1.0)),
+            Vec3::new(0.0, 1.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn luminance_cases() {
+        let c = Vec3::ZERO;
+        let up = Vec3::Y;
+        assert_eq!(luminance(c, c, 2.0, up), 0.5);
+        assert!((luminance(Vec3::Y, c, 2.0, up) - 1.0).abs() < 1e-6);
+        assert!((luminance(-Vec3::Y, c, 2.0, up) - 0.0).abs() < 1e-6);
+        assert!((luminance(Vec3::new(0.0, 0.5, 0.0), c, 2.0, up * 7.0) - 0.75).abs() < 1e-6);
+        assert!((luminance(Vec3::X, c, 2.0, up) - 0.5).abs() < 1e-6); // perpendicular
+        assert_eq!(luminance(Vec3::new(0.0, 5.0, 0.0), c, 2.0, up), 1.0); // outside: clamped
+        assert_eq!(luminance(Vec3::X, c, 0.0, up), 0.5);
+        assert_eq!(luminance(Vec3::X, c, -1.0, up), 0.5);
+        assert_eq!(luminance(Vec3::X, c, 2.0, Vec3::ZERO), 0.5);
+        assert_eq!(luminance(Vec3::splat(f32::NAN), c, 2.0, up), 0.5);
+    }
+
+    #[test]
+    fn diffuse_and_visibility() {
+        assert_eq!(wrap_diffuse(-1.0, 1.0), 0.0);
+        assert_eq!(wrap_diffuse(0.0, 1.0), 0.5);
+        assert_eq!(wrap_diffuse(1.0, 1.0), 1.0);
+        assert_eq!(wrap_diffuse(-0.3, 0.0), 0.0);
+        assert_eq!(wrap_diffuse(f32::NAN, 1.0), 0.0);
+        assert_eq!(wrap_diffuse(0.5, -1.0), 0.5);
+        assert_eq!(sun_visibility(1.0, 0.0), 1.0);
+        assert_eq!(sun_visibility(0.0, 0.3), 0.3);
+        assert!((sun_visibility(0.5, 0.5) - 0.75).abs() < 1e-7);
+        assert_eq!(Falloff::Quadratic.apply(0.5), 0.25);
+        assert_eq!(Falloff::Sqrt.apply(0.25), 0.5);
+    }
+
+    #[test]
+    fn alignment_and_specular() {
+        assert_eq!(align_normal(Vec3::Z, Vec3::NEG_Z), Vec3::NEG_Z);
+        assert_eq!(align_normal(Vec3::Z * 3.0, Vec3::Z), Vec3::Z);
+        assert_eq!(align_normal(Vec3::ZERO, Vec3::Z), Vec3::Y);
+        assert_eq!(phong_specular(Vec3::Y, Vec3::Y, Vec3::Y, 20.0), 1.0);
+        assert_eq!(phong_specular(Vec3::Y, Vec3::NEG_Y, Vec3::Y, 20.0), 0.0);
+        assert_eq!(phong_specular(Vec3::ZERO, Vec3::Y, Vec3::Y, 20.0), 0.0);
+    }
+
+    #[test]
+    fn shade_hard_cases_are_finite() {
+        let p = ShadeParams {
+            effects: Effects::ALL,
+            ambient: Vec3::splat(0.3),
+            sun: Vec3::ONE,
+            shift: 1.0,
+            specular: 0.3,
+            shininess: 20.0,
+            transmission: 0.6,
+            falloff: Falloff::Sqrt,
+            two_sided: true,
+        };
+        let dirs = [
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::X,
+            Vec3::NEG_Y,
+            Vec3::new(1.0, 1e-8, 0.0),
+            Vec3::splat(f32::NAN),
+        ];
+        for &n in &dirs {
+            for &l in &dirs {
+                for &v in &dirs {
+                    let i = ShadeInput {
+                        albedo: Vec3::new(0.2, 0.5, 0.1),
+                        normal: n,
+                        to_sun: l,
+                        to_eye: v,
+                        shadow: 0.0,
+                        lum: 0.5,
+                    };
+                    let c = shade(&p, &i);
+                    assert!(
+                        c.is_finite() && c.min_element() >= 0.0,
+                        "{n:?} {l:?} {v:?} -> {c:?}"
+                    );
+                    // Never black: ambient remains.
+                    assert!(c.max_element() > 0.0);
+                }
+            }
+        }
+        // Sun below the horizon: ambient only.
+        let i = ShadeInput {
+            albedo: Vec3::ONE,
+            normal: Vec3::Y,
+            to_sun: Vec3::new(1.0, -0.1, 0.0),
+            to_eye: Vec3::Y,
+            shadow: 1.0,
+            lum: 1.0,
+        };
+        assert_eq!(shade(&p, &i), Vec3::splat(0.3));
+    }
+
+    #[test]
+    fn effects_parse() {
+        assert_eq!(Effects::parse("all").unwrap(), Effects::ALL);
+        assert_eq!(
+            Effects::parse("ambient,diffuse,specular").unwrap(),
+            Effects::PHONG
+        );
+        assert!(Effects::parse("ambient,glow").is_err());
+        assert_eq!(Effects::ALL.bits(), 0xff);
+    }
+}

@@ -1,0 +1,1026 @@
+//! The frame: a shadow pass from the sun, then sky, terrain and plants lit by the full model,
+//! into an offscreen sRGB target. Instanced draws are batched per species and part.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use image::RgbaImage;
+use sylva_plants::{Optics, PlantModel};
+use sylva_population::{Camera, FrameDraws, Instance, TerrainMesh};
+use wgpu::util::DeviceExt;
+
+use crate::LightingError;
+use crate::gpu::Gpu;
+use crate::model::{Effects, Falloff};
+use crate::shadow_fit::{self, LightFit};
+use crate::{shaders, textures};
+
+/// Colour target format: 8-bit sRGB.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameUniform {
+    view_proj: [[f32; 4]; 4],
+    light_view_proj: [[f32; 4]; 4],
+    inv_view_proj: [[f32; 4]; 4],
+    to_sun: [f32; 4],
+    sun_color: [f32; 4],
+    ambient: [f32; 4],
+    sky_zenith: [f32; 4],
+    sky_horizon: [f32; 4],
+    effects: u32,
+    pcf_radius: u32,
+    _pad: [u32; 2],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, PartialEq)]
+struct MaterialUniform {
+    alpha_cutoff: f32,
+    two_sided: u32,
+    luminance_on: u32,
+    falloff: u32,
+    shift: f32,
+    specular: f32,
+    shininess: f32,
+    transmission: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuVertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    uv: [f32; 2],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuInstance {
+    model: [[f32; 4]; 4],
+    sphere: [f32; 4],
+}
+
+const INSTANCE_SIZE: u64 = std::mem::size_of::<GpuInstance>() as u64;
+
+/// A species to upload: its model and optics.
+pub struct SpeciesAsset<'a> {
+    /// Polygons and textures.
+    pub model: &'a PlantModel,
+    /// Lighting parameters.
+    pub optics: Optics,
+}
+
+/// Light, view and effect settings of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSettings {
+    /// The camera.
+    pub camera: Camera,
+    /// Unit vector toward the sun.
+    pub to_sun: Vec3,
+    /// Sun colour (linear).
+    pub sun_color: Vec3,
+    /// Ambient light (linear).
+    pub ambient: Vec3,
+    /// Sky colour overhead.
+    pub sky_zenith: Vec3,
+    /// Sky colour at the horizon (also the fog colour).
+    pub sky_horizon: Vec3,
+    /// Aerial-perspective density per metre (0: none).
+    pub fog_density: f32,
+    /// Effects switched on.
+    pub effects: Effects,
+    /// Replaces every species' luminance falloff when set.
+    pub falloff_override: Option<Falloff>,
+    /// Interval shift of the diffuse term.
+    pub shift: f32,
+    /// Shadows are computed up to this distance from the eye (metres).
+    pub shadow_distance: f32,
+    /// How far beyond the view slice, toward the sun, casters are taken (metres).
+    pub shadow_reach: f32,
+    /// PCF kernel radius in texels (0: one 2×2 tap).
+    pub pcf_radius: u32,
+}
+
+impl FrameSettings {
+    /// Unit vector toward a sun at `azimuth_deg` (clockwise from north, −Z) and
+    /// `elevation_deg` above the horizon.
+    pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+        Vec3::new(az.sin() * el.cos(), el.sin(), -az.cos() * el.cos()).normalize_or(Vec3::Y)
+    }
+
+    /// Daylight defaults for a camera and sun.
+    pub fn daylight(camera: Camera, to_sun: Vec3) -> Self {
+        Self {
+            camera,
+            to_sun: to_sun.normalize_or(Vec3::Y),
+            sun_color: Vec3::new(1.0, 0.93, 0.82),
+            ambient: Vec3::new(0.28, 0.32, 0.38),
+            sky_zenith: Vec3::new(0.13, 0.30, 0.62),
+            sky_horizon: Vec3::new(0.62, 0.72, 0.82),
+            fog_density: 0.0015,
+            effects: Effects::ALL,
+            falloff_override: None,
+            shift: 1.0,
+            shadow_distance: 120.0,
+            shadow_reach: 150.0,
+            pcf_radius: 1,
+        }
+    }
+}
+
+/// What one frame drew.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Plant instances in the lighting pass.
+    pub instances: u64,
+    /// Plant instances in the shadow pass.
+    pub shadow_instances: u64,
+    /// Triangles in the lighting pass (terrain included).
+    pub triangles: u64,
+    /// Triangles in the shadow pass.
+    pub shadow_triangles: u64,
+    /// Draw calls, all passes.
+    pub draw_calls: u32,
+}
+
+struct Part {
+    vertex: wgpu::Buffer,
+    index: wgpu::Buffer,
+    index_count: u32,
+    material: wgpu::BindGroup,
+    material_buf: wgpu::Buffer,
+    uniform: MaterialUniform,
+    two_sided: bool,
+    masked: bool,
+}
+
+struct SpeciesGpu {
+    parts: Vec<Part>,
+    optics: Optics,
+    triangles: u64,
+}
+
+struct Pipelines {
+    scene_one_sided: wgpu::RenderPipeline,
+    scene_two_sided: wgpu::RenderPipeline,
+    shadow_opaque: wgpu::RenderPipeline,
+    shadow_masked: wgpu::RenderPipeline,
+    sky: wgpu::RenderPipeline,
+}
+
+/// The renderer: GPU-resident species, terrain, targets and pipelines.
+pub struct Renderer {
+    width: u32,
+    height: u32,
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    shadow_view: wgpu::TextureView,
+    shadow_size: u32,
+    frame_buf: wgpu::Buffer,
+    scene_frame: wgpu::BindGroup,
+    basic_frame: wgpu::BindGroup,
+    pipelines: Pipelines,
+    species: Vec<SpeciesGpu>,
+    terrain: Part,
+    terrain_triangles: u64,
+    instances: wgpu::Buffer,
+    instance_capacity: u64,
+    last_fit: Option<LightFit>,
+}
+
+fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
+    const V: [wgpu::VertexAttribute; 3] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+    const I: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4];
+    [
+        wgpu::VertexBufferLayout {
+            array_stride: 32,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &V,
+        },
+        wgpu::VertexBufferLayout {
+            array_stride: INSTANCE_SIZE,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &I,
+        },
+    ]
+}
+
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl Renderer {
+    /// Uploads species, terrain and ground texture, and creates targets of `width` × `height`.
+    pub fn new(
+        gpu: &Gpu,
+        species: &[SpeciesAsset],
+        terrain: &TerrainMesh,
+        ground: &RgbaImage,
+        width: u32,
+        height: u32,
+        shadow_size: u32,
+    ) -> Result<Self, LightingError> {
+        let max_side = gpu.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max_side || height > max_side {
+            return Err(LightingError::Invalid(format!(
+                "frame size {width}×{height} must be within 1..={max_side}"
+            )));
+        }
+        let shadow_size = shadow_size.clamp(16, max_side);
+        let device = &gpu.device;
+        let frame_basic_layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("frame (basic)"),
+                entries: &[uniform_entry(0)],
+            });
+        let frame_scene_layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("frame (scene)"),
+                entries: &[
+                    uniform_entry(0),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Depth,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                        count: None,
+                    },
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                        count: None,
+                    },
+                ],
+            });
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material"),
+            entries: &[
+                uniform_entry(0),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipelines = create_pipelines(
+            device,
+            &frame_scene_layout,
+            &frame_basic_layout,
+            &material_layout,
+        );
+
+        let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d {
+                width: shadow_size,
+                height: shadow_size,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let shadow_view = shadow_tex.create_view(&Default::default());
+        let compare = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow compare"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let scene_frame = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame (scene)"),
+            layout: &frame_scene_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&compare),
+                },
+            ],
+        });
+        let basic_frame = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame (basic)"),
+            layout: &frame_basic_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buf.as_entire_binding(),
+            }],
+        });
+        let clamp_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("organ"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let repeat_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("repeat"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 1,
+            ..Default::default()
+        });
+        let make_part = |positions: &[[f32; 3]],
+                         normals: &[[f32; 3]],
+                         uvs: &[[f32; 2]],
+                         indices: &[u32],
+                         tex: &RgbaImage,
+                         uniform: MaterialUniform,
+                         masked: bool,
+                         sampler: &wgpu::Sampler,
+                         label: &str| {
+            let verts: Vec<GpuVertex> = positions
+                .iter()
+                .zip(normals)
+                .zip(uvs)
+                .map(|((p, n), uv)| GpuVertex {
+                    position: *p,
+                    normal: *n,
+                    uv: *uv,
+                })
+                .collect();
+            let vertex = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(&verts),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let index = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+            let texture = textures::upload(
+                device,
+                &gpu.queue,
+                tex,
+                masked.then_some(uniform.alpha_cutoff),
+                label,
+            );
+            let view = texture.create_view(&Default::default());
+            let material_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::bytes_of(&uniform),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+            let material = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &material_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: material_buf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(sampler),
+                    },
+                ],
+            });
+            Part {
+                vertex,
+                index,
+                index_count: indices.len() as u32,
+                material,
+                material_buf,
+                uniform,
+                two_sided: uniform.two_sided != 0,
+                masked,
+            }
+        };
+
+        let mut species_gpu = Vec::new();
+        for (si, s) in species.iter().enumerate() {
+            let mut parts = Vec::new();
+            let mut triangles = 0u64;
+            for (pi, p) in s.model.primitives.iter().enumerate() {
+                if p.indices.is_empty() {
+                    continue;
+                }
+                let mat = s.model.materials.get(p.material).ok_or_else(|| {
+                    LightingError::Invalid(format!(
+                        "{}: primitive {pi} uses missing material {}",
+                        s.model.name, p.material
+                    ))
+                })?;
+                let uniform = MaterialUniform {
+                    alpha_cutoff: mat.alpha_cutoff.unwrap_or(0.0),
+                    two_sided: mat.double_sided as u32,
+                    luminance_on: 1,
+                    falloff: s.optics.falloff.index(),
+                    shift: 1.0,
+                    specular: s.optics.specular,
+                    shininess: s.optics.shininess,
+                    transmission: s.optics.transmission,
+                };
+                let label = format!("species {si} part {pi}");
+                parts.push(make_part(
+                    &p.positions,
+                    &p.normals,
+                    &p.uvs,
+                    &p.indices,
+                    &mat.base_color,
+                    uniform,
+                    mat.alpha_cutoff.is_some(),
+                    &clamp_sampler,
+                    &label,
+                ));
+                triangles += p.triangles() as u64;
+            }
+            species_gpu.push(SpeciesGpu {
+                parts,
+                optics: s.optics,
+                triangles,
+            });
+        }
+        let ground_uniform = MaterialUniform {
+            alpha_cutoff: 0.0,
+            two_sided: 0,
+            luminance_on: 0,
+            falloff: 0,
+            shift: 1.0,
+            specular: 0.04,
+            shininess: 8.0,
+            transmission: 0.0,
+        };
+        let terrain_part = make_part(
+            &terrain.positions,
+            &terrain.normals,
+            &terrain.uvs,
+            &terrain.indices,
+            ground,
+            ground_uniform,
+            false,
+            &repeat_sampler,
+            "terrain",
+        );
+        let (color, color_view, depth_view) = create_targets(device, width, height);
+        let instance_capacity = 1024;
+        let instances = create_instance_buffer(device, instance_capacity);
+        Ok(Self {
+            width,
+            height,
+            color,
+            color_view,
+            depth_view,
+            shadow_view,
+            shadow_size,
+            frame_buf,
+            scene_frame,
+            basic_frame,
+            pipelines,
+            species: species_gpu,
+            terrain: terrain_part,
+            terrain_triangles: terrain.indices.len() as u64 / 3,
+            instances,
+            instance_capacity,
+            last_fit: None,
+        })
+    }
+
+    /// Frame width and height.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Fits the sun's shadow map to a frame's view; use its frustum to cull shadow casters.
+    pub fn fit_shadow(&self, settings: &FrameSettings) -> LightFit {
+        shadow_fit::fit(
+            &settings.camera,
+            settings.to_sun,
+            settings.shadow_distance,
+            settings.shadow_reach,
+            self.shadow_size,
+        )
+    }
+
+    /// Records and submits one frame. `visible` are the plants in the view, `casters` those in
+    /// the light volume of `fit` (see [`Renderer::fit_shadow`]).
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        settings: &FrameSettings,
+        visible: &FrameDraws,
+        casters: &FrameDraws,
+        fit: &LightFit,
+    ) -> Result<FrameStats, LightingError> {
+        let cam = settings.camera;
+        let eye = cam.eye;
+        let view_proj = cam.projection() * cam.view_rotation();
+        let sun_up = settings.to_sun.y > 0.0;
+        let shadows = settings.effects.shadows && sun_up;
+        let effects = settings.effects.bits()
+            & if shadows {
+                !0
+            } else {
+                !Effects {
+                    shadows: true,
+                    ..Effects::NONE
+                }
+                .bits()
+            };
+        let l = settings.to_sun.normalize_or(Vec3::Y);
+        let uniform = FrameUniform {
+            view_proj: view_proj.to_cols_array_2d(),
+            light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            to_sun: [l.x, l.y, l.z, fit.texel_world * 1.5],
+            sun_color: settings
+                .sun_color
+                .extend(1.0 / self.shadow_size as f32)
+                .to_array(),
+            ambient: settings
+                .ambient
+                .extend(settings.fog_density.max(0.0))
+                .to_array(),
+            sky_zenith: settings.sky_zenith.extend(1.0).to_array(),
+            sky_horizon: settings.sky_horizon.extend(1.0).to_array(),
+            effects,
+            pcf_radius: settings.pcf_radius.min(4),
+            _pad: [0; 2],
+        };
+        gpu.queue
+            .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
+        self.update_materials(gpu, settings);
+
+        // Instance data: terrain, then per species the visible run and the caster run.
+        let mut data: Vec<GpuInstance> =
+            Vec::with_capacity(1 + visible.instances() + casters.instances());
+        data.push(GpuInstance {
+            model: Mat4::from_translation(-eye).to_cols_array_2d(),
+            sphere: [0.0; 4],
+        });
+        let mut runs = Vec::with_capacity(self.species.len());
+        for si in 0..self.species.len() {
+            let v0 = data.len() as u64;
+            push_instances(
+                &mut data,
+                visible
+                    .species
+                    .get(si)
+                    .map(|s| &s.polygons[..])
+                    .unwrap_or(&[]),
+                eye,
+            );
+            let c0 = data.len() as u64;
+            if shadows {
+                push_instances(
+                    &mut data,
+                    casters
+                        .species
+                        .get(si)
+                        .map(|s| &s.polygons[..])
+                        .unwrap_or(&[]),
+                    eye,
+                );
+            }
+            runs.push(((v0, c0 - v0), (c0, data.len() as u64 - c0)));
+        }
+        self.ensure_instance_capacity(gpu, data.len() as u64)?;
+        gpu.queue
+            .write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
+
+        let mut stats = FrameStats::default();
+        let mut enc = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        if shadows {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.basic_frame, &[]);
+            draw_part(
+                &mut pass,
+                &self.pipelines.shadow_opaque,
+                &self.terrain,
+                &self.instances,
+                0,
+                1,
+                &mut stats,
+            );
+            stats.shadow_triangles += self.terrain_triangles;
+            for (sp, (_, (first, count))) in self.species.iter().zip(&runs) {
+                if *count == 0 {
+                    continue;
+                }
+                for part in &sp.parts {
+                    let pipe = if part.masked {
+                        &self.pipelines.shadow_masked
+                    } else {
+                        &self.pipelines.shadow_opaque
+                    };
+                    draw_part(
+                        &mut pass,
+                        pipe,
+                        part,
+                        &self.instances,
+                        *first,
+                        *count,
+                        &mut stats,
+                    );
+                }
+                stats.shadow_instances += count;
+                stats.shadow_triangles += sp.triangles * count;
+            }
+        }
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("lighting"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipelines.sky);
+            pass.set_bind_group(0, &self.basic_frame, &[]);
+            pass.draw(0..3, 0..1);
+            stats.draw_calls += 1;
+            pass.set_bind_group(0, &self.scene_frame, &[]);
+            draw_part(
+                &mut pass,
+                &self.pipelines.scene_one_sided,
+                &self.terrain,
+                &self.instances,
+                0,
+                1,
+                &mut stats,
+            );
+            stats.triangles += self.terrain_triangles;
+            for (sp, ((first, count), _)) in self.species.iter().zip(&runs) {
+                if *count == 0 {
+                    continue;
+                }
+                for part in &sp.parts {
+                    let pipe = if part.two_sided {
+                        &self.pipelines.scene_two_sided
+                    } else {
+                        &self.pipelines.scene_one_sided
+                    };
+                    draw_part(
+                        &mut pass,
+                        pipe,
+                        part,
+                        &self.instances,
+                        *first,
+                        *count,
+                        &mut stats,
+                    );
+                }
+                stats.instances += count;
+                stats.triangles += sp.triangles * count;
+            }
+        }
+        gpu.queue.submit([enc.finish()]);
+        self.last_fit = Some(*fit);
+        Ok(stats)
+    }
+
+    /// Reads the last frame back (waits for the GPU).
+    pub fn read_frame(&self, gpu: &Gpu) -> Result<RgbaImage, LightingError> {
+        gpu.read_rgba8(&self.color)
+    }
+
+    fn update_materials(&mut self, gpu: &Gpu, settings: &FrameSettings) {
+        for sp in &mut self.species {
+            let falloff = settings
+                .falloff_override
+                .unwrap_or(sp.optics.falloff)
+                .index();
+            for part in &mut sp.parts {
+                let u = MaterialUniform {
+                    falloff,
+                    shift: settings.shift,
+                    ..part.uniform
+                };
+                if u != part.uniform {
+                    part.uniform = u;
+                    gpu.queue
+                        .write_buffer(&part.material_buf, 0, bytemuck::bytes_of(&u));
+                }
+            }
+        }
+        let t = &mut self.terrain;
+        let u = MaterialUniform {
+            shift: settings.shift,
+            ..t.uniform
+        };
+        if u != t.uniform {
+            t.uniform = u;
+            gpu.queue
+                .write_buffer(&t.material_buf, 0, bytemuck::bytes_of(&u));
+        }
+    }
+
+    fn ensure_instance_capacity(&mut self, gpu: &Gpu, needed: u64) -> Result<(), LightingError> {
+        if needed <= self.instance_capacity {
+            return Ok(());
+        }
+        let max = gpu.device.limits().max_buffer_size / INSTANCE_SIZE;
+        if needed > max {
+            return Err(LightingError::Invalid(format!(
+                "{needed} instances exceed the adapter's largest buffer ({max} instances)"
+            )));
+        }
+        self.instance_capacity = needed.next_power_of_two().min(max);
+        self.instances = create_instance_buffer(&gpu.device, self.instance_capacity);
+        Ok(())
+    }
+}
+
+fn push_instances(out: &mut Vec<GpuInstance>, list: &[Instance], eye: Vec3) {
+    out.extend(list.iter().map(|i| {
+        let c = i.sphere.center - eye;
+        GpuInstance {
+            model: i.transform.matrix_relative(eye).to_cols_array_2d(),
+            sphere: [c.x, c.y, c.z, 2.0 * i.sphere.radius],
+        }
+    }));
+}
+
+fn draw_part(
+    pass: &mut wgpu::RenderPass,
+    pipeline: &wgpu::RenderPipeline,
+    part: &Part,
+    instances: &wgpu::Buffer,
+    first: u64,
+    count: u64,
+    stats: &mut FrameStats,
+) {
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(1, &part.material, &[]);
+    pass.set_vertex_buffer(0, part.vertex.slice(..));
+    // Offset the instance buffer instead of using first_instance (not on every GL).
+    pass.set_vertex_buffer(
+        1,
+        instances.slice(first * INSTANCE_SIZE..(first + count) * INSTANCE_SIZE),
+    );
+    pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
+    pass.draw_indexed(0..part.index_count, 0, 0..count as u32);
+    stats.draw_calls += 1;
+}
+
+fn create_instance_buffer(device: &wgpu::Device, capacity: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("instances"),
+        size: capacity * INSTANCE_SIZE,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn create_targets(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+) -> (wgpu::Texture, wgpu::TextureView, wgpu::TextureView) {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let color = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("colour"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let depth = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("depth"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let cv = color.create_view(&Default::default());
+    let dv = depth.create_view(&Default::default());
+    (color, cv, dv)
+}
+
+fn create_pipelines(
+    device: &wgpu::Device,
+    frame_scene: &wgpu::BindGroupLayout,
+    frame_basic: &wgpu::BindGroupLayout,
+    material: &wgpu::BindGroupLayout,
+) -> Pipelines {
+    let scene_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("scene.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(shaders::SCENE.into()),
+    });
+    let shadow_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("shadow.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(shaders::SHADOW.into()),
+    });
+    let sky_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("sky.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(shaders::SKY.into()),
+    });
+    let scene_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("scene"),
+        bind_group_layouts: &[Some(frame_scene), Some(material)],
+        immediate_size: 0,
+    });
+    let shadow_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shadow"),
+        bind_group_layouts: &[Some(frame_basic), Some(material)],
+        immediate_size: 0,
+    });
+    let sky_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("sky"),
+        bind_group_layouts: &[Some(frame_basic)],
+        immediate_size: 0,
+    });
+    let layouts = vertex_layouts();
+    let layouts_opt: [Option<wgpu::VertexBufferLayout>; 2] =
+        [Some(layouts[0].clone()), Some(layouts[1].clone())];
+    let depth = |write: bool, compare: wgpu::CompareFunction, bias: wgpu::DepthBiasState| {
+        wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(write),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias,
+        }
+    };
+    let scene = |cull: Option<wgpu::Face>, label: &str| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &scene_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &layouts_opt,
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: cull,
+                front_face: wgpu::FrontFace::Ccw,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, Default::default())),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &scene_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(COLOR_FORMAT.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    // Slope-scaled bias in the depth pass; the normal offset is applied at lookup.
+    let bias = wgpu::DepthBiasState {
+        constant: 1,
+        slope_scale: 1.5,
+        clamp: 0.0,
+    };
+    let shadow = |masked: bool, label: &str| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(&shadow_layout),
+            vertex: wgpu::VertexState {
+                module: &shadow_module,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &layouts_opt,
+            },
+            // Both faces cast: leaves are cards and stems may be seen from inside the map.
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, bias)),
+            multisample: Default::default(),
+            fragment: masked.then(|| wgpu::FragmentState {
+                module: &shadow_module,
+                entry_point: Some("fs_shadow_masked"),
+                compilation_options: Default::default(),
+                targets: &[],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("sky"),
+        layout: Some(&sky_layout),
+        vertex: wgpu::VertexState {
+            module: &sky_module,
+            entry_point: Some("vs_sky"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(depth(
+            false,
+            wgpu::CompareFunction::Always,
+            Default::default(),
+        )),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &sky_module,
+            entry_point: Some("fs_sky"),
+            compilation_options: Default::default(),
+            targets: &[Some(COLOR_FORMAT.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    Pipelines {
+        scene_one_sided: scene(Some(wgpu::Face::Back), "scene one-sided"),
+        scene_two_sided: scene(None, "scene two-sided"),
+        shadow_opaque: shadow(false, "shadow opaque"),
+        shadow_masked: shadow(true, "shadow masked"),
+        sky,
+    }
+}

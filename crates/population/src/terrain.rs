@@ -1,0 +1,110 @@
+//! A gentle height field for plants to stand on, and its grid mesh.
+
+use glam::{Vec2, Vec3};
+
+/// A square height field centred on the origin, +Y up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Terrain {
+    /// Side length in metres.
+    pub size: f32,
+    /// Peak-to-valley relief in metres (about).
+    pub relief: f32,
+    /// Seed of the hills' phases.
+    pub seed: u32,
+}
+
+/// Triangle grid of the terrain, plain data for the renderer.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TerrainMesh {
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Unit normals.
+    pub normals: Vec<[f32; 3]>,
+    /// Texture coordinates (one repeat per 8 m).
+    pub uvs: Vec<[f32; 2]>,
+    /// Triangle list.
+    pub indices: Vec<u32>,
+}
+
+impl Terrain {
+    fn phase(&self, k: u32) -> f32 {
+        let h = self
+            .seed
+            .wrapping_mul(0x9E37_79B9)
+            .wrapping_add(k.wrapping_mul(0x85EB_CA6B));
+        (h >> 8) as f32 / (1u32 << 24) as f32 * std::f32::consts::TAU
+    }
+
+    /// Height at (x, z): a few long, low sine hills, so slopes stay walkable.
+    pub fn height(&self, x: f32, z: f32) -> f32 {
+        let waves = [
+            (0.011, 0.007, 0.5),
+            (-0.006, 0.016, 0.3),
+            (0.031, 0.023, 0.12),
+            (0.05, -0.043, 0.08),
+        ];
+        let mut h = 0.0;
+        for (k, (fx, fz, a)) in waves.iter().enumerate() {
+            h += a * (x * fx + z * fz + self.phase(k as u32)).sin();
+        }
+        h * self.relief
+    }
+
+    /// Unit normal at (x, z), by central differences.
+    pub fn normal(&self, x: f32, z: f32) -> Vec3 {
+        let e = 0.25;
+        let dx = self.height(x + e, z) - self.height(x - e, z);
+        let dz = self.height(x, z + e) - self.height(x, z - e);
+        Vec3::new(-dx, 2.0 * e, -dz).normalize()
+    }
+
+    /// Whether (x, z) lies on the terrain.
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.x.abs() <= self.size * 0.5 && p.y.abs() <= self.size * 0.5
+    }
+
+    /// A grid mesh with `cells` × `cells` quads.
+    pub fn mesh(&self, cells: u32) -> TerrainMesh {
+        let cells = cells.clamp(1, 2048);
+        let mut m = TerrainMesh::default();
+        let n = cells + 1;
+        for j in 0..n {
+            for i in 0..n {
+                let x = (i as f32 / cells as f32 - 0.5) * self.size;
+                let z = (j as f32 / cells as f32 - 0.5) * self.size;
+                m.positions.push([x, self.height(x, z), z]);
+                m.normals.push(self.normal(x, z).to_array());
+                m.uvs.push([x / 8.0, z / 8.0]);
+            }
+        }
+        for j in 0..cells {
+            for i in 0..cells {
+                let a = j * n + i;
+                let (b, c, d) = (a + 1, a + n, a + n + 1);
+                // Counter-clockwise seen from above (+Y).
+                m.indices.extend_from_slice(&[a, c, b, b, c, d]);
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normals_point_up_and_winding_faces_up() {
+        let t = Terrain {
+            size: 200.0,
+            relief: 6.0,
+            seed: 1,
+        };
+        let m = t.mesh(8);
+        for tri in m.indices.chunks(3) {
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.positions[i as usize]));
+            assert!((b - a).cross(c - a).y > 0.0);
+        }
+        assert!(m.normals.iter().all(|n| n[1] > 0.7));
+    }
+}

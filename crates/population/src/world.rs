@@ -1,0 +1,148 @@
+//! The hecs world of plants and the scatter that fills it.
+
+use glam::{Mat4, Quat, Vec2, Vec3};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::PopulationError;
+use crate::terrain::Terrain;
+
+/// Where a plant stands: position on the ground, rotation about +Y, uniform scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// Base of the plant in world space.
+    pub position: Vec3,
+    /// Rotation about +Y in radians.
+    pub yaw: f32,
+    /// Uniform scale.
+    pub scale: f32,
+}
+
+impl Transform {
+    /// Model matrix with the translation taken relative to `origin` (the camera, so that
+    /// far coordinates keep their precision on the GPU).
+    pub fn matrix_relative(&self, origin: Vec3) -> Mat4 {
+        Mat4::from_scale_rotation_translation(
+            Vec3::splat(self.scale),
+            Quat::from_rotation_y(self.yaw),
+            self.position - origin,
+        )
+    }
+}
+
+/// Index of the plant's species in the scene's species list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SpeciesId(pub u16);
+
+/// World-space bounding sphere of a plant (the model's sphere, transformed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldSphere {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius.
+    pub radius: f32,
+}
+
+/// What the population needs to know of a species.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeciesInfo {
+    /// Name (for reports).
+    pub name: String,
+    /// Model-space bounding-sphere centre.
+    pub sphere_center: Vec3,
+    /// Model-space bounding-sphere radius.
+    pub sphere_radius: f32,
+    /// Relative share of the plants.
+    pub weight: f32,
+    /// Random uniform scale range.
+    pub scale_range: (f32, f32),
+}
+
+impl SpeciesInfo {
+    /// The world sphere of this species under a transform.
+    pub fn world_sphere(&self, t: &Transform) -> WorldSphere {
+        let c = Quat::from_rotation_y(t.yaw) * (self.sphere_center * t.scale) + t.position;
+        WorldSphere {
+            center: c,
+            radius: self.sphere_radius * t.scale,
+        }
+    }
+}
+
+/// A plant population: entities with [`Transform`], [`SpeciesId`] and [`WorldSphere`].
+pub struct Population {
+    /// The ECS world.
+    pub world: hecs::World,
+    /// Species, indexed by [`SpeciesId`].
+    pub species: Vec<SpeciesInfo>,
+}
+
+impl Population {
+    /// An empty population of these species.
+    pub fn new(species: Vec<SpeciesInfo>) -> Self {
+        Self {
+            world: hecs::World::new(),
+            species,
+        }
+    }
+
+    /// Scatters `count` plants uniformly over the terrain (`margin` metres in from its edge),
+    /// picking species by weight, with random yaw and scale; deterministic for a seed.
+    pub fn scatter(
+        &mut self,
+        terrain: &Terrain,
+        count: usize,
+        margin: f32,
+        seed: u64,
+    ) -> Result<(), PopulationError> {
+        let total: f32 = self.species.iter().map(|s| s.weight.max(0.0)).sum();
+        if self.species.is_empty() || !(total > 0.0 && total.is_finite()) {
+            return Err(PopulationError::Invalid(
+                "species weights must be positive and finite".into(),
+            ));
+        }
+        let half = (terrain.size * 0.5 - margin).max(0.0);
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let mut batch = Vec::with_capacity(count);
+        for _ in 0..count {
+            let mut pick = rng.random::<f32>() * total;
+            let mut sid = self.species.len() - 1;
+            for (i, s) in self.species.iter().enumerate() {
+                if pick < s.weight.max(0.0) {
+                    sid = i;
+                    break;
+                }
+                pick -= s.weight.max(0.0);
+            }
+            let p = Vec2::new(
+                rng.random_range(-half..=half),
+                rng.random_range(-half..=half),
+            );
+            let info = &self.species[sid];
+            let (lo, hi) = info.scale_range;
+            let scale = if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            };
+            let t = Transform {
+                position: Vec3::new(p.x, terrain.height(p.x, p.y), p.y),
+                yaw: rng.random_range(0.0..std::f32::consts::TAU),
+                scale,
+            };
+            batch.push((t, SpeciesId(sid as u16), info.world_sphere(&t)));
+        }
+        self.world.spawn_batch(batch);
+        Ok(())
+    }
+
+    /// Number of plants.
+    pub fn len(&self) -> usize {
+        self.world.len() as usize
+    }
+
+    /// Whether there are no plants.
+    pub fn is_empty(&self) -> bool {
+        self.world.is_empty()
+    }
+}

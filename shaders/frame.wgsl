@@ -1,0 +1,52 @@
+// Per-frame and per-material data shared by the scene, shadow and sky passes.
+
+struct Frame {
+    // Camera-relative world position → clip space of the camera.
+    view_proj: mat4x4<f32>,
+    // Camera-relative world position → clip space of the sun's shadow map.
+    light_view_proj: mat4x4<f32>,
+    // Inverse of view_proj, for the sky's view rays.
+    inv_view_proj: mat4x4<f32>,
+    // xyz: unit vector toward the sun; w: normal offset for shadow lookups (metres).
+    to_sun: vec4<f32>,
+    // rgb: sun colour; w: one shadow-map texel in uv units.
+    sun_color: vec4<f32>,
+    // rgb: ambient light; w: fog density (1/m).
+    ambient: vec4<f32>,
+    sky_zenith: vec4<f32>,
+    sky_horizon: vec4<f32>,
+    effects: u32,
+    pcf_radius: u32,
+    _pad: vec2<u32>,
+};
+
+struct Material {
+    alpha_cutoff: f32,
+    two_sided: u32,
+    luminance_on: u32,
+    falloff: u32,
+    shift: f32,
+    specular: f32,
+    shininess: f32,
+    transmission: f32,
+};
+
+struct Vertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+};
+
+// Per instance: model matrix (camera-relative translation) and the world bounding sphere
+// (camera-relative centre, diameter) that the luminance term needs.
+struct Instance {
+    @location(3) m0: vec4<f32>,
+    @location(4) m1: vec4<f32>,
+    @location(5) m2: vec4<f32>,
+    @location(6) m3: vec4<f32>,
+    @location(7) sphere: vec4<f32>,
+};
+
+fn instance_matrix(i: Instance) -> mat4x4<f32> {
+    return mat4x4<f32>(i.m0, i.m1, i.m2, i.m3);
+}

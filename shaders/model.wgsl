@@ -1,0 +1,152 @@
+// The lighting model (after Colditz): WGSL twins of sylva_lighting::model, same names and
+// the same defined answers for zero vectors and degenerate spheres. Prepended to each pass.
+
+const EFFECT_AMBIENT: u32 = 1u;
+const EFFECT_DIFFUSE: u32 = 2u;
+const EFFECT_SHIFT: u32 = 4u;
+const EFFECT_SPECULAR: u32 = 8u;
+const EFFECT_ALIGN: u32 = 16u;
+const EFFECT_SHADOWS: u32 = 32u;
+const EFFECT_LUMINANCE: u32 = 64u;
+const EFFECT_TRANSLUCENCY: u32 = 128u;
+
+fn clamp01(x: f32) -> f32 {
+    // clamp() of NaN is implementation-defined; max(NaN, 0) is not guaranteed either, so
+    // test explicitly (x != x is true only for NaN).
+    if (x != x) { return 0.0; }
+    return clamp(x, 0.0, 1.0);
+}
+
+// Unit vector, or zero for a zero or non-finite input.
+fn safe_unit(v: vec3<f32>) -> vec3<f32> {
+    let l2 = dot(v, v);
+    if (!(l2 > 1e-30) || l2 > 3.0e38) { return vec3<f32>(0.0); }
+    return v * inverseSqrt(l2);
+}
+
+fn translucency(c_in: vec3<f32>) -> vec3<f32> {
+    let r = clamp01(c_in.x);
+    let g = clamp01(c_in.y);
+    let b = clamp01(c_in.z);
+    var o: vec3<f32>;
+    if (g >= r && g >= b) {
+        o = vec3<f32>(r + (1.0 - g), 1.0, b);
+    } else if (r >= b) {
+        o = vec3<f32>(1.0, g + (1.0 - r), b);
+    } else {
+        let d = 1.0 - b;
+        o = vec3<f32>(r + d * 0.5, g + d * 0.5, 1.0);
+    }
+    return clamp(o, vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn luminance(p: vec3<f32>, center: vec3<f32>, diameter: f32, to_sun: vec3<f32>) -> f32 {
+    let l = safe_unit(to_sun);
+    if (dot(l, l) == 0.0 || !(diameter > 0.0) || diameter > 3.0e38) { return 0.5; }
+    let o = p - center;
+    let len_o = length(o);
+    if (!(len_o > 0.0) || len_o > 3.0e38) { return 0.5; }
+    // len_ak = |O|·|cos α|; its sign is that of cos α, so Lum = 0.5 + (O·L)/D.
+    return clamp01(0.5 + dot(o, l) / diameter);
+}
+
+fn falloff_apply(kind: u32, x_in: f32) -> f32 {
+    let x = clamp01(x_in);
+    if (kind == 1u) { return x * x; }
+    if (kind == 2u) { return sqrt(x); }
+    return x;
+}
+
+fn wrap_diffuse(n_dot_l: f32, shift: f32) -> f32 {
+    var s = shift;
+    if (s != s) { s = 0.0; }
+    s = max(s, 0.0);
+    if (s > 3.0e38) {
+        if (n_dot_l != n_dot_l) { return 0.0; }
+        return 1.0;
+    }
+    return clamp01((n_dot_l + s) / (1.0 + s));
+}
+
+fn sun_visibility(shadow: f32, lum: f32) -> f32 {
+    let s = clamp01(shadow);
+    return clamp01(s + (1.0 - s) * clamp01(lum));
+}
+
+fn align_normal(n_in: vec3<f32>, to_eye: vec3<f32>) -> vec3<f32> {
+    let n = safe_unit(n_in);
+    if (dot(n, n) == 0.0) { return vec3<f32>(0.0, 1.0, 0.0); }
+    let v = safe_unit(to_eye);
+    if (dot(n, v) < 0.0) { return -n; }
+    return n;
+}
+
+fn phong_specular(n_in: vec3<f32>, to_sun: vec3<f32>, to_eye: vec3<f32>, shininess: f32) -> f32 {
+    let n = safe_unit(n_in);
+    let l = safe_unit(to_sun);
+    let v = safe_unit(to_eye);
+    if (dot(n, n) == 0.0 || dot(l, l) == 0.0 || dot(v, v) == 0.0) { return 0.0; }
+    let ndl = dot(n, l);
+    if (ndl <= 0.0) { return 0.0; }
+    let r = 2.0 * ndl * n - l;
+    var e = shininess;
+    if (e != e) { e = 1.0; }
+    e = max(e, 1.0);
+    let rv = max(dot(r, v), 0.0);
+    if (rv <= 0.0) { return 0.0; }
+    return clamp01(pow(rv, e));
+}
+
+struct ShadeParams {
+    effects: u32,
+    two_sided: u32,
+    falloff: u32,
+    _pad0: u32,
+    ambient: vec3<f32>,
+    shift: f32,
+    sun: vec3<f32>,
+    specular: f32,
+    shininess: f32,
+    transmission: f32,
+    _pad1: vec2<f32>,
+};
+
+// The full model for one fragment; `normal` must already be aligned where the caller uses
+// the rasteriser's facing (then EFFECT_ALIGN only repeats a no-op vertex-style test).
+fn shade(p: ShadeParams, albedo: vec3<f32>, normal: vec3<f32>, to_sun: vec3<f32>, to_eye: vec3<f32>, shadow: f32, lum: f32) -> vec3<f32> {
+    let e = p.effects;
+    if ((e & (EFFECT_AMBIENT | EFFECT_DIFFUSE | EFFECT_SPECULAR | EFFECT_TRANSLUCENCY)) == 0u) {
+        return albedo;
+    }
+    var n: vec3<f32>;
+    if ((e & EFFECT_ALIGN) != 0u && p.two_sided != 0u) {
+        n = align_normal(normal, to_eye);
+    } else {
+        n = safe_unit(normal);
+        if (dot(n, n) == 0.0) { n = vec3<f32>(0.0, 1.0, 0.0); }
+    }
+    let l = safe_unit(to_sun);
+    var c = vec3<f32>(0.0);
+    if ((e & EFFECT_AMBIENT) != 0u) { c = albedo * p.ambient; }
+    if (l.y > 0.0) {
+        var s = 1.0;
+        if ((e & EFFECT_SHADOWS) != 0u) { s = clamp01(shadow); }
+        var vis = s;
+        if ((e & EFFECT_LUMINANCE) != 0u) { vis = sun_visibility(s, falloff_apply(p.falloff, lum)); }
+        let ndl = dot(n, l);
+        if ((e & EFFECT_DIFFUSE) != 0u) {
+            var shift = 0.0;
+            if ((e & EFFECT_SHIFT) != 0u) { shift = p.shift; }
+            c += albedo * p.sun * (wrap_diffuse(ndl, shift) * vis);
+        }
+        if ((e & EFFECT_SPECULAR) != 0u) {
+            c += p.sun * (p.specular * phong_specular(n, l, to_eye, p.shininess) * s);
+        }
+        if ((e & EFFECT_TRANSLUCENCY) != 0u && p.two_sided != 0u && ndl < 0.0) {
+            c += p.sun * translucency(albedo) * (-ndl * vis * p.transmission);
+        }
+    }
+    let m = max(abs(c.x), max(abs(c.y), abs(c.z)));
+    if (m != m || m > 3.0e38) { return vec3<f32>(0.0); }
+    return c;
+}

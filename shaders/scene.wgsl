@@ -1,0 +1,88 @@
+// Lighting pass over polygons: every term of the model, per fragment, with the luminance
+// term per vertex. Needs model.wgsl and frame.wgsl before it.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_sampler: sampler;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) rel_pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) shadow_pos: vec3<f32>,
+    @location(4) lum: f32,
+};
+
+@vertex
+fn vs_main(v: Vertex, inst: Instance) -> VsOut {
+    let m = instance_matrix(inst);
+    let wp = m * vec4<f32>(v.position, 1.0);
+    let n = safe_unit((m * vec4<f32>(v.normal, 0.0)).xyz);
+    let l = frame.to_sun.xyz;
+    var out: VsOut;
+    out.clip = frame.view_proj * wp;
+    out.rel_pos = wp.xyz;
+    out.normal = n;
+    out.uv = v.uv;
+    // Normal offset toward the lit side, so both faces of a leaf look up the right depth.
+    let ns = select(-n, n, dot(n, l) >= 0.0);
+    let sp = frame.light_view_proj * vec4<f32>(wp.xyz + ns * frame.to_sun.w, 1.0);
+    out.shadow_pos = vec3<f32>(sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), sp.z);
+    if (material.luminance_on != 0u) {
+        out.lum = luminance(wp.xyz, inst.sphere.xyz, inst.sphere.w, l);
+    } else {
+        out.lum = 0.0;
+    }
+    return out;
+}
+
+// Fraction of the sun visible: PCF over a (2r+1)² grid of 2×2 hardware-filtered taps.
+fn shadow_factor(p: vec3<f32>) -> f32 {
+    if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) { return 1.0; }
+    let r = i32(frame.pcf_radius);
+    let texel = frame.sun_color.w;
+    var sum = 0.0;
+    var count = 0.0;
+    for (var y = -r; y <= r; y++) {
+        for (var x = -r; x <= r; x++) {
+            let o = vec2<f32>(f32(x), f32(y)) * texel;
+            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, p.xy + o, p.z);
+            count += 1.0;
+        }
+    }
+    return sum / count;
+}
+
+@fragment
+fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let tex = textureSample(base_texture, base_sampler, in.uv);
+    if (tex.a < material.alpha_cutoff) { discard; }
+    var n = safe_unit(in.normal);
+    // Two-sided parts light the side the viewer sees; the rasteriser's facing is stable
+    // for edge-on leaves where an interpolated N·V test would flicker.
+    var effects = frame.effects;
+    if (material.two_sided != 0u && (effects & EFFECT_ALIGN) != 0u && !front) { n = -n; }
+    effects = effects & ~EFFECT_ALIGN;
+    var shadow = 1.0;
+    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
+    var p: ShadeParams;
+    p.effects = effects;
+    p.two_sided = material.two_sided;
+    p.falloff = material.falloff;
+    p.ambient = frame.ambient.rgb;
+    p.shift = material.shift;
+    p.sun = frame.sun_color.rgb;
+    p.specular = material.specular;
+    p.shininess = material.shininess;
+    p.transmission = material.transmission;
+    if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    var c = shade(p, tex.rgb, n, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
+    // Aerial perspective: distant plants fade toward the horizon colour.
+    let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);
+    c = mix(c, frame.sky_horizon.rgb, fog);
+    return vec4<f32>(c, 1.0);
+}

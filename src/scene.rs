@@ -1,0 +1,125 @@
+//! Scenes: terrain, species (built-in `.glb` files or user glTF) and the scattered population.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use glam::Vec3;
+use image::RgbaImage;
+use sylva_plants::gltf_io::{LoadLimits, load_gltf};
+use sylva_plants::species::recipe;
+use sylva_plants::{Optics, PlantModel};
+use sylva_population::{Population, SpeciesInfo, Terrain};
+
+/// One species of a scene.
+pub struct SceneSpecies {
+    /// Name.
+    pub name: String,
+    /// The model.
+    pub model: PlantModel,
+    /// Lighting parameters.
+    pub optics: Optics,
+    /// Share of the plants.
+    pub weight: f32,
+    /// Random scale range.
+    pub scale_range: (f32, f32),
+}
+
+/// A loaded scene.
+pub struct Scene {
+    /// Ground.
+    pub terrain: Terrain,
+    /// Ground texture.
+    pub ground: RgbaImage,
+    /// Species, indexed by `SpeciesId`.
+    pub species: Vec<SceneSpecies>,
+    /// The plants.
+    pub population: Population,
+}
+
+/// Folder of the shipped plant models (`data/plants`).
+pub fn plants_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/plants")
+}
+
+/// The default mix: (species, share, scale range).
+pub const DEFAULT_MIX: [(&str, f32, (f32, f32)); 6] = [
+    ("broadleaf", 0.10, (0.8, 1.2)),
+    ("conifer", 0.12, (0.8, 1.3)),
+    ("bush", 0.28, (0.7, 1.3)),
+    ("poppy", 0.17, (0.8, 1.2)),
+    ("cornflower", 0.17, (0.8, 1.2)),
+    ("buttercup", 0.16, (0.8, 1.2)),
+];
+
+/// Loads a built-in species from its shipped `.glb`, with the recipe's optics.
+pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
+    let r = recipe(name).with_context(|| format!("no built-in species `{name}`"))?;
+    let path = plants_dir().join(format!("{name}.glb"));
+    if !path.exists() {
+        bail!(
+            "{}: missing; run `sylva species export` to regenerate the shipped models",
+            path.display()
+        );
+    }
+    let model = load_gltf(&path, &LoadLimits::default())?;
+    Ok((model, r.optics))
+}
+
+impl Scene {
+    /// The default scene: a hilly 240 m square with the default species mix.
+    pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
+        let terrain = Terrain {
+            size: 240.0,
+            relief: 6.0,
+            seed: seed as u32,
+        };
+        let mut species = Vec::new();
+        for (name, weight, scale_range) in DEFAULT_MIX {
+            let (model, optics) = load_builtin(name)?;
+            species.push(SceneSpecies {
+                name: name.into(),
+                model,
+                optics,
+                weight,
+                scale_range,
+            });
+        }
+        Scene::build(terrain, species, plants, seed)
+    }
+
+    /// Scatters `plants` plants of `species` over `terrain`.
+    pub fn build(
+        terrain: Terrain,
+        species: Vec<SceneSpecies>,
+        plants: usize,
+        seed: u64,
+    ) -> Result<Scene> {
+        let infos = species
+            .iter()
+            .map(|s| {
+                let b = s.model.bounding_sphere();
+                SpeciesInfo {
+                    name: s.name.clone(),
+                    sphere_center: Vec3::from(b.center),
+                    sphere_radius: b.radius,
+                    weight: s.weight,
+                    scale_range: s.scale_range,
+                }
+            })
+            .collect();
+        let mut population = Population::new(infos);
+        population.scatter(&terrain, plants, 4.0, seed)?;
+        let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
+        Ok(Scene {
+            terrain,
+            ground,
+            species,
+            population,
+        })
+    }
+
+    /// Height of the ground plus `eye_height` at (x, z).
+    pub fn eye_at(&self, x: f32, z: f32, eye_height: f32) -> Vec3 {
+        Vec3::new(x, self.terrain.height(x, z) + eye_height, z)
+    }
+}
