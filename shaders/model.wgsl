@@ -92,9 +92,19 @@ fn phong_specular(n_in: vec3<f32>, to_sun: vec3<f32>, to_eye: vec3<f32>, shinine
     var e = shininess;
     if (e != e) { e = 1.0; }
     e = max(e, 1.0);
-    let rv = max(dot(r, v), 0.0);
+    let rv = dot(r, v);
     if (rv <= 0.0) { return 0.0; }
-    return clamp01(pow(rv, e));
+    // Near the highlight x^e amplifies the rounding of x by e; 1 − R·V = |R − V|²/2 is
+    // computed without cancellation, and log(1 − t) by its series for small t.
+    let dv = r - v;
+    let t = 0.5 * dot(dv, dv);
+    var lg: f32;
+    if (t < 0.01) {
+        lg = -t * (1.0 + t * (0.5 + t * (0.33333334 + t * 0.25)));
+    } else {
+        lg = log(rv);
+    }
+    return clamp01(exp(e * lg));
 }
 
 struct ShadeParams {

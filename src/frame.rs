@@ -9,24 +9,10 @@ use crate::scene::Scene;
 
 /// Creates a renderer for a scene.
 pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<Renderer> {
-    let assets: Vec<SpeciesAsset> = scene
-        .species
-        .iter()
-        .map(|s| SpeciesAsset {
-            model: &s.model,
-            optics: s.optics,
-        })
-        .collect();
+    let assets: Vec<SpeciesAsset> =
+        scene.species.iter().map(|s| SpeciesAsset { model: &s.model, optics: s.optics }).collect();
     let mesh = scene.terrain.mesh(160);
-    Ok(Renderer::new(
-        gpu,
-        &assets,
-        &mesh,
-        &scene.ground,
-        width,
-        height,
-        2048,
-    )?)
+    Ok(Renderer::new(gpu, &assets, &mesh, &scene.ground, width, height, 2048)?)
 }
 
 /// Culls, renders and reads back one frame.

@@ -16,11 +16,7 @@ use sylva_plants::turtle::{OrganKind, TurtleParams, interpret};
 use sylva_population::Camera;
 
 #[derive(Parser)]
-#[command(
-    name = "sylva",
-    version,
-    about = "Real-time rendering of large plant populations with natural lighting"
-)]
+#[command(name = "sylva", version, about = "Real-time rendering of large plant populations with natural lighting")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -71,6 +67,9 @@ struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long, default_value_t = 60.0)]
     fov: f32,
+    /// Render one plant of this built-in species, framed, instead of the scene.
+    #[arg(long)]
+    single: Option<String>,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
     out: PathBuf,
@@ -114,11 +113,8 @@ enum SpeciesCommand {
 }
 
 fn parse_pair(s: &str) -> Result<(f32, f32), String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .map_err(|e| format!("`{s}`: {e}"))?;
+    let v: Vec<f32> =
+        s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
     match v[..] {
         [a, b] if a.is_finite() && b.is_finite() => Ok((a, b)),
         _ => Err(format!("`{s}`: expected two finite numbers like 135,35")),
@@ -126,16 +122,11 @@ fn parse_pair(s: &str) -> Result<(f32, f32), String> {
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .map_err(|e| format!("`{s}`: {e}"))?;
+    let v: Vec<f32> =
+        s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
     match v[..] {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!(
-            "`{s}`: expected three finite numbers like 0,1.7,80"
-        )),
+        _ => Err(format!("`{s}`: expected three finite numbers like 0,1.7,80")),
     }
 }
 
@@ -170,33 +161,31 @@ fn run(cli: Cli) -> Result<()> {
 
 fn render(a: RenderArgs) -> Result<()> {
     let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
-    let falloff =
-        match &a.luminance {
-            Some(s) => Some(Falloff::parse(s).with_context(|| {
-                format!("--luminance `{s}`: expected linear, quadratic or sqrt")
-            })?),
-            None => None,
-        };
+    let falloff = match &a.luminance {
+        Some(s) => {
+            Some(Falloff::parse(s).with_context(|| format!("--luminance `{s}`: expected linear, quadratic or sqrt"))?)
+        }
+        None => None,
+    };
     if a.plants > 50_000_000 {
         bail!("--plants {}: at most 50,000,000", a.plants);
     }
-    let scene = Scene::default_scene(a.plants, a.seed)?;
+    let scene = match &a.single {
+        Some(name) => Scene::single(name)?,
+        None => Scene::default_scene(a.plants, a.seed)?,
+    };
     let gpu = Gpu::headless()?;
     eprintln!("adapter: {}", gpu.describe());
-    let eye = a
-        .eye
-        .unwrap_or_else(|| scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7));
-    let target = a.target.unwrap_or_else(|| scene.eye_at(0.0, 0.0, 4.0));
-    let camera = Camera {
-        eye,
-        target,
-        fov_y_deg: a.fov,
-        aspect: a.width as f32 / a.height as f32,
-        near: 0.1,
-        far: 600.0,
+    let (default_eye, default_target) = if a.single.is_some() {
+        scene.framing(20.0, 2.6)
+    } else {
+        (scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7), scene.eye_at(0.0, 0.0, 4.0))
     };
-    let mut settings =
-        FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
+    let eye = a.eye.unwrap_or(default_eye);
+    let target = a.target.unwrap_or(default_target);
+    let camera =
+        Camera { eye, target, fov_y_deg: a.fov, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
+    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
     settings.effects = effects;
     settings.falloff_override = falloff;
     let mut renderer = renderer_for(&gpu, &scene, a.width, a.height)?;
@@ -220,8 +209,7 @@ fn write_png(img: &image::RgbaImage, path: &std::path::Path) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
     }
     let tmp = path.with_extension("png.tmp");
-    img.save_with_format(&tmp, image::ImageFormat::Png)
-        .with_context(|| format!("{}", tmp.display()))?;
+    img.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("{}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
     Ok(())
 }
@@ -232,15 +220,11 @@ fn lsystem(a: LsystemArgs) -> Result<()> {
         sys.add_rule(r).with_context(|| "--rule".to_string())?;
     }
     let text = sys.derive(a.iterations)?;
-    let params = TurtleParams {
-        angle_deg: a.angle,
-        ..Default::default()
-    };
+    let params = TurtleParams { angle_deg: a.angle, ..Default::default() };
     let sk = interpret(&text, &params)?;
     let prims = build_primitives(&sk, &MeshParams::default(), [0, 1, 2]);
     let triangles: usize = prims.iter().map(|p| p.triangles()).sum();
-    let sphere =
-        sylva_plants::BoundingSphere::from_points(prims.iter().flat_map(|p| p.positions.iter()));
+    let sphere = sylva_plants::BoundingSphere::from_points(prims.iter().flat_map(|p| p.positions.iter()));
     let mut out = serde_json::json!({
         "symbols": text.chars().count(),
         "segments": sk.segments.len(),
@@ -264,21 +248,10 @@ fn export_species(out: &std::path::Path) -> Result<()> {
         let path = out.join(format!("{}.glb", r.name));
         sylva_plants::gltf_io::write_glb(&model, &path)?;
         for m in &model.materials {
-            write_png(
-                &m.base_color,
-                &tex_dir.join(format!("{}_{}.png", r.name, m.name)),
-            )?;
+            write_png(&m.base_color, &tex_dir.join(format!("{}_{}.png", r.name, m.name)))?;
         }
-        println!(
-            "{} {} triangles {:?}",
-            path.display(),
-            stats.triangles,
-            model.triangle_counts()
-        );
+        println!("{} {} triangles {:?}", path.display(), stats.triangles, model.triangle_counts());
     }
-    write_png(
-        &sylva_plants::texture::ground(0x5eed ^ 1),
-        &tex_dir.join("ground.png"),
-    )?;
+    write_png(&sylva_plants::texture::ground(0x5eed ^ 1), &tex_dir.join("ground.png"))?;
     Ok(())
 }

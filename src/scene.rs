@@ -56,10 +56,7 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
     let r = recipe(name).with_context(|| format!("no built-in species `{name}`"))?;
     let path = plants_dir().join(format!("{name}.glb"));
     if !path.exists() {
-        bail!(
-            "{}: missing; run `sylva species export` to regenerate the shipped models",
-            path.display()
-        );
+        bail!("{}: missing; run `sylva species export` to regenerate the shipped models", path.display());
     }
     let model = load_gltf(&path, &LoadLimits::default())?;
     Ok((model, r.optics))
@@ -68,32 +65,37 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
 impl Scene {
     /// The default scene: a hilly 240 m square with the default species mix.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
-        let terrain = Terrain {
-            size: 240.0,
-            relief: 6.0,
-            seed: seed as u32,
-        };
+        let terrain = Terrain { size: 240.0, relief: 6.0, seed: seed as u32 };
         let mut species = Vec::new();
         for (name, weight, scale_range) in DEFAULT_MIX {
             let (model, optics) = load_builtin(name)?;
-            species.push(SceneSpecies {
-                name: name.into(),
-                model,
-                optics,
-                weight,
-                scale_range,
-            });
+            species.push(SceneSpecies { name: name.into(), model, optics, weight, scale_range });
         }
         Scene::build(terrain, species, plants, seed)
     }
 
+    /// One plant of a built-in species at the origin, on a small flat-ish terrain.
+    pub fn single(name: &str) -> Result<Scene> {
+        let (model, optics) = load_builtin(name)?;
+        let terrain = Terrain { size: 60.0, relief: 0.0, seed: 1 };
+        let sp = vec![SceneSpecies { name: name.into(), model, optics, weight: 1.0, scale_range: (1.0, 1.0) }];
+        let mut scene = Scene::build(terrain, sp, 0, 1)?;
+        let t = sylva_population::Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 };
+        scene.population.plant(sylva_population::SpeciesId(0), t)?;
+        Ok(scene)
+    }
+
+    /// A camera position and target that frame the whole of a single plant from the side.
+    pub fn framing(&self, azimuth_deg: f32, distance_factor: f32) -> (Vec3, Vec3) {
+        let b = self.species.first().map(|s| s.model.bounding_sphere());
+        let (c, r) = b.map_or((Vec3::new(0.0, 1.0, 0.0), 1.0), |b| (Vec3::from(b.center), b.radius.max(0.1)));
+        let az = azimuth_deg.to_radians();
+        let eye = c + Vec3::new(az.sin(), 0.15, az.cos()).normalize() * r * distance_factor;
+        (eye, c)
+    }
+
     /// Scatters `plants` plants of `species` over `terrain`.
-    pub fn build(
-        terrain: Terrain,
-        species: Vec<SceneSpecies>,
-        plants: usize,
-        seed: u64,
-    ) -> Result<Scene> {
+    pub fn build(terrain: Terrain, species: Vec<SceneSpecies>, plants: usize, seed: u64) -> Result<Scene> {
         let infos = species
             .iter()
             .map(|s| {
@@ -110,12 +112,7 @@ impl Scene {
         let mut population = Population::new(infos);
         population.scatter(&terrain, plants, 4.0, seed)?;
         let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
-        Ok(Scene {
-            terrain,
-            ground,
-            species,
-            population,
-        })
+        Ok(Scene { terrain, ground, species, population })
     }
 
     /// Height of the ground plus `eye_height` at (x, z).

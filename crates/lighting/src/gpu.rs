@@ -44,33 +44,22 @@ impl Gpu {
     /// Creates a headless device on the best adapter. `WGPU_BACKEND` limits the backends
     /// searched and `WGPU_ADAPTER_NAME` (a substring) picks an adapter by name.
     pub fn headless() -> Result<Gpu, LightingError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let backends = wgpu::Backends::all().with_env();
         let adapters = pollster::block_on(instance.enumerate_adapters(backends));
-        let wanted = std::env::var("WGPU_ADAPTER_NAME")
-            .ok()
-            .map(|s| s.to_lowercase());
+        let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
         let adapter = adapters
             .into_iter()
-            .filter(|a| {
-                wanted
-                    .as_ref()
-                    .is_none_or(|w| a.get_info().name.to_lowercase().contains(w))
-            })
+            .filter(|a| wanted.as_ref().is_none_or(|w| a.get_info().name.to_lowercase().contains(w)))
             .max_by_key(|a| adapter_score(&a.get_info()))
             .ok_or(LightingError::NoAdapter)?;
         Self::from_adapter(instance, adapter)
     }
 
     /// Creates the device on a given adapter, asking for its full limits.
-    pub fn from_adapter(
-        instance: wgpu::Instance,
-        adapter: wgpu::Adapter,
-    ) -> Result<Gpu, LightingError> {
+    pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Gpu, LightingError> {
         let info = adapter.get_info();
-        let optional =
-            wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let optional = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sylva"),
             required_features: adapter.features() & optional,
@@ -80,30 +69,18 @@ impl Gpu {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| LightingError::Device(format!("{} ({:?}): {e}", info.name, info.backend)))?;
-        Ok(Gpu {
-            instance,
-            adapter,
-            device,
-            queue,
-            info,
-        })
+        Ok(Gpu { instance, adapter, device, queue, info })
     }
 
     /// One line naming the adapter, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu)`.
     pub fn describe(&self) -> String {
-        format!(
-            "{} ({:?}, {:?})",
-            self.info.name, self.info.backend, self.info.device_type
-        )
+        format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
     }
 
     /// Waits for all submitted work.
     pub fn wait(&self) -> Result<(), LightingError> {
         self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map(|_| ())
             .map_err(|e| LightingError::Device(format!("waiting for the GPU: {e}")))
     }
@@ -113,8 +90,7 @@ impl Gpu {
     pub fn read_rgba8(&self, texture: &wgpu::Texture) -> Result<RgbaImage, LightingError> {
         let (w, h) = (texture.width(), texture.height());
         let unpadded = w * 4;
-        let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: padded as u64 * h as u64,
@@ -126,17 +102,9 @@ impl Gpu {
             texture.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(h),
-                },
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
             },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
         self.queue.submit([enc.finish()]);
         let bytes = self.map_read(&buffer)?;
@@ -144,8 +112,7 @@ impl Gpu {
         for row in bytes.chunks_exact(padded as usize) {
             out.extend_from_slice(&row[..unpadded as usize]);
         }
-        RgbaImage::from_raw(w, h, out)
-            .ok_or_else(|| LightingError::Device("readback size mismatch".into()))
+        RgbaImage::from_raw(w, h, out).ok_or_else(|| LightingError::Device("readback size mismatch".into()))
     }
 
     /// Maps a `MAP_READ` buffer and copies its contents out.

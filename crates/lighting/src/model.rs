@@ -24,11 +24,7 @@ fn clamp01(x: f64) -> f64 {
 /// d = 1 − G, G = 1, R += d. Else if red is largest: d = 1 − R, R = 1, G += d. Else (blue):
 /// d = 1 − B, B = 1, R += d/2, G += d/2. The result is clamped to [0, 1].
 pub fn translucency(c: Vec3) -> Vec3 {
-    let (r, g, b) = (
-        clamp01(c.x as f64),
-        clamp01(c.y as f64),
-        clamp01(c.z as f64),
-    );
+    let (r, g, b) = (clamp01(c.x as f64), clamp01(c.y as f64), clamp01(c.z as f64));
     let (r, g, b) = if g >= r && g >= b {
         let d = 1.0 - g;
         (r + d, 1.0, b)
@@ -59,22 +55,14 @@ pub fn luminance(p: Vec3, center: Vec3, diameter: f32, to_sun: Vec3) -> f32 {
     let len_o = o.length();
     let cos_a = o.dot(l) / len_o;
     let len_ak = (len_o * cos_a).abs();
-    let lum = if cos_a >= 0.0 {
-        0.5 + len_ak / d
-    } else {
-        0.5 - len_ak / d
-    };
+    let lum = if cos_a >= 0.0 { 0.5 + len_ak / d } else { 0.5 - len_ak / d };
     clamp01(lum) as f32
 }
 
 /// Diffuse with interval shift: clamp((N·L + s) / (1 + s), 0, 1). s = 1 is half-Lambert,
 /// s = 0 plain Lambert; negative s is treated as 0. NaN input gives 0.
 pub fn wrap_diffuse(n_dot_l: f32, shift: f32) -> f32 {
-    let s = if shift.is_nan() {
-        0.0
-    } else {
-        (shift as f64).max(0.0)
-    };
+    let s = if shift.is_nan() { 0.0 } else { (shift as f64).max(0.0) };
     if s.is_infinite() {
         return if n_dot_l.is_nan() { 0.0 } else { 1.0 };
     }
@@ -110,11 +98,7 @@ pub fn phong_specular(n: Vec3, to_sun: Vec3, to_eye: Vec3, shininess: f32) -> f3
         return 0.0;
     }
     let r = 2.0 * ndl * n - l;
-    let e = if shininess.is_nan() {
-        1.0
-    } else {
-        (shininess as f64).max(1.0)
-    };
+    let e = if shininess.is_nan() { 1.0 } else { (shininess as f64).max(1.0) };
     clamp01(r.dot(v).max(0.0).powf(e)) as f32
 }
 
@@ -163,24 +147,11 @@ impl Effects {
         translucency: false,
     };
     /// Plain Phong: ambient, Lambert diffuse, specular.
-    pub const PHONG: Effects = Effects {
-        ambient: true,
-        diffuse: true,
-        specular: true,
-        ..Effects::NONE
-    };
+    pub const PHONG: Effects = Effects { ambient: true, diffuse: true, specular: true, ..Effects::NONE };
 
     /// Names accepted by [`Effects::parse`], in order.
-    pub const NAMES: [&'static str; 8] = [
-        "ambient",
-        "diffuse",
-        "shift",
-        "specular",
-        "align",
-        "shadows",
-        "luminance",
-        "translucency",
-    ];
+    pub const NAMES: [&'static str; 8] =
+        ["ambient", "diffuse", "shift", "specular", "align", "shadows", "luminance", "translucency"];
 
     fn flags_mut(&mut self) -> [&mut bool; 8] {
         [
@@ -205,15 +176,9 @@ impl Effects {
         }
         let mut e = Effects::NONE;
         for name in s.split(',').map(str::trim) {
-            let i = Effects::NAMES
-                .iter()
-                .position(|n| *n == name)
-                .ok_or_else(|| {
-                    format!(
-                        "unknown effect `{name}` (known: all, none, phong, {})",
-                        Effects::NAMES.join(", ")
-                    )
-                })?;
+            let i = Effects::NAMES.iter().position(|n| *n == name).ok_or_else(|| {
+                format!("unknown effect `{name}` (known: all, none, phong, {})", Effects::NAMES.join(", "))
+            })?;
             *e.flags_mut()[i] = true;
         }
         Ok(e)
@@ -221,10 +186,7 @@ impl Effects {
 
     /// Bit mask for the shaders, bit i for [`Effects::NAMES`]\[i].
     pub fn bits(mut self) -> u32 {
-        self.flags_mut()
-            .iter()
-            .enumerate()
-            .fold(0, |acc, (i, f)| acc | ((**f as u32) << i))
+        self.flags_mut().iter().enumerate().fold(0, |acc, (i, f)| acc | ((**f as u32) << i))
     }
 
     /// Whether any lighting term is on (otherwise the colour is the texture's).
@@ -289,22 +251,10 @@ pub fn shade(p: &ShadeParams, i: &ShadeInput) -> Vec3 {
     };
     let l = unit(i.to_sun).map_or(Vec3::ZERO, |l| l.as_vec3());
     let albedo = i.albedo.as_dvec3();
-    let mut c = if e.ambient {
-        albedo * p.ambient.as_dvec3()
-    } else {
-        DVec3::ZERO
-    };
+    let mut c = if e.ambient { albedo * p.ambient.as_dvec3() } else { DVec3::ZERO };
     if l.y > 0.0 {
-        let s = if e.shadows {
-            clamp01(i.shadow as f64) as f32
-        } else {
-            1.0
-        };
-        let vis = if e.luminance {
-            sun_visibility(s, p.falloff.apply(i.lum))
-        } else {
-            s
-        } as f64;
+        let s = if e.shadows { clamp01(i.shadow as f64) as f32 } else { 1.0 };
+        let vis = if e.luminance { sun_visibility(s, p.falloff.apply(i.lum)) } else { s } as f64;
         let ndl = n.as_dvec3().dot(l.as_dvec3()) as f32;
         let sun = p.sun.as_dvec3();
         if e.diffuse {
@@ -312,10 +262,7 @@ pub fn shade(p: &ShadeParams, i: &ShadeInput) -> Vec3 {
             c += albedo * sun * d * vis;
         }
         if e.specular {
-            c += sun
-                * (p.specular as f64
-                    * phong_specular(n, l, i.to_eye, p.shininess) as f64
-                    * s as f64);
+            c += sun * (p.specular as f64 * phong_specular(n, l, i.to_eye, p.shininess) as f64 * s as f64);
         }
         if e.translucency && p.two_sided && ndl < 0.0 {
             let t = translucency(i.albedo).as_dvec3();
@@ -344,11 +291,7 @@ mod tests {
         ];
         for ((r, g, b), want) in cases {
             let out = translucency(rgb8(r, g, b)) * 255.0;
-            let got = (
-                out.x.round() as u8,
-                out.y.round() as u8,
-                out.z.round() as u8,
-            );
+            let got = (out.x.round() as u8, out.y.round() as u8, out.z.round() as u8);
             assert_eq!(got, want, "for ({r},{g},{b})");
         }
     }
@@ -357,14 +300,8 @@ mod tests {
     fn translucency_edges() {
         assert_eq!(translucency(Vec3::ZERO), Vec3::new(1.0, 1.0, 0.0)); // tie → green
         assert_eq!(translucency(Vec3::ONE), Vec3::ONE);
-        assert_eq!(
-            translucency(Vec3::new(0.5, 0.2, 0.5)),
-            Vec3::new(1.0, 0.7, 0.5)
-        ); // R/B tie → red
-        assert_eq!(
-            translucency(Vec3::new(f32::NAN, 2.0, -1.0)),
-            Vec3::new(0.0, 1.0, 0.0)
-        );
+        assert_eq!(translucency(Vec3::new(0.5, 0.2, 0.5)), Vec3::new(1.0, 0.7, 0.5)); // R/B tie → red
+        assert_eq!(translucency(Vec3::new(f32::NAN, 2.0, -1.0)), Vec3::new(0.0, 1.0, 0.0));
     }
 
     #[test]
@@ -421,14 +358,7 @@ mod tests {
             falloff: Falloff::Sqrt,
             two_sided: true,
         };
-        let dirs = [
-            Vec3::ZERO,
-            Vec3::Y,
-            Vec3::X,
-            Vec3::NEG_Y,
-            Vec3::new(1.0, 1e-8, 0.0),
-            Vec3::splat(f32::NAN),
-        ];
+        let dirs = [Vec3::ZERO, Vec3::Y, Vec3::X, Vec3::NEG_Y, Vec3::new(1.0, 1e-8, 0.0), Vec3::splat(f32::NAN)];
         for &n in &dirs {
             for &l in &dirs {
                 for &v in &dirs {
@@ -441,10 +371,7 @@ mod tests {
                         lum: 0.5,
                     };
                     let c = shade(&p, &i);
-                    assert!(
-                        c.is_finite() && c.min_element() >= 0.0,
-                        "{n:?} {l:?} {v:?} -> {c:?}"
-                    );
+                    assert!(c.is_finite() && c.min_element() >= 0.0, "{n:?} {l:?} {v:?} -> {c:?}");
                     // Never black: ambient remains.
                     assert!(c.max_element() > 0.0);
                 }
@@ -465,10 +392,7 @@ mod tests {
     #[test]
     fn effects_parse() {
         assert_eq!(Effects::parse("all").unwrap(), Effects::ALL);
-        assert_eq!(
-            Effects::parse("ambient,diffuse,specular").unwrap(),
-            Effects::PHONG
-        );
+        assert_eq!(Effects::parse("ambient,diffuse,specular").unwrap(), Effects::PHONG);
         assert!(Effects::parse("ambient,glow").is_err());
         assert_eq!(Effects::ALL.bits(), 0xff);
     }

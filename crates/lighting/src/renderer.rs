@@ -193,15 +193,11 @@ pub struct Renderer {
 }
 
 fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
-    const V: [wgpu::VertexAttribute; 3] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-    const I: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4];
+    const V: [wgpu::VertexAttribute; 3] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+    const I: [wgpu::VertexAttribute; 5] =
+        wgpu::vertex_attr_array![3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4];
     [
-        wgpu::VertexBufferLayout {
-            array_stride: 32,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &V,
-        },
+        wgpu::VertexBufferLayout { array_stride: 32, step_mode: wgpu::VertexStepMode::Vertex, attributes: &V },
         wgpu::VertexBufferLayout {
             array_stride: INSTANCE_SIZE,
             step_mode: wgpu::VertexStepMode::Instance,
@@ -236,40 +232,36 @@ impl Renderer {
     ) -> Result<Self, LightingError> {
         let max_side = gpu.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max_side || height > max_side {
-            return Err(LightingError::Invalid(format!(
-                "frame size {width}×{height} must be within 1..={max_side}"
-            )));
+            return Err(LightingError::Invalid(format!("frame size {width}×{height} must be within 1..={max_side}")));
         }
         let shadow_size = shadow_size.clamp(16, max_side);
         let device = &gpu.device;
-        let frame_basic_layout =
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("frame (basic)"),
-                entries: &[uniform_entry(0)],
-            });
-        let frame_scene_layout =
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("frame (scene)"),
-                entries: &[
-                    uniform_entry(0),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Depth,
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                            multisampled: false,
-                        },
-                        count: None,
+        let frame_basic_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame (basic)"),
+            entries: &[uniform_entry(0)],
+        });
+        let frame_scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame (scene)"),
+            entries: &[
+                uniform_entry(0),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
                     },
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                        count: None,
-                    },
-                ],
-            });
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("material"),
             entries: &[
@@ -292,12 +284,7 @@ impl Renderer {
                 },
             ],
         });
-        let pipelines = create_pipelines(
-            device,
-            &frame_scene_layout,
-            &frame_basic_layout,
-            &material_layout,
-        );
+        let pipelines = create_pipelines(device, &frame_scene_layout, &frame_basic_layout, &material_layout);
 
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
@@ -307,11 +294,7 @@ impl Renderer {
         });
         let shadow_tex = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
-            size: wgpu::Extent3d {
-                width: shadow_size,
-                height: shadow_size,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width: shadow_size, height: shadow_size, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -331,27 +314,15 @@ impl Renderer {
             label: Some("frame (scene)"),
             layout: &frame_scene_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: frame_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&shadow_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&compare),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: frame_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&shadow_view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&compare) },
             ],
         });
         let basic_frame = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame (basic)"),
             layout: &frame_basic_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buf.as_entire_binding(),
-            }],
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buf.as_entire_binding() }],
         });
         let clamp_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("organ"),
@@ -383,11 +354,7 @@ impl Renderer {
                 .iter()
                 .zip(normals)
                 .zip(uvs)
-                .map(|((p, n), uv)| GpuVertex {
-                    position: *p,
-                    normal: *n,
-                    uv: *uv,
-                })
+                .map(|((p, n), uv)| GpuVertex { position: *p, normal: *n, uv: *uv })
                 .collect();
             let vertex = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -399,13 +366,7 @@ impl Renderer {
                 contents: bytemuck::cast_slice(indices),
                 usage: wgpu::BufferUsages::INDEX,
             });
-            let texture = textures::upload(
-                device,
-                &gpu.queue,
-                tex,
-                masked.then_some(uniform.alpha_cutoff),
-                label,
-            );
+            let texture = textures::upload(device, &gpu.queue, tex, masked.then_some(uniform.alpha_cutoff), label);
             let view = texture.create_view(&Default::default());
             let material_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -416,18 +377,9 @@ impl Renderer {
                 label: Some(label),
                 layout: &material_layout,
                 entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: material_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Sampler(sampler),
-                    },
+                    wgpu::BindGroupEntry { binding: 0, resource: material_buf.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             });
             Part {
@@ -480,11 +432,7 @@ impl Renderer {
                 ));
                 triangles += p.triangles() as u64;
             }
-            species_gpu.push(SpeciesGpu {
-                parts,
-                optics: s.optics,
-                triangles,
-            });
+            species_gpu.push(SpeciesGpu { parts, optics: s.optics, triangles });
         }
         let ground_uniform = MaterialUniform {
             alpha_cutoff: 0.0,
@@ -562,93 +510,50 @@ impl Renderer {
         let view_proj = cam.projection() * cam.view_rotation();
         let sun_up = settings.to_sun.y > 0.0;
         let shadows = settings.effects.shadows && sun_up;
-        let effects = settings.effects.bits()
-            & if shadows {
-                !0
-            } else {
-                !Effects {
-                    shadows: true,
-                    ..Effects::NONE
-                }
-                .bits()
-            };
+        let effects =
+            settings.effects.bits() & if shadows { !0 } else { !Effects { shadows: true, ..Effects::NONE }.bits() };
         let l = settings.to_sun.normalize_or(Vec3::Y);
         let uniform = FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
             inv_view_proj: view_proj.inverse().to_cols_array_2d(),
             to_sun: [l.x, l.y, l.z, fit.texel_world * 1.5],
-            sun_color: settings
-                .sun_color
-                .extend(1.0 / self.shadow_size as f32)
-                .to_array(),
-            ambient: settings
-                .ambient
-                .extend(settings.fog_density.max(0.0))
-                .to_array(),
+            sun_color: settings.sun_color.extend(1.0 / self.shadow_size as f32).to_array(),
+            ambient: settings.ambient.extend(settings.fog_density.max(0.0)).to_array(),
             sky_zenith: settings.sky_zenith.extend(1.0).to_array(),
             sky_horizon: settings.sky_horizon.extend(1.0).to_array(),
             effects,
             pcf_radius: settings.pcf_radius.min(4),
             _pad: [0; 2],
         };
-        gpu.queue
-            .write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
+        gpu.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
         self.update_materials(gpu, settings);
 
         // Instance data: terrain, then per species the visible run and the caster run.
-        let mut data: Vec<GpuInstance> =
-            Vec::with_capacity(1 + visible.instances() + casters.instances());
-        data.push(GpuInstance {
-            model: Mat4::from_translation(-eye).to_cols_array_2d(),
-            sphere: [0.0; 4],
-        });
+        let mut data: Vec<GpuInstance> = Vec::with_capacity(1 + visible.instances() + casters.instances());
+        data.push(GpuInstance { model: Mat4::from_translation(-eye).to_cols_array_2d(), sphere: [0.0; 4] });
         let mut runs = Vec::with_capacity(self.species.len());
         for si in 0..self.species.len() {
             let v0 = data.len() as u64;
-            push_instances(
-                &mut data,
-                visible
-                    .species
-                    .get(si)
-                    .map(|s| &s.polygons[..])
-                    .unwrap_or(&[]),
-                eye,
-            );
+            push_instances(&mut data, visible.species.get(si).map(|s| &s.polygons[..]).unwrap_or(&[]), eye);
             let c0 = data.len() as u64;
             if shadows {
-                push_instances(
-                    &mut data,
-                    casters
-                        .species
-                        .get(si)
-                        .map(|s| &s.polygons[..])
-                        .unwrap_or(&[]),
-                    eye,
-                );
+                push_instances(&mut data, casters.species.get(si).map(|s| &s.polygons[..]).unwrap_or(&[]), eye);
             }
             runs.push(((v0, c0 - v0), (c0, data.len() as u64 - c0)));
         }
         self.ensure_instance_capacity(gpu, data.len() as u64)?;
-        gpu.queue
-            .write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
+        gpu.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
 
         let mut stats = FrameStats::default();
-        let mut enc = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
+        let mut enc = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         if shadows {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow"),
                 color_attachments: &[],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.shadow_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -656,35 +561,15 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.basic_frame, &[]);
-            draw_part(
-                &mut pass,
-                &self.pipelines.shadow_opaque,
-                &self.terrain,
-                &self.instances,
-                0,
-                1,
-                &mut stats,
-            );
+            draw_part(&mut pass, &self.pipelines.shadow_opaque, &self.terrain, &self.instances, 0, 1, &mut stats);
             stats.shadow_triangles += self.terrain_triangles;
             for (sp, (_, (first, count))) in self.species.iter().zip(&runs) {
                 if *count == 0 {
                     continue;
                 }
                 for part in &sp.parts {
-                    let pipe = if part.masked {
-                        &self.pipelines.shadow_masked
-                    } else {
-                        &self.pipelines.shadow_opaque
-                    };
-                    draw_part(
-                        &mut pass,
-                        pipe,
-                        part,
-                        &self.instances,
-                        *first,
-                        *count,
-                        &mut stats,
-                    );
+                    let pipe = if part.masked { &self.pipelines.shadow_masked } else { &self.pipelines.shadow_opaque };
+                    draw_part(&mut pass, pipe, part, &self.instances, *first, *count, &mut stats);
                 }
                 stats.shadow_instances += count;
                 stats.shadow_triangles += sp.triangles * count;
@@ -704,10 +589,7 @@ impl Renderer {
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -719,35 +601,16 @@ impl Renderer {
             pass.draw(0..3, 0..1);
             stats.draw_calls += 1;
             pass.set_bind_group(0, &self.scene_frame, &[]);
-            draw_part(
-                &mut pass,
-                &self.pipelines.scene_one_sided,
-                &self.terrain,
-                &self.instances,
-                0,
-                1,
-                &mut stats,
-            );
+            draw_part(&mut pass, &self.pipelines.scene_one_sided, &self.terrain, &self.instances, 0, 1, &mut stats);
             stats.triangles += self.terrain_triangles;
             for (sp, ((first, count), _)) in self.species.iter().zip(&runs) {
                 if *count == 0 {
                     continue;
                 }
                 for part in &sp.parts {
-                    let pipe = if part.two_sided {
-                        &self.pipelines.scene_two_sided
-                    } else {
-                        &self.pipelines.scene_one_sided
-                    };
-                    draw_part(
-                        &mut pass,
-                        pipe,
-                        part,
-                        &self.instances,
-                        *first,
-                        *count,
-                        &mut stats,
-                    );
+                    let pipe =
+                        if part.two_sided { &self.pipelines.scene_two_sided } else { &self.pipelines.scene_one_sided };
+                    draw_part(&mut pass, pipe, part, &self.instances, *first, *count, &mut stats);
                 }
                 stats.instances += count;
                 stats.triangles += sp.triangles * count;
@@ -765,32 +628,20 @@ impl Renderer {
 
     fn update_materials(&mut self, gpu: &Gpu, settings: &FrameSettings) {
         for sp in &mut self.species {
-            let falloff = settings
-                .falloff_override
-                .unwrap_or(sp.optics.falloff)
-                .index();
+            let falloff = settings.falloff_override.unwrap_or(sp.optics.falloff).index();
             for part in &mut sp.parts {
-                let u = MaterialUniform {
-                    falloff,
-                    shift: settings.shift,
-                    ..part.uniform
-                };
+                let u = MaterialUniform { falloff, shift: settings.shift, ..part.uniform };
                 if u != part.uniform {
                     part.uniform = u;
-                    gpu.queue
-                        .write_buffer(&part.material_buf, 0, bytemuck::bytes_of(&u));
+                    gpu.queue.write_buffer(&part.material_buf, 0, bytemuck::bytes_of(&u));
                 }
             }
         }
         let t = &mut self.terrain;
-        let u = MaterialUniform {
-            shift: settings.shift,
-            ..t.uniform
-        };
+        let u = MaterialUniform { shift: settings.shift, ..t.uniform };
         if u != t.uniform {
             t.uniform = u;
-            gpu.queue
-                .write_buffer(&t.material_buf, 0, bytemuck::bytes_of(&u));
+            gpu.queue.write_buffer(&t.material_buf, 0, bytemuck::bytes_of(&u));
         }
     }
 
@@ -833,10 +684,7 @@ fn draw_part(
     pass.set_bind_group(1, &part.material, &[]);
     pass.set_vertex_buffer(0, part.vertex.slice(..));
     // Offset the instance buffer instead of using first_instance (not on every GL).
-    pass.set_vertex_buffer(
-        1,
-        instances.slice(first * INSTANCE_SIZE..(first + count) * INSTANCE_SIZE),
-    );
+    pass.set_vertex_buffer(1, instances.slice(first * INSTANCE_SIZE..(first + count) * INSTANCE_SIZE));
     pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
     pass.draw_indexed(0..part.index_count, 0, 0..count as u32);
     stats.draw_calls += 1;
@@ -856,11 +704,7 @@ fn create_targets(
     width: u32,
     height: u32,
 ) -> (wgpu::Texture, wgpu::TextureView, wgpu::TextureView) {
-    let size = wgpu::Extent3d {
-        width,
-        height,
-        depth_or_array_layers: 1,
-    };
+    let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
     let color = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("colour"),
         size,
@@ -920,16 +764,13 @@ fn create_pipelines(
         immediate_size: 0,
     });
     let layouts = vertex_layouts();
-    let layouts_opt: [Option<wgpu::VertexBufferLayout>; 2] =
-        [Some(layouts[0].clone()), Some(layouts[1].clone())];
-    let depth = |write: bool, compare: wgpu::CompareFunction, bias: wgpu::DepthBiasState| {
-        wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(write),
-            depth_compare: Some(compare),
-            stencil: Default::default(),
-            bias,
-        }
+    let layouts_opt: [Option<wgpu::VertexBufferLayout>; 2] = [Some(layouts[0].clone()), Some(layouts[1].clone())];
+    let depth = |write: bool, compare: wgpu::CompareFunction, bias: wgpu::DepthBiasState| wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias,
     };
     let scene = |cull: Option<wgpu::Face>, label: &str| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -941,11 +782,7 @@ fn create_pipelines(
                 compilation_options: Default::default(),
                 buffers: &layouts_opt,
             },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: cull,
-                front_face: wgpu::FrontFace::Ccw,
-                ..Default::default()
-            },
+            primitive: wgpu::PrimitiveState { cull_mode: cull, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
             depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, Default::default())),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
@@ -959,11 +796,7 @@ fn create_pipelines(
         })
     };
     // Slope-scaled bias in the depth pass; the normal offset is applied at lookup.
-    let bias = wgpu::DepthBiasState {
-        constant: 1,
-        slope_scale: 1.5,
-        clamp: 0.0,
-    };
+    let bias = wgpu::DepthBiasState { constant: 1, slope_scale: 1.5, clamp: 0.0 };
     let shadow = |masked: bool, label: &str| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(label),
@@ -975,10 +808,7 @@ fn create_pipelines(
                 buffers: &layouts_opt,
             },
             // Both faces cast: leaves are cards and stems may be seen from inside the map.
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
             depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, bias)),
             multisample: Default::default(),
             fragment: masked.then(|| wgpu::FragmentState {
@@ -1001,11 +831,7 @@ fn create_pipelines(
             buffers: &[],
         },
         primitive: Default::default(),
-        depth_stencil: Some(depth(
-            false,
-            wgpu::CompareFunction::Always,
-            Default::default(),
-        )),
+        depth_stencil: Some(depth(false, wgpu::CompareFunction::Always, Default::default())),
         multisample: Default::default(),
         fragment: Some(wgpu::FragmentState {
             module: &sky_module,

@@ -16,12 +16,7 @@ pub const SKY: &str = shader!("model.wgsl", "frame.wgsl", "sky.wgsl");
 pub const MODEL_EVAL: &str = shader!("model.wgsl", "model_eval.wgsl");
 
 /// Every composed shader with a name, for validation.
-pub const ALL: [(&str, &str); 4] = [
-    ("scene", SCENE),
-    ("shadow", SHADOW),
-    ("sky", SKY),
-    ("model_eval", MODEL_EVAL),
-];
+pub const ALL: [(&str, &str); 4] = [("scene", SCENE), ("shadow", SHADOW), ("sky", SKY), ("model_eval", MODEL_EVAL)];
 
 #[cfg(test)]
 mod tests {
@@ -30,14 +25,11 @@ mod tests {
     #[test]
     fn all_shaders_validate_with_naga() {
         for (name, src) in super::ALL {
-            let module = naga::front::wgsl::parse_str(src)
+            let module =
+                naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+                .validate(&module)
                 .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-            naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::all(),
-            )
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
         }
     }
 }

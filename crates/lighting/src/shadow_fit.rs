@@ -22,11 +22,7 @@ pub fn fit(camera: &Camera, to_sun: Vec3, distance: f32, reach: f32, map_size: u
     let l = to_sun.normalize_or(Vec3::Y);
     let far = camera.far.min(distance).max(camera.near * 2.0);
     let f = camera.forward();
-    let up_hint = if f.cross(Vec3::Y).length_squared() < 1e-8 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
+    let up_hint = if f.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
     let right = f.cross(up_hint).normalize();
     let up = right.cross(f);
     let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
@@ -39,44 +35,22 @@ pub fn fit(camera: &Camera, to_sun: Vec3, distance: f32, reach: f32, map_size: u
     }
     // A bounding sphere keeps the map's size fixed as the view turns (no shimmering).
     let center = corners.iter().copied().sum::<Vec3>() / 8.0;
-    let radius = corners
-        .iter()
-        .map(|c| c.distance(center))
-        .fold(0.0, f32::max)
-        .max(1e-3);
-    let light_up = if l.cross(Vec3::Y).length_squared() < 1e-8 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
+    let radius = corners.iter().map(|c| c.distance(center)).fold(0.0, f32::max).max(1e-3);
+    let light_up = if l.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
     let rot = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, -l, light_up);
     let texel = 2.0 * radius / map_size.max(1) as f32;
     // Snap the centre, in world-fixed light space, to whole texels (in f64: the eye may be far).
     let rot_d = glam::DMat4::from_cols_array(&rot.to_cols_array().map(f64::from));
     let world_center = rot_d.transform_point3(center.as_dvec3() + camera.eye.as_dvec3());
     let t = texel as f64;
-    let snapped = DVec3::new(
-        (world_center.x / t).round() * t,
-        (world_center.y / t).round() * t,
-        world_center.z,
-    );
+    let snapped = DVec3::new((world_center.x / t).round() * t, (world_center.y / t).round() * t, world_center.z);
     let rel_center = (snapped - rot_d.transform_point3(camera.eye.as_dvec3())).as_vec3();
     let view = Mat4::from_translation(-rel_center) * rot;
-    let proj = glam::camera::rh::proj::directx::orthographic(
-        -radius,
-        radius,
-        -radius,
-        radius,
-        -(radius + reach),
-        radius,
-    );
+    let proj =
+        glam::camera::rh::proj::directx::orthographic(-radius, radius, -radius, radius, -(radius + reach), radius);
     let view_proj_rel = proj * view;
     let frustum = Frustum::from_view_projection(view_proj_rel).translated(camera.eye);
-    LightFit {
-        view_proj_rel,
-        frustum,
-        texel_world: texel,
-    }
+    LightFit { view_proj_rel, frustum, texel_world: texel }
 }
 
 #[cfg(test)]

@@ -16,15 +16,8 @@ fn preserve_coverage(img: &mut RgbaImage, cutoff: u8, target: f32) {
     let orig = img.clone();
     for _ in 0..12 {
         let mid = 0.5 * (lo + hi);
-        let n = orig
-            .pixels()
-            .filter(|p| (p.0[3] as f32 * mid).min(255.0) >= cutoff as f32)
-            .count();
-        if (n as f32 / (orig.width() * orig.height()).max(1) as f32) < target {
-            lo = mid
-        } else {
-            hi = mid
-        }
+        let n = orig.pixels().filter(|p| (p.0[3] as f32 * mid).min(255.0) >= cutoff as f32).count();
+        if (n as f32 / (orig.width() * orig.height()).max(1) as f32) < target { lo = mid } else { hi = mid }
     }
     for (o, p) in img.pixels_mut().zip(orig.pixels()) {
         o.0[3] = (p.0[3] as f32 * hi).min(255.0) as u8;
@@ -36,10 +29,7 @@ pub fn mip_chain(img: &RgbaImage, alpha_cutoff: Option<f32>) -> Vec<RgbaImage> {
     let mut levels = vec![img.clone()];
     let cut = alpha_cutoff.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
     let target = cut.map(|c| coverage(img, c));
-    while levels
-        .last()
-        .is_some_and(|l| l.width() > 1 || l.height() > 1)
-    {
+    while levels.last().is_some_and(|l| l.width() > 1 || l.height() > 1) {
         let prev = levels.last().unwrap_or(img);
         let (w, h) = ((prev.width() / 2).max(1), (prev.height() / 2).max(1));
         let mut next = image::imageops::resize(prev, w, h, image::imageops::FilterType::Triangle);
@@ -62,11 +52,7 @@ pub fn upload(
     let levels = mip_chain(img, alpha_cutoff);
     let tex = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
-        size: wgpu::Extent3d {
-            width: img.width().max(1),
-            height: img.height().max(1),
-            depth_or_array_layers: 1,
-        },
+        size: wgpu::Extent3d { width: img.width().max(1), height: img.height().max(1), depth_or_array_layers: 1 },
         mip_level_count: levels.len() as u32,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
@@ -88,11 +74,7 @@ pub fn upload(
                 bytes_per_row: Some(4 * l.width()),
                 rows_per_image: Some(l.height()),
             },
-            wgpu::Extent3d {
-                width: l.width(),
-                height: l.height(),
-                depth_or_array_layers: 1,
-            },
+            wgpu::Extent3d { width: l.width(), height: l.height(), depth_or_array_layers: 1 },
         );
     }
     tex
@@ -108,11 +90,7 @@ mod tests {
         let levels = mip_chain(&leaf, Some(0.5));
         let c0 = coverage(&levels[0], 128);
         for l in &levels[1..5] {
-            assert!(
-                (coverage(l, 128) - c0).abs() < 0.08,
-                "{} vs {c0}",
-                coverage(l, 128)
-            );
+            assert!((coverage(l, 128) - c0).abs() < 0.08, "{} vs {c0}", coverage(l, 128));
         }
         assert_eq!(levels.last().map(|l| l.dimensions()), Some((1, 1)));
     }

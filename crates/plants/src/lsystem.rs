@@ -42,11 +42,7 @@ pub struct LSystem {
 impl LSystem {
     /// An L-system with no rules yet.
     pub fn new(axiom: &str) -> Self {
-        Self {
-            axiom: axiom.to_owned(),
-            rules: Vec::new(),
-            seed: 0,
-        }
+        Self { axiom: axiom.to_owned(), rules: Vec::new(), seed: 0 }
     }
 
     /// Adds a production written as `A=successor` or, stochastic, `A=(0.33)successor`.
@@ -64,13 +60,8 @@ impl LSystem {
 
     /// Parses and adds one production (see [`LSystem::with_rule`]).
     pub fn add_rule(&mut self, text: &str) -> Result<(), PlantError> {
-        let bad = |why: &str| PlantError::Rule {
-            rule: text.to_owned(),
-            why: why.to_owned(),
-        };
-        let (lhs, rhs) = text
-            .split_once('=')
-            .ok_or_else(|| bad("expected `A=successor`"))?;
+        let bad = |why: &str| PlantError::Rule { rule: text.to_owned(), why: why.to_owned() };
+        let (lhs, rhs) = text.split_once('=').ok_or_else(|| bad("expected `A=successor`"))?;
         let lhs = lhs.trim();
         let mut chars = lhs.chars();
         let predecessor = match (chars.next(), chars.next()) {
@@ -79,13 +70,8 @@ impl LSystem {
         };
         let rhs = rhs.trim();
         let (weight, succ) = if let Some(rest) = rhs.strip_prefix('(') {
-            let (w, s) = rest
-                .split_once(')')
-                .ok_or_else(|| bad("unclosed `(` in probability"))?;
-            let w: f64 = w
-                .trim()
-                .parse()
-                .map_err(|_| bad("probability is not a number"))?;
+            let (w, s) = rest.split_once(')').ok_or_else(|| bad("unclosed `(` in probability"))?;
+            let w: f64 = w.trim().parse().map_err(|_| bad("probability is not a number"))?;
             if !(w.is_finite() && w > 0.0) {
                 return Err(bad("probability must be a positive finite number"));
             }
@@ -94,26 +80,17 @@ impl LSystem {
             (1.0, rhs)
         };
         check_brackets(succ).map_err(|why| bad(&why))?;
-        let successor = Successor {
-            text: succ.to_owned(),
-            weight,
-        };
+        let successor = Successor { text: succ.to_owned(), weight };
         match self.rules.iter_mut().find(|r| r.predecessor == predecessor) {
             Some(rule) => rule.successors.push(successor),
-            None => self.rules.push(Rule {
-                predecessor,
-                successors: vec![successor],
-            }),
+            None => self.rules.push(Rule { predecessor, successors: vec![successor] }),
         }
         Ok(())
     }
 
     /// Rewrites the axiom `iterations` times. Fails if the string would pass [`MAX_SYMBOLS`].
     pub fn derive(&self, iterations: u32) -> Result<String, PlantError> {
-        check_brackets(&self.axiom).map_err(|why| PlantError::Rule {
-            rule: self.axiom.clone(),
-            why,
-        })?;
+        check_brackets(&self.axiom).map_err(|why| PlantError::Rule { rule: self.axiom.clone(), why })?;
         let mut table: [Option<&Rule>; 128] = [None; 128];
         let mut others: Vec<&Rule> = Vec::new();
         for rule in &self.rules {
@@ -137,10 +114,7 @@ impl LSystem {
                     None => next.push(c),
                 }
                 if next.len() > MAX_SYMBOLS {
-                    return Err(PlantError::TooLarge {
-                        what: "L-system string",
-                        limit: MAX_SYMBOLS,
-                    });
+                    return Err(PlantError::TooLarge { what: "L-system string", limit: MAX_SYMBOLS });
                 }
             }
             current = next;

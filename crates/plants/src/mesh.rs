@@ -20,11 +20,7 @@ pub struct MeshParams {
 
 impl Default for MeshParams {
     fn default() -> Self {
-        Self {
-            sides: 6,
-            min_width: 0.0,
-            bark_repeat: 1.0,
-        }
+        Self { sides: 6, min_width: 0.0, bark_repeat: 1.0 }
     }
 }
 
@@ -78,28 +74,20 @@ pub fn add_organs(prim: &mut Primitive, skeleton: &Skeleton, kind: OrganKind) {
         prim.push_vertex(p + tip + half, n, [1.0, 1.0]);
         prim.push_vertex(p + tip - half, n, [0.0, 1.0]);
         // Wound so that the front face is the side the normal points to.
-        prim.indices
-            .extend_from_slice(&[i0, i0 + 2, i0 + 1, i0, i0 + 3, i0 + 2]);
+        prim.indices.extend_from_slice(&[i0, i0 + 2, i0 + 1, i0, i0 + 3, i0 + 2]);
     }
 }
 
 /// Builds the stem, leaf and petal primitives of a skeleton (empty ones are dropped).
 /// `materials` gives the material index of each part.
-pub fn build_primitives(
-    skeleton: &Skeleton,
-    params: &MeshParams,
-    materials: [usize; 3],
-) -> Vec<Primitive> {
+pub fn build_primitives(skeleton: &Skeleton, params: &MeshParams, materials: [usize; 3]) -> Vec<Primitive> {
     let mut stem = Primitive::new(PartKind::Stem, materials[0]);
     add_branches(&mut stem, skeleton, params);
     let mut leaf = Primitive::new(PartKind::Leaf, materials[1]);
     add_organs(&mut leaf, skeleton, OrganKind::Leaf);
     let mut petal = Primitive::new(PartKind::Petal, materials[2]);
     add_organs(&mut petal, skeleton, OrganKind::Petal);
-    [stem, leaf, petal]
-        .into_iter()
-        .filter(|p| !p.indices.is_empty())
-        .collect()
+    [stem, leaf, petal].into_iter().filter(|p| !p.indices.is_empty()).collect()
 }
 
 #[cfg(test)]
@@ -110,14 +98,7 @@ mod tests {
     #[test]
     fn cylinder_and_quad_counts() {
         let sk = interpret("FFL", &TurtleParams::default()).unwrap();
-        let prims = build_primitives(
-            &sk,
-            &MeshParams {
-                sides: 5,
-                ..Default::default()
-            },
-            [0, 1, 2],
-        );
+        let prims = build_primitives(&sk, &MeshParams { sides: 5, ..Default::default() }, [0, 1, 2]);
         assert_eq!(prims.len(), 2);
         assert_eq!(prims[0].triangles(), 2 * 2 * 5);
         assert_eq!(prims[1].triangles(), 2);

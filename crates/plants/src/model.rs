@@ -65,11 +65,7 @@ pub struct Primitive {
 impl Primitive {
     /// An empty primitive of a part.
     pub fn new(part: PartKind, material: usize) -> Self {
-        Self {
-            part: Some(part),
-            material,
-            ..Default::default()
-        }
+        Self { part: Some(part), material, ..Default::default() }
     }
 
     /// The part tag, stems where none is known.
@@ -118,19 +114,11 @@ impl BoundingSphere {
             hi = hi.max(p);
         }
         if lo.x > hi.x {
-            return Self {
-                center: [0.0; 3],
-                radius: 0.0,
-            };
+            return Self { center: [0.0; 3], radius: 0.0 };
         }
         let c = (lo + hi) * 0.5;
-        let r = points
-            .map(|p| Vec3::from(*p).distance(c))
-            .fold(0.0f32, f32::max);
-        Self {
-            center: c.to_array(),
-            radius: r,
-        }
+        let r = points.map(|p| Vec3::from(*p).distance(c)).fold(0.0f32, f32::max);
+        Self { center: c.to_array(), radius: r }
     }
 }
 

@@ -57,11 +57,6 @@ pub struct Optics {
 
 impl Default for Optics {
     fn default() -> Self {
-        Self {
-            falloff: Falloff::Linear,
-            transmission: 0.5,
-            specular: 0.2,
-            shininess: 20.0,
-        }
+        Self { falloff: Falloff::Linear, transmission: 0.5, specular: 0.2, shininess: 20.0 }
     }
 }

@@ -42,6 +42,8 @@ pub struct SpeciesRecipe {
 pub enum LeafTexture {
     /// A broad leaf of these colours.
     Broad(Palette),
+    /// A twig with this many broad leaves of these colours.
+    Spray(Palette, u32),
     /// A conifer needle twig.
     Needles,
 }
@@ -52,104 +54,75 @@ pub fn builtin() -> Vec<SpeciesRecipe> {
     vec![
         SpeciesRecipe {
             name: "broadleaf",
-            axiom: "!(1)FFA",
+            axiom: "!(1)FF!(0.75)A",
             rules: &[
-                "A=(1)[&FL!A]/////[&FL!A]///////[&FL!A]",
-                "A=(0.35)[&FL!A]////////[&FL!A]",
-                "F=S/////F",
-                "S=F[&&L]",
+                "A=(1)F(0.85)[^(35)L][/(120)^(35)L][/(240)^(35)L][&(36)!A]/(137.5)[&(30)!A]/(137.5)[&(40)!A]",
+                "A=(0.45)F(0.85)[^(35)L][/(180)^(35)L][&(34)!A]/(180)[&(34)!A]",
             ],
-            iterations: 6,
+            iterations: 7,
             seed: 11,
             turtle: TurtleParams {
-                angle_deg: 22.5,
-                step: 0.55,
-                width: 0.45,
-                width_decay: 0.68,
-                taper: 0.97,
-                leaf_size: (0.34, 0.2),
+                angle_deg: 30.0,
+                step: 1.1,
+                width: 0.42,
+                width_decay: 0.72,
+                taper: 0.96,
+                leaf_size: (0.75, 0.75),
+                tropism: glam::Vec3::new(0.0, 0.22, 0.0),
                 ..base.clone()
             },
-            mesh: MeshParams {
-                sides: 6,
-                min_width: 0.02,
-                bark_repeat: 1.0,
-            },
-            leaf_texture: LeafTexture::Broad(texture::LEAF_GREEN),
+            mesh: MeshParams { sides: 6, min_width: 0.03, bark_repeat: 1.0 },
+            leaf_texture: LeafTexture::Spray(texture::LEAF_GREEN, 7),
             petal: None,
-            optics: Optics {
-                falloff: Falloff::Sqrt,
-                transmission: 0.6,
-                specular: 0.25,
-                shininess: 24.0,
-            },
+            optics: Optics { falloff: Falloff::Sqrt, transmission: 0.6, specular: 0.25, shininess: 24.0 },
         },
         SpeciesRecipe {
             name: "conifer",
             axiom: "!(1)FT",
             rules: &[
-                "T=F!(0.93)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(72)[&(100)B]/(31)T",
-                "B=!(0.35)F(0.5)L[-(45)G][+(45)G]B",
-                "G=F(0.4)LG",
+                "T=F[&(95)!(0.25)B]/(72)[&(95)!(0.25)B]/(72)[&(95)!(0.25)B]/(72)[&(95)!(0.25)B]/(72)[&(95)!(0.25)B]/(31)!(0.93)T",
+                "B=!(0.85)F(0.35)[+(50)^(20)L][-(50)^(20)L][^(40)L(0.9)][&(30)L(0.9)]B",
             ],
-            iterations: 11,
+            iterations: 13,
             seed: 5,
             turtle: TurtleParams {
                 angle_deg: 20.0,
                 step: 0.7,
-                width: 0.4,
+                width: 0.32,
                 width_decay: 0.7,
                 taper: 0.985,
-                leaf_size: (0.55, 0.4),
+                leaf_size: (0.7, 0.6),
+                tropism: glam::Vec3::new(0.0, -0.015, 0.0),
                 ..base.clone()
             },
-            mesh: MeshParams {
-                sides: 6,
-                min_width: 0.025,
-                bark_repeat: 1.0,
-            },
+            mesh: MeshParams { sides: 6, min_width: 0.03, bark_repeat: 1.0 },
             leaf_texture: LeafTexture::Needles,
             petal: None,
-            optics: Optics {
-                falloff: Falloff::Quadratic,
-                transmission: 0.25,
-                specular: 0.15,
-                shininess: 16.0,
-            },
+            optics: Optics { falloff: Falloff::Quadratic, transmission: 0.25, specular: 0.15, shininess: 16.0 },
         },
         SpeciesRecipe {
             name: "bush",
             axiom: "!(1)A",
             rules: &[
-                "A=(1)[&FL!A]/////[&FL!A]///////[&FL!A]",
-                "A=(0.5)[&FL!A]////////[&FL!A]",
-                "F=S/////F",
-                "S=F[&&L]",
+                "A=(1)F(0.8)[^(30)L][/(120)^(30)L][/(240)^(30)L][&(40)!A]/(137.5)[&(34)!A]/(137.5)[&(46)!A]",
+                "A=(0.5)F(0.8)[^(30)L][/(180)^(30)L][&(38)!A]/(180)[&(38)!A]",
             ],
             iterations: 5,
             seed: 3,
             turtle: TurtleParams {
                 angle_deg: 30.0,
-                step: 0.16,
-                width: 0.06,
-                width_decay: 0.7,
-                taper: 0.97,
-                leaf_size: (0.16, 0.1),
+                step: 0.32,
+                width: 0.07,
+                width_decay: 0.72,
+                taper: 0.96,
+                leaf_size: (0.34, 0.34),
+                tropism: glam::Vec3::new(0.0, 0.15, 0.0),
                 ..base.clone()
             },
-            mesh: MeshParams {
-                sides: 5,
-                min_width: 0.008,
-                bark_repeat: 3.0,
-            },
-            leaf_texture: LeafTexture::Broad(texture::SHRUB_GREEN),
+            mesh: MeshParams { sides: 5, min_width: 0.012, bark_repeat: 3.0 },
+            leaf_texture: LeafTexture::Spray(texture::SHRUB_GREEN, 5),
             petal: None,
-            optics: Optics {
-                falloff: Falloff::Quadratic,
-                transmission: 0.45,
-                specular: 0.2,
-                shininess: 20.0,
-            },
+            optics: Optics { falloff: Falloff::Quadratic, transmission: 0.45, specular: 0.2, shininess: 20.0 },
         },
         flower("poppy", texture::PETAL_RED, 21),
         flower("cornflower", texture::PETAL_BLUE, 22),
@@ -176,29 +149,17 @@ fn flower(name: &'static str, petal: Palette, seed: u64) -> SpeciesRecipe {
             taper: 0.95,
             leaf_size: (0.12, 0.05),
             petal_size: (0.06, 0.045),
+            tropism: glam::Vec3::ZERO,
         },
-        mesh: MeshParams {
-            sides: 4,
-            min_width: 0.0,
-            bark_repeat: 4.0,
-        },
+        mesh: MeshParams { sides: 4, min_width: 0.0, bark_repeat: 4.0 },
         leaf_texture: LeafTexture::Broad(texture::LEAF_GREEN),
         petal: Some(petal),
-        optics: Optics {
-            falloff: Falloff::Linear,
-            transmission: 0.7,
-            specular: 0.3,
-            shininess: 32.0,
-        },
+        optics: Optics { falloff: Falloff::Linear, transmission: 0.7, specular: 0.3, shininess: 32.0 },
     }
 }
 
 /// Stem colour of herbaceous species.
-const STEM_GREEN: Palette = Palette {
-    base: [0.20, 0.36, 0.12],
-    variation: [0.26, 0.42, 0.14],
-    vein: [0.3, 0.45, 0.2],
-};
+const STEM_GREEN: Palette = Palette { base: [0.20, 0.36, 0.12], variation: [0.26, 0.42, 0.14], vein: [0.3, 0.45, 0.2] };
 
 /// Counts of one derivation, as printed by `sylva lsystem --stats`.
 #[derive(Debug, Clone, Serialize)]
@@ -233,27 +194,15 @@ impl SpeciesRecipe {
         let skeleton = interpret(&text, &self.turtle)?;
         let seed = self.seed as u32;
         let herb = self.petal.is_some();
-        let stem_tex = if herb {
-            texture::leaf(seed, STEM_GREEN)
-        } else {
-            texture::bark(seed)
-        };
-        let stem_tex = if herb {
-            solid_centre(&stem_tex)
-        } else {
-            stem_tex
-        };
+        let stem_tex = if herb { texture::leaf(seed, STEM_GREEN) } else { texture::bark(seed) };
+        let stem_tex = if herb { solid_centre(&stem_tex) } else { stem_tex };
         let leaf_tex = match self.leaf_texture {
             LeafTexture::Broad(p) => texture::leaf(seed + 1, p),
+            LeafTexture::Spray(p, n) => texture::leaf_spray(seed + 1, p, n),
             LeafTexture::Needles => texture::needles(seed + 1),
         };
         let mut materials = vec![
-            Material {
-                name: "stem".into(),
-                base_color: Arc::new(stem_tex),
-                alpha_cutoff: None,
-                double_sided: false,
-            },
+            Material { name: "stem".into(), base_color: Arc::new(stem_tex), alpha_cutoff: None, double_sided: false },
             Material {
                 name: "leaf".into(),
                 base_color: Arc::new(leaf_tex),
@@ -270,24 +219,12 @@ impl SpeciesRecipe {
             });
         }
         let primitives = build_primitives(&skeleton, &self.mesh, [0, 1, 2]);
-        let model = PlantModel {
-            name: self.name.to_owned(),
-            primitives,
-            materials,
-        };
+        let model = PlantModel { name: self.name.to_owned(), primitives, materials };
         let stats = DerivationStats {
             symbols: text.len(),
             segments: skeleton.segments.len(),
-            leaves: skeleton
-                .organs
-                .iter()
-                .filter(|o| o.kind == crate::turtle::OrganKind::Leaf)
-                .count(),
-            petals: skeleton
-                .organs
-                .iter()
-                .filter(|o| o.kind == crate::turtle::OrganKind::Petal)
-                .count(),
+            leaves: skeleton.organs.iter().filter(|o| o.kind == crate::turtle::OrganKind::Leaf).count(),
+            petals: skeleton.organs.iter().filter(|o| o.kind == crate::turtle::OrganKind::Petal).count(),
             triangles: model.triangles(),
             bounding_sphere: model.bounding_sphere(),
         };

@@ -29,6 +29,9 @@ pub struct TurtleParams {
     pub leaf_size: (f32, f32),
     /// Length and width of a petal quad in metres.
     pub petal_size: (f32, f32),
+    /// Tropism (ABOP 2.2): after each `F` the heading bends toward this vector by
+    /// `strength · |H × T|` radians; +Y makes branches curve up, −Y droop. Zero: none.
+    pub tropism: Vec3,
 }
 
 impl Default for TurtleParams {
@@ -41,6 +44,7 @@ impl Default for TurtleParams {
             taper: 1.0,
             leaf_size: (0.3, 0.15),
             petal_size: (0.1, 0.06),
+            tropism: Vec3::ZERO,
         }
     }
 }
@@ -115,14 +119,7 @@ impl State {
 /// Interprets `symbols` with the turtle, starting at the origin heading up (+Y).
 pub fn interpret(symbols: &str, params: &TurtleParams) -> Result<Skeleton, PlantError> {
     let mut out = Skeleton::default();
-    let mut st = State {
-        pos: Vec3::ZERO,
-        h: Vec3::Y,
-        l: Vec3::NEG_X,
-        u: Vec3::Z,
-        width: params.width,
-        depth: 0,
-    };
+    let mut st = State { pos: Vec3::ZERO, h: Vec3::Y, l: Vec3::NEG_X, u: Vec3::Z, width: params.width, depth: 0 };
     let mut stack: Vec<State> = Vec::new();
     let bytes = symbols.as_bytes();
     let mut i = 0;
@@ -146,6 +143,11 @@ pub fn interpret(symbols: &str, params: &TurtleParams) -> Result<Skeleton, Plant
                         width_end: st.width,
                         depth: st.depth,
                     });
+                    let axis = st.h.cross(params.tropism);
+                    let bend = axis.length();
+                    if bend > 1e-6 {
+                        st.rotate(axis / bend, bend.to_degrees());
+                    }
                 }
             }
             b'+' => st.rotate(st.u, angle),
@@ -168,17 +170,11 @@ pub fn interpret(symbols: &str, params: &TurtleParams) -> Result<Skeleton, Plant
                 st.depth += 1;
             }
             b']' => {
-                st = stack.pop().ok_or_else(|| PlantError::Turtle {
-                    at: i,
-                    why: "`]` without `[`".into(),
-                })?;
+                st = stack.pop().ok_or_else(|| PlantError::Turtle { at: i, why: "`]` without `[`".into() })?;
             }
             b'L' | b'P' => {
-                let (kind, base) = if c == b'L' {
-                    (OrganKind::Leaf, params.leaf_size)
-                } else {
-                    (OrganKind::Petal, params.petal_size)
-                };
+                let (kind, base) =
+                    if c == b'L' { (OrganKind::Leaf, params.leaf_size) } else { (OrganKind::Petal, params.petal_size) };
                 let s = arg.unwrap_or(1.0);
                 out.organs.push(Organ {
                     kind,
@@ -199,16 +195,9 @@ fn read_arg(bytes: &[u8], i: &mut usize) -> Result<Option<f32>, String> {
     if bytes.get(*i) != Some(&b'(') {
         return Ok(None);
     }
-    let close = bytes[*i..]
-        .iter()
-        .position(|&b| b == b')')
-        .ok_or_else(|| "unclosed `(` parameter".to_string())?;
-    let text = std::str::from_utf8(&bytes[*i + 1..*i + close])
-        .map_err(|_| "parameter is not text".to_string())?;
-    let v: f32 = text
-        .trim()
-        .parse()
-        .map_err(|_| format!("parameter `{text}` is not a number"))?;
+    let close = bytes[*i..].iter().position(|&b| b == b')').ok_or_else(|| "unclosed `(` parameter".to_string())?;
+    let text = std::str::from_utf8(&bytes[*i + 1..*i + close]).map_err(|_| "parameter is not text".to_string())?;
+    let v: f32 = text.trim().parse().map_err(|_| format!("parameter `{text}` is not a number"))?;
     if !v.is_finite() {
         return Err(format!("parameter `{text}` is not finite"));
     }
@@ -222,20 +211,12 @@ mod tests {
 
     #[test]
     fn forward_turn_and_brackets() {
-        let p = TurtleParams {
-            angle_deg: 90.0,
-            step: 1.0,
-            ..Default::default()
-        };
+        let p = TurtleParams { angle_deg: 90.0, step: 1.0, ..Default::default() };
         let sk = interpret("F[+F]F", &p).unwrap();
         assert_eq!(sk.segments.len(), 3);
         // Second segment turns left (toward -X) from the tip of the first.
         let s1 = sk.segments[1];
-        assert!(
-            (s1.end - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-5,
-            "{:?}",
-            s1.end
-        );
+        assert!((s1.end - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-5, "{:?}", s1.end);
         // The bracket restores the state: the third segment continues straight up.
         assert!((sk.segments[2].end - Vec3::new(0.0, 2.0, 0.0)).length() < 1e-5);
         assert_eq!(sk.segments[1].depth, 1);
@@ -243,10 +224,7 @@ mod tests {
 
     #[test]
     fn parameters_and_organs() {
-        let p = TurtleParams {
-            step: 2.0,
-            ..Default::default()
-        };
+        let p = TurtleParams { step: 2.0, ..Default::default() };
         let sk = interpret("F(0.5)&(90)L(2)", &p).unwrap();
         assert!((sk.segments[0].end.y - 1.0).abs() < 1e-6);
         let leaf = sk.organs[0];

@@ -11,12 +11,7 @@ fn export_then_import_gives_the_same_mesh() {
         let (model, _) = recipe.build().unwrap();
         let glb = to_glb(&model).unwrap();
         let back = load_gltf_slice(&glb, recipe.name, &LoadLimits::default()).unwrap();
-        assert_eq!(
-            back.primitives.len(),
-            model.primitives.len(),
-            "{}",
-            recipe.name
-        );
+        assert_eq!(back.primitives.len(), model.primitives.len(), "{}", recipe.name);
         // Node traversal order is not part of the format: match primitives by part.
         for p in &model.primitives {
             let q = back.primitives.iter().find(|q| q.part == p.part).unwrap();
@@ -28,10 +23,7 @@ fn export_then_import_gives_the_same_mesh() {
             let (mp, mq) = (&model.materials[p.material], &back.materials[q.material]);
             assert_eq!(mp.alpha_cutoff, mq.alpha_cutoff);
             assert_eq!(mp.double_sided, mq.double_sided);
-            assert!(
-                *mp.base_color == *mq.base_color,
-                "texture of {name} differs"
-            );
+            assert!(*mp.base_color == *mq.base_color, "texture of {name} differs");
         }
         assert_eq!(back.triangle_counts(), model.triangle_counts());
         assert_eq!(back.bounding_sphere(), model.bounding_sphere());
@@ -81,10 +73,7 @@ fn validator_samples_load_or_fail_cleanly() {
             Ok(m) => loaded.push((f.clone(), m.triangles())),
             Err(e) => {
                 let msg = e.to_string();
-                assert!(
-                    msg.contains(&*f.display().to_string()) && !msg.contains('\n'),
-                    "unclear error: {msg}"
-                );
+                assert!(msg.contains(&*f.display().to_string()) && !msg.contains('\n'), "unclear error: {msg}");
             }
         }
     }

@@ -27,11 +27,7 @@ impl Camera {
 
     /// An up vector that is never parallel to the view direction.
     fn up(&self) -> Vec3 {
-        if self.forward().cross(Vec3::Y).length_squared() < 1e-8 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        }
+        if self.forward().cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y }
     }
 
     /// View matrix with the eye at the origin: the renderer draws camera-relative so that far
@@ -47,12 +43,7 @@ impl Camera {
 
     /// Projection matrix.
     pub fn projection(&self) -> Mat4 {
-        glam::camera::rh::proj::directx::perspective(
-            self.fov_y_deg.to_radians(),
-            self.aspect,
-            self.near,
-            self.far,
-        )
+        glam::camera::rh::proj::directx::perspective(self.fov_y_deg.to_radians(), self.aspect, self.near, self.far)
     }
 
     /// The view frustum in world space, built camera-relative and shifted in f64 so that far
@@ -73,14 +64,7 @@ impl Frustum {
     /// Extracts the planes of a view-projection matrix with clip depth 0..1 (Gribb–Hartmann).
     pub fn from_view_projection(m: Mat4) -> Self {
         let r = [m.row(0), m.row(1), m.row(2), m.row(3)];
-        let raw = [
-            r[3] + r[0],
-            r[3] - r[0],
-            r[3] + r[1],
-            r[3] - r[1],
-            r[2],
-            r[3] - r[2],
-        ];
+        let raw = [r[3] + r[0], r[3] - r[0], r[3] + r[1], r[3] - r[1], r[2], r[3] - r[2]];
         let planes = raw.map(|p| {
             let l = p.truncate().length();
             if l > 0.0 { p / l } else { p }
@@ -101,9 +85,7 @@ impl Frustum {
     /// The exact test: false iff the sphere lies entirely outside some plane.
     #[inline]
     pub fn intersects_sphere(&self, center: Vec3, radius: f32) -> bool {
-        self.planes
-            .iter()
-            .all(|p| p.truncate().dot(center) + p.w >= -radius)
+        self.planes.iter().all(|p| p.truncate().dot(center) + p.w >= -radius)
     }
 }
 
@@ -113,14 +95,7 @@ mod tests {
 
     #[test]
     fn frustum_planes_match_the_camera() {
-        let c = Camera {
-            eye: Vec3::ZERO,
-            target: Vec3::NEG_Z,
-            fov_y_deg: 90.0,
-            aspect: 1.0,
-            near: 1.0,
-            far: 100.0,
-        };
+        let c = Camera { eye: Vec3::ZERO, target: Vec3::NEG_Z, fov_y_deg: 90.0, aspect: 1.0, near: 1.0, far: 100.0 };
         let f = c.frustum();
         assert!(f.intersects_sphere(Vec3::new(0.0, 0.0, -10.0), 0.1));
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, 10.0), 0.1));

@@ -37,21 +37,12 @@ impl FrameDraws {
 
 /// Collects every plant whose sphere meets the frustum (or every plant, with `None`).
 pub fn collect_visible(pop: &Population, frustum: Option<&Frustum>) -> FrameDraws {
-    let mut out = FrameDraws {
-        species: vec![SpeciesDraws::default(); pop.species.len()],
-    };
-    for (t, s, w) in pop
-        .world
-        .query::<(&Transform, &SpeciesId, &WorldSphere)>()
-        .iter()
-    {
-        if frustum.is_none_or(|f| f.intersects_sphere(w.center, w.radius)) {
-            if let Some(d) = out.species.get_mut(s.0 as usize) {
-                d.polygons.push(Instance {
-                    transform: *t,
-                    sphere: *w,
-                });
-            }
+    let mut out = FrameDraws { species: vec![SpeciesDraws::default(); pop.species.len()] };
+    for (t, s, w) in pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>().iter() {
+        if frustum.is_none_or(|f| f.intersects_sphere(w.center, w.radius))
+            && let Some(d) = out.species.get_mut(s.0 as usize)
+        {
+            d.polygons.push(Instance { transform: *t, sphere: *w });
         }
     }
     out

@@ -28,21 +28,13 @@ pub struct TerrainMesh {
 
 impl Terrain {
     fn phase(&self, k: u32) -> f32 {
-        let h = self
-            .seed
-            .wrapping_mul(0x9E37_79B9)
-            .wrapping_add(k.wrapping_mul(0x85EB_CA6B));
+        let h = self.seed.wrapping_mul(0x9E37_79B9).wrapping_add(k.wrapping_mul(0x85EB_CA6B));
         (h >> 8) as f32 / (1u32 << 24) as f32 * std::f32::consts::TAU
     }
 
     /// Height at (x, z): a few long, low sine hills, so slopes stay walkable.
     pub fn height(&self, x: f32, z: f32) -> f32 {
-        let waves = [
-            (0.011, 0.007, 0.5),
-            (-0.006, 0.016, 0.3),
-            (0.031, 0.023, 0.12),
-            (0.05, -0.043, 0.08),
-        ];
+        let waves = [(0.011, 0.007, 0.5), (-0.006, 0.016, 0.3), (0.031, 0.023, 0.12), (0.05, -0.043, 0.08)];
         let mut h = 0.0;
         for (k, (fx, fz, a)) in waves.iter().enumerate() {
             h += a * (x * fx + z * fz + self.phase(k as u32)).sin();
@@ -95,11 +87,7 @@ mod tests {
 
     #[test]
     fn normals_point_up_and_winding_faces_up() {
-        let t = Terrain {
-            size: 200.0,
-            relief: 6.0,
-            seed: 1,
-        };
+        let t = Terrain { size: 200.0, relief: 6.0, seed: 1 };
         let m = t.mesh(8);
         for tri in m.indices.chunks(3) {
             let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.positions[i as usize]));

@@ -62,10 +62,7 @@ impl SpeciesInfo {
     /// The world sphere of this species under a transform.
     pub fn world_sphere(&self, t: &Transform) -> WorldSphere {
         let c = Quat::from_rotation_y(t.yaw) * (self.sphere_center * t.scale) + t.position;
-        WorldSphere {
-            center: c,
-            radius: self.sphere_radius * t.scale,
-        }
+        WorldSphere { center: c, radius: self.sphere_radius * t.scale }
     }
 }
 
@@ -80,26 +77,15 @@ pub struct Population {
 impl Population {
     /// An empty population of these species.
     pub fn new(species: Vec<SpeciesInfo>) -> Self {
-        Self {
-            world: hecs::World::new(),
-            species,
-        }
+        Self { world: hecs::World::new(), species }
     }
 
     /// Scatters `count` plants uniformly over the terrain (`margin` metres in from its edge),
     /// picking species by weight, with random yaw and scale; deterministic for a seed.
-    pub fn scatter(
-        &mut self,
-        terrain: &Terrain,
-        count: usize,
-        margin: f32,
-        seed: u64,
-    ) -> Result<(), PopulationError> {
+    pub fn scatter(&mut self, terrain: &Terrain, count: usize, margin: f32, seed: u64) -> Result<(), PopulationError> {
         let total: f32 = self.species.iter().map(|s| s.weight.max(0.0)).sum();
         if self.species.is_empty() || !(total > 0.0 && total.is_finite()) {
-            return Err(PopulationError::Invalid(
-                "species weights must be positive and finite".into(),
-            ));
+            return Err(PopulationError::Invalid("species weights must be positive and finite".into()));
         }
         let half = (terrain.size * 0.5 - margin).max(0.0);
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
@@ -114,17 +100,10 @@ impl Population {
                 }
                 pick -= s.weight.max(0.0);
             }
-            let p = Vec2::new(
-                rng.random_range(-half..=half),
-                rng.random_range(-half..=half),
-            );
+            let p = Vec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
             let info = &self.species[sid];
             let (lo, hi) = info.scale_range;
-            let scale = if hi > lo {
-                rng.random_range(lo..hi)
-            } else {
-                lo
-            };
+            let scale = if hi > lo { rng.random_range(lo..hi) } else { lo };
             let t = Transform {
                 position: Vec3::new(p.x, terrain.height(p.x, p.y), p.y),
                 yaw: rng.random_range(0.0..std::f32::consts::TAU),
@@ -134,6 +113,19 @@ impl Population {
         }
         self.world.spawn_batch(batch);
         Ok(())
+    }
+
+    /// Plants one plant of species `id` (a planner's edit); returns its entity.
+    pub fn plant(&mut self, id: SpeciesId, t: Transform) -> Result<hecs::Entity, PopulationError> {
+        let info = self
+            .species
+            .get(id.0 as usize)
+            .ok_or_else(|| PopulationError::Invalid(format!("species {} does not exist", id.0)))?;
+        if !(t.position.is_finite() && t.yaw.is_finite() && t.scale.is_finite() && t.scale > 0.0) {
+            return Err(PopulationError::Invalid("plant transform must be finite with a positive scale".into()));
+        }
+        let w = info.world_sphere(&t);
+        Ok(self.world.spawn((t, id, w)))
     }
 
     /// Number of plants.

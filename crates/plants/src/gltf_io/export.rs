@@ -19,7 +19,7 @@ struct BinWriter {
 
 impl BinWriter {
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut v = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
@@ -32,14 +32,9 @@ impl BinWriter {
     }
 
     fn floats<const N: usize>(&mut self, data: &[[f32; N]], kind: &str, bounds: bool) -> usize {
-        let bytes: Vec<u8> = data
-            .iter()
-            .flatten()
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
+        let bytes: Vec<u8> = data.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
         let view = self.view(&bytes, Some(34962));
-        let mut a =
-            json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": kind });
+        let mut a = json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": kind });
         if bounds && !data.is_empty() {
             let mut lo = [f32::INFINITY; N];
             let mut hi = [f32::NEG_INFINITY; N];
@@ -59,22 +54,16 @@ impl BinWriter {
     fn indices(&mut self, data: &[u32]) -> usize {
         let bytes: Vec<u8> = data.iter().flat_map(|i| i.to_le_bytes()).collect();
         let view = self.view(&bytes, Some(34963));
-        self.accessors.push(json!({ "bufferView": view, "componentType": 5125, "count": data.len(), "type": "SCALAR" }));
+        self.accessors
+            .push(json!({ "bufferView": view, "componentType": 5125, "count": data.len(), "type": "SCALAR" }));
         self.accessors.len() - 1
     }
 }
 
 /// Encodes the model as GLB bytes.
 pub fn to_glb(model: &PlantModel) -> Result<Vec<u8>, PlantError> {
-    let err = |why: String| PlantError::Gltf {
-        file: model.name.clone(),
-        why,
-    };
-    let mut w = BinWriter {
-        bin: Vec::new(),
-        views: Vec::new(),
-        accessors: Vec::new(),
-    };
+    let err = |why: String| PlantError::Gltf { file: model.name.clone(), why };
+    let mut w = BinWriter { bin: Vec::new(), views: Vec::new(), accessors: Vec::new() };
     let mut primitives = Vec::new();
     for p in &model.primitives {
         let pos = w.floats(&p.positions, "VEC3", true);
@@ -98,12 +87,7 @@ pub fn to_glb(model: &PlantModel) -> Result<Vec<u8>, PlantError> {
         let view = w.view(&png, None);
         images.push(json!({ "bufferView": view, "mimeType": "image/png" }));
         // Tag by the part of the first primitive using this material.
-        let part = model
-            .primitives
-            .iter()
-            .find(|p| p.material == i)
-            .map(|p| p.kind().tag())
-            .unwrap_or("stem");
+        let part = model.primitives.iter().find(|p| p.material == i).map(|p| p.kind().tag()).unwrap_or("stem");
         let mut mat = json!({
             "name": format!("{PART_PREFIX}{part}"),
             "pbrMetallicRoughness": { "baseColorTexture": { "index": i }, "metallicFactor": 0.0, "roughnessFactor": 1.0 },
@@ -115,10 +99,8 @@ pub fn to_glb(model: &PlantModel) -> Result<Vec<u8>, PlantError> {
         }
         materials.push(mat);
     }
-    let textures: Vec<Value> = (0..images.len())
-        .map(|i| json!({ "source": i, "sampler": 0 }))
-        .collect();
-    while w.bin.len() % 4 != 0 {
+    let textures: Vec<Value> = (0..images.len()).map(|i| json!({ "source": i, "sampler": 0 })).collect();
+    while !w.bin.len().is_multiple_of(4) {
         w.bin.push(0);
     }
     let root = json!({
@@ -136,7 +118,7 @@ pub fn to_glb(model: &PlantModel) -> Result<Vec<u8>, PlantError> {
         "buffers": [{ "byteLength": w.bin.len() }],
     });
     let mut json_bytes = serde_json::to_vec(&root).map_err(|e| err(e.to_string()))?;
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let total = 12 + 8 + json_bytes.len() + 8 + w.bin.len();
@@ -158,10 +140,7 @@ pub fn to_glb(model: &PlantModel) -> Result<Vec<u8>, PlantError> {
 pub fn write_glb(model: &PlantModel, path: &Path) -> Result<(), PlantError> {
     let bytes = to_glb(model)?;
     let tmp = path.with_extension("glb.tmp");
-    let io = |source| PlantError::Io {
-        file: path.display().to_string(),
-        source,
-    };
+    let io = |source| PlantError::Io { file: path.display().to_string(), source };
     std::fs::write(&tmp, &bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)
 }

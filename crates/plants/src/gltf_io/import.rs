@@ -18,70 +18,26 @@ use crate::model::{Material, PartKind, PlantModel, Primitive};
 /// Loads a `.gltf` or `.glb` file; external files must lie inside its folder.
 pub fn load_gltf(path: &Path, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
     let file = path.display().to_string();
-    let io = |source| PlantError::Io {
-        file: file.clone(),
-        source,
-    };
+    let io = |source| PlantError::Io { file: file.clone(), source };
     let meta = std::fs::metadata(path).map_err(io)?;
     if meta.len() > limits.max_file_bytes {
         return Err(PlantError::Gltf {
             file,
-            why: format!(
-                "file is {} bytes, over the limit of {}",
-                meta.len(),
-                limits.max_file_bytes
-            ),
+            why: format!("file is {} bytes, over the limit of {}", meta.len(), limits.max_file_bytes),
         });
     }
     let bytes = std::fs::read(path).map_err(io)?;
-    let base = path.parent().map(|p| {
-        if p.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            p
-        }
-    });
-    let base = base
-        .map(|b| {
-            b.canonicalize().map_err(|source| PlantError::Io {
-                file: file.clone(),
-                source,
-            })
-        })
-        .transpose()?;
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    load_inner(
-        &bytes,
-        Resolver {
-            base,
-            limits: *limits,
-        },
-        &name,
-    )
-    .map_err(|why| PlantError::Gltf { file, why })
+    let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
+    let base =
+        base.map(|b| b.canonicalize().map_err(|source| PlantError::Io { file: file.clone(), source })).transpose()?;
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    load_inner(&bytes, Resolver { base, limits: *limits }, &name).map_err(|why| PlantError::Gltf { file, why })
 }
 
 /// Loads a model from bytes in memory; only embedded data (GLB blob, `data:` URIs) resolves.
-pub fn load_gltf_slice(
-    bytes: &[u8],
-    name: &str,
-    limits: &LoadLimits,
-) -> Result<PlantModel, PlantError> {
-    load_inner(
-        bytes,
-        Resolver {
-            base: None,
-            limits: *limits,
-        },
-        name,
-    )
-    .map_err(|why| PlantError::Gltf {
-        file: name.to_owned(),
-        why,
-    })
+pub fn load_gltf_slice(bytes: &[u8], name: &str, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
+    load_inner(bytes, Resolver { base: None, limits: *limits }, name)
+        .map_err(|why| PlantError::Gltf { file: name.to_owned(), why })
 }
 
 fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel, String> {
@@ -108,18 +64,11 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     let mut primitives = Vec::new();
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
-        None => doc
-            .nodes()
-            .filter(|n| {
-                !doc.nodes()
-                    .any(|p| p.children().any(|c| c.index() == n.index()))
-            })
-            .collect(),
+        None => doc.nodes().filter(|n| !doc.nodes().any(|p| p.children().any(|c| c.index() == n.index()))).collect(),
     };
     let scene_has_mesh = !roots.is_empty() && doc.nodes().any(|n| n.mesh().is_some());
     let mut triangles = 0usize;
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
     let mut visits = 0usize;
     while let Some((node, parent, depth)) = stack.pop() {
         visits += 1;
@@ -138,10 +87,7 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
                 if let Some(p) = loader.primitive(&prim, m, mesh.index())? {
                     triangles += p.triangles();
                     if triangles > resolver.limits.max_triangles {
-                        return Err(format!(
-                            "more than {} triangles",
-                            resolver.limits.max_triangles
-                        ));
+                        return Err(format!("more than {} triangles", resolver.limits.max_triangles));
                     }
                     primitives.push(p);
                 }
@@ -158,10 +104,7 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
                 if let Some(p) = loader.primitive(&prim, Mat4::IDENTITY, mesh.index())? {
                     triangles += p.triangles();
                     if triangles > resolver.limits.max_triangles {
-                        return Err(format!(
-                            "more than {} triangles",
-                            resolver.limits.max_triangles
-                        ));
+                        return Err(format!("more than {} triangles", resolver.limits.max_triangles));
                     }
                     primitives.push(p);
                 }
@@ -171,11 +114,7 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     if primitives.is_empty() {
         return Err("no triangle primitives with positions".into());
     }
-    Ok(PlantModel {
-        name: name.to_owned(),
-        primitives,
-        materials: loader.materials,
-    })
+    Ok(PlantModel { name: name.to_owned(), primitives, materials: loader.materials })
 }
 
 /// Checks every reference the loader follows, so that the gltf crate's accessors (which
@@ -183,35 +122,18 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
 /// spec allows (accessors without bufferView, textures whose source is in an extension) and
 /// panics on an unresolved POSITION accessor.
 fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
-    let (na, nv, nb) = (
-        root.accessors.len(),
-        root.buffer_views.len(),
-        root.buffers.len(),
-    );
-    let (nm, nn, nt, ni, nmat) = (
-        root.meshes.len(),
-        root.nodes.len(),
-        root.textures.len(),
-        root.images.len(),
-        root.materials.len(),
-    );
-    let oob =
-        |what: String, i: usize, n: usize| format!("{what} refers to index {i}, but there are {n}");
+    let (na, nv, nb) = (root.accessors.len(), root.buffer_views.len(), root.buffers.len());
+    let (nm, nn, nt, ni, nmat) =
+        (root.meshes.len(), root.nodes.len(), root.textures.len(), root.images.len(), root.materials.len());
+    let oob = |what: String, i: usize, n: usize| format!("{what} refers to index {i}, but there are {n}");
     for (i, a) in root.accessors.iter().enumerate() {
         if let Some(v) = a.buffer_view.filter(|v| v.value() >= nv) {
             return Err(oob(format!("accessor {i} bufferView"), v.value(), nv));
         }
         if let Some(sp) = &a.sparse {
-            let (vi, vv) = (
-                sp.indices.buffer_view.value(),
-                sp.values.buffer_view.value(),
-            );
+            let (vi, vv) = (sp.indices.buffer_view.value(), sp.values.buffer_view.value());
             if vi >= nv || vv >= nv {
-                return Err(oob(
-                    format!("accessor {i} sparse bufferView"),
-                    vi.max(vv),
-                    nv,
-                ));
+                return Err(oob(format!("accessor {i} sparse bufferView"), vi.max(vv), nv));
             }
         }
     }
@@ -223,11 +145,7 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
     for (mi, mesh) in root.meshes.iter().enumerate() {
         for (pi, prim) in mesh.primitives.iter().enumerate() {
             let what = || format!("mesh {mi} primitive {pi}");
-            let refs = prim
-                .attributes
-                .values()
-                .map(|i| i.value())
-                .chain(prim.indices.iter().map(|i| i.value()));
+            let refs = prim.attributes.values().map(|i| i.value()).chain(prim.indices.iter().map(|i| i.value()));
             if let Some(bad) = refs.into_iter().find(|&i| i >= na) {
                 return Err(oob(format!("{} accessor", what()), bad, na));
             }
@@ -253,17 +171,8 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
         return Err(oob("scene".into(), sc.value(), root.scenes.len()));
     }
     for (i, m) in root.materials.iter().enumerate() {
-        if let Some(t) = m
-            .pbr_metallic_roughness
-            .base_color_texture
-            .as_ref()
-            .filter(|t| t.index.value() >= nt)
-        {
-            return Err(oob(
-                format!("material {i} baseColorTexture"),
-                t.index.value(),
-                nt,
-            ));
+        if let Some(t) = m.pbr_metallic_roughness.base_color_texture.as_ref().filter(|t| t.index.value() >= nt) {
+            return Err(oob(format!("material {i} baseColorTexture"), t.index.value(), nt));
         }
     }
     for (i, img) in root.images.iter().enumerate() {
@@ -275,26 +184,18 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
     Ok(())
 }
 
-fn load_buffers(
-    doc: &gltf::Document,
-    blob: Option<&[u8]>,
-    resolver: &Resolver,
-) -> Result<Vec<Vec<u8>>, String> {
+fn load_buffers(doc: &gltf::Document, blob: Option<&[u8]>, resolver: &Resolver) -> Result<Vec<Vec<u8>>, String> {
     let mut out = Vec::new();
     for b in doc.buffers() {
         let what = format!("buffer {}", b.index());
         let data = match b.source() {
-            gltf::buffer::Source::Bin => blob
-                .ok_or_else(|| format!("{what} refers to a GLB BIN chunk that is missing"))?
-                .to_vec(),
+            gltf::buffer::Source::Bin => {
+                blob.ok_or_else(|| format!("{what} refers to a GLB BIN chunk that is missing"))?.to_vec()
+            }
             gltf::buffer::Source::Uri(uri) => resolver.fetch(uri, &what)?,
         };
         if data.len() < b.length() {
-            return Err(format!(
-                "{what} declares {} bytes but only {} are present",
-                b.length(),
-                data.len()
-            ));
+            return Err(format!("{what} declares {} bytes but only {} are present", b.length(), data.len()));
         }
         out.push(data);
     }
@@ -318,12 +219,7 @@ fn check_views(doc: &gltf::Document, buffers: &[Vec<u8>]) -> Result<(), String> 
 }
 
 /// Checks that an accessor can be read without going past its view.
-fn check_accessor(
-    acc: &gltf::Accessor,
-    what: &str,
-    types: &[DataType],
-    dims: Dimensions,
-) -> Result<(), String> {
+fn check_accessor(acc: &gltf::Accessor, what: &str, types: &[DataType], dims: Dimensions) -> Result<(), String> {
     let name = format!("accessor {} ({what})", acc.index());
     if acc.sparse().is_some() {
         return Err(format!("{name}: sparse accessors are not supported"));
@@ -339,10 +235,7 @@ fn check_accessor(
         return Err(format!("{name} is empty"));
     }
     if acc.count() > MAX_ELEMENTS {
-        return Err(format!(
-            "{name}: {} elements, over the limit of {MAX_ELEMENTS}",
-            acc.count()
-        ));
+        return Err(format!("{name}: {} elements, over the limit of {MAX_ELEMENTS}", acc.count()));
     }
     // Without a bufferView the spec says the data is all zeros.
     let Some(view) = acc.view() else {
@@ -351,9 +244,7 @@ fn check_accessor(
     let elem = acc.size();
     let stride = view.stride().unwrap_or(elem);
     if stride < elem {
-        return Err(format!(
-            "{name}: byteStride {stride} is smaller than the element size {elem}"
-        ));
+        return Err(format!("{name}: byteStride {stride} is smaller than the element size {elem}"));
     }
     let need = (acc.count() - 1)
         .checked_mul(stride)
@@ -374,11 +265,7 @@ fn check_accessor(
 const MAX_ELEMENTS: usize = 16_000_000;
 
 /// Reads an accessor that [`check_accessor`] accepted: its elements, or zeros when it has no view.
-fn read_or_zeros<T: Copy>(
-    acc: &gltf::Accessor,
-    read: Option<impl Iterator<Item = T>>,
-    zero: T,
-) -> Vec<T> {
+fn read_or_zeros<T: Copy>(acc: &gltf::Accessor, read: Option<impl Iterator<Item = T>>, zero: T) -> Vec<T> {
     match (acc.view(), read) {
         (Some(_), Some(it)) => it.collect(),
         _ => vec![zero; acc.count()],
@@ -395,19 +282,12 @@ struct Loader<'a> {
 }
 
 impl Loader<'_> {
-    fn primitive(
-        &mut self,
-        prim: &gltf::Primitive,
-        m: Mat4,
-        mesh: usize,
-    ) -> Result<Option<Primitive>, String> {
+    fn primitive(&mut self, prim: &gltf::Primitive, m: Mat4, mesh: usize) -> Result<Option<Primitive>, String> {
         if prim.mode() != Mode::Triangles {
             return Ok(None); // points/lines/strips carry no surface we light
         }
         let what = format!("mesh {mesh} primitive {}", prim.index());
-        let pos_acc = prim
-            .get(&gltf::Semantic::Positions)
-            .ok_or_else(|| format!("{what} has no POSITION"))?;
+        let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| format!("{what} has no POSITION"))?;
         check_accessor(&pos_acc, "POSITION", &[DataType::F32], Dimensions::Vec3)?;
         let normal_acc = prim.get(&gltf::Semantic::Normals);
         if let Some(a) = &normal_acc {
@@ -415,27 +295,14 @@ impl Loader<'_> {
         }
         let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
         if let Some(a) = &uv_acc {
-            check_accessor(
-                a,
-                "TEXCOORD_0",
-                &[DataType::F32, DataType::U8, DataType::U16],
-                Dimensions::Vec2,
-            )?;
+            check_accessor(a, "TEXCOORD_0", &[DataType::F32, DataType::U8, DataType::U16], Dimensions::Vec2)?;
         }
         if let Some(a) = prim.indices() {
-            check_accessor(
-                &a,
-                "indices",
-                &[DataType::U8, DataType::U16, DataType::U32],
-                Dimensions::Scalar,
-            )?;
+            check_accessor(&a, "indices", &[DataType::U8, DataType::U16, DataType::U32], Dimensions::Scalar)?;
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
         let positions = read_or_zeros(&pos_acc, reader.read_positions(), [0.0f32; 3]);
-        if let Some(i) = positions
-            .iter()
-            .position(|p| !p.iter().all(|c| c.is_finite()))
-        {
+        if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(format!("{what}: POSITION {i} is not finite (rejected)"));
         }
         let n = positions.len();
@@ -444,9 +311,7 @@ impl Loader<'_> {
             None => (0..n as u32).collect(),
         };
         if let Some(bad) = indices.iter().find(|&&i| i as usize >= n) {
-            return Err(format!(
-                "{what}: index {bad} is out of range for {n} vertices"
-            ));
+            return Err(format!("{what}: index {bad} is out of range for {n} vertices"));
         }
         let indices: Vec<u32> = indices[..indices.len() / 3 * 3].to_vec();
         let mut normals = match &normal_acc {
@@ -457,11 +322,7 @@ impl Loader<'_> {
             normals = vertex_normals(&positions, &indices);
         }
         let mut uvs = match &uv_acc {
-            Some(acc) => read_or_zeros(
-                acc,
-                reader.read_tex_coords(0).map(|r| r.into_f32()),
-                [0.0f32; 2],
-            ),
+            Some(acc) => read_or_zeros(acc, reader.read_tex_coords(0).map(|r| r.into_f32()), [0.0f32; 2]),
             None => Vec::new(),
         };
         if uvs.len() != n || uvs.iter().any(|uv| !uv.iter().all(|c| c.is_finite())) {
@@ -469,29 +330,14 @@ impl Loader<'_> {
         }
         // Into model space; a mirroring transform flips the winding back.
         if m == Mat4::IDENTITY {
-            let normals = normals
-                .iter()
-                .map(|v| repair_normal(Vec3::from(*v)))
-                .collect();
+            let normals = normals.iter().map(|v| repair_normal(Vec3::from(*v))).collect();
             let (material, part) = self.material(prim.material())?;
-            return Ok(Some(Primitive {
-                part: Some(part),
-                material,
-                positions,
-                normals,
-                uvs,
-                indices,
-            }));
+            return Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }));
         }
         let nm = Mat3::from_mat4(m).inverse().transpose();
-        let positions: Vec<[f32; 3]> = positions
-            .iter()
-            .map(|p| m.transform_point3(Vec3::from(*p)).to_array())
-            .collect();
-        let normals: Vec<[f32; 3]> = normals
-            .iter()
-            .map(|v| repair_normal(nm * Vec3::from(*v)))
-            .collect();
+        let positions: Vec<[f32; 3]> =
+            positions.iter().map(|p| m.transform_point3(Vec3::from(*p)).to_array()).collect();
+        let normals: Vec<[f32; 3]> = normals.iter().map(|v| repair_normal(nm * Vec3::from(*v))).collect();
         let mut indices = indices;
         if m.determinant() < 0.0 {
             for t in indices.chunks_exact_mut(3) {
@@ -499,14 +345,7 @@ impl Loader<'_> {
             }
         }
         let (material, part) = self.material(prim.material())?;
-        Ok(Some(Primitive {
-            part: Some(part),
-            material,
-            positions,
-            normals,
-            uvs,
-            indices,
-        }))
+        Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }))
     }
 
     fn material(&mut self, mat: gltf::Material) -> Result<(usize, PartKind), String> {
@@ -525,11 +364,7 @@ impl Loader<'_> {
             Some(i) => self.image(i)?,
             None => Arc::new(RgbaImage::from_pixel(1, 1, image::Rgba([255; 4]))),
         };
-        let image = if factor.iter().all(|&f| f == 1.0) {
-            image
-        } else {
-            Arc::new(tint(&image, factor))
-        };
+        let image = if factor.iter().all(|&f| f == 1.0) { image } else { Arc::new(tint(&image, factor)) };
         let cutoff = match mat.alpha_mode() {
             gltf::material::AlphaMode::Opaque => None,
             gltf::material::AlphaMode::Mask => Some(mat.alpha_cutoff().unwrap_or(0.5)),
@@ -553,11 +388,7 @@ impl Loader<'_> {
             return Ok(img.clone());
         }
         let what = format!("image {index}");
-        let img = self
-            .doc
-            .images()
-            .nth(index)
-            .ok_or_else(|| format!("{what} does not exist"))?;
+        let img = self.doc.images().nth(index).ok_or_else(|| format!("{what} does not exist"))?;
         let bytes = match img.source() {
             gltf::image::Source::View { view, .. } => {
                 let buf = &self.buffers[view.buffer().index()];
@@ -566,17 +397,14 @@ impl Loader<'_> {
             gltf::image::Source::Uri { uri, .. } => self.resolver.fetch(uri, &what)?,
         };
         let limits = self.resolver.limits;
-        let mut reader = image::ImageReader::new(Cursor::new(&bytes))
-            .with_guessed_format()
-            .map_err(|e| format!("{what}: {e}"))?;
+        let mut reader =
+            image::ImageReader::new(Cursor::new(&bytes)).with_guessed_format().map_err(|e| format!("{what}: {e}"))?;
         let mut lim = image::Limits::default();
         lim.max_image_width = Some(limits.max_image_side);
         lim.max_image_height = Some(limits.max_image_side);
         lim.max_alloc = Some(limits.max_image_bytes);
         reader.limits(lim);
-        let decoded = reader
-            .decode()
-            .map_err(|e| format!("{what} cannot be decoded: {e}"))?;
+        let decoded = reader.decode().map_err(|e| format!("{what} cannot be decoded: {e}"))?;
         let rgba = Arc::new(decoded.into_rgba8());
         self.images.insert(index, rgba.clone());
         Ok(rgba)
@@ -585,20 +413,15 @@ impl Loader<'_> {
 
 /// Part of a material: our own `sylva:` tag, else a guess from the name and alpha mode.
 fn part_of(name: &str, masked: bool, double_sided: bool) -> PartKind {
-    if let Some(tag) = name.strip_prefix(PART_PREFIX) {
-        if let Some(k) = PartKind::ALL.into_iter().find(|k| k.tag() == tag) {
-            return k;
-        }
+    if let Some(tag) = name.strip_prefix(PART_PREFIX)
+        && let Some(k) = PartKind::ALL.into_iter().find(|k| k.tag() == tag)
+    {
+        return k;
     }
     let lower = name.to_ascii_lowercase();
-    if ["petal", "flower", "blossom", "bloom"]
-        .iter()
-        .any(|w| lower.contains(w))
-    {
+    if ["petal", "flower", "blossom", "bloom"].iter().any(|w| lower.contains(w)) {
         PartKind::Petal
-    } else if ["leaf", "leaves", "foliage", "needle", "frond"]
-        .iter()
-        .any(|w| lower.contains(w))
+    } else if ["leaf", "leaves", "foliage", "needle", "frond"].iter().any(|w| lower.contains(w))
         || (masked && double_sided)
     {
         PartKind::Leaf
@@ -623,8 +446,8 @@ fn repair_normal(n: Vec3) -> [f32; 3] {
 fn tint(img: &RgbaImage, f: [f32; 4]) -> RgbaImage {
     let mut out = img.clone();
     for p in out.pixels_mut() {
-        for k in 0..4 {
-            p.0[k] = (p.0[k] as f32 * f[k].clamp(0.0, 1.0)).round() as u8;
+        for (c, f) in p.0.iter_mut().zip(f) {
+            *c = (*c as f32 * f.clamp(0.0, 1.0)).round() as u8;
         }
     }
     out
@@ -640,7 +463,5 @@ fn vertex_normals(pos: &[[f32; 3]], idx: &[u32]) -> Vec<[f32; 3]> {
             acc[i as usize] += n;
         }
     }
-    acc.into_iter()
-        .map(|n| n.normalize_or(Vec3::Y).to_array())
-        .collect()
+    acc.into_iter().map(|n| n.normalize_or(Vec3::Y).to_array()).collect()
 }

@@ -16,17 +16,13 @@ pub struct GlbChunks<'a> {
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
-    b.get(at..at + 4)
-        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+    b.get(at..at + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
 }
 
 /// Splits a GLB into its chunks; every length is checked against the data actually there.
 pub fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
     if bytes.len() < 12 {
-        return Err(format!(
-            "GLB is {} bytes, shorter than its 12-byte header",
-            bytes.len()
-        ));
+        return Err(format!("GLB is {} bytes, shorter than its 12-byte header", bytes.len()));
     }
     let version = u32_at(bytes, 4).unwrap_or(0);
     if version != 2 {
@@ -34,15 +30,10 @@ pub fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
     }
     let length = u32_at(bytes, 8).unwrap_or(0) as usize;
     if length > bytes.len() {
-        return Err(format!(
-            "GLB header claims {length} bytes but the file has {}",
-            bytes.len()
-        ));
+        return Err(format!("GLB header claims {length} bytes but the file has {}", bytes.len()));
     }
     if length < 20 {
-        return Err(format!(
-            "GLB length {length} leaves no room for the JSON chunk"
-        ));
+        return Err(format!("GLB length {length} leaves no room for the JSON chunk"));
     }
     let data = &bytes[..length];
     let mut at = 12;
@@ -55,9 +46,7 @@ pub fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
         let end = start
             .checked_add(len as usize)
             .filter(|&e| e <= data.len())
-            .ok_or_else(|| {
-                format!("GLB chunk at byte {at} claims {len} bytes, past the end of the file")
-            })?;
+            .ok_or_else(|| format!("GLB chunk at byte {at} claims {len} bytes, past the end of the file"))?;
         chunks.push((kind, &data[start..end]));
         at = end;
     }
@@ -65,11 +54,7 @@ pub fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
     const BIN: u32 = 0x004E_4942;
     match chunks.first() {
         Some((JSON, json)) => {
-            let bin = chunks
-                .iter()
-                .skip(1)
-                .find(|(k, _)| *k == BIN)
-                .map(|(_, b)| *b);
+            let bin = chunks.iter().skip(1).find(|(k, _)| *k == BIN).map(|(_, b)| *b);
             if chunks.iter().filter(|(k, _)| *k == BIN).count() > 1 {
                 return Err("GLB has more than one BIN chunk".into());
             }
@@ -100,25 +85,16 @@ impl Resolver {
         let decoded = percent_encoding::percent_decode_str(uri)
             .decode_utf8()
             .map_err(|_| bad("percent escapes do not decode to UTF-8"))?;
-        if uri
-            .split('%')
-            .skip(1)
-            .any(|s| s.len() < 2 || !s.as_bytes()[..2].iter().all(u8::is_ascii_hexdigit))
-        {
+        if uri.split('%').skip(1).any(|s| s.len() < 2 || !s.as_bytes()[..2].iter().all(u8::is_ascii_hexdigit)) {
             return Err(bad("malformed percent escape"));
         }
         let rel = Path::new(decoded.as_ref());
         if rel.is_absolute() || decoded.contains(':') || decoded.starts_with('\\') {
             return Err(bad("resolves to an absolute path"));
         }
-        let base = self
-            .base
-            .as_ref()
-            .ok_or_else(|| bad("external files need a model folder"))?;
+        let base = self.base.as_ref().ok_or_else(|| bad("external files need a model folder"))?;
         let full = base.join(rel);
-        let canon = full
-            .canonicalize()
-            .map_err(|e| bad(&format!("cannot open: {e}")))?;
+        let canon = full.canonicalize().map_err(|e| bad(&format!("cannot open: {e}")))?;
         if !canon.starts_with(base) {
             return Err(bad("points outside the model's folder"));
         }
@@ -137,21 +113,14 @@ impl Resolver {
     }
 
     fn data_uri(&self, rest: &str, what: &str) -> Result<Vec<u8>, String> {
-        let (header, payload) = rest
-            .split_once(',')
-            .ok_or_else(|| format!("{what} data: URI has no `,` before its payload"))?;
+        let (header, payload) =
+            rest.split_once(',').ok_or_else(|| format!("{what} data: URI has no `,` before its payload"))?;
         if !header.ends_with(";base64") {
-            return Err(format!(
-                "{what} data: URI is not base64 (`{}`)",
-                shorten(header)
-            ));
+            return Err(format!("{what} data: URI is not base64 (`{}`)", shorten(header)));
         }
         let max_encoded = self.limits.max_file_bytes.saturating_mul(4) / 3 + 4;
         if payload.len() as u64 > max_encoded {
-            return Err(format!(
-                "{what} data: URI is larger than the limit of {} bytes",
-                self.limits.max_file_bytes
-            ));
+            return Err(format!("{what} data: URI is larger than the limit of {} bytes", self.limits.max_file_bytes));
         }
         base64::engine::general_purpose::STANDARD
             .decode(payload.trim_end())
@@ -161,9 +130,5 @@ impl Resolver {
 
 /// The first 80 characters of a possibly huge string, for error messages.
 fn shorten(s: &str) -> String {
-    if s.chars().count() <= 80 {
-        s.to_owned()
-    } else {
-        format!("{}…", s.chars().take(80).collect::<String>())
-    }
+    if s.chars().count() <= 80 { s.to_owned() } else { format!("{}…", s.chars().take(80).collect::<String>()) }
 }

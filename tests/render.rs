@@ -1,0 +1,54 @@
+//! End-to-end frames of the default scene on whatever adapter the machine has (lavapipe in CI).
+
+use sylva::frame::{render_frame, renderer_for};
+use sylva::scene::Scene;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::Camera;
+
+const W: u32 = 320;
+const H: u32 = 180;
+
+fn settings(scene: &Scene) -> FrameSettings {
+    let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7);
+    let target = scene.eye_at(0.0, 0.0, 4.0);
+    let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
+    FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0))
+}
+
+fn frame(plants: usize, seed: u64) -> image::RgbaImage {
+    let scene = Scene::default_scene(plants, seed).unwrap();
+    let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
+    let mut r = renderer_for(&gpu, &scene, W, H).unwrap();
+    render_frame(&gpu, &mut r, &scene, &settings(&scene)).unwrap().0
+}
+
+#[test]
+fn default_frame_shows_sky_ground_and_plants() {
+    let empty = frame(0, 1);
+    let full = frame(1500, 1);
+    let n = (W * H) as f32;
+    let sky = empty.pixels().filter(|p| p.0[2] > p.0[1] && p.0[2] > p.0[0]).count() as f32 / n;
+    let ground = empty.pixels().filter(|p| p.0[1] >= p.0[2]).count() as f32 / n;
+    let plants = empty
+        .pixels()
+        .zip(full.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0.iter()).map(|(x, y)| x.abs_diff(*y) as u32).sum::<u32>() > 24)
+        .count() as f32
+        / n;
+    eprintln!("sky {sky:.3} ground {ground:.3} plants {plants:.3}");
+    assert!((0.2..0.7).contains(&sky), "sky covers {sky}");
+    assert!((0.3..0.8).contains(&ground), "ground covers {ground}");
+    assert!((0.1..0.95).contains(&plants), "plants cover {plants}");
+    // Not blank: many distinct colours.
+    let colours: std::collections::HashSet<[u8; 4]> = full.pixels().map(|p| p.0).collect();
+    assert!(colours.len() > 2000, "only {} colours", colours.len());
+}
+
+#[test]
+fn frames_are_deterministic_for_a_seed() {
+    let a = frame(400, 7);
+    let b = frame(400, 7);
+    assert!(a == b, "two renders of seed 7 differ");
+    let c = frame(400, 8);
+    assert!(a != c, "seeds 7 and 8 render the same");
+}
