@@ -17,7 +17,9 @@ struct Frame {
     sky_horizon: vec4<f32>,
     effects: u32,
     pcf_radius: u32,
-    _pad: vec2<u32>,
+    // 0 lit, 1 shadow term, 2 luminance term, 3 sun visibility (see DebugView).
+    view: u32,
+    _pad: u32,
 };
 
 struct Material {

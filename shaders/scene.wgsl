@@ -80,6 +80,13 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     p.shininess = material.shininess;
     p.transmission = material.transmission;
     if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    if (frame.view != 0u) {
+        let lum = falloff_apply(material.falloff, in.lum);
+        var term = mix(0.25, 1.0, shadow);
+        if (frame.view == 2u) { term = select(1.0, lum, material.luminance_on != 0u); }
+        if (frame.view == 3u) { term = select(shadow, sun_visibility(shadow, lum), material.luminance_on != 0u); }
+        return vec4<f32>(tex.rgb * term, 1.0);
+    }
     var c = shade(p, tex.rgb, n, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
     // Aerial perspective: distant plants fade toward the horizon colour.
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);

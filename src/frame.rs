@@ -12,7 +12,8 @@ pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result
     let assets: Vec<SpeciesAsset> =
         scene.species.iter().map(|s| SpeciesAsset { model: &s.model, optics: s.optics }).collect();
     let mesh = scene.terrain.mesh(160);
-    Ok(Renderer::new(gpu, &assets, &mesh, &scene.ground, width, height, 2048)?)
+    let origin = glam::Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
+    Ok(Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048)?)
 }
 
 /// Culls, renders and reads back one frame.

@@ -1,4 +1,8 @@
-//! The Sylva application: scenes, frames and the command-line tools around the crates.
+//! The Sylva application: scenes, frames, figures, benchmarks and output files, around the
+//! crates that do the work.
 
+pub mod bench;
+pub mod figures;
 pub mod frame;
+pub mod output;
 pub mod scene;

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use glam::Vec3;
 use sylva::frame::{render_frame, renderer_for};
+use sylva::output::write_png;
 use sylva::scene::Scene;
 use sylva_lighting::model::{Effects, Falloff};
 use sylva_lighting::{FrameSettings, Gpu};
@@ -28,6 +29,23 @@ enum Command {
     Render(RenderArgs),
     /// Derive an L-system, interpret it with the 3D turtle and print counts as JSON.
     Lsystem(LsystemArgs),
+    /// Render the lighting model's figure sequence on one plant (one PNG per figure).
+    Figures {
+        /// Output folder.
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+        /// Built-in species to show.
+        #[arg(long, default_value = "broadleaf")]
+        species: String,
+        /// Image side in pixels.
+        #[arg(long, default_value_t = 480)]
+        size: u32,
+    },
+    /// Benchmarks, written as JSON reports.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
     /// Built-in species: regenerate the shipped models and textures.
     Species {
         #[command(subcommand)]
@@ -101,6 +119,12 @@ struct LsystemArgs {
 }
 
 #[derive(Subcommand)]
+enum BenchCommand {
+    /// Frame time of each lighting effect against plain Phong on the same scene, in one run.
+    Effects(sylva::bench::EffectsArgs),
+}
+
+#[derive(Subcommand)]
 enum SpeciesCommand {
     /// Write every built-in species to DIR/<name>.glb and its textures to DIR/textures/.
     Export {
@@ -146,6 +170,15 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(a) => render(a),
         Command::Lsystem(a) => lsystem(a),
+        Command::Figures { out, species, size } => {
+            for f in sylva::figures::render_figures(&out, &species, size)? {
+                println!("{}", out.join(f).display());
+            }
+            Ok(())
+        }
+        Command::Bench { command } => match command {
+            BenchCommand::Effects(a) => sylva::bench::effects(&a),
+        },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => export_species(&out),
             SpeciesCommand::List => {
@@ -200,17 +233,6 @@ fn render(a: RenderArgs) -> Result<()> {
         stats.triangles,
         stats.draw_calls
     );
-    Ok(())
-}
-
-/// Writes a PNG through a temporary file, so an interrupted run leaves no half image.
-fn write_png(img: &image::RgbaImage, path: &std::path::Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-    }
-    let tmp = path.with_extension("png.tmp");
-    img.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("{}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
     Ok(())
 }
 

@@ -65,7 +65,7 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
 impl Scene {
     /// The default scene: a hilly 240 m square with the default species mix.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
-        let terrain = Terrain { size: 240.0, relief: 6.0, seed: seed as u32 };
+        let terrain = Terrain { size: 240.0, relief: 6.0, seed: seed as u32, center: glam::Vec2::ZERO };
         let mut species = Vec::new();
         for (name, weight, scale_range) in DEFAULT_MIX {
             let (model, optics) = load_builtin(name)?;
@@ -77,7 +77,7 @@ impl Scene {
     /// One plant of a built-in species at the origin, on a small flat-ish terrain.
     pub fn single(name: &str) -> Result<Scene> {
         let (model, optics) = load_builtin(name)?;
-        let terrain = Terrain { size: 60.0, relief: 0.0, seed: 1 };
+        let terrain = Terrain { size: 60.0, relief: 0.0, seed: 1, center: glam::Vec2::ZERO };
         let sp = vec![SceneSpecies { name: name.into(), model, optics, weight: 1.0, scale_range: (1.0, 1.0) }];
         let mut scene = Scene::build(terrain, sp, 0, 1)?;
         let t = sylva_population::Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 };

@@ -9,7 +9,7 @@ pub mod shadow_fit;
 mod textures;
 
 pub use gpu::Gpu;
-pub use renderer::{FrameSettings, FrameStats, Renderer, SpeciesAsset};
+pub use renderer::{DebugView, FrameSettings, FrameStats, Renderer, SpeciesAsset};
 
 /// Errors of the GPU side.
 #[derive(Debug, thiserror::Error)]

@@ -31,7 +31,8 @@ struct FrameUniform {
     sky_horizon: [f32; 4],
     effects: u32,
     pcf_radius: u32,
-    _pad: [u32; 2],
+    view: u32,
+    _pad: u32,
 }
 
 #[repr(C)]
@@ -101,6 +102,22 @@ pub struct FrameSettings {
     pub shadow_reach: f32,
     /// PCF kernel radius in texels (0: one 2×2 tap).
     pub pcf_radius: u32,
+    /// What the lighting pass shows.
+    pub view: DebugView,
+}
+
+/// Views of single terms, for figures and debugging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DebugView {
+    /// The lit frame.
+    #[default]
+    Lit,
+    /// Texture colour times the shadow-map term S (with a little ambient).
+    ShadowTerm,
+    /// Texture colour times the luminance term after falloff, Lum'.
+    LuminanceTerm,
+    /// Texture colour times the sun visibility Vis = S + (1 − S)·Lum'.
+    Visibility,
 }
 
 impl FrameSettings {
@@ -127,6 +144,7 @@ impl FrameSettings {
             shadow_distance: 120.0,
             shadow_reach: 150.0,
             pcf_radius: 1,
+            view: DebugView::Lit,
         }
     }
 }
@@ -187,6 +205,7 @@ pub struct Renderer {
     species: Vec<SpeciesGpu>,
     terrain: Part,
     terrain_triangles: u64,
+    terrain_origin: Vec3,
     instances: wgpu::Buffer,
     instance_capacity: u64,
     last_fit: Option<LightFit>,
@@ -220,11 +239,14 @@ fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl Renderer {
-    /// Uploads species, terrain and ground texture, and creates targets of `width` × `height`.
+    /// Uploads species, terrain (its mesh placed at `terrain_origin`) and ground texture, and
+    /// creates targets of `width` × `height` and a shadow map of `shadow_size`².
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         gpu: &Gpu,
         species: &[SpeciesAsset],
         terrain: &TerrainMesh,
+        terrain_origin: Vec3,
         ground: &RgbaImage,
         width: u32,
         height: u32,
@@ -473,6 +495,7 @@ impl Renderer {
             species: species_gpu,
             terrain: terrain_part,
             terrain_triangles: terrain.indices.len() as u64 / 3,
+            terrain_origin,
             instances,
             instance_capacity,
             last_fit: None,
@@ -524,14 +547,16 @@ impl Renderer {
             sky_horizon: settings.sky_horizon.extend(1.0).to_array(),
             effects,
             pcf_radius: settings.pcf_radius.min(4),
-            _pad: [0; 2],
+            view: settings.view as u32,
+            _pad: 0,
         };
         gpu.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
         self.update_materials(gpu, settings);
 
         // Instance data: terrain, then per species the visible run and the caster run.
         let mut data: Vec<GpuInstance> = Vec::with_capacity(1 + visible.instances() + casters.instances());
-        data.push(GpuInstance { model: Mat4::from_translation(-eye).to_cols_array_2d(), sphere: [0.0; 4] });
+        let t = self.terrain_origin - eye;
+        data.push(GpuInstance { model: Mat4::from_translation(t).to_cols_array_2d(), sphere: [0.0; 4] });
         let mut runs = Vec::with_capacity(self.species.len());
         for si in 0..self.species.len() {
             let v0 = data.len() as u64;

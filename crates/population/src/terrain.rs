@@ -11,6 +11,9 @@ pub struct Terrain {
     pub relief: f32,
     /// Seed of the hills' phases.
     pub seed: u32,
+    /// World (x, z) of the terrain's centre; the mesh is built around it in local
+    /// coordinates so that a terrain 100 km from the origin keeps its precision.
+    pub center: Vec2,
 }
 
 /// Triangle grid of the terrain, plain data for the renderer.
@@ -32,8 +35,12 @@ impl Terrain {
         (h >> 8) as f32 / (1u32 << 24) as f32 * std::f32::consts::TAU
     }
 
-    /// Height at (x, z): a few long, low sine hills, so slopes stay walkable.
+    /// Height at world (x, z): a few long, low sine hills, so slopes stay walkable.
     pub fn height(&self, x: f32, z: f32) -> f32 {
+        self.local_height(x - self.center.x, z - self.center.y)
+    }
+
+    fn local_height(&self, x: f32, z: f32) -> f32 {
         let waves = [(0.011, 0.007, 0.5), (-0.006, 0.016, 0.3), (0.031, 0.023, 0.12), (0.05, -0.043, 0.08)];
         let mut h = 0.0;
         for (k, (fx, fz, a)) in waves.iter().enumerate() {
@@ -42,20 +49,26 @@ impl Terrain {
         h * self.relief
     }
 
-    /// Unit normal at (x, z), by central differences.
+    /// Unit normal at world (x, z), by central differences.
     pub fn normal(&self, x: f32, z: f32) -> Vec3 {
+        self.local_normal(x - self.center.x, z - self.center.y)
+    }
+
+    fn local_normal(&self, x: f32, z: f32) -> Vec3 {
         let e = 0.25;
-        let dx = self.height(x + e, z) - self.height(x - e, z);
-        let dz = self.height(x, z + e) - self.height(x, z - e);
+        let dx = self.local_height(x + e, z) - self.local_height(x - e, z);
+        let dz = self.local_height(x, z + e) - self.local_height(x, z - e);
         Vec3::new(-dx, 2.0 * e, -dz).normalize()
     }
 
-    /// Whether (x, z) lies on the terrain.
+    /// Whether world (x, z) lies on the terrain.
     pub fn contains(&self, p: Vec2) -> bool {
-        p.x.abs() <= self.size * 0.5 && p.y.abs() <= self.size * 0.5
+        let l = p - self.center;
+        l.x.abs() <= self.size * 0.5 && l.y.abs() <= self.size * 0.5
     }
 
-    /// A grid mesh with `cells` × `cells` quads.
+    /// A grid mesh with `cells` × `cells` quads, in coordinates local to [`Terrain::center`]
+    /// (place it at `(center.x, 0, center.y)`).
     pub fn mesh(&self, cells: u32) -> TerrainMesh {
         let cells = cells.clamp(1, 2048);
         let mut m = TerrainMesh::default();
@@ -64,9 +77,11 @@ impl Terrain {
             for i in 0..n {
                 let x = (i as f32 / cells as f32 - 0.5) * self.size;
                 let z = (j as f32 / cells as f32 - 0.5) * self.size;
-                m.positions.push([x, self.height(x, z), z]);
-                m.normals.push(self.normal(x, z).to_array());
-                m.uvs.push([x / 8.0, z / 8.0]);
+                m.positions.push([x, self.local_height(x, z), z]);
+                m.normals.push(self.local_normal(x, z).to_array());
+                // Texture coordinates follow the world, wrapped to keep them small.
+                let (u, v) = ((x + self.center.x) / 8.0, (z + self.center.y) / 8.0);
+                m.uvs.push([u.rem_euclid(1024.0), v.rem_euclid(1024.0)]);
             }
         }
         for j in 0..cells {
@@ -87,7 +102,7 @@ mod tests {
 
     #[test]
     fn normals_point_up_and_winding_faces_up() {
-        let t = Terrain { size: 200.0, relief: 6.0, seed: 1 };
+        let t = Terrain { size: 200.0, relief: 6.0, seed: 1, center: Vec2::ZERO };
         let m = t.mesh(8);
         for tri in m.indices.chunks(3) {
             let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.positions[i as usize]));

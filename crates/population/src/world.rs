@@ -100,7 +100,7 @@ impl Population {
                 }
                 pick -= s.weight.max(0.0);
             }
-            let p = Vec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
+            let p = terrain.center + Vec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
             let info = &self.species[sid];
             let (lo, hi) = info.scale_range;
             let scale = if hi > lo { rng.random_range(lo..hi) } else { lo };

@@ -1,0 +1,95 @@
+//! Hard cases of the lighting model on the GPU: a flat ground at a grazing sun shows no
+//! shadow acne, a scene 100 km from the origin renders like one at the origin, and a sun
+//! below the horizon leaves ambient light only.
+
+use glam::Vec2;
+use sylva::frame::{render_frame, renderer_for};
+use sylva::scene::{Scene, SceneSpecies, load_builtin};
+use sylva_lighting::model::Effects;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, Terrain};
+
+const W: u32 = 320;
+const H: u32 = 180;
+
+fn scene(center: Vec2, relief: f32, plants: usize) -> Scene {
+    let (model, optics) = load_builtin("broadleaf").unwrap();
+    let (bush, bush_optics) = load_builtin("bush").unwrap();
+    let species = vec![
+        SceneSpecies { name: "broadleaf".into(), model, optics, weight: 1.0, scale_range: (0.8, 1.2) },
+        SceneSpecies { name: "bush".into(), model: bush, optics: bush_optics, weight: 2.0, scale_range: (0.8, 1.2) },
+    ];
+    Scene::build(Terrain { size: 200.0, relief, seed: 3, center }, species, plants, 9).unwrap()
+}
+
+fn camera(s: &Scene, offset: Vec2) -> Camera {
+    let eye = s.eye_at(offset.x, offset.y + 90.0, 1.7);
+    let target = s.eye_at(offset.x + 5.0, offset.y, 2.0);
+    Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 400.0 }
+}
+
+fn render(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
+    let mut r = renderer_for(gpu, s, W, H).unwrap();
+    render_frame(gpu, &mut r, s, set).unwrap().0
+}
+
+#[test]
+fn flat_ground_at_five_degrees_has_no_acne() {
+    let gpu = Gpu::headless().unwrap();
+    let s = scene(Vec2::ZERO, 0.0, 0);
+    for az in [0.0, 90.0, 200.0] {
+        let lit = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(az, 5.0));
+        let off = FrameSettings { effects: Effects { shadows: false, ..Effects::ALL }, ..lit };
+        let (a, b) = (render(&gpu, &s, &lit), render(&gpu, &s, &off));
+        let ground: Vec<_> = a.pixels().zip(b.pixels()).filter(|(_, q)| q.0[1] >= q.0[2]).collect();
+        let dark = ground.iter().filter(|(p, q)| (0..3).any(|k| p.0[k] as u32 + 2 < q.0[k] as u32)).count();
+        let share = dark as f64 / ground.len().max(1) as f64;
+        eprintln!("sun azimuth {az}: {dark} of {} ground pixels shadowed ({:.4}%)", ground.len(), share * 100.0);
+        assert!(ground.len() > (W * H / 3) as usize);
+        assert!(share < 0.005, "{:.3}% of a flat, unoccluded ground is shadowed at 5°", share * 100.0);
+    }
+    // The same measure does see real shadows: with plants, a high sun shadows the ground.
+    let planted = scene(Vec2::ZERO, 0.0, 800);
+    let lit = FrameSettings::daylight(camera(&planted, Vec2::ZERO), FrameSettings::sun_direction(200.0, 40.0));
+    let off = FrameSettings { effects: Effects { shadows: false, ..Effects::ALL }, ..lit };
+    let (a, b) = (render(&gpu, &planted, &lit), render(&gpu, &planted, &off));
+    let dark = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).any(|k| p.0[k] as u32 + 8 < q.0[k] as u32)).count();
+    assert!(dark as f64 > 0.05 * (W * H) as f64, "plants cast almost no shadow: {dark} pixels");
+}
+
+#[test]
+fn far_from_the_origin_renders_like_the_origin() {
+    let gpu = Gpu::headless().unwrap();
+    let far = Vec2::new(100_000.0, -100_000.0);
+    let (near_scene, far_scene) = (scene(Vec2::ZERO, 4.0, 600), scene(far, 4.0, 600));
+    let sun = FrameSettings::sun_direction(200.0, 30.0);
+    let a = render(&gpu, &near_scene, &FrameSettings::daylight(camera(&near_scene, Vec2::ZERO), sun));
+    let b = render(&gpu, &far_scene, &FrameSettings::daylight(camera(&far_scene, far), sun));
+    let n = (W * H) as f64;
+    let diff: Vec<u32> = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as u32).max().unwrap_or(0))
+        .collect();
+    let mean = diff.iter().map(|&d| d as f64).sum::<f64>() / n;
+    let big = diff.iter().filter(|&&d| d > 48).count() as f64 / n;
+    eprintln!("100 km: mean abs diff {mean:.3}, {:.3}% of pixels differ by > 48", big * 100.0);
+    // Plant positions are f32 (8 mm steps at 100 km), so a few leaf edges move by a pixel.
+    assert!(mean < 2.0 && big < 0.02, "mean {mean}, big {big}");
+}
+
+#[test]
+fn sun_below_the_horizon_leaves_ambient_only() {
+    let gpu = Gpu::headless().unwrap();
+    let s = scene(Vec2::ZERO, 4.0, 300);
+    let sun = FrameSettings::sun_direction(120.0, -3.0);
+    let all = FrameSettings::daylight(camera(&s, Vec2::ZERO), sun);
+    let ambient = FrameSettings { effects: Effects { ambient: true, ..Effects::NONE }, ..all };
+    let (a, b) = (render(&gpu, &s, &all), render(&gpu, &s, &ambient));
+    let worst =
+        a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k])).max().unwrap_or(0)).max();
+    assert!(worst <= Some(1), "sun below the horizon still lights: worst channel difference {worst:?}");
+    // …and nothing is black: ambient remains on plants and ground.
+    let black = a.pixels().filter(|p| p.0[0] < 3 && p.0[1] < 3 && p.0[2] < 3).count();
+    assert_eq!(black, 0);
+}
