@@ -2,7 +2,9 @@
 //! crates that do the work.
 
 pub mod bench;
+pub mod bench_cull;
 pub mod figures;
 pub mod frame;
+pub mod inspect;
 pub mod output;
 pub mod scene;

@@ -46,6 +46,41 @@ enum Command {
         #[command(subcommand)]
         command: BenchCommand,
     },
+    /// The default scene's plants.
+    Scene {
+        #[command(subcommand)]
+        command: SceneCommand,
+    },
+    /// Write the ids of the plants a camera sees (BVH cull, exact sphere test).
+    Cull {
+        /// Plants in the default scene.
+        #[arg(long, default_value_t = 2000)]
+        plants: usize,
+        /// Scene seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Eye X,Y,Z.
+        #[arg(long, value_parser = parse_vec3)]
+        eye: Vec3,
+        /// Target X,Y,Z.
+        #[arg(long, value_parser = parse_vec3)]
+        target: Vec3,
+        /// Vertical field of view in degrees.
+        #[arg(long, default_value_t = 60.0)]
+        fov: f32,
+        /// Width / height.
+        #[arg(long, default_value_t = 16.0 / 9.0)]
+        aspect: f32,
+        /// Near plane.
+        #[arg(long, default_value_t = 0.1)]
+        near: f32,
+        /// Far plane.
+        #[arg(long, default_value_t = 600.0)]
+        far: f32,
+        /// Output JSON.
+        #[arg(long, default_value = "cull.json")]
+        json: PathBuf,
+    },
     /// Built-in species: regenerate the shipped models and textures.
     Species {
         #[command(subcommand)]
@@ -119,9 +154,27 @@ struct LsystemArgs {
 }
 
 #[derive(Subcommand)]
+enum SceneCommand {
+    /// Write every plant's id, species, sphere centre and radius.
+    Dump {
+        /// Plants.
+        #[arg(long, default_value_t = 2000)]
+        plants: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output JSON.
+        #[arg(long, default_value = "scene.json")]
+        json: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum BenchCommand {
     /// Frame time of each lighting effect against plain Phong on the same scene, in one run.
     Effects(sylva::bench::EffectsArgs),
+    /// BVH cull + LOD + batching against brute force along the default walk.
+    Cull(sylva::bench_cull::CullArgs),
 }
 
 #[derive(Subcommand)]
@@ -176,8 +229,16 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Scene { command: SceneCommand::Dump { plants, seed, json } } => {
+            sylva::inspect::scene_dump(plants, seed, &json)
+        }
+        Command::Cull { plants, seed, eye, target, fov, aspect, near, far, json } => {
+            let c = sylva::inspect::CullCamera { eye, target, fov, aspect, near, far };
+            sylva::inspect::cull(plants, seed, &c, &json)
+        }
         Command::Bench { command } => match command {
             BenchCommand::Effects(a) => sylva::bench::effects(&a),
+            BenchCommand::Cull(a) => sylva::bench_cull::cull(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => export_species(&out),

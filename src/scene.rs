@@ -6,9 +6,10 @@ use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use image::RgbaImage;
 use sylva_plants::gltf_io::{LoadLimits, load_gltf};
+use sylva_plants::lod_sets::{LodSets, build_lod_sets};
 use sylva_plants::species::recipe;
 use sylva_plants::{Optics, PlantModel};
-use sylva_population::{Population, SpeciesInfo, Terrain};
+use sylva_population::{LodSpecies, Population, SpeciesInfo, Terrain};
 
 /// One species of a scene.
 pub struct SceneSpecies {
@@ -24,6 +25,15 @@ pub struct SceneSpecies {
     pub scale_range: (f32, f32),
 }
 
+/// Plants per square metre of the default scene (2,000 on 240 m × 240 m); larger counts
+/// grow the terrain so the density stays that of a walkable landscape.
+pub const DEFAULT_DENSITY: f32 = 2000.0 / (240.0 * 240.0);
+
+/// Side of the default scene's terrain for a plant count.
+pub fn default_terrain_size(plants: usize) -> f32 {
+    (plants as f32 / DEFAULT_DENSITY).sqrt().max(240.0)
+}
+
 /// A loaded scene.
 pub struct Scene {
     /// Ground.
@@ -34,6 +44,8 @@ pub struct Scene {
     pub species: Vec<SceneSpecies>,
     /// The plants.
     pub population: Population,
+    /// Point and line sets per species (same order as `species`).
+    pub lod_sets: Vec<LodSets>,
 }
 
 /// Folder of the shipped plant models (`data/plants`).
@@ -62,10 +74,24 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
     Ok((model, r.optics))
 }
 
+/// A seed from a name, so a species' point order is fixed.
+fn name_seed(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+}
+
 impl Scene {
+    /// What LOD selection needs of each species.
+    pub fn lod_species(&self) -> Vec<LodSpecies> {
+        self.lod_sets
+            .iter()
+            .map(|s| LodSpecies::new(s.organ_points.len() as u32, s.stem_points.len() as u32, s.lines.len() as u32))
+            .collect()
+    }
+
     /// The default scene: a hilly 240 m square with the default species mix.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
-        let terrain = Terrain { size: 240.0, relief: 6.0, seed: seed as u32, center: glam::Vec2::ZERO };
+        let terrain =
+            Terrain { size: default_terrain_size(plants), relief: 6.0, seed: seed as u32, center: glam::Vec2::ZERO };
         let mut species = Vec::new();
         for (name, weight, scale_range) in DEFAULT_MIX {
             let (model, optics) = load_builtin(name)?;
@@ -112,7 +138,8 @@ impl Scene {
         let mut population = Population::new(infos);
         population.scatter(&terrain, plants, 4.0, seed)?;
         let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
-        Ok(Scene { terrain, ground, species, population })
+        let lod_sets = species.iter().map(|s| build_lod_sets(&s.model, name_seed(&s.name))).collect();
+        Ok(Scene { terrain, ground, species, population, lod_sets })
     }
 
     /// Height of the ground plus `eye_height` at (x, z).

@@ -3,6 +3,7 @@
 //! a glTF import that is safe for untrusted files. No GPU code.
 
 pub mod gltf_io;
+pub mod lod_sets;
 pub mod lsystem;
 pub mod mesh;
 pub mod model;

@@ -2,12 +2,18 @@
 //! visibility and the per-frame [`draws::FrameDraws`] handed to the renderer. No GPU code.
 
 pub mod camera;
+pub mod cull;
 pub mod draws;
+pub mod lod;
+pub mod path;
 pub mod terrain;
 pub mod world;
 
 pub use camera::{Camera, Frustum};
-pub use draws::{FrameDraws, Instance, SpeciesDraws};
+pub use cull::PlantIndex;
+pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws};
+pub use lod::{Cells, CullMode, Lod, LodSettings, LodSpecies};
+pub use path::CameraPath;
 pub use terrain::{Terrain, TerrainMesh};
 pub use world::{Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
 

@@ -7,6 +7,15 @@ use rand_pcg::Pcg64Mcg;
 use crate::PopulationError;
 use crate::terrain::Terrain;
 
+/// Spreads the 16 low bits of `x` to the even bit positions (for Morton codes).
+fn spread(mut x: u32) -> u32 {
+    x &= 0xffff;
+    x = (x | (x << 8)) & 0x00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333;
+    (x | (x << 1)) & 0x5555_5555
+}
+
 /// Where a plant stands: position on the ground, rotation about +Y, uniform scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
@@ -111,6 +120,14 @@ impl Population {
             };
             batch.push((t, SpeciesId(sid as u16), info.world_sphere(&t)));
         }
+        // Spawn in Morton order of position: neighbours in space become neighbours in memory,
+        // so culling and LOD walk the ECS columns with few cache misses.
+        let morton = |p: Vec3| {
+            let q =
+                |v: f32, c: f32| ((v - c + terrain.size) / (terrain.size * 2.0) * 65535.0).clamp(0.0, 65535.0) as u32;
+            spread(q(p.x, terrain.center.x)) | (spread(q(p.z, terrain.center.y)) << 1)
+        };
+        batch.sort_by_cached_key(|(t, _, _)| morton(t.position));
         self.world.spawn_batch(batch);
         Ok(())
     }

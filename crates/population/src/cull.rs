@@ -1,0 +1,268 @@
+//! Frustum culling: an obvhs BVH over the plants' bounding spheres with our own frustum
+//! traversal (obvhs has none), and the brute-force loops it is measured against.
+//!
+//! The result is exactly the set of plants whose sphere is not entirely outside any plane
+//! ([`Frustum::intersects_sphere`]): nodes are only rejected or accepted whole when they are
+//! clear of every plane by a margin, and everything in between is decided by the exact test.
+
+use glam::{Vec3, Vec4};
+use hecs::Entity;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use rayon::prelude::*;
+
+use crate::camera::Frustum;
+use crate::world::{Population, SpeciesId, Transform, WorldSphere};
+
+/// A removed slot's sphere: NaN fails every test.
+const FREE: Vec4 = Vec4::new(f32::NAN, f32::NAN, f32::NAN, f32::NAN);
+const INVALID: u32 = u32::MAX;
+
+/// Dense per-plant data mirrored from the ECS for the hot loops, plus the BVH over it.
+/// Slots are stable while a plant lives; felled plants free their slot for the next planting.
+pub struct PlantIndex {
+    bvh: Bvh2,
+    /// Slot → sphere (centre, radius).
+    spheres: Vec<Vec4>,
+    /// Slot → entity.
+    entities: Vec<Entity>,
+    /// Entity id → slot.
+    slot_of: Vec<u32>,
+    free: Vec<u32>,
+}
+
+fn sphere_aabb(s: Vec4) -> Aabb {
+    let c = s.truncate();
+    let r = Vec3::splat(s.w);
+    Aabb::new((c - r).into(), (c + r).into())
+}
+
+/// Node classification against the planes still in question (bit i: plane i).
+enum Class {
+    Outside,
+    Partial(u8),
+}
+
+#[inline]
+fn classify(f: &Frustum, min: Vec3, max: Vec3, mask: u8) -> Class {
+    let c = (min + max) * 0.5;
+    let e = (max - min) * 0.5;
+    let mut out_mask = 0u8;
+    for (i, p) in f.planes.iter().enumerate() {
+        if mask & (1 << i) == 0 {
+            continue;
+        }
+        let n = p.truncate();
+        let dist = n.dot(c) + p.w;
+        let reach = n.abs().dot(e);
+        // Margins keep rounding from deciding: borderline boxes go to the exact test.
+        let margin = 1e-4 * (1.0 + p.w.abs() + n.dot(c).abs() + reach);
+        if dist + reach < -margin {
+            return Class::Outside;
+        }
+        if dist - reach <= margin {
+            out_mask |= 1 << i;
+        }
+    }
+    Class::Partial(out_mask)
+}
+
+impl PlantIndex {
+    /// Builds the index over every plant of the population.
+    pub fn build(pop: &Population) -> Self {
+        let mut spheres = Vec::with_capacity(pop.len());
+        let mut entities = Vec::with_capacity(pop.len());
+        let mut slot_of = Vec::new();
+        for (e, w) in pop.world.query::<(Entity, &WorldSphere)>().iter() {
+            let slot = spheres.len() as u32;
+            spheres.push(w.center.extend(w.radius));
+            entities.push(e);
+            let id = e.id() as usize;
+            if slot_of.len() <= id {
+                slot_of.resize(id + 1, INVALID);
+            }
+            slot_of[id] = slot;
+        }
+        let aabbs: Vec<Aabb> = spheres.iter().map(|&s| sphere_aabb(s)).collect();
+        let bvh = if aabbs.is_empty() {
+            Bvh2::default()
+        } else {
+            let mut t = std::time::Duration::ZERO;
+            obvhs::bvh2::builder::build_bvh2(&aabbs, obvhs::BvhBuildParams::fast_build(), &mut t)
+        };
+        Self { bvh, spheres, entities, slot_of, free: Vec::new() }
+    }
+
+    /// Number of live plants indexed.
+    pub fn len(&self) -> usize {
+        self.spheres.len() - self.free.len()
+    }
+
+    /// Whether no plant is indexed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The entity in a slot.
+    pub fn entity(&self, slot: u32) -> Entity {
+        self.entities[slot as usize]
+    }
+
+    /// Sphere (centre, radius) of a slot.
+    pub fn sphere(&self, slot: u32) -> Vec4 {
+        self.spheres[slot as usize]
+    }
+
+    /// Bytes held by the index (BVH nodes and indices, mirrored spheres, slot maps).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.bvh.nodes.capacity() * size_of::<obvhs::bvh2::node::Bvh2Node>()
+            + self.bvh.primitive_indices.capacity() * 4
+            + self.bvh.primitives_to_nodes.capacity() * 4
+            + self.bvh.parents.capacity() * 4
+            + self.spheres.capacity() * size_of::<Vec4>()
+            + self.entities.capacity() * size_of::<Entity>()
+            + self.slot_of.capacity() * 4
+            + self.free.capacity() * 4
+    }
+
+    /// Plants a plant into the population and the index without rebuilding the BVH.
+    pub fn plant(
+        &mut self,
+        pop: &mut Population,
+        species: SpeciesId,
+        t: Transform,
+    ) -> Result<Entity, crate::PopulationError> {
+        let e = pop.plant(species, t)?;
+        let w = *pop
+            .world
+            .get::<&WorldSphere>(e)
+            .map_err(|_| crate::PopulationError::Invalid("planted entity vanished".into()))?;
+        let s = w.center.extend(w.radius);
+        let slot = match self.free.pop() {
+            Some(slot) => {
+                self.spheres[slot as usize] = s;
+                self.entities[slot as usize] = e;
+                slot
+            }
+            None => {
+                self.spheres.push(s);
+                self.entities.push(e);
+                (self.spheres.len() - 1) as u32
+            }
+        };
+        let id = e.id() as usize;
+        if self.slot_of.len() <= id {
+            self.slot_of.resize(id + 1, INVALID);
+        }
+        self.slot_of[id] = slot;
+        if self.bvh.nodes.is_empty() {
+            *self = PlantIndex::build(pop);
+        } else {
+            self.bvh.insert_primitive(sphere_aabb(s), slot);
+        }
+        Ok(e)
+    }
+
+    /// Fells a plant: removes it from the population and the index. False if it was not there.
+    pub fn fell(&mut self, pop: &mut Population, e: Entity) -> bool {
+        let Some(&slot) = self.slot_of.get(e.id() as usize) else { return false };
+        if slot == INVALID || self.entities.get(slot as usize) != Some(&e) || pop.world.despawn(e).is_err() {
+            return false;
+        }
+        self.bvh.remove_primitive(slot);
+        self.spheres[slot as usize] = FREE;
+        self.slot_of[e.id() as usize] = INVALID;
+        self.free.push(slot);
+        true
+    }
+
+    /// Visible slots by BVH traversal, appended to `out` (cleared first).
+    pub fn cull(&self, f: &Frustum, out: &mut Vec<u32>) {
+        out.clear();
+        let nodes = &self.bvh.nodes;
+        if nodes.is_empty() || self.is_empty() {
+            return;
+        }
+        let mut stack: Vec<(u32, u8)> = Vec::with_capacity(64);
+        stack.push((0, 0x3f));
+        while let Some((ni, mask)) = stack.pop() {
+            let node = &nodes[ni as usize];
+            let (min, max) = (Vec3::from(node.aabb.min), Vec3::from(node.aabb.max));
+            let mask = match classify(f, min, max, mask) {
+                Class::Outside => continue,
+                Class::Partial(m) => m,
+            };
+            if mask == 0 {
+                self.accept_subtree(ni, out);
+            } else if node.prim_count > 0 {
+                let first = node.first_index as usize;
+                for &slot in &self.bvh.primitive_indices[first..first + node.prim_count as usize] {
+                    if slot != INVALID {
+                        let s = self.spheres[slot as usize];
+                        if f.intersects_sphere(s.truncate(), s.w) {
+                            out.push(slot);
+                        }
+                    }
+                }
+            } else {
+                stack.push((node.first_index, mask));
+                stack.push((node.first_index + 1, mask));
+            }
+        }
+    }
+
+    /// Every primitive under a node that lies wholly inside the frustum.
+    fn accept_subtree(&self, root: u32, out: &mut Vec<u32>) {
+        let mut stack = vec![root];
+        while let Some(ni) = stack.pop() {
+            let node = &self.bvh.nodes[ni as usize];
+            if node.prim_count > 0 {
+                let first = node.first_index as usize;
+                out.extend(
+                    self.bvh.primitive_indices[first..first + node.prim_count as usize]
+                        .iter()
+                        .filter(|&&s| s != INVALID),
+                );
+            } else {
+                stack.push(node.first_index);
+                stack.push(node.first_index + 1);
+            }
+        }
+    }
+
+    /// Visible slots by testing every sphere, one thread.
+    pub fn cull_brute(&self, f: &Frustum, out: &mut Vec<u32>) {
+        out.clear();
+        out.extend(
+            self.spheres
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| f.intersects_sphere(s.truncate(), s.w))
+                .map(|(i, _)| i as u32),
+        );
+    }
+
+    /// Visible slots by testing every sphere on all cores (what general engines do).
+    pub fn cull_brute_parallel(&self, f: &Frustum, out: &mut Vec<u32>) {
+        const CHUNK: usize = 16 * 1024;
+        let parts: Vec<Vec<u32>> = self
+            .spheres
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let base = (c * CHUNK) as u32;
+                chunk
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, s)| f.intersects_sphere(s.truncate(), s.w))
+                    .map(|(i, _)| base + i as u32)
+                    .collect()
+            })
+            .collect();
+        out.clear();
+        for p in parts {
+            out.extend(p);
+        }
+    }
+}

@@ -1,0 +1,413 @@
+//! Level of detail after Deussen et al. 2002: per visible plant a representation and prefix
+//! counts from its projected size, and far terrain cells drawn whole from merged point sets,
+//! so that the CPU cost of distant regions is per cell, not per plant.
+
+use glam::{Vec2, Vec3, Vec4};
+
+use crate::camera::Camera;
+use crate::cull::PlantIndex;
+use crate::draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation};
+use crate::world::{Population, SpeciesId, Transform, WorldSphere};
+
+/// What LOD selection needs to know of a species.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LodSpecies {
+    /// Points on leaves and petals.
+    pub organ_points: u32,
+    /// Points on stems.
+    pub stem_points: u32,
+    /// Branch lines.
+    pub lines: u32,
+    /// Screen radius (pixels) above which the plant is drawn with full polygons.
+    pub polygon_px: f32,
+    /// Above this: stem polygons with organ points.
+    pub mixed_px: f32,
+    /// Above this: lines and points; below: points only.
+    pub lines_px: f32,
+}
+
+impl LodSpecies {
+    /// Default thresholds for a species with these set sizes.
+    pub fn new(organ_points: u32, stem_points: u32, lines: u32) -> Self {
+        Self { organ_points, stem_points, lines, polygon_px: 160.0, mixed_px: 70.0, lines_px: 28.0 }
+    }
+}
+
+/// Frame-independent LOD settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LodSettings {
+    /// Multiplies every threshold and the point density: 1 default, higher is finer.
+    pub quality: f32,
+    /// Viewport height in pixels.
+    pub viewport_height: f32,
+    /// Points drawn per pixel² of projected area (before quality).
+    pub points_per_px2: f32,
+    /// Cells whose nearest point is farther than this (metres, before quality) are drawn
+    /// whole from their merged point sets.
+    pub cell_distance: f32,
+    /// Relative width of the band in which a plant keeps its previous representation.
+    pub hysteresis: f32,
+    /// Set to false to draw every visible plant with full polygons (the reference).
+    pub enabled: bool,
+}
+
+impl Default for LodSettings {
+    fn default() -> Self {
+        Self {
+            quality: 1.0,
+            viewport_height: 540.0,
+            points_per_px2: 0.6,
+            cell_distance: 220.0,
+            hysteresis: 0.12,
+            enabled: true,
+        }
+    }
+}
+
+/// Square terrain cells with their plants.
+pub struct Cells {
+    size: f32,
+    origin: Vec2,
+    nx: u32,
+    nz: u32,
+    /// Cell → slots of its plants.
+    members: Vec<Vec<u32>>,
+    /// Cell → bounding sphere of its plants.
+    spheres: Vec<Vec4>,
+    /// Cell → Σ r² of its plants (for projected area).
+    sum_r2: Vec<f32>,
+    /// Slot → cell.
+    slot_cell: Vec<u32>,
+}
+
+impl Cells {
+    /// Splits the bounds of the indexed plants into cells of `size` metres.
+    pub fn build(index: &PlantIndex, slots: u32, size: f32) -> Self {
+        let size = size.max(1.0);
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for s in 0..slots {
+            let c = index.sphere(s);
+            if c.w.is_finite() {
+                lo = lo.min(Vec2::new(c.x, c.z));
+                hi = hi.max(Vec2::new(c.x, c.z));
+            }
+        }
+        if lo.x > hi.x {
+            lo = Vec2::ZERO;
+            hi = Vec2::ZERO;
+        }
+        let nx = (((hi.x - lo.x) / size).floor() as u32 + 1).min(4096);
+        let nz = (((hi.y - lo.y) / size).floor() as u32 + 1).min(4096);
+        let n = (nx * nz) as usize;
+        let mut cells = Cells {
+            size,
+            origin: lo,
+            nx,
+            nz,
+            members: vec![Vec::new(); n],
+            spheres: vec![Vec4::ZERO; n],
+            sum_r2: vec![0.0; n],
+            slot_cell: vec![u32::MAX; slots as usize],
+        };
+        for s in 0..slots {
+            if index.sphere(s).w.is_finite() {
+                cells.insert(index, s);
+            }
+        }
+        cells.refresh_spheres(index);
+        cells
+    }
+
+    fn cell_of(&self, p: Vec3) -> u32 {
+        let x = (((p.x - self.origin.x) / self.size).floor().max(0.0) as u32).min(self.nx - 1);
+        let z = (((p.z - self.origin.y) / self.size).floor().max(0.0) as u32).min(self.nz - 1);
+        z * self.nx + x
+    }
+
+    /// Adds a planted slot.
+    pub fn insert(&mut self, index: &PlantIndex, slot: u32) {
+        let s = index.sphere(slot);
+        let c = self.cell_of(s.truncate());
+        if self.slot_cell.len() <= slot as usize {
+            self.slot_cell.resize(slot as usize + 1, u32::MAX);
+        }
+        self.slot_cell[slot as usize] = c;
+        self.members[c as usize].push(slot);
+        self.sum_r2[c as usize] += s.w * s.w;
+        let cs = self.spheres[c as usize];
+        if cs.w > 0.0 || cs.truncate() != Vec3::ZERO {
+            // Grow the cell's sphere to hold the new plant.
+            let d = cs.truncate().distance(s.truncate()) + s.w;
+            self.spheres[c as usize] = cs.truncate().extend(cs.w.max(d));
+        }
+    }
+
+    /// Removes a felled slot (call before its sphere is freed, or with its old sphere).
+    pub fn remove(&mut self, slot: u32, radius: f32) {
+        let Some(&c) = self.slot_cell.get(slot as usize) else { return };
+        if c == u32::MAX {
+            return;
+        }
+        let m = &mut self.members[c as usize];
+        if let Some(i) = m.iter().position(|&x| x == slot) {
+            m.swap_remove(i);
+            self.sum_r2[c as usize] -= radius * radius;
+        }
+        self.slot_cell[slot as usize] = u32::MAX;
+    }
+
+    /// Recomputes every cell's bounding sphere.
+    pub fn refresh_spheres(&mut self, index: &PlantIndex) {
+        for (c, m) in self.members.iter().enumerate() {
+            if m.is_empty() {
+                self.spheres[c] = Vec4::ZERO;
+                continue;
+            }
+            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for &s in m {
+                let p = index.sphere(s);
+                lo = lo.min(p.truncate() - p.w);
+                hi = hi.max(p.truncate() + p.w);
+            }
+            let center = (lo + hi) * 0.5;
+            let r = m.iter().map(|&s| index.sphere(s)).map(|p| p.truncate().distance(center) + p.w).fold(0.0, f32::max);
+            self.spheres[c] = center.extend(r);
+        }
+    }
+
+    /// Cells whose square lies within `reach` of `p` horizontally (row-major order).
+    pub fn window(&self, p: Vec3, reach: f32) -> Vec<u32> {
+        // Plants overhang their cell by their radius; one cell of slack covers that.
+        let lo = ((Vec2::new(p.x, p.z) - reach - self.origin) / self.size).floor() - 1.0;
+        let hi = ((Vec2::new(p.x, p.z) + reach - self.origin) / self.size).floor() + 1.0;
+        let (x0, z0) = (lo.x.max(0.0) as u32, lo.y.max(0.0) as u32);
+        let (x1, z1) = ((hi.x.max(0.0) as u32).min(self.nx - 1), (hi.y.max(0.0) as u32).min(self.nz - 1));
+        let mut out = Vec::new();
+        if lo.x > (self.nx - 1) as f32 || lo.y > (self.nz - 1) as f32 || hi.x < 0.0 || hi.y < 0.0 {
+            return out;
+        }
+        for z in z0..=z1 {
+            for x in x0..=x1 {
+                out.push(z * self.nx + x);
+            }
+        }
+        out
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.members.len()
+    }
+
+    /// Whether there are no cells.
+    pub fn is_empty(&self) -> bool {
+        self.members.is_empty()
+    }
+
+    /// The slots of a cell's plants.
+    pub fn members(&self, cell: u32) -> &[u32] {
+        &self.members[cell as usize]
+    }
+
+    /// A cell's bounding sphere.
+    pub fn sphere(&self, cell: u32) -> Vec4 {
+        self.spheres[cell as usize]
+    }
+
+    /// The cell of a slot (`u32::MAX` if none).
+    pub fn cell_of_slot(&self, slot: u32) -> u32 {
+        self.slot_cell.get(slot as usize).copied().unwrap_or(u32::MAX)
+    }
+
+    /// Side length in metres.
+    pub fn size(&self) -> f32 {
+        self.size
+    }
+}
+
+/// How [`Lod::select_with`] finds the visible plants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CullMode {
+    /// BVH traversal, far regions per cell.
+    Bvh,
+    /// Every sphere tested on all cores, every visible plant handled one by one.
+    BruteParallel,
+}
+
+/// LOD state carried between frames (previous representation per slot, for hysteresis).
+pub struct Lod {
+    /// Per species.
+    pub species: Vec<LodSpecies>,
+    /// Settings.
+    pub settings: LodSettings,
+    /// Terrain cells.
+    pub cells: Cells,
+    /// Merged points per plant in a cell's set (the app builds the sets with this many).
+    pub cell_points_per_plant: u32,
+    prev: Vec<u8>,
+    far_cells: Vec<bool>,
+    visible: Vec<u32>,
+}
+
+/// Screen radius in pixels of a sphere at a distance.
+#[inline]
+fn screen_radius(radius: f32, dist: f32, px_per_rad: f32) -> f32 {
+    radius / dist.max(1e-3) * px_per_rad
+}
+
+impl Lod {
+    /// LOD over an index, with cells of `cell_size` metres.
+    pub fn new(
+        species: Vec<LodSpecies>,
+        settings: LodSettings,
+        index: &PlantIndex,
+        slots: u32,
+        cell_size: f32,
+    ) -> Self {
+        Self {
+            species,
+            settings,
+            cells: Cells::build(index, slots, cell_size),
+            cell_points_per_plant: 16,
+            prev: Vec::new(),
+            far_cells: Vec::new(),
+            visible: Vec::new(),
+        }
+    }
+
+    fn pick(&self, s: &LodSpecies, px: f32, prev: Option<Representation>) -> Representation {
+        let q = self.settings.quality.max(1e-3);
+        let bounds = [s.polygon_px * q, s.mixed_px * q, s.lines_px * q];
+        let raw = bounds.iter().position(|&b| px >= b).unwrap_or(3);
+        let raw = Representation::ALL[raw];
+        // Keep the previous representation while within the hysteresis band of a bound.
+        match prev {
+            Some(p) if p != raw => {
+                let (lo, hi) = (p.min(raw) as usize, p.max(raw) as usize);
+                let h = self.settings.hysteresis;
+                let near_band = (lo..hi).all(|b| (px - bounds[b]).abs() <= bounds[b] * h);
+                if near_band { p } else { raw }
+            }
+            _ => raw,
+        }
+    }
+
+    /// Prefix counts and point scale for a plant of screen radius `px`.
+    fn counts(&self, s: &LodSpecies, px: f32, rep: Representation) -> (PrefixCounts, f32) {
+        let area = std::f32::consts::PI * px * px;
+        let want = (area * self.settings.points_per_px2 * self.settings.quality).max(4.0);
+        let organ = (want.min(s.organ_points as f32)).ceil() as u32;
+        let frac = organ as f32 / s.organ_points.max(1) as f32;
+        let stem = match rep {
+            Representation::Points => ((s.stem_points as f32 * frac).ceil() as u32).min(s.stem_points),
+            _ => 0,
+        };
+        let lines = match rep {
+            // Lines thin out with the plant's size, the long ones first is not needed: the
+            // order is random, so any prefix keeps the crown's outline.
+            Representation::LinesPoints => {
+                ((s.lines as f32 * (px / (s.mixed_px * self.settings.quality)).min(1.0)).ceil() as u32).min(s.lines)
+            }
+            _ => 0,
+        };
+        let scale = (s.organ_points.max(1) as f32 / organ.max(1) as f32).sqrt();
+        (PrefixCounts { organ_points: organ, stem_points: stem, lines }, scale)
+    }
+
+    /// Selects what to draw for a camera: culls cells and plants, picks representations and
+    /// prefix counts, and fills `out`. `viewport_height` comes from the settings.
+    pub fn select(&mut self, pop: &Population, index: &PlantIndex, camera: &Camera, out: &mut FrameDraws) {
+        self.select_with(pop, index, camera, out, CullMode::Bvh);
+    }
+
+    /// [`Lod::select`] with a choice of culling: [`CullMode::BruteParallel`] is what general
+    /// engines do (every sphere tested on all cores, per-plant LOD, no cells), for comparison.
+    pub fn select_with(
+        &mut self,
+        pop: &Population,
+        index: &PlantIndex,
+        camera: &Camera,
+        out: &mut FrameDraws,
+        mode: CullMode,
+    ) {
+        out.clear(pop.species.len());
+        let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let eye = camera.eye;
+        let frustum = camera.frustum();
+        if !self.settings.enabled {
+            index.cull(&frustum, &mut self.visible);
+            let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
+            let view = q.view();
+            for &slot in &self.visible {
+                if let Some((t, s, w)) = view.get(index.entity(slot))
+                    && let Some(d) = out.species.get_mut(s.0 as usize)
+                {
+                    d.polygons.push(Instance::full(*t, *w));
+                }
+            }
+            return;
+        }
+        let brute = mode == CullMode::BruteParallel;
+        // Far cells: one draw each.
+        let cell_far = if brute { f32::INFINITY } else { self.settings.cell_distance * self.settings.quality };
+        self.far_cells.clear();
+        self.far_cells.resize(self.cells.len(), false);
+        let mut max_near = 0.0f32;
+        // Only cells within the far plane can be seen: walk that window of the grid, so the
+        // cost does not grow with the terrain.
+        let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let tx = ty * camera.aspect;
+        // The frustum's far corners lie farther than the far plane.
+        let reach = camera.far * (1.0 + tx * tx + ty * ty).sqrt();
+        let window = if brute { Vec::new() } else { self.cells.window(eye, reach) };
+        for c in window {
+            let s = self.cells.sphere(c);
+            if self.cells.members(c).is_empty() {
+                continue;
+            }
+            let dist = s.truncate().distance(eye) - s.w;
+            if dist > cell_far {
+                self.far_cells[c as usize] = true;
+                if frustum.intersects_sphere(s.truncate(), s.w) {
+                    let n = self.cells.members(c).len() as u32 * self.cell_points_per_plant;
+                    let d = s.truncate().distance(eye).max(1.0);
+                    let px2 = self.cells.sum_r2[c as usize] / (d * d) * px_per_rad * px_per_rad * std::f32::consts::PI;
+                    let count =
+                        ((px2 * self.settings.points_per_px2 * self.settings.quality).ceil() as u32).clamp(1, n);
+                    out.cells.push(CellDraw { cell: c, count, point_scale: (n as f32 / count as f32).sqrt() });
+                }
+            } else {
+                max_near = max_near.max(s.truncate().distance(eye) + s.w);
+            }
+        }
+        // Near plants: BVH cull within the near cells' reach, skipping plants of far cells.
+        if brute {
+            index.cull_brute_parallel(&frustum, &mut self.visible);
+        } else {
+            let near_cam = Camera { far: camera.far.min(max_near.max(camera.near * 2.0)), ..*camera };
+            index.cull(&near_cam.frustum(), &mut self.visible);
+        }
+        if self.prev.len() < self.cells.slot_cell.len() {
+            self.prev.resize(self.cells.slot_cell.len(), u8::MAX);
+        }
+        let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
+        let view = q.view();
+        for &slot in &self.visible {
+            let cell = self.cells.slot_cell.get(slot as usize).copied().unwrap_or(u32::MAX);
+            if cell != u32::MAX && self.far_cells[cell as usize] {
+                continue;
+            }
+            let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
+            let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
+            let px = screen_radius(w.radius, w.center.distance(eye), px_per_rad);
+            let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
+            let rep = self.pick(&spec, px, prev);
+            if let Some(p) = self.prev.get_mut(slot as usize) {
+                *p = rep as u8;
+            }
+            let (counts, point_scale) = self.counts(&spec, px, rep);
+            let inst = Instance { transform: *t, sphere: *w, counts, point_scale };
+            out.species[sid.0 as usize].list_mut(rep).push(inst);
+        }
+    }
+}

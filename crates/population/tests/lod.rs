@@ -1,0 +1,158 @@
+//! Level-of-detail selection: representations by projected size, prefix counts that grow
+//! continuously, hysteresis, and far cells that cover every visible plant they replace.
+
+use glam::{Vec2, Vec3};
+use sylva_population::{
+    Camera, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, Representation, SpeciesId,
+    SpeciesInfo, Terrain, Transform,
+};
+
+fn one_plant() -> (Population, PlantIndex) {
+    let info = SpeciesInfo {
+        name: "tree".into(),
+        sphere_center: Vec3::new(0.0, 5.0, 0.0),
+        sphere_radius: 5.0,
+        weight: 1.0,
+        scale_range: (1.0, 1.0),
+    };
+    let mut pop = Population::new(vec![info]);
+    pop.plant(SpeciesId(0), Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 }).unwrap();
+    let index = PlantIndex::build(&pop);
+    (pop, index)
+}
+
+fn cam_at(z: f32) -> Camera {
+    Camera {
+        eye: Vec3::new(0.0, 5.0, z),
+        target: Vec3::new(0.0, 5.0, 0.0),
+        fov_y_deg: 60.0,
+        aspect: 1.5,
+        near: 0.1,
+        far: 2000.0,
+    }
+}
+
+fn only(d: &FrameDraws) -> (Representation, sylva_population::Instance) {
+    for r in Representation::ALL {
+        if let Some(i) = d.species[0].list(r).first() {
+            return (r, *i);
+        }
+    }
+    panic!("plant not drawn");
+}
+
+#[test]
+fn representation_and_counts_follow_distance() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300);
+    let settings = LodSettings { cell_distance: 1e9, hysteresis: 0.0, ..Default::default() };
+    let mut lod = Lod::new(vec![sp], settings, &index, 1, 32.0);
+    let mut d = FrameDraws::default();
+    let mut last_rep = Representation::Points;
+    let mut last_count = 0;
+    for k in 0..200 {
+        let z = 1000.0 * 0.975f32.powi(k) + 6.0;
+        lod.select(&pop, &index, &cam_at(z), &mut d);
+        let (rep, inst) = only(&d);
+        assert!(rep <= last_rep, "representation got coarser while approaching: {rep:?} after {last_rep:?}");
+        if rep != Representation::Polygons {
+            assert!(inst.counts.organ_points >= last_count, "fewer points while approaching");
+            assert!(inst.counts.organ_points <= 8000);
+            let want = (8000.0 / inst.counts.organ_points as f32).sqrt();
+            assert!((inst.point_scale - want).abs() < 1e-4);
+            last_count = inst.counts.organ_points;
+        }
+        last_rep = rep;
+    }
+    assert_eq!(last_rep, Representation::Polygons);
+}
+
+#[test]
+fn hysteresis_keeps_the_representation_near_a_bound() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300);
+    let mut lod = Lod::new(vec![sp], LodSettings { cell_distance: 1e9, ..Default::default() }, &index, 1, 32.0);
+    let mut d = FrameDraws::default();
+    // Find the distance where the representation changes from Mixed to Polygons.
+    let mut z = 200.0;
+    lod.select(&pop, &index, &cam_at(z), &mut d);
+    let start = only(&d).0;
+    while only(&d).0 == start {
+        z *= 0.99;
+        lod.select(&pop, &index, &cam_at(z), &mut d);
+    }
+    let switched = only(&d).0;
+    // Backing off by 2 % does not switch back.
+    lod.select(&pop, &index, &cam_at(z * 1.02), &mut d);
+    assert_eq!(only(&d).0, switched, "flipped back within the hysteresis band");
+    lod.select(&pop, &index, &cam_at(z * 1.6), &mut d);
+    assert_ne!(only(&d).0, switched);
+}
+
+#[test]
+fn far_cells_cover_the_plants_they_replace() {
+    let terrain = Terrain { size: 1500.0, relief: 5.0, seed: 4, center: Vec2::ZERO };
+    let info = SpeciesInfo {
+        name: "s".into(),
+        sphere_center: Vec3::new(0.0, 4.0, 0.0),
+        sphere_radius: 5.0,
+        weight: 1.0,
+        scale_range: (0.8, 1.2),
+    };
+    let mut pop = Population::new(vec![info]);
+    pop.scatter(&terrain, 60_000, 0.0, 8).unwrap();
+    let index = PlantIndex::build(&pop);
+    let mut lod =
+        Lod::new(vec![LodSpecies::new(4000, 500, 200)], LodSettings::default(), &index, index.len() as u32, 32.0);
+    let cam = Camera {
+        eye: Vec3::new(0.0, terrain.height(0.0, 0.0) + 1.7, 0.0),
+        target: Vec3::new(30.0, 2.0, -100.0),
+        fov_y_deg: 60.0,
+        aspect: 1.78,
+        near: 0.1,
+        far: 600.0,
+    };
+    let mut d = FrameDraws::default();
+    lod.select(&pop, &index, &cam, &mut d);
+    assert!(!d.cells.is_empty() && d.instances() > 0);
+    let mut covered: std::collections::HashSet<hecs::Entity> = std::collections::HashSet::new();
+    for c in &d.cells {
+        covered.extend(lod.cells.members(c.cell).iter().map(|&s| index.entity(s)));
+        assert!(c.count >= 1 && c.point_scale >= 1.0);
+    }
+    let drawn = d.instances();
+    let mut all = Vec::new();
+    index.cull(&cam.frustum(), &mut all);
+    // Every visible plant is drawn as an instance or through its cell.
+    let mut brute = FrameDraws::default();
+    lod.select_with(&pop, &index, &cam, &mut brute, CullMode::BruteParallel);
+    assert_eq!(brute.instances(), all.len());
+    let instances: std::collections::HashSet<[u32; 3]> = d.species[0]
+        .polygons
+        .iter()
+        .chain(&d.species[0].mixed)
+        .chain(&d.species[0].lines_points)
+        .chain(&d.species[0].points)
+        .map(|i| i.sphere.center.to_array().map(f32::to_bits))
+        .collect();
+    let mut missing = 0;
+    for &slot in &all {
+        let s = index.sphere(slot);
+        let key = s.truncate().to_array().map(f32::to_bits);
+        if !instances.contains(&key) && !covered.contains(&index.entity(slot)) {
+            if missing < 5 {
+                let c = lod.cells.cell_of_slot(slot);
+                let cs = lod.cells.sphere(c);
+                eprintln!(
+                    "missing slot {slot} at {:?} cell {c} sphere {cs:?} dist {} in-cell-frustum {}",
+                    s,
+                    s.truncate().distance(cam.eye),
+                    cam.frustum().intersects_sphere(cs.truncate(), cs.w)
+                );
+            }
+            missing += 1;
+        }
+    }
+    assert_eq!(missing, 0, "{missing} visible plants are neither instances nor in a drawn cell");
+    assert!(drawn < all.len(), "cells replaced no plant");
+}
