@@ -19,9 +19,9 @@ struct PlantRow {
     radius: f32,
 }
 
-/// Stable plant ids: the entity's bits (hecs ids are dense for a freshly built scene).
+/// Plant ids: the entity index, unique among live plants and dense for a fresh scene.
 fn plant_id(e: hecs::Entity) -> u64 {
-    e.to_bits().get()
+    e.id() as u64
 }
 
 /// Writes every plant of the default scene.
