@@ -11,7 +11,13 @@ fn population(n: usize) -> (Population, Terrain) {
     let terrain = Terrain { size, relief: 6.0, seed: 1, center: Vec2::ZERO };
     let species = [(6.0, 5.0), (4.0, 4.0), (0.8, 1.2), (0.25, 0.3)]
         .iter()
-        .map(|&(h, r)| SpeciesInfo { name: "s".into(), sphere_center: Vec3::new(0.0, h, 0.0), sphere_radius: r, weight: 1.0, scale_range: (0.8, 1.2) })
+        .map(|&(h, r)| SpeciesInfo {
+            name: "s".into(),
+            sphere_center: Vec3::new(0.0, h, 0.0),
+            sphere_radius: r,
+            weight: 1.0,
+            scale_range: (0.8, 1.2),
+        })
         .collect();
     let mut pop = Population::new(species);
     pop.scatter(&terrain, n, 4.0, 1).expect("scatter");
@@ -24,7 +30,7 @@ fn cull(c: &mut Criterion) {
     for n in [10_000usize, 100_000, 1_000_000] {
         let (pop, terrain) = population(n);
         let index = PlantIndex::build(&pop);
-        let species = vec![LodSpecies::new(8000, 1000, 300); 4];
+        let species = vec![LodSpecies::new(8000, 1000, 300, 0.1); 4];
         let mut lod = Lod::new(species, LodSettings::default(), &index, index.len() as u32, 32.0);
         let path = CameraPath::default_walk(&terrain);
         let mut out = FrameDraws::default();

@@ -20,6 +20,12 @@ struct Frame {
     // 0 lit, 1 shadow term, 2 luminance term, 3 sun visibility (see DebugView).
     view: u32,
     _pad: u32,
+    // Camera right and up (xyz); w of cam_right: angle of one pixel (radians).
+    cam_right: vec4<f32>,
+    cam_up: vec4<f32>,
+    // The sun's right and up, for quads in the shadow pass.
+    light_right: vec4<f32>,
+    light_up: vec4<f32>,
 };
 
 struct Material {

@@ -1,13 +1,6 @@
 // Lighting pass over polygons: every term of the model, per fragment, with the luminance
 // term per vertex. Needs model.wgsl and frame.wgsl before it.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var shadow_map: texture_depth_2d;
-@group(0) @binding(2) var shadow_sampler: sampler_comparison;
-@group(1) @binding(0) var<uniform> material: Material;
-@group(1) @binding(1) var base_texture: texture_2d<f32>;
-@group(1) @binding(2) var base_sampler: sampler;
-
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) rel_pos: vec3<f32>,
@@ -38,23 +31,6 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
         out.lum = 0.0;
     }
     return out;
-}
-
-// Fraction of the sun visible: PCF over a (2r+1)² grid of 2×2 hardware-filtered taps.
-fn shadow_factor(p: vec3<f32>) -> f32 {
-    if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) { return 1.0; }
-    let r = i32(frame.pcf_radius);
-    let texel = frame.sun_color.w;
-    var sum = 0.0;
-    var count = 0.0;
-    for (var y = -r; y <= r; y++) {
-        for (var x = -r; x <= r; x++) {
-            let o = vec2<f32>(f32(x), f32(y)) * texel;
-            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, p.xy + o, p.z);
-            count += 1.0;
-        }
-    }
-    return sum / count;
 }
 
 @fragment

@@ -11,7 +11,6 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
 use sylva_population::draws::collect_visible;
 
-use crate::frame::renderer_for;
 use crate::output::write_bytes;
 use crate::scene::Scene;
 
@@ -75,7 +74,15 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let camera =
         Camera { eye, target, fov_y_deg: 60.0, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
     let base = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0));
-    let mut renderer = renderer_for(&gpu, &scene, a.width, a.height)?;
+    // Full polygons for every plant: the lighting terms are compared on the same geometry.
+    let mut frames = crate::frame::frames_with(
+        &gpu,
+        &scene,
+        a.width,
+        a.height,
+        sylva_population::LodSettings { enabled: false, ..Default::default() },
+    )?;
+    let renderer = &mut frames.renderer;
     let visible = collect_visible(&scene.population, Some(&camera.frustum()));
     let fit = renderer.fit_shadow(&base);
     let casters = collect_visible(&scene.population, Some(&fit.frustum));

@@ -1,32 +1,112 @@
-//! Rendering one frame of a scene: cull for the view and the sun, draw, read back.
+//! Rendering frames of a scene: cull and select LOD for the view and the sun, upload far
+//! cells when first seen, draw, read back.
 
 use anyhow::Result;
+use glam::Vec3;
 use image::RgbaImage;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use sylva_lighting::lod_draw::{GpuPoint, gpu_point};
 use sylva_lighting::{FrameSettings, FrameStats, Gpu, Renderer, SpeciesAsset};
-use sylva_population::draws::collect_visible;
+use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, SpeciesId, Transform};
 
 use crate::scene::Scene;
 
-/// Creates a renderer for a scene.
-pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<Renderer> {
-    let assets: Vec<SpeciesAsset> =
-        scene.species.iter().map(|s| SpeciesAsset { model: &s.model, optics: s.optics }).collect();
-    let mesh = scene.terrain.mesh(160);
-    let origin = glam::Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
-    Ok(Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048)?)
+/// Cell side of the LOD hierarchy in metres.
+pub const CELL_SIZE: f32 = 32.0;
+
+/// Renderer plus the per-scene culling and LOD state.
+pub struct Frames {
+    /// The GPU renderer.
+    pub renderer: Renderer,
+    /// Spatial index of the plants.
+    pub index: PlantIndex,
+    /// Level-of-detail state.
+    pub lod: Lod,
+    /// This frame's draws for the view.
+    pub visible: FrameDraws,
+    /// This frame's shadow casters.
+    pub casters: FrameDraws,
 }
 
-/// Culls, renders and reads back one frame.
+/// Creates a renderer and LOD state for a scene at `width` × `height`.
+pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<Frames> {
+    frames_with(gpu, scene, width, height, LodSettings { viewport_height: height as f32, ..Default::default() })
+}
+
+/// [`renderer_for`] with explicit LOD settings (`enabled: false` draws full polygons).
+pub fn frames_with(gpu: &Gpu, scene: &Scene, width: u32, height: u32, lod: LodSettings) -> Result<Frames> {
+    let assets: Vec<SpeciesAsset> = scene
+        .species
+        .iter()
+        .zip(&scene.lod_sets)
+        .map(|(s, l)| SpeciesAsset { model: &s.model, optics: s.optics, lod: Some(l) })
+        .collect();
+    let mesh = scene.terrain.mesh(160);
+    let origin = Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
+    let renderer = Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048)?;
+    let index = PlantIndex::build(&scene.population);
+    let lod = Lod::new(
+        scene.lod_species(),
+        LodSettings { viewport_height: height as f32, ..lod },
+        &index,
+        index.len() as u32,
+        CELL_SIZE,
+    );
+    Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default() })
+}
+
+/// The merged, randomly ordered point set of a far cell: the first points of each member's
+/// species set, in world space relative to the cell's centre, sized for the share they stand for.
+pub fn cell_points(scene: &Scene, frames: &Frames, cell: u32) -> (Vec3, Vec<GpuPoint>) {
+    let origin = frames.lod.cells.sphere(cell).truncate();
+    let k = frames.lod.cell_points_per_plant as usize;
+    let mut out = Vec::new();
+    let mut q = scene.population.world.query::<(&Transform, &SpeciesId)>();
+    let view = q.view();
+    for &slot in frames.lod.cells.members(cell) {
+        let Some((t, s)) = view.get(frames.index.entity(slot)) else { continue };
+        let Some(sets) = scene.lod_sets.get(s.0 as usize) else { continue };
+        let n = sets.organ_points.len().min(k);
+        if n == 0 {
+            continue;
+        }
+        let size = sets.organ_point_size * (sets.organ_points.len() as f32 / n as f32).sqrt() * t.scale;
+        let m = t.matrix_relative(origin);
+        for p in &sets.organ_points[..n] {
+            let mut g = gpu_point(p, size);
+            g.position = m.transform_point3(Vec3::from(p.position)).to_array();
+            g.normal = m.transform_vector3(Vec3::from(p.normal)).normalize_or(Vec3::Y).to_array();
+            out.push(g);
+        }
+    }
+    out.shuffle(&mut rand_pcg::Pcg64Mcg::seed_from_u64(cell as u64));
+    (origin, out)
+}
+
+/// Culls, selects LOD, renders and reads back one frame.
 pub fn render_frame(
     gpu: &Gpu,
-    renderer: &mut Renderer,
+    frames: &mut Frames,
     scene: &Scene,
     settings: &FrameSettings,
 ) -> Result<(RgbaImage, FrameStats)> {
-    let visible = collect_visible(&scene.population, Some(&settings.camera.frustum()));
-    let fit = renderer.fit_shadow(settings);
-    let casters = collect_visible(&scene.population, Some(&fit.frustum));
-    let stats = renderer.render(gpu, settings, &visible, &casters, &fit)?;
-    let img = renderer.read_frame(gpu)?;
+    let stats = draw_frame(gpu, frames, scene, settings)?;
+    let img = frames.renderer.read_frame(gpu)?;
     Ok((img, stats))
+}
+
+/// Culls, selects LOD and submits one frame without reading it back.
+pub fn draw_frame(gpu: &Gpu, frames: &mut Frames, scene: &Scene, settings: &FrameSettings) -> Result<FrameStats> {
+    let cam = settings.camera;
+    frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
+    let fit = frames.renderer.fit_shadow(settings);
+    frames.lod.select_casters(&scene.population, &frames.index, &fit.frustum, &cam, &mut frames.casters);
+    for c in frames.visible.cells.iter().map(|c| c.cell).collect::<Vec<_>>() {
+        if frames.renderer.needs_cell(c) {
+            let (origin, pts) = cell_points(scene, frames, c);
+            frames.renderer.upload_cell(gpu, c, origin, &pts);
+        }
+    }
+    Ok(frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &fit)?)
 }

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use glam::Vec3;
-use sylva::frame::{render_frame, renderer_for};
+use sylva::frame::{frames_with, render_frame};
 use sylva::output::write_png;
 use sylva::scene::Scene;
 use sylva_lighting::model::{Effects, Falloff};
@@ -14,7 +14,7 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_plants::lsystem::LSystem;
 use sylva_plants::mesh::{MeshParams, build_primitives};
 use sylva_plants::turtle::{OrganKind, TurtleParams, interpret};
-use sylva_population::Camera;
+use sylva_population::{Camera, LodSettings};
 
 #[derive(Parser)]
 #[command(name = "sylva", version, about = "Real-time rendering of large plant populations with natural lighting")]
@@ -120,6 +120,12 @@ struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long, default_value_t = 60.0)]
     fov: f32,
+    /// Level-of-detail quality: 1 default, higher draws more polygons and points.
+    #[arg(long, default_value_t = 1.0)]
+    quality: f32,
+    /// Draw every visible plant with full polygons (the LOD reference).
+    #[arg(long)]
+    no_lod: bool,
     /// Render one plant of this built-in species, framed, instead of the scene.
     #[arg(long)]
     single: Option<String>,
@@ -282,16 +288,22 @@ fn render(a: RenderArgs) -> Result<()> {
     let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
     settings.effects = effects;
     settings.falloff_override = falloff;
-    let mut renderer = renderer_for(&gpu, &scene, a.width, a.height)?;
-    let (img, stats) = render_frame(&gpu, &mut renderer, &scene, &settings)?;
+    if !(a.quality > 0.0 && a.quality.is_finite()) {
+        bail!("--quality {}: must be a positive number", a.quality);
+    }
+    let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
+    let mut frames = frames_with(&gpu, &scene, a.width, a.height, lod)?;
+    let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
     eprintln!(
-        "wrote {} ({}×{}): {} plants visible, {} triangles, {} draw calls",
+        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} draw calls",
         a.out.display(),
         a.width,
         a.height,
         stats.instances,
         stats.triangles,
+        stats.points,
+        stats.lines,
         stats.draw_calls
     );
     Ok(())

@@ -84,7 +84,14 @@ impl Scene {
     pub fn lod_species(&self) -> Vec<LodSpecies> {
         self.lod_sets
             .iter()
-            .map(|s| LodSpecies::new(s.organ_points.len() as u32, s.stem_points.len() as u32, s.lines.len() as u32))
+            .map(|s| {
+                LodSpecies::new(
+                    s.organ_points.len() as u32,
+                    s.stem_points.len() as u32,
+                    s.lines.len() as u32,
+                    s.organ_point_size,
+                )
+            })
             .collect()
     }
 

@@ -52,3 +52,29 @@ fn frames_are_deterministic_for_a_seed() {
     let c = frame(400, 8);
     assert!(a != c, "seeds 7 and 8 render the same");
 }
+
+#[test]
+fn lod_frame_stays_close_to_full_polygons_with_far_fewer_triangles() {
+    let scene = Scene::default_scene(1500, 1).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
+    let mut a = sylva::frame::frames_with(&gpu, &scene, W, H, full).unwrap();
+    let mut b = renderer_for(&gpu, &scene, W, H).unwrap();
+    let (ref_img, ref_stats) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (lod_img, lod_stats) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    let n = (W * H) as f64;
+    let mean = ref_img
+        .pixels()
+        .zip(lod_img.pixels())
+        .map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as f64).sum::<f64>() / 3.0)
+        .sum::<f64>()
+        / n;
+    eprintln!(
+        "triangles {} → {}, points {}, lines {}, mean abs diff {mean:.2}",
+        ref_stats.triangles, lod_stats.triangles, lod_stats.points, lod_stats.lines
+    );
+    assert!(lod_stats.points > 0 && lod_stats.lines > 0, "LOD drew no points or lines");
+    assert!(lod_stats.triangles * 5 < ref_stats.triangles);
+    assert!(mean < 12.0, "LOD frame differs from the reference by {mean:.2} levels on average");
+}

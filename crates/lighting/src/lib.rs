@@ -2,6 +2,7 @@
 //! GPU side ([`gpu`], [`renderer`]) runs the shadow and lighting passes with their WGSL twins.
 
 pub mod gpu;
+pub mod lod_draw;
 pub mod model;
 pub mod renderer;
 pub mod shaders;

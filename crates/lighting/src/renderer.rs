@@ -4,12 +4,14 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use image::RgbaImage;
+use sylva_plants::lod_sets::LodSets;
 use sylva_plants::{Optics, PlantModel};
 use sylva_population::{Camera, FrameDraws, Instance, TerrainMesh};
 use wgpu::util::DeviceExt;
 
 use crate::LightingError;
 use crate::gpu::Gpu;
+use crate::lod_draw::{GpuPoint, LodGpu};
 use crate::model::{Effects, Falloff};
 use crate::shadow_fit::{self, LightFit};
 use crate::{shaders, textures};
@@ -33,6 +35,10 @@ struct FrameUniform {
     pcf_radius: u32,
     view: u32,
     _pad: u32,
+    cam_right: [f32; 4],
+    cam_up: [f32; 4],
+    light_right: [f32; 4],
+    light_up: [f32; 4],
 }
 
 #[repr(C)]
@@ -65,12 +71,14 @@ struct GpuInstance {
 
 const INSTANCE_SIZE: u64 = std::mem::size_of::<GpuInstance>() as u64;
 
-/// A species to upload: its model and optics.
+/// A species to upload: its model, optics and level-of-detail sets.
 pub struct SpeciesAsset<'a> {
     /// Polygons and textures.
     pub model: &'a PlantModel,
     /// Lighting parameters.
     pub optics: Optics,
+    /// Point and line sets (none: the species is always drawn with polygons).
+    pub lod: Option<&'a LodSets>,
 }
 
 /// Light, view and effect settings of one frame.
@@ -162,6 +170,10 @@ pub struct FrameStats {
     pub shadow_triangles: u64,
     /// Draw calls, all passes.
     pub draw_calls: u32,
+    /// Points drawn in the lighting pass (prefix lengths summed).
+    pub points: u64,
+    /// Lines drawn in the lighting pass.
+    pub lines: u64,
 }
 
 struct Part {
@@ -209,6 +221,7 @@ pub struct Renderer {
     instances: wgpu::Buffer,
     instance_capacity: u64,
     last_fit: Option<LightFit>,
+    lod: LodGpu,
 }
 
 fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
@@ -477,6 +490,32 @@ impl Renderer {
             &repeat_sampler,
             "terrain",
         );
+        let lod_sets: Vec<Option<&LodSets>> = species.iter().map(|s| s.lod).collect();
+        let optics: Vec<Optics> = species.iter().map(|s| s.optics).collect();
+        let point_material = |i: usize, organ: bool| {
+            let o = optics.get(i).copied().unwrap_or_default();
+            let u = MaterialUniform {
+                alpha_cutoff: 0.0,
+                two_sided: organ as u32,
+                luminance_on: (i != usize::MAX) as u32,
+                falloff: o.falloff.index(),
+                shift: 1.0,
+                specular: o.specular,
+                shininess: o.shininess,
+                transmission: if organ { o.transmission } else { 0.0 },
+            };
+            bytemuck::bytes_of(&u).to_vec()
+        };
+        let lod = LodGpu::new(
+            device,
+            &frame_scene_layout,
+            &frame_basic_layout,
+            DEPTH_FORMAT,
+            COLOR_FORMAT,
+            point_material,
+            &lod_sets,
+            uniform_entry(0),
+        );
         let (color, color_view, depth_view) = create_targets(device, width, height);
         let instance_capacity = 1024;
         let instances = create_instance_buffer(device, instance_capacity);
@@ -499,6 +538,7 @@ impl Renderer {
             instances,
             instance_capacity,
             last_fit: None,
+            lod,
         })
     }
 
@@ -536,6 +576,7 @@ impl Renderer {
         let effects =
             settings.effects.bits() & if shadows { !0 } else { !Effects { shadows: true, ..Effects::NONE }.bits() };
         let l = settings.to_sun.normalize_or(Vec3::Y);
+        let pixel_angle = 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / self.height as f32;
         let uniform = FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
@@ -549,6 +590,10 @@ impl Renderer {
             pcf_radius: settings.pcf_radius.min(4),
             view: settings.view as u32,
             _pad: 0,
+            cam_right: cam_basis(&cam).0.extend(pixel_angle).to_array(),
+            cam_up: cam_basis(&cam).1.extend(0.0).to_array(),
+            light_right: light_basis(l).0.extend(0.0).to_array(),
+            light_up: light_basis(l).1.extend(0.0).to_array(),
         };
         gpu.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
         self.update_materials(gpu, settings);
@@ -558,6 +603,7 @@ impl Renderer {
         let t = self.terrain_origin - eye;
         data.push(GpuInstance { model: Mat4::from_translation(t).to_cols_array_2d(), sphere: [0.0; 4] });
         let mut runs = Vec::with_capacity(self.species.len());
+        let mut mixed_runs = Vec::with_capacity(self.species.len());
         for si in 0..self.species.len() {
             let v0 = data.len() as u64;
             push_instances(&mut data, visible.species.get(si).map(|s| &s.polygons[..]).unwrap_or(&[]), eye);
@@ -566,7 +612,16 @@ impl Renderer {
                 push_instances(&mut data, casters.species.get(si).map(|s| &s.polygons[..]).unwrap_or(&[]), eye);
             }
             runs.push(((v0, c0 - v0), (c0, data.len() as u64 - c0)));
+            // Mixed plants draw their stems as polygons (and organs as points).
+            let m0 = data.len() as u64;
+            push_instances(&mut data, visible.species.get(si).map(|s| &s.mixed[..]).unwrap_or(&[]), eye);
+            let s0 = data.len() as u64;
+            if shadows {
+                push_instances(&mut data, casters.species.get(si).map(|s| &s.mixed[..]).unwrap_or(&[]), eye);
+            }
+            mixed_runs.push(((m0, s0 - m0), (s0, data.len() as u64 - s0)));
         }
+        let lod_stats = self.lod.prepare(&gpu.device, &gpu.queue, visible, shadows.then_some(casters), eye);
         self.ensure_instance_capacity(gpu, data.len() as u64)?;
         gpu.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
 
@@ -599,6 +654,22 @@ impl Renderer {
                 stats.shadow_instances += count;
                 stats.shadow_triangles += sp.triangles * count;
             }
+            for (sp, (_, (first, count))) in self.species.iter().zip(&mixed_runs) {
+                if *count > 0 {
+                    for part in sp.parts.iter().filter(|p| !p.two_sided) {
+                        draw_part(
+                            &mut pass,
+                            &self.pipelines.shadow_opaque,
+                            part,
+                            &self.instances,
+                            *first,
+                            *count,
+                            &mut stats,
+                        );
+                    }
+                }
+            }
+            stats.draw_calls += self.lod.draw_shadow(&mut pass);
         }
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -640,10 +711,42 @@ impl Renderer {
                 stats.instances += count;
                 stats.triangles += sp.triangles * count;
             }
+            for (sp, ((first, count), _)) in self.species.iter().zip(&mixed_runs) {
+                if *count > 0 {
+                    for part in sp.parts.iter().filter(|p| !p.two_sided) {
+                        draw_part(
+                            &mut pass,
+                            &self.pipelines.scene_one_sided,
+                            part,
+                            &self.instances,
+                            *first,
+                            *count,
+                            &mut stats,
+                        );
+                        stats.triangles += part.index_count as u64 / 3 * count;
+                    }
+                }
+            }
+            self.lod.draw_main(&mut pass);
+            stats.draw_calls += lod_stats.draw_calls;
+            stats.points = lod_stats.points;
+            stats.lines = lod_stats.lines;
+            stats.instances +=
+                visible.instances() as u64 - visible.count(sylva_population::Representation::Polygons) as u64;
         }
         gpu.queue.submit([enc.finish()]);
         self.last_fit = Some(*fit);
         Ok(stats)
+    }
+
+    /// Whether a far cell's merged point set still has to be uploaded.
+    pub fn needs_cell(&self, cell: u32) -> bool {
+        !self.lod.has_cell(cell)
+    }
+
+    /// Uploads a far cell's merged point set (positions relative to `origin`).
+    pub fn upload_cell(&mut self, gpu: &Gpu, cell: u32, origin: Vec3, points: &[GpuPoint]) {
+        self.lod.upload_cell(&gpu.device, cell, origin, points);
     }
 
     /// Reads the last frame back (waits for the GPU).
@@ -684,6 +787,21 @@ impl Renderer {
         self.instances = create_instance_buffer(&gpu.device, self.instance_capacity);
         Ok(())
     }
+}
+
+/// Camera right and up vectors.
+fn cam_basis(cam: &Camera) -> (Vec3, Vec3) {
+    let f = cam.forward();
+    let hint = if f.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
+    let r = f.cross(hint).normalize();
+    (r, r.cross(f))
+}
+
+/// Right and up of the sun's view.
+fn light_basis(l: Vec3) -> (Vec3, Vec3) {
+    let hint = if l.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
+    let r = (-l).cross(hint).normalize();
+    (r, r.cross(-l))
 }
 
 fn push_instances(out: &mut Vec<GpuInstance>, list: &[Instance], eye: Vec3) {

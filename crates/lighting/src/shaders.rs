@@ -7,7 +7,9 @@ macro_rules! shader {
 }
 
 /// Lighting pass over polygons.
-pub const SCENE: &str = shader!("model.wgsl", "frame.wgsl", "scene.wgsl");
+pub const SCENE: &str = shader!("model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "shadow_lookup.wgsl", "scene.wgsl");
+/// Lighting and shadow passes over points and lines.
+pub const POINTS: &str = shader!("model.wgsl", "frame.wgsl", "points.wgsl", "shadow_lookup.wgsl");
 /// Depth pass from the sun.
 pub const SHADOW: &str = shader!("model.wgsl", "frame.wgsl", "shadow.wgsl");
 /// Sky background.
@@ -16,7 +18,8 @@ pub const SKY: &str = shader!("model.wgsl", "frame.wgsl", "sky.wgsl");
 pub const MODEL_EVAL: &str = shader!("model.wgsl", "model_eval.wgsl");
 
 /// Every composed shader with a name, for validation.
-pub const ALL: [(&str, &str); 4] = [("scene", SCENE), ("shadow", SHADOW), ("sky", SKY), ("model_eval", MODEL_EVAL)];
+pub const ALL: [(&str, &str); 5] =
+    [("scene", SCENE), ("points", POINTS), ("shadow", SHADOW), ("sky", SKY), ("model_eval", MODEL_EVAL)];
 
 #[cfg(test)]
 mod tests {

@@ -18,18 +18,21 @@ pub struct LodSpecies {
     pub stem_points: u32,
     /// Branch lines.
     pub lines: u32,
-    /// Screen radius (pixels) above which the plant is drawn with full polygons.
+    /// World size of one organ point when the whole set is drawn (metres, unit scale).
+    pub point_size: f32,
+    /// Representations switch by the size of one such point on screen, in pixels: above
+    /// this the plant is drawn with full polygons (points would show as discs)…
     pub polygon_px: f32,
-    /// Above this: stem polygons with organ points.
+    /// …above this with stem polygons and organ points…
     pub mixed_px: f32,
-    /// Above this: lines and points; below: points only.
+    /// …above this with lines and points; below, points only.
     pub lines_px: f32,
 }
 
 impl LodSpecies {
-    /// Default thresholds for a species with these set sizes.
-    pub fn new(organ_points: u32, stem_points: u32, lines: u32) -> Self {
-        Self { organ_points, stem_points, lines, polygon_px: 160.0, mixed_px: 70.0, lines_px: 28.0 }
+    /// Default thresholds for a species with these set sizes and organ point size.
+    pub fn new(organ_points: u32, stem_points: u32, lines: u32, point_size: f32) -> Self {
+        Self { organ_points, stem_points, lines, point_size, polygon_px: 1.8, mixed_px: 1.1, lines_px: 0.7 }
     }
 }
 
@@ -277,7 +280,8 @@ impl Lod {
 
     fn pick(&self, s: &LodSpecies, px: f32, prev: Option<Representation>) -> Representation {
         let q = self.settings.quality.max(1e-3);
-        let bounds = [s.polygon_px * q, s.mixed_px * q, s.lines_px * q];
+        // Higher quality lowers the size at which a plant leaves full polygons.
+        let bounds = [s.polygon_px / q, s.mixed_px / q, s.lines_px / q];
         let raw = bounds.iter().position(|&b| px >= b).unwrap_or(3);
         let raw = Representation::ALL[raw];
         // Keep the previous representation while within the hysteresis band of a bound.
@@ -306,7 +310,7 @@ impl Lod {
             // Lines thin out with the plant's size, the long ones first is not needed: the
             // order is random, so any prefix keeps the crown's outline.
             Representation::LinesPoints => {
-                ((s.lines as f32 * (px / (s.mixed_px * self.settings.quality)).min(1.0)).ceil() as u32).min(s.lines)
+                ((s.lines as f32 * (px * self.settings.quality / s.mixed_px).min(1.0)).ceil() as u32).min(s.lines)
             }
             _ => 0,
         };
@@ -318,6 +322,39 @@ impl Lod {
     /// prefix counts, and fills `out`. `viewport_height` comes from the settings.
     pub fn select(&mut self, pop: &Population, index: &PlantIndex, camera: &Camera, out: &mut FrameDraws) {
         self.select_with(pop, index, camera, out, CullMode::Bvh);
+    }
+
+    /// Shadow casters: plants in the light volume `light`, with representations chosen by
+    /// their size as seen from `camera` (shadow detail matters where the viewer looks). No
+    /// cells: the light volume only reaches the shadow distance. Hysteresis state is read,
+    /// not written, so casters follow the view's choices.
+    pub fn select_casters(
+        &mut self,
+        pop: &Population,
+        index: &PlantIndex,
+        light: &crate::camera::Frustum,
+        camera: &Camera,
+        out: &mut FrameDraws,
+    ) {
+        out.clear(pop.species.len());
+        let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
+        index.cull(light, &mut self.visible);
+        let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
+        let view = q.view();
+        for &slot in &self.visible {
+            let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
+            if !self.settings.enabled {
+                out.species[sid.0 as usize].polygons.push(Instance::full(*t, *w));
+                continue;
+            }
+            let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
+            let dist = w.center.distance(camera.eye);
+            let px = screen_radius(w.radius, dist, px_per_rad);
+            let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.scale, dist, px_per_rad), prev);
+            let (counts, point_scale) = self.counts(&spec, px, rep);
+            out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
+        }
     }
 
     /// [`Lod::select`] with a choice of culling: [`CullMode::BruteParallel`] is what general
@@ -399,9 +436,10 @@ impl Lod {
             }
             let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
             let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
-            let px = screen_radius(w.radius, w.center.distance(eye), px_per_rad);
+            let dist = w.center.distance(eye);
+            let px = screen_radius(w.radius, dist, px_per_rad);
             let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
-            let rep = self.pick(&spec, px, prev);
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.scale, dist, px_per_rad), prev);
             if let Some(p) = self.prev.get_mut(slot as usize) {
                 *p = rep as u8;
             }

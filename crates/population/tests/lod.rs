@@ -44,7 +44,7 @@ fn only(d: &FrameDraws) -> (Representation, sylva_population::Instance) {
 #[test]
 fn representation_and_counts_follow_distance() {
     let (pop, index) = one_plant();
-    let sp = LodSpecies::new(8000, 1000, 300);
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
     let settings = LodSettings { cell_distance: 1e9, hysteresis: 0.0, ..Default::default() };
     let mut lod = Lod::new(vec![sp], settings, &index, 1, 32.0);
     let mut d = FrameDraws::default();
@@ -70,7 +70,7 @@ fn representation_and_counts_follow_distance() {
 #[test]
 fn hysteresis_keeps_the_representation_near_a_bound() {
     let (pop, index) = one_plant();
-    let sp = LodSpecies::new(8000, 1000, 300);
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
     let mut lod = Lod::new(vec![sp], LodSettings { cell_distance: 1e9, ..Default::default() }, &index, 1, 32.0);
     let mut d = FrameDraws::default();
     // Find the distance where the representation changes from Mixed to Polygons.
@@ -103,7 +103,7 @@ fn far_cells_cover_the_plants_they_replace() {
     pop.scatter(&terrain, 60_000, 0.0, 8).unwrap();
     let index = PlantIndex::build(&pop);
     let mut lod =
-        Lod::new(vec![LodSpecies::new(4000, 500, 200)], LodSettings::default(), &index, index.len() as u32, 32.0);
+        Lod::new(vec![LodSpecies::new(4000, 500, 200, 0.1)], LodSettings::default(), &index, index.len() as u32, 32.0);
     let cam = Camera {
         eye: Vec3::new(0.0, terrain.height(0.0, 0.0) + 1.7, 0.0),
         target: Vec3::new(30.0, 2.0, -100.0),

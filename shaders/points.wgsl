@@ -1,0 +1,190 @@
+// Points and lines of the level of detail, drawn as camera-facing quads (WebGPU has no point
+// size or line width) and lit with the same model as polygons. Needs model.wgsl and
+// frame.wgsl before it. A draw covers a bucket of instances with one vertex count; each
+// instance stops at its own prefix length (vertices past it collapse outside the clip volume).
+
+struct LodPoint {
+    position: vec3<f32>,
+    size: f32,
+    normal: vec3<f32>,
+    color: u32,
+};
+
+struct LodLine {
+    a: vec3<f32>,
+    width: f32,
+    b: vec3<f32>,
+    color: u32,
+};
+
+struct LodInstance {
+    @location(3) m0: vec4<f32>,
+    @location(4) m1: vec4<f32>,
+    @location(5) m2: vec4<f32>,
+    @location(6) m3: vec4<f32>,
+    @location(7) sphere: vec4<f32>,
+    // x: prefix length; y: first element; z: 1 for two-sided organ points.
+    @location(8) counts: vec4<u32>,
+    // x: point size factor √(total / drawn).
+    @location(9) scale: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var<storage, read> points: array<LodPoint>;
+@group(1) @binding(2) var<storage, read> lines: array<LodLine>;
+
+struct LodOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) rel_pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) shadow_pos: vec3<f32>,
+    @location(4) lum: f32,
+    @location(5) corner: vec2<f32>,
+};
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+const CORNERS = array<vec2<f32>, 6>(
+    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+);
+
+fn culled() -> LodOut {
+    var out: LodOut;
+    out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0);
+    return out;
+}
+
+fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, inst: LodInstance, corner: vec2<f32>) -> LodOut {
+    let l = frame.to_sun.xyz;
+    var out: LodOut;
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.rel_pos = world;
+    out.normal = n;
+    out.color = color;
+    let ns = select(-n, n, dot(n, l) >= 0.0);
+    let sp = frame.light_view_proj * vec4<f32>(center + ns * frame.to_sun.w, 1.0);
+    out.shadow_pos = vec3<f32>(sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), sp.z);
+    if (material.luminance_on != 0u) {
+        out.lum = luminance(center, inst.sphere.xyz, inst.sphere.w, l);
+    } else {
+        out.lum = 0.0;
+    }
+    out.corner = corner;
+    return out;
+}
+
+// Quad side in world units: the point's own size, never under one pixel.
+fn quad_size(size: f32, dist: f32) -> f32 {
+    return max(size, dist * frame.cam_right.w * 1.2);
+}
+
+@vertex
+fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
+    let k = vi / 6u;
+    if (k >= inst.counts.x) { return culled(); }
+    let p = points[inst.counts.y + k];
+    let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    let center = (m * vec4<f32>(p.position, 1.0)).xyz;
+    var n = safe_unit((m * vec4<f32>(p.normal, 0.0)).xyz);
+    let to_eye = -center;
+    // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
+    if (inst.counts.z != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
+    let scale = length(inst.m0.xyz);
+    let s = quad_size(p.size * scale * inst.scale.x, length(center)) * 0.5;
+    let c = CORNERS[vi % 6u];
+    let world = center + (frame.cam_right.xyz * c.x + frame.cam_up.xyz * c.y) * s;
+    return finish(world, center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), inst, c);
+}
+
+@vertex
+fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
+    let k = vi / 6u;
+    if (k >= inst.counts.x) { return culled(); }
+    let ln = lines[inst.counts.y + k];
+    let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
+    let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
+    let c = CORNERS[vi % 6u];
+    let t = c.y * 0.5 + 0.5;
+    let p = mix(a, b, t);
+    let axis = safe_unit(b - a);
+    let to_eye = safe_unit(-p);
+    var side = safe_unit(cross(axis, to_eye));
+    if (dot(side, side) == 0.0) { side = frame.cam_right.xyz; }
+    let w = quad_size(ln.width * length(inst.m0.xyz), length(p)) * 0.5;
+    let world = p + side * (c.x * w);
+    // A tube seen from the side: its normal points at the viewer, bent by the side offset.
+    let n = safe_unit(to_eye - axis * dot(to_eye, axis) + side * (c.x * 0.7));
+    return finish(world, p, n, srgb_to_linear(unpack4x8unorm(ln.color).rgb), inst, vec2<f32>(0.0, c.y));
+}
+
+@fragment
+fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
+    // Round points: leaves are not square.
+    if (dot(in.corner, in.corner) > 1.0) { discard; }
+    var effects = frame.effects & ~EFFECT_ALIGN;
+    var shadow = 1.0;
+    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
+    var p: ShadeParams;
+    p.effects = effects;
+    p.two_sided = material.two_sided;
+    p.falloff = material.falloff;
+    p.ambient = frame.ambient.rgb;
+    p.shift = material.shift;
+    p.sun = frame.sun_color.rgb;
+    p.specular = material.specular;
+    p.shininess = material.shininess;
+    p.transmission = material.transmission;
+    if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    var c = shade(p, in.color, in.normal, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
+    let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);
+    c = mix(c, frame.sky_horizon.rgb, fog);
+    return vec4<f32>(c, 1.0);
+}
+
+// Shadow pass: the same quads facing the sun.
+struct LodShadowOut {
+    @builtin(position) clip: vec4<f32>,
+};
+
+@vertex
+fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
+    var out: LodShadowOut;
+    let k = vi / 6u;
+    if (k >= inst.counts.x) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
+    let p = points[inst.counts.y + k];
+    let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    let center = (m * vec4<f32>(p.position, 1.0)).xyz;
+    let s = p.size * length(inst.m0.xyz) * inst.scale.x * 0.5;
+    let c = CORNERS[vi % 6u];
+    let world = center + (frame.light_right.xyz * c.x + frame.light_up.xyz * c.y) * s;
+    out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
+    return out;
+}
+
+@vertex
+fn vs_lines_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
+    var out: LodShadowOut;
+    let k = vi / 6u;
+    if (k >= inst.counts.x) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
+    let ln = lines[inst.counts.y + k];
+    let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
+    let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
+    let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
+    let c = CORNERS[vi % 6u];
+    let p = mix(a, b, c.y * 0.5 + 0.5);
+    var side = safe_unit(cross(b - a, frame.to_sun.xyz));
+    if (dot(side, side) == 0.0) { side = frame.light_right.xyz; }
+    let world = p + side * (c.x * ln.width * length(inst.m0.xyz) * 0.5);
+    out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
+    return out;
+}
