@@ -3,8 +3,10 @@
 
 pub mod bench;
 pub mod bench_cull;
+pub mod bench_lod;
 pub mod figures;
 pub mod frame;
 pub mod inspect;
 pub mod output;
+pub mod plot;
 pub mod scene;

@@ -181,6 +181,8 @@ enum BenchCommand {
     Effects(sylva::bench::EffectsArgs),
     /// BVH cull + LOD + batching against brute force along the default walk.
     Cull(sylva::bench_cull::CullArgs),
+    /// Level of detail: frame time against image error (FLIP, RMSE) over quality settings.
+    Lod(sylva::bench_lod::LodArgs),
 }
 
 #[derive(Subcommand)]
@@ -245,6 +247,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { command } => match command {
             BenchCommand::Effects(a) => sylva::bench::effects(&a),
             BenchCommand::Cull(a) => sylva::bench_cull::cull(&a),
+            BenchCommand::Lod(a) => sylva::bench_lod::lod(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => export_species(&out),
