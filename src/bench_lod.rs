@@ -76,7 +76,10 @@ fn views(scene: &Scene, aspect: f32) -> Vec<(String, Camera)> {
     let c = scene.terrain.center;
     let half = scene.terrain.size * 0.5;
     let eye = scene.eye_at(c.x, c.y + half - 5.0, 30.0);
-    out.push(("far".into(), Camera { eye, target: scene.eye_at(c.x, c.y, 0.0), fov_y_deg: 60.0, aspect, near: 0.1, far: 900.0 }));
+    out.push((
+        "far".into(),
+        Camera { eye, target: scene.eye_at(c.x, c.y, 0.0), fov_y_deg: 60.0, aspect, near: 0.1, far: 900.0 },
+    ));
     // The densest 32 m square, seen from 25 m away.
     let mut best = (0usize, Vec3::ZERO);
     let mut q = scene.population.world.query::<&sylva_population::Transform>();
@@ -119,7 +122,8 @@ fn rmse(a: &RgbaImage, b: &RgbaImage) -> f64 {
 }
 
 fn mean_abs(a: &RgbaImage, b: &RgbaImage) -> f64 {
-    let s: u64 = a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as u64).sum::<u64>()).sum();
+    let s: u64 =
+        a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as u64).sum::<u64>()).sum();
     s as f64 / (a.width() * a.height() * 3).max(1) as f64
 }
 
@@ -129,7 +133,13 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Median wall time of `n` frames (submit + device wait), then one read back.
-fn measure(gpu: &Gpu, frames: &mut Frames, scene: &Scene, s: &FrameSettings, n: usize) -> Result<(f64, RgbaImage, sylva_lighting::FrameStats)> {
+fn measure(
+    gpu: &Gpu,
+    frames: &mut Frames,
+    scene: &Scene,
+    s: &FrameSettings,
+    n: usize,
+) -> Result<(f64, RgbaImage, sylva_lighting::FrameStats)> {
     draw_frame(gpu, frames, scene, s)?; // warm-up (uploads cells)
     gpu.wait()?;
     let mut times = Vec::new();
@@ -175,11 +185,27 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         let s = FrameSettings::daylight(*cam, sun);
         let (ms, img, st) = measure(&gpu, &mut frames, &scene, &s, a.frames)?;
         eprintln!("reference {name}: {ms:.0} ms, {} triangles", st.triangles);
-        full.push(Measurement { view: name.clone(), triangles: st.triangles, points: st.points, lines: st.lines, draw_calls: st.draw_calls, frame_ms: ms, flip_mean: 0.0, rmse: 0.0 });
+        full.push(Measurement {
+            view: name.clone(),
+            triangles: st.triangles,
+            points: st.points,
+            lines: st.lines,
+            draw_calls: st.draw_calls,
+            frame_ms: ms,
+            flip_mean: 0.0,
+            rmse: 0.0,
+        });
         refs.push(img);
     }
     let full_ms = full.iter().map(|m| m.frame_ms).sum::<f64>() / full.len() as f64;
-    let mut settings = vec![Setting { quality: None, mean_frame_ms: full_ms, speedup_vs_full: 1.0, mean_flip: 0.0, mean_rmse: 0.0, views: full }];
+    let mut settings = vec![Setting {
+        quality: None,
+        mean_frame_ms: full_ms,
+        speedup_vs_full: 1.0,
+        mean_flip: 0.0,
+        mean_rmse: 0.0,
+        views: full,
+    }];
     for &q in &a.qualities {
         frames.lod.settings = LodSettings { quality: q, enabled: true, ..base };
         let mut ms = Vec::new();
@@ -210,7 +236,10 @@ pub fn lod(a: &LodArgs) -> Result<()> {
             mean_rmse: ms.iter().map(|m| m.rmse).sum::<f64>() / n,
             views: ms,
         };
-        eprintln!("quality {q}: {:.0} ms (×{:.1}), FLIP {:.4}, RMSE {:.4}", s.mean_frame_ms, s.speedup_vs_full, s.mean_flip, s.mean_rmse);
+        eprintln!(
+            "quality {q}: {:.0} ms (×{:.1}), FLIP {:.4}, RMSE {:.4}",
+            s.mean_frame_ms, s.speedup_vs_full, s.mean_flip, s.mean_rmse
+        );
         settings.push(s);
     }
 
@@ -249,7 +278,11 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         &[Series { name: "quality settings (full polygons at FLIP 0)".into(), points, markers: true }],
         (900, 600),
     )?;
-    let goal = settings.iter().filter(|s| s.quality.is_some() && s.speedup_vs_full >= 5.0 && s.mean_flip <= 0.1).map(|s| s.quality).next();
+    let goal = settings
+        .iter()
+        .filter(|s| s.quality.is_some() && s.speedup_vs_full >= 5.0 && s.mean_flip <= 0.1)
+        .map(|s| s.quality)
+        .next();
     let report = serde_json::json!({
         "adapter": gpu.describe(),
         "plants": a.plants,
@@ -268,6 +301,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         "goal_5x_at_flip_0.1": goal,
     });
     write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
-    eprintln!("popping: LOD adds {popping_mean:.3} levels per frame on average (max {popping_max:.3}); goal setting: {goal:?}");
+    eprintln!(
+        "popping: LOD adds {popping_mean:.3} levels per frame on average (max {popping_max:.3}); goal setting: {goal:?}"
+    );
     Ok(())
 }

@@ -96,17 +96,70 @@ pub fn render_frame(
     Ok((img, stats))
 }
 
+/// CPU time of the app's stages of one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// BVH cull, LOD selection and batching for the view.
+    pub cull_lod_ms: f64,
+    /// The same for the shadow casters.
+    pub casters_ms: f64,
+    /// Building and uploading far cells seen for the first time.
+    pub cells_ms: f64,
+    /// Renderer: instance and uniform upload.
+    pub upload_ms: f64,
+    /// Renderer: recording the passes.
+    pub encode_ms: f64,
+    /// Renderer: queue submit.
+    pub submit_ms: f64,
+}
+
 /// Culls, selects LOD and submits one frame without reading it back.
 pub fn draw_frame(gpu: &Gpu, frames: &mut Frames, scene: &Scene, settings: &FrameSettings) -> Result<FrameStats> {
+    Ok(draw_frame_timed(gpu, frames, scene, settings)?.0)
+}
+
+fn ms(t: std::time::Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// [`draw_frame`] with the time of each CPU stage (also recorded as tracing spans).
+pub fn draw_frame_timed(
+    gpu: &Gpu,
+    frames: &mut Frames,
+    scene: &Scene,
+    settings: &FrameSettings,
+) -> Result<(FrameStats, StageTimes)> {
+    let mut st = StageTimes::default();
     let cam = settings.camera;
-    frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
+    let t = std::time::Instant::now();
+    {
+        let _s = tracing::info_span!("cull+lod").entered();
+        frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
+    }
+    st.cull_lod_ms = ms(t);
+    let t = std::time::Instant::now();
     let fit = frames.renderer.fit_shadow(settings);
-    frames.lod.select_casters(&scene.population, &frames.index, &fit.frustum, &cam, &mut frames.casters);
-    for c in frames.visible.cells.iter().map(|c| c.cell).collect::<Vec<_>>() {
-        if frames.renderer.needs_cell(c) {
-            let (origin, pts) = cell_points(scene, frames, c);
-            frames.renderer.upload_cell(gpu, c, origin, &pts);
+    {
+        let _s = tracing::info_span!("casters").entered();
+        frames.lod.select_casters(&scene.population, &frames.index, &fit.frustum, &cam, &mut frames.casters);
+    }
+    st.casters_ms = ms(t);
+    let t = std::time::Instant::now();
+    {
+        let _s = tracing::info_span!("cells").entered();
+        for c in frames.visible.cells.iter().map(|c| c.cell).collect::<Vec<_>>() {
+            if frames.renderer.needs_cell(c) {
+                let (origin, pts) = cell_points(scene, frames, c);
+                frames.renderer.upload_cell(gpu, c, origin, &pts);
+            }
         }
     }
-    Ok(frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &fit)?)
+    st.cells_ms = ms(t);
+    let stats = {
+        let _s = tracing::info_span!("render").entered();
+        frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &fit)?
+    };
+    let r = frames.renderer.timings();
+    (st.upload_ms, st.encode_ms, st.submit_ms) = (r.upload_ms, r.encode_ms, r.submit_ms);
+    Ok((stats, st))
 }

@@ -25,6 +25,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Walk the camera path through a scene (headless): frames, frame times, report, plot, trace.
+    Fly(sylva::fly::FlyArgs),
     /// Render one frame of the default scene (terrain, plants, sky) to a PNG.
     Render(RenderArgs),
     /// Derive an L-system, interpret it with the 3D turtle and print counts as JSON.
@@ -229,6 +231,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Fly(a) => sylva::fly::fly(&a),
         Command::Render(a) => render(a),
         Command::Lsystem(a) => lsystem(a),
         Command::Figures { out, species, size } => {

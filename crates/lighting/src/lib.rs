@@ -10,7 +10,7 @@ pub mod shadow_fit;
 mod textures;
 
 pub use gpu::Gpu;
-pub use renderer::{DebugView, FrameSettings, FrameStats, Renderer, SpeciesAsset};
+pub use renderer::{DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, Renderer, SpeciesAsset};
 
 /// Errors of the GPU side.
 #[derive(Debug, thiserror::Error)]

@@ -222,6 +222,36 @@ pub struct Renderer {
     instance_capacity: u64,
     last_fit: Option<LightFit>,
     lod: LodGpu,
+    timestamps: Option<Timestamps>,
+    timings: RenderTimings,
+}
+
+/// CPU time of the renderer's stages in the last frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderTimings {
+    /// Building and writing instance and uniform data.
+    pub upload_ms: f64,
+    /// Recording the passes.
+    pub encode_ms: f64,
+    /// Submitting to the queue.
+    pub submit_ms: f64,
+}
+
+/// GPU time of the passes of the last frame, from timestamp queries.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PassTimes {
+    /// Shadow pass (zero when it did not run).
+    pub shadow_ms: f64,
+    /// Lighting pass (sky, terrain, polygons, lines, points).
+    pub lighting_ms: f64,
+}
+
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f32,
+    shadow_ran: bool,
 }
 
 fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
@@ -539,6 +569,28 @@ impl Renderer {
             instance_capacity,
             last_fit: None,
             lod,
+            timestamps: gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| Timestamps {
+                set: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("pass times"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 4,
+                }),
+                resolve: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps"),
+                    size: 32,
+                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                }),
+                readback: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps readback"),
+                    size: 32,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                }),
+                period_ns: gpu.queue.get_timestamp_period(),
+                shadow_ran: false,
+            }),
+            timings: RenderTimings::default(),
         })
     }
 
@@ -568,6 +620,7 @@ impl Renderer {
         casters: &FrameDraws,
         fit: &LightFit,
     ) -> Result<FrameStats, LightingError> {
+        let t_start = std::time::Instant::now();
         let cam = settings.camera;
         let eye = cam.eye;
         let view_proj = cam.projection() * cam.view_rotation();
@@ -625,8 +678,16 @@ impl Renderer {
         self.ensure_instance_capacity(gpu, data.len() as u64)?;
         gpu.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
 
+        let t_encode = std::time::Instant::now();
         let mut stats = FrameStats::default();
         let mut enc = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let ts = |i: u32| {
+            self.timestamps.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: &t.set,
+                beginning_of_pass_write_index: Some(i),
+                end_of_pass_write_index: Some(i + 1),
+            })
+        };
         if shadows {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow"),
@@ -636,7 +697,7 @@ impl Renderer {
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: None,
+                timestamp_writes: ts(0),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -688,7 +749,7 @@ impl Renderer {
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: None,
+                timestamp_writes: ts(2),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -734,9 +795,41 @@ impl Renderer {
             stats.instances +=
                 visible.instances() as u64 - visible.count(sylva_population::Representation::Polygons) as u64;
         }
+        if let Some(t) = &mut self.timestamps {
+            let first = if shadows { 0 } else { 2 };
+            enc.resolve_query_set(&t.set, first..4, &t.resolve, first as u64 * 8);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 32);
+            t.shadow_ran = shadows;
+        }
+        let t_submit = std::time::Instant::now();
         gpu.queue.submit([enc.finish()]);
+        let t_end = std::time::Instant::now();
+        self.timings = RenderTimings {
+            upload_ms: (t_encode - t_start).as_secs_f64() * 1e3,
+            encode_ms: (t_submit - t_encode).as_secs_f64() * 1e3,
+            submit_ms: (t_end - t_submit).as_secs_f64() * 1e3,
+        };
         self.last_fit = Some(*fit);
         Ok(stats)
+    }
+
+    /// CPU stage times of the last [`Renderer::render`].
+    pub fn timings(&self) -> RenderTimings {
+        self.timings
+    }
+
+    /// Whether the adapter gives GPU timestamps.
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps.is_some()
+    }
+
+    /// GPU pass times of the last frame (waits for it); `None` without timestamp queries.
+    pub fn pass_times(&self, gpu: &Gpu) -> Result<Option<PassTimes>, LightingError> {
+        let Some(t) = &self.timestamps else { return Ok(None) };
+        let bytes = gpu.map_read(&t.readback)?;
+        let v: Vec<u64> = bytes.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
+        let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * t.period_ns as f64 / 1e6;
+        Ok(Some(PassTimes { shadow_ms: if t.shadow_ran { ms(v[0], v[1]) } else { 0.0 }, lighting_ms: ms(v[2], v[3]) }))
     }
 
     /// Whether a far cell's merged point set still has to be uploaded.

@@ -252,6 +252,9 @@ pub struct Lod {
     visible: Vec<u32>,
 }
 
+/// Share of the view's point density that shadow casters get.
+const CASTER_DENSITY: f32 = 0.35;
+
 /// Screen radius in pixels of a sphere at a distance.
 #[inline]
 fn screen_radius(radius: f32, dist: f32, px_per_rad: f32) -> f32 {
@@ -352,7 +355,8 @@ impl Lod {
             let px = screen_radius(w.radius, dist, px_per_rad);
             let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
             let rep = self.pick(&spec, screen_radius(spec.point_size * t.scale, dist, px_per_rad), prev);
-            let (counts, point_scale) = self.counts(&spec, px, rep);
+            // The shadow map resolves less than the view: fewer, larger points cast as much.
+            let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);
             out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
         }
     }

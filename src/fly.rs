@@ -1,0 +1,328 @@
+//! `sylva fly`: walk a camera path through a scene, headless, and profile every frame.
+//! Writes the frames, a CSV and a JSON report of CPU stage and GPU pass times with summary
+//! rows, a plot of stage times along the path, and a Chrome/Perfetto trace of the CPU spans.
+//! Ctrl-C stops after the current frame; the report then covers the frames done.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use sylva_lighting::model::Effects;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{CameraPath, LodSettings};
+use tracing_subscriber::layer::SubscriberExt;
+
+use crate::frame::{draw_frame_timed, frames_with};
+use crate::output::{write_bytes, write_png};
+use crate::plot::{Series, plot};
+use crate::scene::Scene;
+use crate::scene_file::load_scene_file;
+
+/// Arguments of `sylva fly`.
+#[derive(clap::Args, Debug)]
+pub struct FlyArgs {
+    /// Scene file (TOML, see data/scenes/); default: the built-in scene.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Plants of the built-in scene (ignored with --scene).
+    #[arg(long, default_value_t = 4000)]
+    pub plants: usize,
+    /// Frames along the path.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Frame width.
+    #[arg(long, default_value_t = 800)]
+    pub width: u32,
+    /// Frame height.
+    #[arg(long, default_value_t = 450)]
+    pub height: u32,
+    /// Output folder.
+    #[arg(long, default_value = "fly")]
+    pub out: PathBuf,
+    /// Effects (as for `render`).
+    #[arg(long, default_value = "all")]
+    pub effects: String,
+    /// Level-of-detail quality (1 default).
+    #[arg(long, default_value_t = 1.0)]
+    pub quality: f32,
+    /// Do not write the frame PNGs (profile only).
+    #[arg(long)]
+    pub no_frames: bool,
+}
+
+#[derive(Serialize, Clone, Default)]
+struct FrameRow {
+    frame: usize,
+    total_ms: f64,
+    cull_lod_ms: f64,
+    casters_ms: f64,
+    cells_ms: f64,
+    upload_ms: f64,
+    encode_ms: f64,
+    submit_ms: f64,
+    wait_ms: f64,
+    gpu_shadow_ms: Option<f64>,
+    gpu_lighting_ms: Option<f64>,
+    readback_ms: f64,
+    visible_plants: u64,
+    triangles: u64,
+    points: u64,
+    lines: u64,
+    draw_calls: u32,
+}
+
+const COLUMNS: [&str; 11] = [
+    "total_ms",
+    "cull_lod_ms",
+    "casters_ms",
+    "cells_ms",
+    "upload_ms",
+    "encode_ms",
+    "submit_ms",
+    "wait_ms",
+    "gpu_shadow_ms",
+    "gpu_lighting_ms",
+    "readback_ms",
+];
+
+fn column(r: &FrameRow, c: &str) -> Option<f64> {
+    Some(match c {
+        "total_ms" => r.total_ms,
+        "cull_lod_ms" => r.cull_lod_ms,
+        "casters_ms" => r.casters_ms,
+        "cells_ms" => r.cells_ms,
+        "upload_ms" => r.upload_ms,
+        "encode_ms" => r.encode_ms,
+        "submit_ms" => r.submit_ms,
+        "wait_ms" => r.wait_ms,
+        "gpu_shadow_ms" => return r.gpu_shadow_ms,
+        "gpu_lighting_ms" => return r.gpu_lighting_ms,
+        "readback_ms" => r.readback_ms,
+        _ => return None,
+    })
+}
+
+/// Percentile by nearest rank.
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
+    sorted[k.clamp(1, sorted.len()) - 1]
+}
+
+fn summary(rows: &[FrameRow]) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for c in COLUMNS {
+        let mut v: Vec<f64> = rows.iter().filter_map(|r| column(r, c)).collect();
+        if v.is_empty() {
+            continue;
+        }
+        v.sort_by(f64::total_cmp);
+        out.insert(
+            c.into(),
+            serde_json::json!({
+                "median": percentile(&v, 50.0), "p95": percentile(&v, 95.0),
+                "p99": percentile(&v, 99.0), "max": v[v.len() - 1],
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
+}
+
+fn csv(rows: &[FrameRow]) -> String {
+    let mut s = String::from(
+        "frame,total_ms,cull_lod_ms,casters_ms,cells_ms,upload_ms,encode_ms,submit_ms,wait_ms,gpu_shadow_ms,gpu_lighting_ms,readback_ms,visible_plants,triangles,points,lines,draw_calls\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.3}"));
+    for r in rows {
+        s += &format!(
+            "{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{},{},{},{},{}\n",
+            r.frame,
+            r.total_ms,
+            r.cull_lod_ms,
+            r.casters_ms,
+            r.cells_ms,
+            r.upload_ms,
+            r.encode_ms,
+            r.submit_ms,
+            r.wait_ms,
+            opt(r.gpu_shadow_ms),
+            opt(r.gpu_lighting_ms),
+            r.readback_ms,
+            r.visible_plants,
+            r.triangles,
+            r.points,
+            r.lines,
+            r.draw_calls
+        );
+    }
+    // Summary rows: the frame column names the statistic.
+    for (name, p) in [("median", 50.0), ("p95", 95.0), ("p99", 99.0), ("max", 100.0)] {
+        s += name;
+        for c in COLUMNS {
+            let mut v: Vec<f64> = rows.iter().filter_map(|r| column(r, c)).collect();
+            v.sort_by(f64::total_cmp);
+            s += &if v.is_empty() { ",".to_string() } else { format!(",{:.3}", percentile(&v, p)) };
+        }
+        s += ",,,,,\n";
+    }
+    s
+}
+
+/// Runs `sylva fly`.
+pub fn fly(a: &FlyArgs) -> Result<()> {
+    let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
+    if a.frames == 0 || a.frames > 1_000_000 {
+        bail!("--frames {}: must be in 1..=1000000", a.frames);
+    }
+    if !(a.quality > 0.0 && a.quality.is_finite()) {
+        bail!("--quality {}: must be a positive number", a.quality);
+    }
+    let (scene, path, sun, cell_size) = match &a.scene {
+        Some(p) => {
+            let l = load_scene_file(p)?;
+            (l.scene, l.path, l.sun, l.cell_size)
+        }
+        None => {
+            let s = Scene::default_scene(a.plants, 1)?;
+            let p = CameraPath::default_walk(&s.terrain);
+            (s, p, (215.0, 22.0), crate::frame::CELL_SIZE)
+        }
+    };
+    std::fs::create_dir_all(a.out.join("frames")).with_context(|| a.out.display().to_string())?;
+    let trace_tmp = a.out.join("trace.json.tmp");
+    let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().file(&trace_tmp).include_args(true).build();
+    let subscriber = tracing_subscriber::registry().with(chrome);
+    let result = tracing::subscriber::with_default(subscriber, || run(a, &scene, &path, sun, cell_size, effects));
+    drop(guard);
+    std::fs::rename(&trace_tmp, a.out.join("trace.json")).context("trace.json")?;
+    result
+}
+
+fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size: f32, effects: Effects) -> Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler (tests, a library user) is not an error: Ctrl-C then just ends.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let gpu = Gpu::headless()?;
+    let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
+    let mut frames = frames_with(&gpu, scene, a.width, a.height, lod)?;
+    if cell_size != crate::frame::CELL_SIZE {
+        frames.lod.cells = sylva_population::Cells::build(&frames.index, frames.index.len() as u32, cell_size);
+    }
+    let bar = indicatif::ProgressBar::new(a.frames as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} flying [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let aspect = a.width as f32 / a.height as f32;
+    let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
+    let mut rows = Vec::new();
+    for i in 0..a.frames {
+        if stop.load(Ordering::SeqCst) {
+            bar.println("interrupted: writing the report of the frames done");
+            break;
+        }
+        let _span = tracing::info_span!("frame", i).entered();
+        let cam = path.camera(&scene.terrain, i as f32 / a.frames as f32, 60.0, aspect);
+        let mut s = FrameSettings::daylight(cam, to_sun);
+        s.effects = effects;
+        let t0 = Instant::now();
+        let (stats, st) = draw_frame_timed(&gpu, &mut frames, scene, &s)?;
+        let tw = Instant::now();
+        {
+            let _w = tracing::info_span!("submit/wait").entered();
+            gpu.wait()?;
+        }
+        let wait_ms = tw.elapsed().as_secs_f64() * 1e3;
+        let total_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let passes = frames.renderer.pass_times(&gpu)?;
+        let tr = Instant::now();
+        if !a.no_frames {
+            let _r = tracing::info_span!("readback+png").entered();
+            let img = frames.renderer.read_frame(&gpu)?;
+            write_png(&img, &a.out.join("frames").join(format!("{i:04}.png")))?;
+        }
+        rows.push(FrameRow {
+            frame: i,
+            total_ms,
+            cull_lod_ms: st.cull_lod_ms,
+            casters_ms: st.casters_ms,
+            cells_ms: st.cells_ms,
+            upload_ms: st.upload_ms,
+            encode_ms: st.encode_ms,
+            submit_ms: st.submit_ms,
+            wait_ms,
+            gpu_shadow_ms: passes.map(|p| p.shadow_ms),
+            gpu_lighting_ms: passes.map(|p| p.lighting_ms),
+            readback_ms: tr.elapsed().as_secs_f64() * 1e3,
+            visible_plants: stats.instances,
+            triangles: stats.triangles,
+            points: stats.points,
+            lines: stats.lines,
+            draw_calls: stats.draw_calls,
+        });
+        bar.set_message(format!("{total_ms:.0} ms/frame"));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    write_outputs(a, &gpu, &rows, frames.renderer.has_timestamps())
+}
+
+fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) -> Result<()> {
+    write_bytes(csv(rows).as_bytes(), &a.out.join("frame_times.csv"))?;
+    let report = serde_json::json!({
+        "adapter": gpu.describe(),
+        "width": a.width,
+        "height": a.height,
+        "frames_requested": a.frames,
+        "frames_done": rows.len(),
+        "gpu_timestamps": timestamps,
+        "note": "total_ms is cull+LOD to device idle; readback and PNG writing are outside it. GPU pass times come from timestamp queries at pass boundaries (shadow; lighting = sky, terrain, polygons, lines and points together).",
+        "summary": summary(rows),
+        "frames": rows,
+    });
+    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.out.join("report.json"))?;
+    let stage = |c: &str| Series {
+        name: c.trim_end_matches("_ms").to_string(),
+        points: rows.iter().filter_map(|r| column(r, c).map(|v| (r.frame as f64, v))).collect(),
+        markers: false,
+    };
+    let mut series: Vec<Series> = ["total_ms", "wait_ms", "cull_lod_ms", "casters_ms", "upload_ms", "encode_ms"]
+        .iter()
+        .map(|c| stage(c))
+        .collect();
+    if timestamps {
+        series.push(stage("gpu_shadow_ms"));
+        series.push(stage("gpu_lighting_ms"));
+    }
+    plot(
+        &a.out.join("frame_times.png"),
+        &format!("Frame times along the walk ({}×{})", a.width, a.height),
+        "frame",
+        "milliseconds",
+        &series,
+        (1000, 600),
+    )?;
+    let mut total: Vec<f64> = rows.iter().map(|r| r.total_ms).collect();
+    total.sort_by(f64::total_cmp);
+    println!(
+        "{} frames to {}: median {:.1} ms, p95 {:.1} ms, max {:.1} ms per frame on {}",
+        rows.len(),
+        Path::new(&a.out).display(),
+        percentile(&total, 50.0),
+        percentile(&total, 95.0),
+        total.last().copied().unwrap_or(f64::NAN),
+        gpu.describe()
+    );
+    Ok(())
+}

@@ -1,0 +1,247 @@
+//! Scene files (TOML): terrain, species (built-in or a glTF path) with share, scale range and
+//! optics, LOD cells, sun, camera path and seed. Unknown fields, non-finite or out-of-range
+//! values and missing files give one error naming the field; nothing is half loaded.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use glam::Vec2;
+use serde::Deserialize;
+use sylva_plants::gltf_io::{LoadLimits, load_gltf};
+use sylva_plants::{Falloff, Optics};
+use sylva_population::{CameraPath, Terrain};
+
+use crate::scene::{Scene, SceneSpecies, load_builtin};
+
+/// Largest scene file read.
+const MAX_SCENE_BYTES: u64 = 4 << 20;
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    seed: Option<u64>,
+    plants: usize,
+    terrain: TerrainSpec,
+    #[serde(default)]
+    cells: Option<CellSpec>,
+    sun: SunSpec,
+    species: Vec<SpeciesSpec>,
+    camera: Option<CameraSpec>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct TerrainSpec {
+    size: f32,
+    relief: f32,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct CellSpec {
+    size: f32,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SunSpec {
+    azimuth: f32,
+    elevation: f32,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SpeciesSpec {
+    /// A built-in species name…
+    builtin: Option<String>,
+    /// …or a glTF file, relative to the scene file.
+    model: Option<PathBuf>,
+    density: f32,
+    scale: Option<[f32; 2]>,
+    falloff: Option<Falloff>,
+    translucency: Option<f32>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct CameraSpec {
+    eye_height: Option<f32>,
+    keys: Vec<[f32; 2]>,
+    closed: Option<bool>,
+}
+
+/// A loaded scene file: the scene, its camera path, sun and cell size.
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// The walk.
+    pub path: CameraPath,
+    /// Sun (azimuth, elevation) in degrees.
+    pub sun: (f32, f32),
+    /// LOD cell side in metres.
+    pub cell_size: f32,
+}
+
+fn finite(v: f32, field: &str) -> Result<f32> {
+    if !v.is_finite() {
+        bail!("{field}: {v} is not a finite number");
+    }
+    Ok(v)
+}
+
+fn positive(v: f32, field: &str) -> Result<f32> {
+    if finite(v, field)? <= 0.0 {
+        bail!("{field}: {v} must be positive");
+    }
+    Ok(v)
+}
+
+/// Reads and validates a scene file.
+pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
+    let name = path.display().to_string();
+    let meta = std::fs::metadata(path).with_context(|| name.clone())?;
+    if meta.len() > MAX_SCENE_BYTES {
+        bail!("{name}: {} bytes, over the limit of {MAX_SCENE_BYTES}", meta.len());
+    }
+    let text = std::fs::read_to_string(path).with_context(|| name.clone())?;
+    let de = toml::Deserializer::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {}", e.message()))?;
+    let file: SceneFile = serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("{name}: field `{}`: {}", e.path(), e.inner().message()))?;
+    let ctx = |field: &str| format!("{name}: {field}");
+    let base = path.parent().unwrap_or(Path::new("."));
+
+    if file.plants > 20_000_000 {
+        bail!("{}: {} is over the limit of 20,000,000", ctx("plants"), file.plants);
+    }
+    let size = positive(file.terrain.size, &ctx("terrain.size"))?;
+    if size > 200_000.0 {
+        bail!("{}: {size} m is over the limit of 200 km", ctx("terrain.size"));
+    }
+    let relief = finite(file.terrain.relief, &ctx("terrain.relief"))?;
+    if relief < 0.0 {
+        bail!("{}: {relief} must not be negative", ctx("terrain.relief"));
+    }
+    let cell_size = match &file.cells {
+        Some(c) => positive(c.size, &ctx("cells.size"))?,
+        None => crate::frame::CELL_SIZE,
+    };
+    let sun = (finite(file.sun.azimuth, &ctx("sun.azimuth"))?, finite(file.sun.elevation, &ctx("sun.elevation"))?);
+    if !(-90.0..=90.0).contains(&sun.1) {
+        bail!("{}: {} must lie in -90..90", ctx("sun.elevation"), sun.1);
+    }
+    if file.species.is_empty() {
+        bail!("{}: at least one species is needed", ctx("species"));
+    }
+    let mut species = Vec::new();
+    for (i, s) in file.species.iter().enumerate() {
+        let f = |k: &str| ctx(&format!("species[{i}].{k}"));
+        let density = positive(s.density, &f("density"))?;
+        let scale = s.scale.unwrap_or([1.0, 1.0]);
+        let (lo, hi) = (positive(scale[0], &f("scale[0]"))?, positive(scale[1], &f("scale[1]"))?);
+        if lo > hi {
+            bail!("{}: [{lo}, {hi}] is not an increasing range", f("scale"));
+        }
+        let (model, mut optics, label) = match (&s.builtin, &s.model) {
+            (Some(b), None) => {
+                let (m, o) = load_builtin(b).with_context(|| f("builtin"))?;
+                (m, o, b.clone())
+            }
+            (None, Some(p)) => {
+                let full = base.join(p);
+                let m = load_gltf(&full, &LoadLimits::default()).with_context(|| f("model"))?;
+                let label = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                (m, Optics::default(), label)
+            }
+            _ => bail!("{}: give exactly one of `builtin` and `model`", f("builtin")),
+        };
+        if let Some(fo) = s.falloff {
+            optics.falloff = fo;
+        }
+        if let Some(t) = s.translucency {
+            let t = finite(t, &f("translucency"))?;
+            if !(0.0..=1.0).contains(&t) {
+                bail!("{}: {t} must lie in 0..1", f("translucency"));
+            }
+            optics.transmission = t;
+        }
+        species.push(SceneSpecies { name: label, model, optics, weight: density, scale_range: (lo, hi) });
+    }
+    let seed = file.seed.unwrap_or(1);
+    let terrain = Terrain { size, relief, seed: seed as u32, center: Vec2::ZERO };
+    let path = match &file.camera {
+        Some(c) => {
+            if c.keys.is_empty() {
+                bail!("{}: at least one key is needed", ctx("camera.keys"));
+            }
+            let mut keys = Vec::new();
+            for (k, key) in c.keys.iter().enumerate() {
+                let p = Vec2::new(
+                    finite(key[0], &ctx(&format!("camera.keys[{k}][0]")))?,
+                    finite(key[1], &ctx(&format!("camera.keys[{k}][1]")))?,
+                );
+                if !terrain.contains(p) {
+                    bail!("{}: ({}, {}) lies outside the terrain", ctx(&format!("camera.keys[{k}]")), p.x, p.y);
+                }
+                keys.push(p);
+            }
+            let eye_height = positive(c.eye_height.unwrap_or(1.7), &ctx("camera.eye_height"))?;
+            CameraPath { keys, closed: c.closed.unwrap_or(true), eye_height, look_ahead: 0.02 }
+        }
+        None => CameraPath::default_walk(&terrain),
+    };
+    let scene = Scene::build(terrain, species, file.plants, seed)?;
+    Ok(LoadedScene { scene, path, sun, cell_size })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    const GOOD: &str = r#"
+seed = 3
+plants = 50
+[terrain]
+size = 120.0
+relief = 3.0
+[sun]
+azimuth = 200.0
+elevation = 25.0
+[[species]]
+builtin = "bush"
+density = 1.0
+scale = [0.8, 1.2]
+falloff = "sqrt"
+"#;
+
+    #[test]
+    fn errors_name_the_field() {
+        let dir = std::env::temp_dir().join(format!("sylva-scene-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ok = write(&dir, "ok.toml", GOOD);
+        let s = load_scene_file(&ok).unwrap();
+        assert_eq!(s.scene.population.len(), 50);
+        let cases = [
+            (GOOD.replace("relief = 3.0", "relief = 3.0\nhills = 2"), "hills"),
+            (GOOD.replace("size = 120.0", "size = nan"), "terrain.size"),
+            (GOOD.replace("size = 120.0", "size = -5.0"), "terrain.size"),
+            (GOOD.replace("density = 1.0", "density = 0.0"), "species[0].density"),
+            (GOOD.replace("elevation = 25.0", "elevation = inf"), "sun.elevation"),
+            (GOOD.replace("builtin = \"bush\"", "model = \"missing.glb\""), "species[0].model"),
+            (GOOD.replace("builtin = \"bush\"", "builtin = \"baobab\""), "species[0].builtin"),
+            (GOOD.replace("falloff = \"sqrt\"", "falloff = \"cubic\""), "falloff"),
+            (GOOD.replace("scale = [0.8, 1.2]", "scale = [1.2, 0.8]"), "species[0].scale"),
+        ];
+        for (text, field) in cases {
+            let p = write(&dir, "bad.toml", &text);
+            let e = format!("{:#}", load_scene_file(&p).err().unwrap_or_else(|| panic!("accepted bad {field}")));
+            assert!(e.contains(field) && e.contains("bad.toml"), "error `{e}` does not name {field}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
