@@ -12,3 +12,4 @@ pub mod output;
 pub mod plot;
 pub mod scene;
 pub mod scene_file;
+pub mod view;

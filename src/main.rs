@@ -27,6 +27,8 @@ struct Cli {
 enum Command {
     /// Walk the camera path through a scene (headless): frames, frame times, report, plot, trace.
     Fly(sylva::fly::FlyArgs),
+    /// Interactive window: WASD + mouse-look, arrows move the sun, 1–8 effects, +/− quality.
+    View(sylva::view::ViewArgs),
     /// Render one frame of the default scene (terrain, plants, sky) to a PNG.
     Render(RenderArgs),
     /// Derive an L-system, interpret it with the 3D turtle and print counts as JSON.
@@ -232,6 +234,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fly(a) => sylva::fly::fly(&a),
+        Command::View(a) => sylva::view::view(a),
         Command::Render(a) => render(a),
         Command::Lsystem(a) => lsystem(a),
         Command::Figures { out, species, size } => {

@@ -21,6 +21,8 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// Adapter name, backend and type.
     pub info: wgpu::AdapterInfo,
+    /// The first uncaptured device error or loss, reported by [`Gpu::wait`].
+    fault: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 /// Ranks adapters: hardware before software, then Vulkan/Metal/DX12 before GL.
@@ -69,7 +71,25 @@ impl Gpu {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| LightingError::Device(format!("{} ({:?}): {e}", info.name, info.backend)))?;
-        Ok(Gpu { instance, adapter, device, queue, info })
+        // Errors and device loss end the program with a message instead of wgpu's panic.
+        let fault = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let f = fault.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
+            let msg = match &e {
+                wgpu::Error::OutOfMemory { .. } => "out of GPU memory".to_string(),
+                other => other.to_string().lines().next().unwrap_or("validation error").to_string(),
+            };
+            if let Ok(mut g) = f.lock() {
+                g.get_or_insert(msg);
+            }
+        }));
+        let f = fault.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            if let Ok(mut g) = f.lock() {
+                g.get_or_insert(format!("device lost ({reason:?}): {msg}"));
+            }
+        });
+        Ok(Gpu { instance, adapter, device, queue, info, fault })
     }
 
     /// One line naming the adapter, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu)`.
@@ -77,12 +97,20 @@ impl Gpu {
         format!("{} ({:?}, {:?})", self.info.name, self.info.backend, self.info.device_type)
     }
 
-    /// Waits for all submitted work.
+    /// Waits for all submitted work; reports a device error or loss seen since.
     pub fn wait(&self) -> Result<(), LightingError> {
         self.device
             .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
-            .map(|_| ())
-            .map_err(|e| LightingError::Device(format!("waiting for the GPU: {e}")))
+            .map_err(|e| LightingError::Device(format!("waiting for the GPU: {e}")))?;
+        self.check()
+    }
+
+    /// The first device error or loss since the device was created, if any.
+    pub fn check(&self) -> Result<(), LightingError> {
+        match self.fault.lock().ok().and_then(|g| g.clone()) {
+            Some(msg) => Err(LightingError::Device(format!("{} on {}", msg, self.info.name))),
+            None => Ok(()),
+        }
     }
 
     /// Reads an `Rgba8Unorm(Srgb)` texture back into an image (rows are padded to 256 bytes

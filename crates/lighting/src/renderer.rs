@@ -813,6 +813,22 @@ impl Renderer {
         Ok(stats)
     }
 
+    /// The offscreen colour target (sRGB), e.g. to show it in a window.
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.color_view
+    }
+
+    /// Recreates the frame targets at a new size (a window was resized).
+    pub fn resize(&mut self, gpu: &Gpu, width: u32, height: u32) -> Result<(), LightingError> {
+        let max_side = gpu.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max_side || height > max_side {
+            return Err(LightingError::Invalid(format!("frame size {width}×{height} must be within 1..={max_side}")));
+        }
+        let (c, cv, dv) = create_targets(&gpu.device, width, height);
+        (self.color, self.color_view, self.depth_view, self.width, self.height) = (c, cv, dv, width, height);
+        Ok(())
+    }
+
     /// CPU stage times of the last [`Renderer::render`].
     pub fn timings(&self) -> RenderTimings {
         self.timings
@@ -948,7 +964,9 @@ fn create_targets(
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::TEXTURE_BINDING,
         view_formats: &[],
     });
     let depth = device.create_texture(&wgpu::TextureDescriptor {

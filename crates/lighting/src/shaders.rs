@@ -14,12 +14,20 @@ pub const POINTS: &str = shader!("model.wgsl", "frame.wgsl", "points.wgsl", "sha
 pub const SHADOW: &str = shader!("model.wgsl", "frame.wgsl", "shadow.wgsl");
 /// Sky background.
 pub const SKY: &str = shader!("model.wgsl", "frame.wgsl", "sky.wgsl");
+/// Copy of the offscreen frame to a window surface.
+pub const BLIT: &str = shader!("blit.wgsl");
 /// Compute harness that evaluates the model functions (used by the GPU twin test).
 pub const MODEL_EVAL: &str = shader!("model.wgsl", "model_eval.wgsl");
 
 /// Every composed shader with a name, for validation.
-pub const ALL: [(&str, &str); 5] =
-    [("scene", SCENE), ("points", POINTS), ("shadow", SHADOW), ("sky", SKY), ("model_eval", MODEL_EVAL)];
+pub const ALL: [(&str, &str); 6] = [
+    ("scene", SCENE),
+    ("points", POINTS),
+    ("shadow", SHADOW),
+    ("sky", SKY),
+    ("blit", BLIT),
+    ("model_eval", MODEL_EVAL),
+];
 
 #[cfg(test)]
 mod tests {
