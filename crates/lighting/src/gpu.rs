@@ -77,7 +77,16 @@ impl Gpu {
         device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
             let msg = match &e {
                 wgpu::Error::OutOfMemory { .. } => "out of GPU memory".to_string(),
-                other => other.to_string().lines().next().unwrap_or("validation error").to_string(),
+                other => {
+                    use std::error::Error as _;
+                    let mut m = other.to_string();
+                    let mut src = other.source();
+                    while let Some(e) = src {
+                        m = format!("{m}: {e}");
+                        src = e.source();
+                    }
+                    m.split_whitespace().collect::<Vec<_>>().join(" ")
+                }
             };
             if let Ok(mut g) = f.lock() {
                 g.get_or_insert(msg);

@@ -575,9 +575,10 @@ impl Renderer {
                     ty: wgpu::QueryType::Timestamp,
                     count: 4,
                 }),
+                // Resolve offsets must be 256-aligned: shadow queries at 0, lighting at 256.
                 resolve: gpu.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("timestamps"),
-                    size: 32,
+                    size: 512,
                     usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 }),
@@ -796,9 +797,12 @@ impl Renderer {
                 visible.instances() as u64 - visible.count(sylva_population::Representation::Polygons) as u64;
         }
         if let Some(t) = &mut self.timestamps {
-            let first = if shadows { 0 } else { 2 };
-            enc.resolve_query_set(&t.set, first..4, &t.resolve, first as u64 * 8);
-            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 32);
+            if shadows {
+                enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+                enc.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 16);
+            }
+            enc.resolve_query_set(&t.set, 2..4, &t.resolve, 256);
+            enc.copy_buffer_to_buffer(&t.resolve, 256, &t.readback, 16, 16);
             t.shadow_ran = shadows;
         }
         let t_submit = std::time::Instant::now();
