@@ -85,6 +85,11 @@ enum Command {
         #[arg(long, default_value = "cull.json")]
         json: PathBuf,
     },
+    /// Load a glTF model as the renderer would; print a one-line summary or one error line.
+    CheckModel {
+        /// The `.gltf` or `.glb` file.
+        file: PathBuf,
+    },
     /// Built-in species: regenerate the shipped models and textures.
     Species {
         #[command(subcommand)]
@@ -234,6 +239,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fly(a) => sylva::fly::fly(&a),
+        Command::CheckModel { file } => check_model(&file),
         Command::View(a) => sylva::view::view(a),
         Command::Render(a) => render(a),
         Command::Lsystem(a) => lsystem(a),
@@ -341,6 +347,29 @@ fn lsystem(a: LsystemArgs) -> Result<()> {
         out["string"] = serde_json::Value::String(text);
     }
     println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+fn check_model(file: &std::path::Path) -> Result<()> {
+    let m = sylva_plants::gltf_io::load_gltf(file, &sylva_plants::gltf_io::LoadLimits::default())?;
+    let c = m.triangle_counts();
+    let b = m.bounding_sphere();
+    let tex: Vec<String> =
+        m.materials.iter().map(|t| format!("{}×{}", t.base_color.width(), t.base_color.height())).collect();
+    println!(
+        "{}: {} triangles (stem {}, leaf {}, petal {}), bounding sphere centre [{:.3}, {:.3}, {:.3}] diameter {:.3} m, {} materials, textures [{}]",
+        file.display(),
+        c.total(),
+        c.stem,
+        c.leaf,
+        c.petal,
+        b.center[0],
+        b.center[1],
+        b.center[2],
+        b.diameter(),
+        m.materials.len(),
+        tex.join(", ")
+    );
     Ok(())
 }
 

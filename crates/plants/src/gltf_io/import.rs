@@ -49,6 +49,8 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     };
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    let raw: serde_json::Value = serde_json::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    check_semantics(&raw)?;
     check_refs(&root)?;
     let doc = gltf::Document::from_json_without_validation(root);
     let buffers = load_buffers(&doc, blob, &resolver)?;
@@ -117,6 +119,44 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     Ok(PlantModel { name: name.to_owned(), primitives, materials: loader.materials })
 }
 
+/// Attribute names the loader reads must be well formed (`TEXCOORD_0`, not `TEXCOORD_00`) and
+/// texture coordinate sets continuous; the POSITION accessor must carry its bounds.
+fn check_semantics(raw: &serde_json::Value) -> Result<(), String> {
+    for (mi, m) in raw["meshes"].as_array().into_iter().flatten().enumerate() {
+        for (pi, p) in m["primitives"].as_array().into_iter().flatten().enumerate() {
+            let what = format!("mesh {mi} primitive {pi}");
+            let Some(attrs) = p["attributes"].as_object() else { continue };
+            let mut sets = Vec::new();
+            for name in attrs.keys() {
+                if let Some(n) = name.strip_prefix("TEXCOORD_") {
+                    let ok =
+                        !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) && (n == "0" || !n.starts_with('0'));
+                    let k: Option<usize> = n.parse().ok();
+                    match (ok, k) {
+                        (true, Some(k)) => sets.push(k),
+                        _ => return Err(format!("{what}: attribute `{name}` is not a valid semantic")),
+                    }
+                } else if (name.starts_with("POSITION") && name != "POSITION")
+                    || (name.starts_with("NORMAL") && name != "NORMAL")
+                {
+                    return Err(format!("{what}: attribute `{name}` is not a valid semantic"));
+                }
+            }
+            sets.sort_unstable();
+            if sets.iter().enumerate().any(|(i, &k)| i != k) {
+                return Err(format!("{what}: TEXCOORD sets {sets:?} are not continuous from 0"));
+            }
+            if let Some(pos) = attrs.get("POSITION").and_then(|v| v.as_u64()) {
+                let acc = &raw["accessors"][pos as usize];
+                if acc.is_object() && (!acc["min"].is_array() || !acc["max"].is_array()) {
+                    return Err(format!("{what}: POSITION accessor {pos} has no min/max bounds"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Checks every reference the loader follows, so that the gltf crate's accessors (which
 /// unwrap indices) cannot panic. We do not run gltf's own validation: it rejects files the
 /// spec allows (accessors without bufferView, textures whose source is in an extension) and
@@ -126,7 +166,12 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
     let (nm, nn, nt, ni, nmat) =
         (root.meshes.len(), root.nodes.len(), root.textures.len(), root.images.len(), root.materials.len());
     let oob = |what: String, i: usize, n: usize| format!("{what} refers to index {i}, but there are {n}");
+    use gltf::json::validation::Checked;
+    // gltf's accessors unwrap these enums; an out-of-range value must be an error here.
     for (i, a) in root.accessors.iter().enumerate() {
+        if !matches!(a.component_type, Checked::Valid(_)) || !matches!(a.type_, Checked::Valid(_)) {
+            return Err(format!("accessor {i} has an invalid componentType or type"));
+        }
         if let Some(v) = a.buffer_view.filter(|v| v.value() >= nv) {
             return Err(oob(format!("accessor {i} bufferView"), v.value(), nv));
         }
@@ -148,6 +193,9 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
             let refs = prim.attributes.values().map(|i| i.value()).chain(prim.indices.iter().map(|i| i.value()));
             if let Some(bad) = refs.into_iter().find(|&i| i >= na) {
                 return Err(oob(format!("{} accessor", what()), bad, na));
+            }
+            if !matches!(prim.mode, Checked::Valid(_)) {
+                return Err(format!("{} has an invalid mode", what()));
             }
             if let Some(m) = prim.material.filter(|m| m.value() >= nmat) {
                 return Err(oob(format!("{} material", what()), m.value(), nmat));
@@ -171,6 +219,9 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
         return Err(oob("scene".into(), sc.value(), root.scenes.len()));
     }
     for (i, m) in root.materials.iter().enumerate() {
+        if !matches!(m.alpha_mode, Checked::Valid(_)) {
+            return Err(format!("material {i} has an invalid alphaMode"));
+        }
         if let Some(t) = m.pbr_metallic_roughness.base_color_texture.as_ref().filter(|t| t.index.value() >= nt) {
             return Err(oob(format!("material {i} baseColorTexture"), t.index.value(), nt));
         }
@@ -178,6 +229,13 @@ fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
     for (i, img) in root.images.iter().enumerate() {
         if let Some(v) = img.buffer_view.filter(|v| v.value() >= nv) {
             return Err(oob(format!("image {i} bufferView"), v.value(), nv));
+        }
+        // gltf's Image::source unwraps these.
+        match (&img.buffer_view, &img.mime_type, &img.uri) {
+            (Some(_), Some(_), None) | (None, _, Some(_)) => {}
+            (Some(_), None, _) => return Err(format!("image {i} has a bufferView but no mimeType")),
+            (Some(_), Some(_), Some(_)) => return Err(format!("image {i} has both a bufferView and a uri")),
+            (None, _, None) => return Err(format!("image {i} has neither a bufferView nor a uri")),
         }
     }
     let _ = ni;
@@ -300,6 +358,24 @@ impl Loader<'_> {
         if let Some(a) = prim.indices() {
             check_accessor(&a, "indices", &[DataType::U8, DataType::U16, DataType::U32], Dimensions::Scalar)?;
         }
+        let material = prim.material();
+        let uv_set = material.pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
+        let uv_acc = if uv_set == 0 {
+            uv_acc
+        } else {
+            let a = prim.get(&gltf::Semantic::TexCoords(uv_set)).ok_or_else(|| {
+                format!("{what}: the base colour texture uses TEXCOORD_{uv_set}, which the primitive lacks")
+            })?;
+            check_accessor(&a, "TEXCOORD", &[DataType::F32, DataType::U8, DataType::U16], Dimensions::Vec2)?;
+            Some(a)
+        };
+        for (name, a) in [("NORMAL", &normal_acc), ("TEXCOORD", &uv_acc)] {
+            if let Some(a) = a
+                && a.count() != pos_acc.count()
+            {
+                return Err(format!("{what}: {name} has {} elements but POSITION has {}", a.count(), pos_acc.count()));
+            }
+        }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
         let positions = read_or_zeros(&pos_acc, reader.read_positions(), [0.0f32; 3]);
         if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
@@ -313,16 +389,35 @@ impl Loader<'_> {
         if let Some(bad) = indices.iter().find(|&&i| i as usize >= n) {
             return Err(format!("{what}: index {bad} is out of range for {n} vertices"));
         }
+        if let Some(acc) = prim.indices() {
+            let restart = match acc.data_type() {
+                DataType::U8 => 0xff,
+                DataType::U16 => 0xffff,
+                _ => u32::MAX,
+            };
+            if indices.contains(&restart) {
+                return Err(format!("{what}: index {restart} is the primitive-restart value, not allowed in glTF"));
+            }
+        }
         let indices: Vec<u32> = indices[..indices.len() / 3 * 3].to_vec();
         let mut normals = match &normal_acc {
             Some(acc) => read_or_zeros(acc, reader.read_normals(), [0.0f32; 3]),
             None => Vec::new(),
         };
+        // Normals must be unit length (the spec's rule); non-finite or non-unit ones are
+        // rejected, not repaired: they point at a broken exporter.
+        if let Some(i) = normals.iter().position(|v| {
+            let l = Vec3::from(*v).length();
+            !l.is_finite() || (l - 1.0).abs() > 1e-3
+        }) && normal_acc.as_ref().is_some_and(|a| a.view().is_some())
+        {
+            return Err(format!("{what}: NORMAL {i} is not a finite unit vector (rejected)"));
+        }
         if normals.len() != n {
             normals = vertex_normals(&positions, &indices);
         }
         let mut uvs = match &uv_acc {
-            Some(acc) => read_or_zeros(acc, reader.read_tex_coords(0).map(|r| r.into_f32()), [0.0f32; 2]),
+            Some(acc) => read_or_zeros(acc, reader.read_tex_coords(uv_set).map(|r| r.into_f32()), [0.0f32; 2]),
             None => Vec::new(),
         };
         if uvs.len() != n || uvs.iter().any(|uv| !uv.iter().all(|c| c.is_finite())) {
@@ -331,7 +426,7 @@ impl Loader<'_> {
         // Into model space; a mirroring transform flips the winding back.
         if m == Mat4::IDENTITY {
             let normals = normals.iter().map(|v| repair_normal(Vec3::from(*v))).collect();
-            let (material, part) = self.material(prim.material())?;
+            let (material, part) = self.material(material)?;
             return Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }));
         }
         let nm = Mat3::from_mat4(m).inverse().transpose();
@@ -344,7 +439,7 @@ impl Loader<'_> {
                 t.swap(1, 2);
             }
         }
-        let (material, part) = self.material(prim.material())?;
+        let (material, part) = self.material(material)?;
         Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }))
     }
 
