@@ -37,6 +37,8 @@ struct Material {
     specular: f32,
     shininess: f32,
     transmission: f32,
+    // Fitted falloff (gamma, scale, offset, _) when falloff is 3.
+    fit: vec4<f32>,
 };
 
 struct Vertex {

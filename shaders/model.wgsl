@@ -57,6 +57,23 @@ fn falloff_apply(kind: u32, x_in: f32) -> f32 {
     return x;
 }
 
+fn fitted_falloff(x_in: f32, gamma: f32, scale: f32, offset: f32) -> f32 {
+    let x = clamp01(x_in);
+    var g = gamma;
+    if (g != g) { g = 1.0; }
+    g = max(g, 0.01);
+    // pow(0, g) is undefined in WGSL for some backends: take x = 0 apart.
+    var xg = 0.0;
+    if (x > 0.0) { xg = exp2(g * log2(x)); }
+    return clamp01(scale * xg + offset);
+}
+
+// Falloff by kind; kind 3 is the fitted family with `fit` = (gamma, scale, offset, _).
+fn falloff_select(kind: u32, x: f32, fit: vec4<f32>) -> f32 {
+    if (kind == 3u) { return fitted_falloff(x, fit.x, fit.y, fit.z); }
+    return falloff_apply(kind, x);
+}
+
 fn wrap_diffuse(n_dot_l: f32, shift: f32) -> f32 {
     var s = shift;
     if (s != s) { s = 0.0; }
@@ -119,6 +136,8 @@ struct ShadeParams {
     shininess: f32,
     transmission: f32,
     _pad1: vec2<f32>,
+    // Fitted falloff (gamma, scale, offset, _) for falloff kind 3.
+    fit: vec4<f32>,
 };
 
 // The full model for one fragment; `normal` must already be aligned where the caller uses
@@ -142,7 +161,7 @@ fn shade(p: ShadeParams, albedo: vec3<f32>, normal: vec3<f32>, to_sun: vec3<f32>
         var s = 1.0;
         if ((e & EFFECT_SHADOWS) != 0u) { s = clamp01(shadow); }
         var vis = s;
-        if ((e & EFFECT_LUMINANCE) != 0u) { vis = sun_visibility(s, falloff_apply(p.falloff, lum)); }
+        if ((e & EFFECT_LUMINANCE) != 0u) { vis = sun_visibility(s, falloff_select(p.falloff, lum, p.fit)); }
         let ndl = dot(n, l);
         if ((e & EFFECT_DIFFUSE) != 0u) {
             var shift = 0.0;

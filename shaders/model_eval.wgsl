@@ -15,6 +15,7 @@ struct EvalOutput {
     aligned: vec4<f32>,        // xyz; w = wrap_diffuse
     scalars: vec4<f32>,        // sun_visibility, phong_specular, falloff lin, falloff quad
     shaded: vec4<f32>,         // shade (xyz), falloff sqrt (w)
+    fitted: vec4<f32>,         // fitted_falloff with params.fit (x)
 };
 
 @group(0) @binding(0) var<storage, read> inputs: array<EvalInput>;
@@ -36,5 +37,6 @@ fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
         falloff_apply(1u, x.e.w),
     );
     o.shaded = vec4<f32>(shade(params, x.f.xyz, x.d.xyz, x.c.xyz, x.e.xyz, x.d.w, x.e.w), falloff_apply(2u, x.e.w));
+    o.fitted = vec4<f32>(fitted_falloff(x.e.w, params.fit.x, params.fit.y, params.fit.z), 0.0, 0.0, 0.0);
     outputs[i] = o;
 }

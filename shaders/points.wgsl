@@ -144,6 +144,7 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     p.specular = material.specular;
     p.shininess = material.shininess;
     p.transmission = material.transmission;
+    p.fit = material.fit;
     if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     var c = shade(p, in.color, in.normal, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);

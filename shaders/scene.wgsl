@@ -55,9 +55,10 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     p.specular = material.specular;
     p.shininess = material.shininess;
     p.transmission = material.transmission;
+    p.fit = material.fit;
     if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     if (frame.view != 0u) {
-        let lum = falloff_apply(material.falloff, in.lum);
+        let lum = falloff_select(material.falloff, in.lum, material.fit);
         var term = mix(0.25, 1.0, shadow);
         if (frame.view == 2u) { term = select(1.0, lum, material.luminance_on != 0u); }
         if (frame.view == 3u) { term = select(shadow, sun_visibility(shadow, lum), material.luminance_on != 0u); }

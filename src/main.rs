@@ -85,6 +85,8 @@ enum Command {
         #[arg(long, default_value = "cull.json")]
         json: PathBuf,
     },
+    /// Ray-traced sun visibility through one plant against the renderer's model; fits the falloff.
+    Reference(sylva::reference_cmd::ReferenceArgs),
     /// Load a glTF model as the renderer would; print a one-line summary or one error line.
     CheckModel {
         /// The `.gltf` or `.glb` file.
@@ -240,6 +242,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fly(a) => sylva::fly::fly(&a),
         Command::CheckModel { file } => check_model(&file),
+        Command::Reference(a) => sylva::reference_cmd::reference(&a),
         Command::View(a) => sylva::view::view(a),
         Command::Render(a) => render(a),
         Command::Lsystem(a) => lsystem(a),

@@ -71,7 +71,12 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
         bail!("{}: missing; run `sylva species export` to regenerate the shipped models", path.display());
     }
     let model = load_gltf(&path, &LoadLimits::default())?;
-    Ok((model, r.optics))
+    // A falloff fitted to the ray-traced reference replaces the recipe's.
+    let mut optics = r.optics;
+    if let Some(fit) = crate::reference_cmd::stored_fit(name)? {
+        optics.fit = Some(fit);
+    }
+    Ok((model, optics))
 }
 
 /// A seed from a name, so a species' point order is fixed.

@@ -4,6 +4,7 @@
 pub mod gpu;
 pub mod lod_draw;
 pub mod model;
+pub mod reference;
 pub mod renderer;
 pub mod shaders;
 pub mod shadow_fit;

@@ -7,7 +7,16 @@
 
 use glam::{DVec3, Vec3};
 
-pub use sylva_plants::Falloff;
+pub use sylva_plants::{Falloff, LuminanceFit};
+
+/// The continuous falloff family fitted to the ray-traced reference:
+/// clamp(scale · x^gamma + offset, 0, 1) with x clamped to [0, 1] (NaN counts as 0) and
+/// gamma below 0.01 treated as 0.01.
+pub fn fitted_falloff(x: f32, gamma: f32, scale: f32, offset: f32) -> f32 {
+    let x = clamp01(x as f64);
+    let g = if gamma.is_nan() { 1.0 } else { (gamma as f64).max(0.01) };
+    clamp01(scale as f64 * x.powf(g) + offset as f64) as f32
+}
 
 fn unit(v: Vec3) -> Option<DVec3> {
     let d = v.as_dvec3();
@@ -214,6 +223,8 @@ pub struct ShadeParams {
     pub transmission: f32,
     /// Luminance falloff.
     pub falloff: Falloff,
+    /// Fitted falloff, replacing `falloff` when set.
+    pub fit: Option<LuminanceFit>,
     /// Whether the surface is a two-sided leaf or petal (alignment and translucency apply).
     pub two_sided: bool,
 }
@@ -254,7 +265,11 @@ pub fn shade(p: &ShadeParams, i: &ShadeInput) -> Vec3 {
     let mut c = if e.ambient { albedo * p.ambient.as_dvec3() } else { DVec3::ZERO };
     if l.y > 0.0 {
         let s = if e.shadows { clamp01(i.shadow as f64) as f32 } else { 1.0 };
-        let vis = if e.luminance { sun_visibility(s, p.falloff.apply(i.lum)) } else { s } as f64;
+        let lum = match p.fit {
+            Some(f) => fitted_falloff(i.lum, f.gamma, f.scale, f.offset),
+            None => p.falloff.apply(i.lum),
+        };
+        let vis = if e.luminance { sun_visibility(s, lum) } else { s } as f64;
         let ndl = n.as_dvec3().dot(l.as_dvec3()) as f32;
         let sun = p.sun.as_dvec3();
         if e.diffuse {
@@ -356,6 +371,7 @@ mod tests {
             shininess: 20.0,
             transmission: 0.6,
             falloff: Falloff::Sqrt,
+            fit: None,
             two_sided: true,
         };
         let dirs = [Vec3::ZERO, Vec3::Y, Vec3::X, Vec3::NEG_Y, Vec3::new(1.0, 1e-8, 0.0), Vec3::splat(f32::NAN)];

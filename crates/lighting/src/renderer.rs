@@ -52,6 +52,16 @@ struct MaterialUniform {
     specular: f32,
     shininess: f32,
     transmission: f32,
+    fit: [f32; 4],
+}
+
+/// Falloff index and fitted parameters for the shaders (kind 3 = fitted family).
+fn falloff_of(o: &Optics, over: Option<Falloff>) -> (u32, [f32; 4]) {
+    match (over, o.fit) {
+        (Some(f), _) => (f.index(), [1.0, 1.0, 0.0, 0.0]),
+        (None, Some(f)) => (3, [f.gamma, f.scale, f.offset, 0.0]),
+        (None, None) => (o.falloff.index(), [1.0, 1.0, 0.0, 0.0]),
+    }
 }
 
 #[repr(C)]
@@ -473,11 +483,13 @@ impl Renderer {
                         s.model.name, p.material
                     ))
                 })?;
+                let (falloff, fit) = falloff_of(&s.optics, None);
                 let uniform = MaterialUniform {
+                    fit,
                     alpha_cutoff: mat.alpha_cutoff.unwrap_or(0.0),
                     two_sided: mat.double_sided as u32,
                     luminance_on: 1,
-                    falloff: s.optics.falloff.index(),
+                    falloff,
                     shift: 1.0,
                     specular: s.optics.specular,
                     shininess: s.optics.shininess,
@@ -500,6 +512,7 @@ impl Renderer {
             species_gpu.push(SpeciesGpu { parts, optics: s.optics, triangles });
         }
         let ground_uniform = MaterialUniform {
+            fit: [1.0, 1.0, 0.0, 0.0],
             alpha_cutoff: 0.0,
             two_sided: 0,
             luminance_on: 0,
@@ -524,11 +537,13 @@ impl Renderer {
         let optics: Vec<Optics> = species.iter().map(|s| s.optics).collect();
         let point_material = |i: usize, organ: bool| {
             let o = optics.get(i).copied().unwrap_or_default();
+            let (falloff, fit) = falloff_of(&o, None);
             let u = MaterialUniform {
+                fit,
                 alpha_cutoff: 0.0,
                 two_sided: organ as u32,
                 luminance_on: (i != usize::MAX) as u32,
-                falloff: o.falloff.index(),
+                falloff,
                 shift: 1.0,
                 specular: o.specular,
                 shininess: o.shininess,
@@ -869,9 +884,9 @@ impl Renderer {
 
     fn update_materials(&mut self, gpu: &Gpu, settings: &FrameSettings) {
         for sp in &mut self.species {
-            let falloff = settings.falloff_override.unwrap_or(sp.optics.falloff).index();
+            let (falloff, fit) = falloff_of(&sp.optics, settings.falloff_override);
             for part in &mut sp.parts {
-                let u = MaterialUniform { falloff, shift: settings.shift, ..part.uniform };
+                let u = MaterialUniform { falloff, fit, shift: settings.shift, ..part.uniform };
                 if u != part.uniform {
                     part.uniform = u;
                     gpu.queue.write_buffer(&part.material_buf, 0, bytemuck::bytes_of(&u));

@@ -26,6 +26,7 @@ struct GpuParams {
     shininess: f32,
     transmission: f32,
     _pad1: [f32; 2],
+    fit: [f32; 4],
 }
 
 struct Case {
@@ -108,6 +109,7 @@ fn wgsl_model_matches_cpu_reference() {
         shininess: 20.0,
         transmission: 0.6,
         falloff: Falloff::Sqrt,
+        fit: None,
         two_sided: true,
     };
     let inputs: Vec<EvalInput> = cases
@@ -135,6 +137,7 @@ fn wgsl_model_matches_cpu_reference() {
         shininess: params.shininess,
         transmission: params.transmission,
         _pad1: [0.0; 2],
+        fit: [1.7, 0.9, 0.05, 0.0],
     };
     let dev = &gpu.device;
     let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -154,7 +157,7 @@ fn wgsl_model_matches_cpu_reference() {
         contents: bytemuck::cast_slice(&inputs),
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let out_size = (cases.len() * 64) as u64;
+    let out_size = (cases.len() * 80) as u64;
     let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
@@ -191,7 +194,7 @@ fn wgsl_model_matches_cpu_reference() {
     enc.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, out_size);
     gpu.queue.submit([enc.finish()]);
     let bytes = gpu.map_read(&read_buf).unwrap();
-    let out: &[[f32; 16]] = bytemuck::cast_slice(&bytes);
+    let out: &[[f32; 20]] = bytemuck::cast_slice(&bytes);
 
     let mut worst = [0.0f32; 9];
     let names = [
@@ -226,7 +229,7 @@ fn wgsl_model_matches_cpu_reference() {
                     &ShadeInput { albedo: c.col, normal: c.n, to_sun: c.l, to_eye: c.v, shadow: c.shadow, lum: c.lum },
                 ),
             ),
-            0.0,
+            (g(4).x - model::fitted_falloff(c.lum, 1.7, 0.9, 0.05)).abs(),
         ];
         for k in 0..9 {
             worst[k] = worst[k].max(e[k]);

@@ -13,7 +13,7 @@ pub mod texture;
 pub mod turtle;
 
 pub use model::{BoundingSphere, Material, PartCounts, PartKind, PlantModel, Primitive};
-pub use optics::{Falloff, Optics};
+pub use optics::{Falloff, LuminanceFit, Optics};
 
 /// Errors from building, reading or writing plant models.
 #[derive(Debug, thiserror::Error)]

@@ -42,6 +42,18 @@ impl Falloff {
     }
 }
 
+/// A fitted continuous luminance falloff f(x) = clamp(scale · x^gamma + offset, 0, 1), from the
+/// ray-traced reference (`sylva reference --fit`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LuminanceFit {
+    /// Exponent.
+    pub gamma: f32,
+    /// Scale.
+    pub scale: f32,
+    /// Offset.
+    pub offset: f32,
+}
+
 /// Lighting parameters of a species.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Optics {
@@ -53,10 +65,13 @@ pub struct Optics {
     pub specular: f32,
     /// Phong exponent.
     pub shininess: f32,
+    /// Fitted falloff; when set it replaces `falloff` in the renderer.
+    #[serde(default)]
+    pub fit: Option<LuminanceFit>,
 }
 
 impl Default for Optics {
     fn default() -> Self {
-        Self { falloff: Falloff::Linear, transmission: 0.5, specular: 0.2, shininess: 20.0 }
+        Self { falloff: Falloff::Linear, transmission: 0.5, specular: 0.2, shininess: 20.0, fit: None }
     }
 }

@@ -74,7 +74,7 @@ pub fn builtin() -> Vec<SpeciesRecipe> {
             mesh: MeshParams { sides: 6, min_width: 0.03, bark_repeat: 1.0 },
             leaf_texture: LeafTexture::Spray(texture::LEAF_GREEN, 7),
             petal: None,
-            optics: Optics { falloff: Falloff::Sqrt, transmission: 0.22, specular: 0.25, shininess: 24.0 },
+            optics: Optics { falloff: Falloff::Sqrt, transmission: 0.22, specular: 0.25, shininess: 24.0, fit: None },
         },
         SpeciesRecipe {
             name: "conifer",
@@ -98,7 +98,13 @@ pub fn builtin() -> Vec<SpeciesRecipe> {
             mesh: MeshParams { sides: 6, min_width: 0.03, bark_repeat: 1.0 },
             leaf_texture: LeafTexture::Needles,
             petal: None,
-            optics: Optics { falloff: Falloff::Quadratic, transmission: 0.08, specular: 0.15, shininess: 16.0 },
+            optics: Optics {
+                falloff: Falloff::Quadratic,
+                transmission: 0.08,
+                specular: 0.15,
+                shininess: 16.0,
+                fit: None,
+            },
         },
         SpeciesRecipe {
             name: "bush",
@@ -122,7 +128,13 @@ pub fn builtin() -> Vec<SpeciesRecipe> {
             mesh: MeshParams { sides: 5, min_width: 0.012, bark_repeat: 3.0 },
             leaf_texture: LeafTexture::Spray(texture::SHRUB_GREEN, 5),
             petal: None,
-            optics: Optics { falloff: Falloff::Quadratic, transmission: 0.18, specular: 0.2, shininess: 20.0 },
+            optics: Optics {
+                falloff: Falloff::Quadratic,
+                transmission: 0.18,
+                specular: 0.2,
+                shininess: 20.0,
+                fit: None,
+            },
         },
         flower("poppy", texture::PETAL_RED, 21),
         flower("cornflower", texture::PETAL_BLUE, 22),
@@ -154,7 +166,7 @@ fn flower(name: &'static str, petal: Palette, seed: u64) -> SpeciesRecipe {
         mesh: MeshParams { sides: 4, min_width: 0.0, bark_repeat: 4.0 },
         leaf_texture: LeafTexture::Broad(texture::LEAF_GREEN),
         petal: Some(petal),
-        optics: Optics { falloff: Falloff::Linear, transmission: 0.3, specular: 0.3, shininess: 32.0 },
+        optics: Optics { falloff: Falloff::Linear, transmission: 0.3, specular: 0.3, shininess: 32.0, fit: None },
     }
 }
 
