@@ -26,6 +26,9 @@ struct Frame {
     // The sun's right and up, for quads in the shadow pass.
     light_right: vec4<f32>,
     light_up: vec4<f32>,
+    // Sky radiance as order-2 SH (xyz); sh_scale.x scales the SH ambient (irradiance / π).
+    sh: array<vec4<f32>, 9>,
+    sh_scale: vec4<f32>,
 };
 
 struct Material {

@@ -9,6 +9,7 @@ const EFFECT_ALIGN: u32 = 16u;
 const EFFECT_SHADOWS: u32 = 32u;
 const EFFECT_LUMINANCE: u32 = 64u;
 const EFFECT_TRANSLUCENCY: u32 = 128u;
+const EFFECT_SKY_SH: u32 = 256u;
 
 fn clamp01(x: f32) -> f32 {
     // clamp() of NaN is implementation-defined; max(NaN, 0) is not guaranteed either, so
@@ -122,6 +123,36 @@ fn phong_specular(n_in: vec3<f32>, to_sun: vec3<f32>, to_eye: vec3<f32>, shinine
         lg = log(rv);
     }
     return clamp01(exp(e * lg));
+}
+
+// Irradiance from order-2 SH radiance coefficients (xyz of each vec4), with the cosine-lobe
+// convolution of Ramamoorthi & Hanrahan; twin of sylva_lighting::sky::Sh9::irradiance.
+fn sh_irradiance(n_in: vec3<f32>, sh: array<vec4<f32>, 9>) -> vec3<f32> {
+    var n = safe_unit(n_in);
+    if (dot(n, n) == 0.0) { n = vec3<f32>(0.0, 1.0, 0.0); }
+    let a0 = 3.14159265;
+    let a1 = 2.09439510;
+    let a2 = 0.78539816;
+    var e = sh[0].xyz * (a0 * 0.28209479);
+    e += sh[1].xyz * (a1 * 0.48860251 * n.y);
+    e += sh[2].xyz * (a1 * 0.48860251 * n.z);
+    e += sh[3].xyz * (a1 * 0.48860251 * n.x);
+    e += sh[4].xyz * (a2 * 1.09254843 * n.x * n.y);
+    e += sh[5].xyz * (a2 * 1.09254843 * n.y * n.z);
+    e += sh[6].xyz * (a2 * 0.31539157 * (3.0 * n.z * n.z - 1.0));
+    e += sh[7].xyz * (a2 * 1.09254843 * n.x * n.z);
+    e += sh[8].xyz * (a2 * 0.54627422 * (n.x * n.x - n.y * n.y));
+    return max(e, vec3<f32>(0.0));
+}
+
+// ACES filmic tone curve, Narkowicz's fit; NaN and negative input give 0.
+fn aces_tonemap(c: vec3<f32>) -> vec3<f32> {
+    var x = c;
+    if (x.x != x.x) { x.x = 0.0; }
+    if (x.y != x.y) { x.y = 0.0; }
+    if (x.z != x.z) { x.z = 0.0; }
+    x = clamp(x, vec3<f32>(0.0), vec3<f32>(6.0e4));
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
 struct ShadeParams {

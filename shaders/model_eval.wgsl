@@ -15,12 +15,14 @@ struct EvalOutput {
     aligned: vec4<f32>,        // xyz; w = wrap_diffuse
     scalars: vec4<f32>,        // sun_visibility, phong_specular, falloff lin, falloff quad
     shaded: vec4<f32>,         // shade (xyz), falloff sqrt (w)
-    fitted: vec4<f32>,         // fitted_falloff with params.fit (x)
+    fitted: vec4<f32>,         // fitted_falloff with params.fit (x), sh_irradiance (yzw)
+    toned: vec4<f32>,          // aces_tonemap of colour × 8 (xyz)
 };
 
 @group(0) @binding(0) var<storage, read> inputs: array<EvalInput>;
 @group(0) @binding(1) var<storage, read_write> outputs: array<EvalOutput>;
 @group(0) @binding(2) var<uniform> params: ShadeParams;
+@group(0) @binding(3) var<uniform> sky_sh: array<vec4<f32>, 9>;
 
 @compute @workgroup_size(64)
 fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -37,6 +39,7 @@ fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
         falloff_apply(1u, x.e.w),
     );
     o.shaded = vec4<f32>(shade(params, x.f.xyz, x.d.xyz, x.c.xyz, x.e.xyz, x.d.w, x.e.w), falloff_apply(2u, x.e.w));
-    o.fitted = vec4<f32>(fitted_falloff(x.e.w, params.fit.x, params.fit.y, params.fit.z), 0.0, 0.0, 0.0);
+    o.fitted = vec4<f32>(fitted_falloff(x.e.w, params.fit.x, params.fit.y, params.fit.z), sh_irradiance(x.d.xyz, sky_sh));
+    o.toned = vec4<f32>(aces_tonemap(x.f.xyz * 8.0), 0.0);
     outputs[i] = o;
 }

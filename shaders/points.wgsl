@@ -145,6 +145,10 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     p.shininess = material.shininess;
     p.transmission = material.transmission;
     p.fit = material.fit;
+    // Directional sky light: crown tops facing the sky get more ambient than undersides.
+    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
+        p.ambient = sh_irradiance(in.normal, frame.sh) * (frame.sh_scale.x / 3.14159265);
+    }
     if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     var c = shade(p, in.color, in.normal, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);

@@ -56,6 +56,10 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     p.shininess = material.shininess;
     p.transmission = material.transmission;
     p.fit = material.fit;
+    // Directional sky light: crown tops facing the sky get more ambient than undersides.
+    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
+        p.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale.x / 3.14159265);
+    }
     if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     if (frame.view != 0u) {
         let lum = falloff_select(material.falloff, in.lum, material.fit);

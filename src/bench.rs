@@ -75,18 +75,16 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
         Camera { eye, target, fov_y_deg: 60.0, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
     let base = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0));
     // Full polygons for every plant: the lighting terms are compared on the same geometry.
-    let mut frames = crate::frame::frames_with(
-        &gpu,
-        &scene,
-        a.width,
-        a.height,
-        sylva_population::LodSettings { enabled: false, ..Default::default() },
-    )?;
-    let renderer = &mut frames.renderer;
+    let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
+    let mut ldr = crate::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, full, false)?;
+    let mut hdr = crate::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, full, true)?;
+    let renderer = &mut ldr.renderer;
     let visible = collect_visible(&scene.population, Some(&camera.frustum()));
     let fit = renderer.fit_shadow(&base);
     let casters = collect_visible(&scene.population, Some(&fit.frustum));
     let p = Effects::PHONG;
+    let no_sh = Effects { sky_sh: false, ..Effects::ALL };
+    // The paper's model on the 8-bit constant-ambient path; then SH sky light and HDR.
     let configs: Vec<(&str, Effects)> = vec![
         ("phong", p),
         ("phong+shift", Effects { shift: true, ..p }),
@@ -94,8 +92,11 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
         ("phong+translucency", Effects { translucency: true, ..p }),
         ("phong+shadows", Effects { shadows: true, ..p }),
         ("phong+shadows+luminance", Effects { shadows: true, luminance: true, ..p }),
-        ("all-but-shadows", Effects { shadows: false, ..Effects::ALL }),
-        ("all", Effects::ALL),
+        ("all-but-shadows", Effects { shadows: false, ..no_sh }),
+        ("all", no_sh),
+        ("all+sky_sh", Effects::ALL),
+        ("hdr: all", no_sh),
+        ("hdr: all+sky_sh", Effects::ALL),
     ];
     let mut samples = vec![Vec::new(); configs.len()];
     let mut stats = Default::default();
@@ -104,13 +105,14 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
             let s = FrameSettings { effects: *e, ..base };
             gpu.wait()?;
             let t = Instant::now();
-            let st = renderer.render(&gpu, &s, &visible, &casters, &fit)?;
+            let r = if i >= 9 { &mut hdr.renderer } else { &mut *renderer };
+            let st = r.render(&gpu, &s, &visible, &casters, &fit)?;
             gpu.wait()?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if round >= 2 {
                 samples[i].push(ms);
             }
-            if *e == Effects::ALL {
+            if i == 7 {
                 stats = st;
             }
         }

@@ -73,5 +73,26 @@ pub fn render_figures(out: &Path, species: &str, size: u32) -> Result<Vec<String
         write_png(&img, &out.join(&file))?;
         written.push(file);
     }
+    // Before/after of HDR and of the SH sky light, sun from the side and from behind.
+    let mut ldr = crate::frame::frames_with_hdr(&gpu, &scene, size, size, Default::default(), false)?;
+    let no_sh = Effects { sky_sh: false, ..Effects::ALL };
+    for (name, hdr, effects, sun) in [
+        ("17_8bit_constant_ambient", false, no_sh, (140.0, 50.0)),
+        ("18_hdr_sh_sky", true, Effects::ALL, (140.0, 50.0)),
+        ("19_hdr_constant_ambient_sun_behind", true, no_sh, (-20.0, 22.0)),
+        ("20_hdr_sh_sky_sun_behind", true, Effects::ALL, (-20.0, 22.0)),
+    ] {
+        let (eye, target) = scene.framing(20.0, 2.4);
+        let camera = Camera { eye, target, fov_y_deg: 50.0, aspect: 1.0, near: 0.05, far: 400.0 };
+        let mut s = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
+        s.effects = effects;
+        s.shadow_distance = 40.0;
+        s.fog_density = 0.0;
+        let frames = if hdr { &mut renderer } else { &mut ldr };
+        let (img, _) = render_frame(&gpu, frames, &scene, &s)?;
+        let file = format!("{species}_{name}.png");
+        write_png(&img, &out.join(&file))?;
+        written.push(file);
+    }
     Ok(written)
 }

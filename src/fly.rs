@@ -15,7 +15,7 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{CameraPath, LodSettings};
 use tracing_subscriber::layer::SubscriberExt;
 
-use crate::frame::{draw_frame_timed, frames_with};
+use crate::frame::draw_frame_timed;
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
 use crate::scene::Scene;
@@ -51,6 +51,9 @@ pub struct FlyArgs {
     /// Do not write the frame PNGs (profile only).
     #[arg(long)]
     pub no_frames: bool,
+    /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    pub hdr: String,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -212,7 +215,7 @@ fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size
     }
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
-    let mut frames = frames_with(&gpu, scene, a.width, a.height, lod)?;
+    let mut frames = crate::frame::frames_with_hdr(&gpu, scene, a.width, a.height, lod, a.hdr == "on")?;
     if cell_size != crate::frame::CELL_SIZE {
         frames.lod.cells = sylva_population::Cells::build(&frames.index, frames.index.len() as u32, cell_size);
     }

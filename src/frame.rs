@@ -34,8 +34,20 @@ pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result
     frames_with(gpu, scene, width, height, LodSettings { viewport_height: height as f32, ..Default::default() })
 }
 
-/// [`renderer_for`] with explicit LOD settings (`enabled: false` draws full polygons).
+/// [`renderer_for`] with explicit LOD settings (`enabled: false` draws full polygons), HDR on.
 pub fn frames_with(gpu: &Gpu, scene: &Scene, width: u32, height: u32, lod: LodSettings) -> Result<Frames> {
+    frames_with_hdr(gpu, scene, width, height, lod, true)
+}
+
+/// [`frames_with`] choosing the HDR path (`false`: the 8-bit path).
+pub fn frames_with_hdr(
+    gpu: &Gpu,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    lod: LodSettings,
+    hdr: bool,
+) -> Result<Frames> {
     let assets: Vec<SpeciesAsset> = scene
         .species
         .iter()
@@ -44,7 +56,7 @@ pub fn frames_with(gpu: &Gpu, scene: &Scene, width: u32, height: u32, lod: LodSe
         .collect();
     let mesh = scene.terrain.mesh(160);
     let origin = Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
-    let renderer = Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048)?;
+    let renderer = Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048, hdr)?;
     let index = PlantIndex::build(&scene.population);
     let lod = Lod::new(
         scene.lod_species(),

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use glam::Vec3;
-use sylva::frame::{frames_with, render_frame};
+use sylva::frame::render_frame;
 use sylva::output::write_png;
 use sylva::scene::Scene;
 use sylva_lighting::model::{Effects, Falloff};
@@ -137,6 +137,12 @@ struct RenderArgs {
     /// Draw every visible plant with full polygons (the LOD reference).
     #[arg(long)]
     no_lod: bool,
+    /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    hdr: String,
+    /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
+    #[arg(long, default_value = "auto")]
+    exposure: String,
     /// Render one plant of this built-in species, framed, instead of the scene.
     #[arg(long)]
     single: Option<String>,
@@ -310,7 +316,16 @@ fn render(a: RenderArgs) -> Result<()> {
         bail!("--quality {}: must be a positive number", a.quality);
     }
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
-    let mut frames = frames_with(&gpu, &scene, a.width, a.height, lod)?;
+    settings.exposure = match a.exposure.as_str() {
+        "auto" => None,
+        e => Some(
+            e.parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .with_context(|| format!("--exposure `{e}`: expected auto or a positive number"))?,
+        ),
+    };
+    let mut frames = sylva::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, lod, a.hdr == "on")?;
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
     eprintln!(

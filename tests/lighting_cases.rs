@@ -33,6 +33,13 @@ fn render(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
     render_frame(gpu, &mut r, s, set).unwrap().0
 }
 
+/// The 8-bit path: for tests about geometry and shadows, not tone mapping.
+fn render_ldr(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
+    let mut r = sylva::frame::frames_with_hdr(gpu, s, W, H, Default::default(), false).unwrap();
+    r.lod.settings.viewport_height = H as f32;
+    render_frame(gpu, &mut r, s, set).unwrap().0
+}
+
 #[test]
 fn flat_ground_at_five_degrees_has_no_acne() {
     let gpu = Gpu::headless().unwrap();
@@ -63,8 +70,10 @@ fn far_from_the_origin_renders_like_the_origin() {
     let far = Vec2::new(100_000.0, -100_000.0);
     let (near_scene, far_scene) = (scene(Vec2::ZERO, 4.0, 600), scene(far, 4.0, 600));
     let sun = FrameSettings::sun_direction(200.0, 30.0);
-    let a = render(&gpu, &near_scene, &FrameSettings::daylight(camera(&near_scene, Vec2::ZERO), sun));
-    let b = render(&gpu, &far_scene, &FrameSettings::daylight(camera(&far_scene, far), sun));
+    // A fixed exposure: this test is about coordinates, not adaptation.
+    let fixed = |c| FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(c, sun) };
+    let a = render_ldr(&gpu, &near_scene, &fixed(camera(&near_scene, Vec2::ZERO)));
+    let b = render_ldr(&gpu, &far_scene, &fixed(camera(&far_scene, far)));
     let n = (W * H) as f64;
     let diff: Vec<u32> = a
         .pixels()
@@ -84,7 +93,9 @@ fn sun_below_the_horizon_leaves_ambient_only() {
     let s = scene(Vec2::ZERO, 4.0, 300);
     let sun = FrameSettings::sun_direction(120.0, -3.0);
     let all = FrameSettings::daylight(camera(&s, Vec2::ZERO), sun);
-    let ambient = FrameSettings { effects: Effects { ambient: true, ..Effects::NONE }, ..all };
+    // Sky light depends on the (aligned) normal, so alignment stays on.
+    let ambient =
+        FrameSettings { effects: Effects { ambient: true, sky_sh: true, align: true, ..Effects::NONE }, ..all };
     let (a, b) = (render(&gpu, &s, &all), render(&gpu, &s, &ambient));
     let worst =
         a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k])).max().unwrap_or(0)).max();
@@ -92,4 +103,31 @@ fn sun_below_the_horizon_leaves_ambient_only() {
     // …and nothing is black: ambient remains on plants and ground.
     let black = a.pixels().filter(|p| p.0[0] < 3 && p.0[1] < 3 && p.0[2] < 3).count();
     assert_eq!(black, 0);
+}
+
+#[test]
+fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
+    let gpu = Gpu::headless().unwrap();
+    let s = scene(Vec2::ZERO, 4.0, 400);
+    let mut frames = renderer_for(&gpu, &s, W, H).unwrap();
+    assert!(frames.renderer.is_hdr());
+    for el in [-3.0, 0.5, 5.0, 35.0, 90.0] {
+        let set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, el));
+        let (img, _) = render_frame(&gpu, &mut frames, &s, &set).unwrap();
+        let hdr = frames.renderer.read_hdr(&gpu).unwrap().unwrap();
+        assert!(hdr.iter().all(|v| v.is_finite()), "NaN or Inf in the HDR frame at {el}°");
+        let e = frames.renderer.exposure(&gpu).unwrap().unwrap();
+        assert!(e.is_finite() && e > 0.0);
+        let mean =
+            img.pixels().map(|p| 0.2126 * p.0[0] as f64 + 0.7152 * p.0[1] as f64 + 0.0722 * p.0[2] as f64).sum::<f64>()
+                / (W * H) as f64
+                / 255.0;
+        eprintln!("sun {el}°: exposure {e:.3}, mean display luminance {mean:.3}");
+        assert!((0.08..0.8).contains(&mean), "tone-mapped mean luminance {mean} at {el}°");
+    }
+    // A fixed exposure is honoured.
+    let mut set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, 35.0));
+    set.exposure = Some(0.5);
+    render_frame(&gpu, &mut frames, &s, &set).unwrap();
+    assert_eq!(frames.renderer.exposure(&gpu).unwrap(), Some(0.5));
 }

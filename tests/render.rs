@@ -12,7 +12,8 @@ fn settings(scene: &Scene) -> FrameSettings {
     let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7);
     let target = scene.eye_at(0.0, 0.0, 4.0);
     let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
-    FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0))
+    // A fixed exposure, so that frames are compared pixel for pixel without adaptation.
+    FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0)) }
 }
 
 fn frame(plants: usize, seed: u64) -> image::RgbaImage {
@@ -59,8 +60,11 @@ fn lod_frame_stays_close_to_full_polygons_with_far_fewer_triangles() {
     let gpu = Gpu::headless().unwrap();
     let s = settings(&scene);
     let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
-    let mut a = sylva::frame::frames_with(&gpu, &scene, W, H, full).unwrap();
-    let mut b = renderer_for(&gpu, &scene, W, H).unwrap();
+    // The 8-bit path: LOD fidelity, not tone mapping (HDR's contrast roughly doubles the
+    // per-pixel difference of point clouds against leaves).
+    let lod = sylva_population::LodSettings { viewport_height: H as f32, ..Default::default() };
+    let mut a = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
+    let mut b = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, lod, false).unwrap();
     let (ref_img, ref_stats) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
     let (lod_img, lod_stats) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     let n = (W * H) as f64;

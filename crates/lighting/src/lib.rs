@@ -2,12 +2,14 @@
 //! GPU side ([`gpu`], [`renderer`]) runs the shadow and lighting passes with their WGSL twins.
 
 pub mod gpu;
+pub mod hdr;
 pub mod lod_draw;
 pub mod model;
 pub mod reference;
 pub mod renderer;
 pub mod shaders;
 pub mod shadow_fit;
+pub mod sky;
 mod textures;
 
 pub use gpu::Gpu;

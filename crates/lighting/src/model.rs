@@ -111,6 +111,16 @@ pub fn phong_specular(n: Vec3, to_sun: Vec3, to_eye: Vec3, shininess: f32) -> f3
     clamp01(r.dot(v).max(0.0).powf(e)) as f32
 }
 
+/// ACES filmic tone curve (Narkowicz 2015 fit) per channel, for HDR output: maps [0, ∞) to
+/// [0, 1) with a toe and a soft shoulder. NaN and negative input give 0; input is capped at 6e4.
+pub fn aces_tonemap(c: Vec3) -> Vec3 {
+    let f = |x: f32| {
+        let x = if x.is_nan() { 0.0 } else { (x as f64).clamp(0.0, 6.0e4) };
+        clamp01((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)) as f32
+    };
+    Vec3::new(f(c.x), f(c.y), f(c.z))
+}
+
 /// Which terms of the model are on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Effects {
@@ -130,6 +140,8 @@ pub struct Effects {
     pub luminance: bool,
     /// Leaf translucency.
     pub translucency: bool,
+    /// Directional sky light from spherical harmonics instead of a constant ambient.
+    pub sky_sh: bool,
 }
 
 impl Effects {
@@ -143,6 +155,7 @@ impl Effects {
         shadows: true,
         luminance: true,
         translucency: true,
+        sky_sh: true,
     };
     /// No effect: texture colour alone (the paper's unlit picture).
     pub const NONE: Effects = Effects {
@@ -154,15 +167,16 @@ impl Effects {
         shadows: false,
         luminance: false,
         translucency: false,
+        sky_sh: false,
     };
     /// Plain Phong: ambient, Lambert diffuse, specular.
     pub const PHONG: Effects = Effects { ambient: true, diffuse: true, specular: true, ..Effects::NONE };
 
     /// Names accepted by [`Effects::parse`], in order.
-    pub const NAMES: [&'static str; 8] =
-        ["ambient", "diffuse", "shift", "specular", "align", "shadows", "luminance", "translucency"];
+    pub const NAMES: [&'static str; 9] =
+        ["ambient", "diffuse", "shift", "specular", "align", "shadows", "luminance", "translucency", "sky_sh"];
 
-    fn flags_mut(&mut self) -> [&mut bool; 8] {
+    fn flags_mut(&mut self) -> [&mut bool; 9] {
         [
             &mut self.ambient,
             &mut self.diffuse,
@@ -172,6 +186,7 @@ impl Effects {
             &mut self.shadows,
             &mut self.luminance,
             &mut self.translucency,
+            &mut self.sky_sh,
         ]
     }
 
@@ -406,10 +421,26 @@ mod tests {
     }
 
     #[test]
+    fn tone_curve_is_monotone_and_bounded() {
+        let mut last = -1.0;
+        for i in 0..2000 {
+            let x = i as f32 * 0.01;
+            let y = aces_tonemap(Vec3::splat(x)).x;
+            assert!((0.0..=1.0).contains(&y) && y >= last);
+            last = y;
+        }
+        assert_eq!(
+            aces_tonemap(Vec3::new(f32::NAN, -1.0, f32::INFINITY)),
+            Vec3::new(0.0, 0.0, aces_tonemap(Vec3::splat(6.0e4)).z)
+        );
+        assert!((aces_tonemap(Vec3::splat(0.18)).x - 0.267).abs() < 0.01);
+    }
+
+    #[test]
     fn effects_parse() {
         assert_eq!(Effects::parse("all").unwrap(), Effects::ALL);
         assert_eq!(Effects::parse("ambient,diffuse,specular").unwrap(), Effects::PHONG);
         assert!(Effects::parse("ambient,glow").is_err());
-        assert_eq!(Effects::ALL.bits(), 0xff);
+        assert_eq!(Effects::ALL.bits(), 0x1ff);
     }
 }

@@ -11,10 +11,16 @@ use wgpu::util::DeviceExt;
 
 use crate::LightingError;
 use crate::gpu::Gpu;
+use crate::hdr::{HDR_FORMAT, HdrStage};
 use crate::lod_draw::{GpuPoint, LodGpu};
 use crate::model::{Effects, Falloff};
 use crate::shadow_fit::{self, LightFit};
+use crate::sky::{Sh9, SkyModel};
 use crate::{shaders, textures};
+
+/// Sun and sky scale of the HDR path (relative to the 8-bit path's display-referred values).
+const HDR_SUN: f32 = 5.0;
+const HDR_SKY: f32 = 1.6;
 
 /// Colour target format: 8-bit sRGB.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -39,6 +45,8 @@ struct FrameUniform {
     cam_up: [f32; 4],
     light_right: [f32; 4],
     light_up: [f32; 4],
+    sh: [[f32; 4]; 9],
+    sh_scale: [f32; 4],
 }
 
 #[repr(C)]
@@ -122,6 +130,10 @@ pub struct FrameSettings {
     pub pcf_radius: u32,
     /// What the lighting pass shows.
     pub view: DebugView,
+    /// Scale of the SH sky ambient (irradiance / π) when `effects.sky_sh` is on.
+    pub sky_scale: f32,
+    /// Fixed exposure (HDR only); `None` adapts to the frame's log-average luminance.
+    pub exposure: Option<f32>,
 }
 
 /// Views of single terms, for figures and debugging.
@@ -163,6 +175,8 @@ impl FrameSettings {
             shadow_reach: 150.0,
             pcf_radius: 1,
             view: DebugView::Lit,
+            sky_scale: 0.65,
+            exposure: None,
         }
     }
 }
@@ -234,6 +248,8 @@ pub struct Renderer {
     lod: LodGpu,
     timestamps: Option<Timestamps>,
     timings: RenderTimings,
+    sky_cache: Option<(SkyModel, Sh9)>,
+    hdr: Option<HdrStage>,
 }
 
 /// CPU time of the renderer's stages in the last frame.
@@ -304,7 +320,9 @@ impl Renderer {
         width: u32,
         height: u32,
         shadow_size: u32,
+        hdr: bool,
     ) -> Result<Self, LightingError> {
+        let target_format = if hdr { HDR_FORMAT } else { COLOR_FORMAT };
         let max_side = gpu.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max_side || height > max_side {
             return Err(LightingError::Invalid(format!("frame size {width}×{height} must be within 1..={max_side}")));
@@ -359,7 +377,8 @@ impl Renderer {
                 },
             ],
         });
-        let pipelines = create_pipelines(device, &frame_scene_layout, &frame_basic_layout, &material_layout);
+        let pipelines =
+            create_pipelines(device, &frame_scene_layout, &frame_basic_layout, &material_layout, target_format);
 
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
@@ -556,7 +575,7 @@ impl Renderer {
             &frame_scene_layout,
             &frame_basic_layout,
             DEPTH_FORMAT,
-            COLOR_FORMAT,
+            target_format,
             point_material,
             &lod_sets,
             uniform_entry(0),
@@ -607,6 +626,8 @@ impl Renderer {
                 shadow_ran: false,
             }),
             timings: RenderTimings::default(),
+            sky_cache: None,
+            hdr: hdr.then(|| HdrStage::new(device, width, height, COLOR_FORMAT)),
         })
     }
 
@@ -646,15 +667,17 @@ impl Renderer {
             settings.effects.bits() & if shadows { !0 } else { !Effects { shadows: true, ..Effects::NONE }.bits() };
         let l = settings.to_sun.normalize_or(Vec3::Y);
         let pixel_angle = 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / self.height as f32;
+        // Physical-ish units in HDR: a clear-sky sun gives about eight times the sky's light.
+        let (sun_k, sky_k) = if self.hdr.is_some() { (HDR_SUN, HDR_SKY) } else { (1.0, 1.0) };
         let uniform = FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
             inv_view_proj: view_proj.inverse().to_cols_array_2d(),
             to_sun: [l.x, l.y, l.z, fit.texel_world * 1.5],
-            sun_color: settings.sun_color.extend(1.0 / self.shadow_size as f32).to_array(),
-            ambient: settings.ambient.extend(settings.fog_density.max(0.0)).to_array(),
-            sky_zenith: settings.sky_zenith.extend(1.0).to_array(),
-            sky_horizon: settings.sky_horizon.extend(1.0).to_array(),
+            sun_color: (settings.sun_color * sun_k).extend(1.0 / self.shadow_size as f32).to_array(),
+            ambient: (settings.ambient * sky_k).extend(settings.fog_density.max(0.0)).to_array(),
+            sky_zenith: (settings.sky_zenith * sky_k).extend(1.0).to_array(),
+            sky_horizon: (settings.sky_horizon * sky_k).extend(1.0).to_array(),
             effects,
             pcf_radius: settings.pcf_radius.min(4),
             view: settings.view as u32,
@@ -663,6 +686,8 @@ impl Renderer {
             cam_up: cam_basis(&cam).1.extend(0.0).to_array(),
             light_right: light_basis(l).0.extend(0.0).to_array(),
             light_up: light_basis(l).1.extend(0.0).to_array(),
+            sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
+            sh_scale: [settings.sky_scale * sky_k, 0.0, 0.0, 0.0],
         };
         gpu.queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&uniform));
         self.update_materials(gpu, settings);
@@ -752,7 +777,7 @@ impl Renderer {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("lighting"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.color_view,
+                    view: self.hdr.as_ref().map_or(&self.color_view, |h| h.view()),
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -811,6 +836,10 @@ impl Renderer {
             stats.instances +=
                 visible.instances() as u64 - visible.count(sylva_population::Representation::Polygons) as u64;
         }
+        if let Some(h) = &self.hdr {
+            h.encode(&gpu.queue, &mut enc, &self.color_view, settings.exposure);
+            stats.draw_calls += 1;
+        }
         if let Some(t) = &mut self.timestamps {
             if shadows {
                 enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
@@ -845,7 +874,44 @@ impl Renderer {
         }
         let (c, cv, dv) = create_targets(&gpu.device, width, height);
         (self.color, self.color_view, self.depth_view, self.width, self.height) = (c, cv, dv, width, height);
+        if let Some(h) = &mut self.hdr {
+            h.resize(&gpu.device, width, height);
+        }
         Ok(())
+    }
+
+    /// The SH projection of the analytic sky for these settings (cached per sky).
+    fn sky_sh(&mut self, s: &FrameSettings) -> Sh9 {
+        let sky = SkyModel {
+            zenith: s.sky_zenith,
+            horizon: s.sky_horizon,
+            ground: Vec3::new(0.11, 0.14, 0.06),
+            to_sun: s.to_sun,
+            glow: s.sun_color * 0.6,
+        };
+        match &self.sky_cache {
+            Some((k, sh)) if *k == sky => *sh,
+            _ => {
+                let sh = sky.sh();
+                self.sky_cache = Some((sky, sh));
+                sh
+            }
+        }
+    }
+
+    /// Whether frames go through the HDR target and tone mapping.
+    pub fn is_hdr(&self) -> bool {
+        self.hdr.is_some()
+    }
+
+    /// The last frame's HDR target as linear RGBA f32 (`None` on the 8-bit path).
+    pub fn read_hdr(&self, gpu: &Gpu) -> Result<Option<Vec<f32>>, LightingError> {
+        self.hdr.as_ref().map(|h| h.read(gpu)).transpose()
+    }
+
+    /// The exposure used for the last frame (`None` on the 8-bit path).
+    pub fn exposure(&self, gpu: &Gpu) -> Result<Option<f32>, LightingError> {
+        self.hdr.as_ref().map(|h| h.exposure(gpu)).transpose()
     }
 
     /// CPU stage times of the last [`Renderer::render`].
@@ -1008,6 +1074,7 @@ fn create_pipelines(
     frame_scene: &wgpu::BindGroupLayout,
     frame_basic: &wgpu::BindGroupLayout,
     material: &wgpu::BindGroupLayout,
+    target: wgpu::TextureFormat,
 ) -> Pipelines {
     let scene_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("scene.wgsl"),
@@ -1062,7 +1129,7 @@ fn create_pipelines(
                 module: &scene_module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &[Some(COLOR_FORMAT.into())],
+                targets: &[Some(target.into())],
             }),
             multiview_mask: None,
             cache: None,
@@ -1110,7 +1177,7 @@ fn create_pipelines(
             module: &sky_module,
             entry_point: Some("fs_sky"),
             compilation_options: Default::default(),
-            targets: &[Some(COLOR_FORMAT.into())],
+            targets: &[Some(target.into())],
         }),
         multiview_mask: None,
         cache: None,

@@ -14,6 +14,8 @@ pub const POINTS: &str = shader!("model.wgsl", "frame.wgsl", "points.wgsl", "sha
 pub const SHADOW: &str = shader!("model.wgsl", "frame.wgsl", "shadow.wgsl");
 /// Sky background.
 pub const SKY: &str = shader!("model.wgsl", "frame.wgsl", "sky.wgsl");
+/// Automatic exposure and tone mapping of the HDR frame.
+pub const TONEMAP: &str = shader!("model.wgsl", "tonemap.wgsl");
 /// Copy of the offscreen frame to a window surface.
 pub const BLIT: &str = shader!("blit.wgsl");
 /// Compute harness that evaluates the model functions (used by the GPU twin test).

@@ -157,7 +157,7 @@ fn wgsl_model_matches_cpu_reference() {
         contents: bytemuck::cast_slice(&inputs),
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let out_size = (cases.len() * 80) as u64;
+    let out_size = (cases.len() * 96) as u64;
     let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
@@ -175,6 +175,20 @@ fn wgsl_model_matches_cpu_reference() {
         contents: bytemuck::bytes_of(&gp),
         usage: wgpu::BufferUsages::UNIFORM,
     });
+    let sky = sylva_lighting::sky::SkyModel {
+        zenith: Vec3::new(0.2, 0.4, 0.9),
+        horizon: Vec3::new(0.7, 0.75, 0.85),
+        ground: Vec3::new(0.1, 0.12, 0.05),
+        to_sun: Vec3::new(0.3, 0.5, -0.2),
+        glow: Vec3::splat(0.7),
+    }
+    .sh();
+    let sh_data: Vec<[f32; 4]> = sky.c.iter().map(|c| c.extend(0.0).to_array()).collect();
+    let sh_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: bytemuck::cast_slice(&sh_data),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
     let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
@@ -182,6 +196,7 @@ fn wgsl_model_matches_cpu_reference() {
             wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 1, resource: out_buf.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 2, resource: param_buf.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: sh_buf.as_entire_binding() },
         ],
     });
     let mut enc = dev.create_command_encoder(&Default::default());
@@ -194,9 +209,9 @@ fn wgsl_model_matches_cpu_reference() {
     enc.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, out_size);
     gpu.queue.submit([enc.finish()]);
     let bytes = gpu.map_read(&read_buf).unwrap();
-    let out: &[[f32; 20]] = bytemuck::cast_slice(&bytes);
+    let out: &[[f32; 24]] = bytemuck::cast_slice(&bytes);
 
-    let mut worst = [0.0f32; 9];
+    let mut worst = [0.0f32; 11];
     let names = [
         "translucency",
         "luminance",
@@ -206,12 +221,15 @@ fn wgsl_model_matches_cpu_reference() {
         "phong_specular",
         "falloff",
         "shade",
-        "-",
+        "fitted_falloff",
+        "sh_irradiance",
+        "aces_tonemap",
     ];
+    assert_eq!(names.len(), worst.len());
     for (c, o) in cases.iter().zip(out) {
         let g = |k: usize| Vec4::from_slice(&o[k * 4..k * 4 + 4]);
         let err3 = |a: Vec3, b: Vec3| (a - b).abs().max_element();
-        let e = [
+        let mut e = vec![
             err3(g(0).truncate(), model::translucency(c.col)),
             (g(0).w - model::luminance(c.p, c.c, c.d, c.l)).abs(),
             err3(g(1).truncate(), model::align_normal(c.n, c.v)),
@@ -230,8 +248,11 @@ fn wgsl_model_matches_cpu_reference() {
                 ),
             ),
             (g(4).x - model::fitted_falloff(c.lum, 1.7, 0.9, 0.05)).abs(),
+            // Irradiance is up to ~π·radiance: compare relative to its size.
+            err3(Vec3::new(g(4).y, g(4).z, g(4).w), sky.irradiance(c.n)) / sky.irradiance(c.n).max_element().max(1.0),
         ];
-        for k in 0..9 {
+        e.push(err3(g(5).truncate(), model::aces_tonemap(c.col * 8.0)));
+        for k in 0..11 {
             worst[k] = worst[k].max(e[k]);
         }
     }

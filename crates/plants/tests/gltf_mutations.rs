@@ -50,7 +50,8 @@ fn mutated_models_never_panic() {
             muts.push(base[..at.min(base.len())].to_vec());
         }
         // Single and burst bit flips.
-        for k in 0..600 {
+        // Enough flips that our own model alone (CI without the shared samples) gives thousands.
+        for k in 0..2600 {
             let mut m = base.clone();
             for _ in 0..(1 + k % 4) {
                 let i = rng.random_range(0..m.len());

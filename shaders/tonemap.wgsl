@@ -1,0 +1,62 @@
+// HDR to display: automatic exposure from the frame's log-average luminance (smoothed over
+// frames) or a fixed one, then the ACES filmic fit. Needs model.wgsl before it.
+
+@group(0) @binding(0) var hdr_texture: texture_2d<f32>;
+// [exposure, initialised, key, fixed exposure (> 0 to use it)]
+@group(0) @binding(1) var<storage, read_write> exposure_state: array<f32, 4>;
+
+const GRID_X: u32 = 64u;
+const GRID_Y: u32 = 36u;
+var<workgroup> partial: array<f32, 256>;
+
+@compute @workgroup_size(256)
+fn cs_exposure(@builtin(local_invocation_index) li: u32) {
+    let dims = textureDimensions(hdr_texture);
+    var sum = 0.0;
+    for (var k = li; k < GRID_X * GRID_Y; k += 256u) {
+        let p = vec2<u32>(((k % GRID_X) * 2u + 1u) * dims.x / (2u * GRID_X), ((k / GRID_X) * 2u + 1u) * dims.y / (2u * GRID_Y));
+        let c = textureLoad(hdr_texture, p, 0).rgb;
+        var l = dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+        if (!(l > 1e-4)) { l = 1e-4; }
+        sum += log(min(l, 1e4));
+    }
+    partial[li] = sum;
+    workgroupBarrier();
+    for (var s = 128u; s > 0u; s = s >> 1u) {
+        if (li < s) { partial[li] += partial[li + s]; }
+        workgroupBarrier();
+    }
+    if (li == 0u) {
+        let avg = exp(partial[0] / f32(GRID_X * GRID_Y));
+        let target_e = clamp(exposure_state[2] / avg, 0.01, 100.0);
+        if (exposure_state[3] > 0.0) {
+            exposure_state[0] = exposure_state[3];
+        } else if (exposure_state[1] == 0.0) {
+            exposure_state[0] = target_e;
+            exposure_state[1] = 1.0;
+        } else {
+            exposure_state[0] = mix(exposure_state[0], target_e, 0.15);
+        }
+    }
+}
+
+@group(0) @binding(0) var tm_texture: texture_2d<f32>;
+@group(0) @binding(1) var<storage, read> tm_exposure: array<f32, 4>;
+
+struct TmOut {
+    @builtin(position) clip: vec4<f32>,
+};
+
+@vertex
+fn vs_tonemap(@builtin(vertex_index) i: u32) -> TmOut {
+    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    var out: TmOut;
+    out.clip = vec4<f32>(xy, 0.0, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_tonemap(in: TmOut) -> @location(0) vec4<f32> {
+    let c = textureLoad(tm_texture, vec2<i32>(in.clip.xy), 0).rgb * tm_exposure[0];
+    return vec4<f32>(aces_tonemap(c), 1.0);
+}
