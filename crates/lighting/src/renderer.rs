@@ -4,8 +4,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use image::RgbaImage;
+use sylva_plants::Optics;
 use sylva_plants::lod_sets::LodSets;
-use sylva_plants::{Optics, PlantModel};
 use sylva_population::{Camera, FrameDraws, Instance, TerrainMesh};
 use wgpu::util::DeviceExt;
 
@@ -14,9 +14,14 @@ use crate::gpu::Gpu;
 use crate::hdr::{HDR_FORMAT, HdrStage};
 use crate::lod_draw::{GpuPoint, LodGpu};
 use crate::model::{Effects, Falloff};
+use crate::pipelines::{
+    GpuInstance, GpuVertex, INSTANCE_SIZE, Pipelines, create_instance_buffer, create_pipelines, create_targets,
+    uniform_entry,
+};
+pub use crate::settings::{DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, SpeciesAsset};
 use crate::shadow_fit::{self, LightFit};
 use crate::sky::{Sh9, SkyModel};
-use crate::{shaders, textures};
+use crate::textures;
 
 /// Sun and sky scale of the HDR path (relative to the 8-bit path's display-referred values).
 const HDR_SUN: f32 = 5.0;
@@ -24,7 +29,7 @@ const HDR_SKY: f32 = 1.6;
 
 /// Colour target format: 8-bit sRGB.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -72,134 +77,6 @@ fn falloff_of(o: &Optics, over: Option<Falloff>) -> (u32, [f32; 4]) {
     }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuVertex {
-    position: [f32; 3],
-    normal: [f32; 3],
-    uv: [f32; 2],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuInstance {
-    model: [[f32; 4]; 4],
-    sphere: [f32; 4],
-}
-
-const INSTANCE_SIZE: u64 = std::mem::size_of::<GpuInstance>() as u64;
-
-/// A species to upload: its model, optics and level-of-detail sets.
-pub struct SpeciesAsset<'a> {
-    /// Polygons and textures.
-    pub model: &'a PlantModel,
-    /// Lighting parameters.
-    pub optics: Optics,
-    /// Point and line sets (none: the species is always drawn with polygons).
-    pub lod: Option<&'a LodSets>,
-}
-
-/// Light, view and effect settings of one frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameSettings {
-    /// The camera.
-    pub camera: Camera,
-    /// Unit vector toward the sun.
-    pub to_sun: Vec3,
-    /// Sun colour (linear).
-    pub sun_color: Vec3,
-    /// Ambient light (linear).
-    pub ambient: Vec3,
-    /// Sky colour overhead.
-    pub sky_zenith: Vec3,
-    /// Sky colour at the horizon (also the fog colour).
-    pub sky_horizon: Vec3,
-    /// Aerial-perspective density per metre (0: none).
-    pub fog_density: f32,
-    /// Effects switched on.
-    pub effects: Effects,
-    /// Replaces every species' luminance falloff when set.
-    pub falloff_override: Option<Falloff>,
-    /// Interval shift of the diffuse term.
-    pub shift: f32,
-    /// Shadows are computed up to this distance from the eye (metres).
-    pub shadow_distance: f32,
-    /// How far beyond the view slice, toward the sun, casters are taken (metres).
-    pub shadow_reach: f32,
-    /// PCF kernel radius in texels (0: one 2×2 tap).
-    pub pcf_radius: u32,
-    /// What the lighting pass shows.
-    pub view: DebugView,
-    /// Scale of the SH sky ambient (irradiance / π) when `effects.sky_sh` is on.
-    pub sky_scale: f32,
-    /// Fixed exposure (HDR only); `None` adapts to the frame's log-average luminance.
-    pub exposure: Option<f32>,
-}
-
-/// Views of single terms, for figures and debugging.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum DebugView {
-    /// The lit frame.
-    #[default]
-    Lit,
-    /// Texture colour times the shadow-map term S (with a little ambient).
-    ShadowTerm,
-    /// Texture colour times the luminance term after falloff, Lum'.
-    LuminanceTerm,
-    /// Texture colour times the sun visibility Vis = S + (1 − S)·Lum'.
-    Visibility,
-}
-
-impl FrameSettings {
-    /// Unit vector toward a sun at `azimuth_deg` (clockwise from north, −Z) and
-    /// `elevation_deg` above the horizon.
-    pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
-        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-        Vec3::new(az.sin() * el.cos(), el.sin(), -az.cos() * el.cos()).normalize_or(Vec3::Y)
-    }
-
-    /// Daylight defaults for a camera and sun.
-    pub fn daylight(camera: Camera, to_sun: Vec3) -> Self {
-        Self {
-            camera,
-            to_sun: to_sun.normalize_or(Vec3::Y),
-            sun_color: Vec3::new(1.0, 0.93, 0.82),
-            ambient: Vec3::new(0.28, 0.32, 0.38),
-            sky_zenith: Vec3::new(0.13, 0.30, 0.62),
-            sky_horizon: Vec3::new(0.62, 0.72, 0.82),
-            fog_density: 0.0015,
-            effects: Effects::ALL,
-            falloff_override: None,
-            shift: 1.0,
-            shadow_distance: 120.0,
-            shadow_reach: 150.0,
-            pcf_radius: 1,
-            view: DebugView::Lit,
-            sky_scale: 0.65,
-            exposure: None,
-        }
-    }
-}
-
-/// What one frame drew.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct FrameStats {
-    /// Plant instances in the lighting pass.
-    pub instances: u64,
-    /// Plant instances in the shadow pass.
-    pub shadow_instances: u64,
-    /// Triangles in the lighting pass (terrain included).
-    pub triangles: u64,
-    /// Triangles in the shadow pass.
-    pub shadow_triangles: u64,
-    /// Draw calls, all passes.
-    pub draw_calls: u32,
-    /// Points drawn in the lighting pass (prefix lengths summed).
-    pub points: u64,
-    /// Lines drawn in the lighting pass.
-    pub lines: u64,
-}
-
 struct Part {
     vertex: wgpu::Buffer,
     index: wgpu::Buffer,
@@ -215,14 +92,6 @@ struct SpeciesGpu {
     parts: Vec<Part>,
     optics: Optics,
     triangles: u64,
-}
-
-struct Pipelines {
-    scene_one_sided: wgpu::RenderPipeline,
-    scene_two_sided: wgpu::RenderPipeline,
-    shadow_opaque: wgpu::RenderPipeline,
-    shadow_masked: wgpu::RenderPipeline,
-    sky: wgpu::RenderPipeline,
 }
 
 /// The renderer: GPU-resident species, terrain, targets and pipelines.
@@ -252,59 +121,12 @@ pub struct Renderer {
     hdr: Option<HdrStage>,
 }
 
-/// CPU time of the renderer's stages in the last frame.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct RenderTimings {
-    /// Building and writing instance and uniform data.
-    pub upload_ms: f64,
-    /// Recording the passes.
-    pub encode_ms: f64,
-    /// Submitting to the queue.
-    pub submit_ms: f64,
-}
-
-/// GPU time of the passes of the last frame, from timestamp queries.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PassTimes {
-    /// Shadow pass (zero when it did not run).
-    pub shadow_ms: f64,
-    /// Lighting pass (sky, terrain, polygons, lines, points).
-    pub lighting_ms: f64,
-}
-
 struct Timestamps {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
     period_ns: f32,
     shadow_ran: bool,
-}
-
-fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
-    const V: [wgpu::VertexAttribute; 3] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-    const I: [wgpu::VertexAttribute; 5] =
-        wgpu::vertex_attr_array![3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4];
-    [
-        wgpu::VertexBufferLayout { array_stride: 32, step_mode: wgpu::VertexStepMode::Vertex, attributes: &V },
-        wgpu::VertexBufferLayout {
-            array_stride: INSTANCE_SIZE,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes: &I,
-        },
-    ]
-}
-
-fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
 }
 
 impl Renderer {
@@ -1025,168 +847,4 @@ fn draw_part(
     pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
     pass.draw_indexed(0..part.index_count, 0, 0..count as u32);
     stats.draw_calls += 1;
-}
-
-fn create_instance_buffer(device: &wgpu::Device, capacity: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("instances"),
-        size: capacity * INSTANCE_SIZE,
-        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
-}
-
-fn create_targets(
-    device: &wgpu::Device,
-    width: u32,
-    height: u32,
-) -> (wgpu::Texture, wgpu::TextureView, wgpu::TextureView) {
-    let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-    let color = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("colour"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-            | wgpu::TextureUsages::COPY_SRC
-            | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let depth = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("depth"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: DEPTH_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let cv = color.create_view(&Default::default());
-    let dv = depth.create_view(&Default::default());
-    (color, cv, dv)
-}
-
-fn create_pipelines(
-    device: &wgpu::Device,
-    frame_scene: &wgpu::BindGroupLayout,
-    frame_basic: &wgpu::BindGroupLayout,
-    material: &wgpu::BindGroupLayout,
-    target: wgpu::TextureFormat,
-) -> Pipelines {
-    let scene_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("scene.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(shaders::SCENE.into()),
-    });
-    let shadow_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("shadow.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(shaders::SHADOW.into()),
-    });
-    let sky_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("sky.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(shaders::SKY.into()),
-    });
-    let scene_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("scene"),
-        bind_group_layouts: &[Some(frame_scene), Some(material)],
-        immediate_size: 0,
-    });
-    let shadow_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("shadow"),
-        bind_group_layouts: &[Some(frame_basic), Some(material)],
-        immediate_size: 0,
-    });
-    let sky_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("sky"),
-        bind_group_layouts: &[Some(frame_basic)],
-        immediate_size: 0,
-    });
-    let layouts = vertex_layouts();
-    let layouts_opt: [Option<wgpu::VertexBufferLayout>; 2] = [Some(layouts[0].clone()), Some(layouts[1].clone())];
-    let depth = |write: bool, compare: wgpu::CompareFunction, bias: wgpu::DepthBiasState| wgpu::DepthStencilState {
-        format: DEPTH_FORMAT,
-        depth_write_enabled: Some(write),
-        depth_compare: Some(compare),
-        stencil: Default::default(),
-        bias,
-    };
-    let scene = |cull: Option<wgpu::Face>, label: &str| {
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(label),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &scene_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &layouts_opt,
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: cull, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
-            depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, Default::default())),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &scene_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(target.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
-    };
-    // Slope-scaled bias in the depth pass; the normal offset is applied at lookup.
-    let bias = wgpu::DepthBiasState { constant: 1, slope_scale: 1.5, clamp: 0.0 };
-    let shadow = |masked: bool, label: &str| {
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(label),
-            layout: Some(&shadow_layout),
-            vertex: wgpu::VertexState {
-                module: &shadow_module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &layouts_opt,
-            },
-            // Both faces cast: leaves are cards and stems may be seen from inside the map.
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(depth(true, wgpu::CompareFunction::Less, bias)),
-            multisample: Default::default(),
-            fragment: masked.then(|| wgpu::FragmentState {
-                module: &shadow_module,
-                entry_point: Some("fs_shadow_masked"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            multiview_mask: None,
-            cache: None,
-        })
-    };
-    let sky = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("sky"),
-        layout: Some(&sky_layout),
-        vertex: wgpu::VertexState {
-            module: &sky_module,
-            entry_point: Some("vs_sky"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: Default::default(),
-        depth_stencil: Some(depth(false, wgpu::CompareFunction::Always, Default::default())),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &sky_module,
-            entry_point: Some("fs_sky"),
-            compilation_options: Default::default(),
-            targets: &[Some(target.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    Pipelines {
-        scene_one_sided: scene(Some(wgpu::Face::Back), "scene one-sided"),
-        scene_two_sided: scene(None, "scene two-sided"),
-        shadow_opaque: shadow(false, "shadow opaque"),
-        shadow_masked: shadow(true, "shadow masked"),
-        sky,
-    }
 }

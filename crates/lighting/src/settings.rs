@@ -1,0 +1,139 @@
+//! Per-frame settings and statistics of the renderer.
+
+use glam::Vec3;
+use sylva_plants::lod_sets::LodSets;
+use sylva_plants::{Optics, PlantModel};
+use sylva_population::Camera;
+
+use crate::model::{Effects, Falloff};
+
+/// A species to upload: its model, optics and level-of-detail sets.
+pub struct SpeciesAsset<'a> {
+    /// Polygons and textures.
+    pub model: &'a PlantModel,
+    /// Lighting parameters.
+    pub optics: Optics,
+    /// Point and line sets (none: the species is always drawn with polygons).
+    pub lod: Option<&'a LodSets>,
+}
+
+/// Light, view and effect settings of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSettings {
+    /// The camera.
+    pub camera: Camera,
+    /// Unit vector toward the sun.
+    pub to_sun: Vec3,
+    /// Sun colour (linear).
+    pub sun_color: Vec3,
+    /// Ambient light (linear).
+    pub ambient: Vec3,
+    /// Sky colour overhead.
+    pub sky_zenith: Vec3,
+    /// Sky colour at the horizon (also the fog colour).
+    pub sky_horizon: Vec3,
+    /// Aerial-perspective density per metre (0: none).
+    pub fog_density: f32,
+    /// Effects switched on.
+    pub effects: Effects,
+    /// Replaces every species' luminance falloff when set.
+    pub falloff_override: Option<Falloff>,
+    /// Interval shift of the diffuse term.
+    pub shift: f32,
+    /// Shadows are computed up to this distance from the eye (metres).
+    pub shadow_distance: f32,
+    /// How far beyond the view slice, toward the sun, casters are taken (metres).
+    pub shadow_reach: f32,
+    /// PCF kernel radius in texels (0: one 2×2 tap).
+    pub pcf_radius: u32,
+    /// What the lighting pass shows.
+    pub view: DebugView,
+    /// Scale of the SH sky ambient (irradiance / π) when `effects.sky_sh` is on.
+    pub sky_scale: f32,
+    /// Fixed exposure (HDR only); `None` adapts to the frame's log-average luminance.
+    pub exposure: Option<f32>,
+}
+
+/// Views of single terms, for figures and debugging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DebugView {
+    /// The lit frame.
+    #[default]
+    Lit,
+    /// Texture colour times the shadow-map term S (with a little ambient).
+    ShadowTerm,
+    /// Texture colour times the luminance term after falloff, Lum'.
+    LuminanceTerm,
+    /// Texture colour times the sun visibility Vis = S + (1 − S)·Lum'.
+    Visibility,
+}
+
+impl FrameSettings {
+    /// Unit vector toward a sun at `azimuth_deg` (clockwise from north, −Z) and
+    /// `elevation_deg` above the horizon.
+    pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+        Vec3::new(az.sin() * el.cos(), el.sin(), -az.cos() * el.cos()).normalize_or(Vec3::Y)
+    }
+
+    /// Daylight defaults for a camera and sun.
+    pub fn daylight(camera: Camera, to_sun: Vec3) -> Self {
+        Self {
+            camera,
+            to_sun: to_sun.normalize_or(Vec3::Y),
+            sun_color: Vec3::new(1.0, 0.93, 0.82),
+            ambient: Vec3::new(0.28, 0.32, 0.38),
+            sky_zenith: Vec3::new(0.13, 0.30, 0.62),
+            sky_horizon: Vec3::new(0.62, 0.72, 0.82),
+            fog_density: 0.0015,
+            effects: Effects::ALL,
+            falloff_override: None,
+            shift: 1.0,
+            shadow_distance: 120.0,
+            shadow_reach: 150.0,
+            pcf_radius: 1,
+            view: DebugView::Lit,
+            sky_scale: 0.65,
+            exposure: None,
+        }
+    }
+}
+
+/// What one frame drew.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Plant instances in the lighting pass.
+    pub instances: u64,
+    /// Plant instances in the shadow pass.
+    pub shadow_instances: u64,
+    /// Triangles in the lighting pass (terrain included).
+    pub triangles: u64,
+    /// Triangles in the shadow pass.
+    pub shadow_triangles: u64,
+    /// Draw calls, all passes.
+    pub draw_calls: u32,
+    /// Points drawn in the lighting pass (prefix lengths summed).
+    pub points: u64,
+    /// Lines drawn in the lighting pass.
+    pub lines: u64,
+}
+
+/// CPU time of the renderer's stages in the last frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderTimings {
+    /// Building and writing instance and uniform data.
+    pub upload_ms: f64,
+    /// Recording the passes.
+    pub encode_ms: f64,
+    /// Submitting to the queue.
+    pub submit_ms: f64,
+}
+
+/// GPU time of the passes of the last frame, from timestamp queries.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PassTimes {
+    /// Shadow pass (zero when it did not run).
+    pub shadow_ms: f64,
+    /// Lighting pass (sky, terrain, polygons, lines, points).
+    pub lighting_ms: f64,
+}
