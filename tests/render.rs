@@ -82,3 +82,33 @@ fn lod_frame_stays_close_to_full_polygons_with_far_fewer_triangles() {
     assert!(lod_stats.triangles * 5 < ref_stats.triangles);
     assert!(mean < 12.0, "LOD frame differs from the reference by {mean:.2} levels on average");
 }
+
+#[test]
+fn instance_runs_split_across_small_buffers_render_the_same() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
+    let mut a = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
+    let mut b = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
+    // 37 instances per buffer: every species' run crosses several buffers.
+    b.renderer.set_instance_chunk(37);
+    let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    assert!(sb.draw_calls > sa.draw_calls * 5, "{} vs {} draws: nothing was split", sb.draw_calls, sa.draw_calls);
+    assert_eq!(sa.triangles, sb.triangles);
+    assert!(ia == ib, "split instance buffers changed the frame");
+}
+
+#[test]
+fn four_million_plants_render_without_a_validation_error() {
+    let scene = Scene::default_scene(4_000_000, 1).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let mut f = renderer_for(&gpu, &scene, 160, 90).unwrap();
+    let mut s = settings(&scene);
+    s.camera.aspect = 160.0 / 90.0;
+    let (img, stats) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
+    gpu.wait().unwrap(); // reports any device error raised while drawing
+    assert_eq!(img.dimensions(), (160, 90));
+    assert!(stats.instances > 0 && stats.points > 0);
+}

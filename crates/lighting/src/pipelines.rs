@@ -220,3 +220,44 @@ pub(crate) fn create_pipelines(
         sky,
     }
 }
+
+/// Instance data in one or more buffers: past the adapter's buffer size limit (or a chunk
+/// size chosen for tests), runs are split across buffers and drawn piece by piece.
+pub(crate) struct InstanceChunks {
+    pub(crate) buffers: Vec<wgpu::Buffer>,
+    /// Instances per buffer.
+    pub(crate) per_chunk: u64,
+}
+
+impl InstanceChunks {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        // 1 M instances (80 MB) per buffer, or less where the adapter allows less.
+        let per_chunk = (device.limits().max_buffer_size / INSTANCE_SIZE).clamp(1, 1 << 20);
+        Self { buffers: Vec::new(), per_chunk }
+    }
+
+    /// Uploads the frame's instances, creating buffers as needed.
+    pub(crate) fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[GpuInstance]) {
+        for (k, chunk) in data.chunks(self.per_chunk as usize).enumerate() {
+            if self.buffers.len() <= k {
+                self.buffers.push(create_instance_buffer(device, self.per_chunk));
+            }
+            queue.write_buffer(&self.buffers[k], 0, bytemuck::cast_slice(chunk));
+        }
+    }
+
+    /// Pieces (buffer, first, count) covering instances `first..first + count`.
+    pub(crate) fn pieces(&self, mut first: u64, mut count: u64) -> Vec<(&wgpu::Buffer, u64, u64)> {
+        let mut out = Vec::new();
+        while count > 0 {
+            let (k, off) = ((first / self.per_chunk) as usize, first % self.per_chunk);
+            let n = count.min(self.per_chunk - off);
+            if let Some(b) = self.buffers.get(k) {
+                out.push((b, off, n));
+            }
+            first += n;
+            count -= n;
+        }
+        out
+    }
+}

@@ -15,8 +15,7 @@ use crate::hdr::{HDR_FORMAT, HdrStage};
 use crate::lod_draw::{GpuPoint, LodGpu};
 use crate::model::{Effects, Falloff};
 use crate::pipelines::{
-    GpuInstance, GpuVertex, INSTANCE_SIZE, Pipelines, create_instance_buffer, create_pipelines, create_targets,
-    uniform_entry,
+    GpuInstance, GpuVertex, INSTANCE_SIZE, InstanceChunks, Pipelines, create_pipelines, create_targets, uniform_entry,
 };
 pub use crate::settings::{DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, SpeciesAsset};
 use crate::shadow_fit::{self, LightFit};
@@ -111,8 +110,7 @@ pub struct Renderer {
     terrain: Part,
     terrain_triangles: u64,
     terrain_origin: Vec3,
-    instances: wgpu::Buffer,
-    instance_capacity: u64,
+    instances: InstanceChunks,
     last_fit: Option<LightFit>,
     lod: LodGpu,
     timestamps: Option<Timestamps>,
@@ -403,8 +401,7 @@ impl Renderer {
             uniform_entry(0),
         );
         let (color, color_view, depth_view) = create_targets(device, width, height);
-        let instance_capacity = 1024;
-        let instances = create_instance_buffer(device, instance_capacity);
+        let instances = InstanceChunks::new(device);
         Ok(Self {
             width,
             height,
@@ -422,7 +419,6 @@ impl Renderer {
             terrain_triangles: terrain.indices.len() as u64 / 3,
             terrain_origin,
             instances,
-            instance_capacity,
             last_fit: None,
             lod,
             timestamps: gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| Timestamps {
@@ -538,8 +534,7 @@ impl Renderer {
             mixed_runs.push(((m0, s0 - m0), (s0, data.len() as u64 - s0)));
         }
         let lod_stats = self.lod.prepare(&gpu.device, &gpu.queue, visible, shadows.then_some(casters), eye);
-        self.ensure_instance_capacity(gpu, data.len() as u64)?;
-        gpu.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&data));
+        self.instances.write(&gpu.device, &gpu.queue, &data);
 
         let t_encode = std::time::Instant::now();
         let mut stats = FrameStats::default();
@@ -721,6 +716,12 @@ impl Renderer {
         }
     }
 
+    /// Limits instance buffers to `n` instances each (tests of the split; default: 1 M or the
+    /// adapter's limit).
+    pub fn set_instance_chunk(&mut self, n: u64) {
+        self.instances = InstanceChunks { buffers: Vec::new(), per_chunk: n.max(1) };
+    }
+
     /// Whether frames go through the HDR target and tone mapping.
     pub fn is_hdr(&self) -> bool {
         self.hdr.is_some()
@@ -788,21 +789,6 @@ impl Renderer {
             gpu.queue.write_buffer(&t.material_buf, 0, bytemuck::bytes_of(&u));
         }
     }
-
-    fn ensure_instance_capacity(&mut self, gpu: &Gpu, needed: u64) -> Result<(), LightingError> {
-        if needed <= self.instance_capacity {
-            return Ok(());
-        }
-        let max = gpu.device.limits().max_buffer_size / INSTANCE_SIZE;
-        if needed > max {
-            return Err(LightingError::Invalid(format!(
-                "{needed} instances exceed the adapter's largest buffer ({max} instances)"
-            )));
-        }
-        self.instance_capacity = needed.next_power_of_two().min(max);
-        self.instances = create_instance_buffer(&gpu.device, self.instance_capacity);
-        Ok(())
-    }
 }
 
 /// Camera right and up vectors.
@@ -834,7 +820,7 @@ fn draw_part(
     pass: &mut wgpu::RenderPass,
     pipeline: &wgpu::RenderPipeline,
     part: &Part,
-    instances: &wgpu::Buffer,
+    instances: &InstanceChunks,
     first: u64,
     count: u64,
     stats: &mut FrameStats,
@@ -842,9 +828,11 @@ fn draw_part(
     pass.set_pipeline(pipeline);
     pass.set_bind_group(1, &part.material, &[]);
     pass.set_vertex_buffer(0, part.vertex.slice(..));
-    // Offset the instance buffer instead of using first_instance (not on every GL).
-    pass.set_vertex_buffer(1, instances.slice(first * INSTANCE_SIZE..(first + count) * INSTANCE_SIZE));
     pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
-    pass.draw_indexed(0..part.index_count, 0, 0..count as u32);
-    stats.draw_calls += 1;
+    for (buffer, off, n) in instances.pieces(first, count) {
+        // Offset the instance buffer instead of using first_instance (not on every GL).
+        pass.set_vertex_buffer(1, buffer.slice(off * INSTANCE_SIZE..(off + n) * INSTANCE_SIZE));
+        pass.draw_indexed(0..part.index_count, 0, 0..n as u32);
+        stats.draw_calls += 1;
+    }
 }
