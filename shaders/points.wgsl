@@ -133,7 +133,7 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     if (dot(in.corner, in.corner) > 1.0) { discard; }
     var effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
-    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
+    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_tap(in.shadow_pos); }
     var p: ShadeParams;
     p.effects = effects;
     p.two_sided = material.two_sided;

@@ -18,3 +18,9 @@ fn shadow_factor(p: vec3<f32>) -> f32 {
     return sum / count;
 }
 
+
+// One hardware-filtered 2×2 tap: enough for points and lines, which cover only a few pixels.
+fn shadow_tap(p: vec3<f32>) -> f32 {
+    if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) { return 1.0; }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, p.xy, p.z);
+}

@@ -51,7 +51,7 @@ fn mutated_models_never_panic() {
         }
         // Single and burst bit flips.
         // Enough flips that our own model alone (CI without the shared samples) gives thousands.
-        for k in 0..2600 {
+        for k in 0..3200 {
             let mut m = base.clone();
             for _ in 0..(1 + k % 4) {
                 let i = rng.random_range(0..m.len());
