@@ -63,3 +63,26 @@ struct Instance {
 fn instance_matrix(i: Instance) -> mat4x4<f32> {
     return mat4x4<f32>(i.m0, i.m1, i.m2, i.m3);
 }
+
+// The model's parameters for a material under this frame's light (reads the pass's `frame`
+// uniform, which every pass including this module declares). With EFFECT_SKY_SH the ambient
+// is the sky's SH irradiance for the aligned normal `n` (crown tops facing the sky get more
+// than undersides); materials without a crown (the ground) drop the luminance term.
+fn shade_params(m: Material, effects: u32, n: vec3<f32>) -> ShadeParams {
+    var p: ShadeParams;
+    p.effects = effects;
+    p.two_sided = m.two_sided;
+    p.falloff = m.falloff;
+    p.ambient = frame.ambient.rgb;
+    p.shift = m.shift;
+    p.sun = frame.sun_color.rgb;
+    p.specular = m.specular;
+    p.shininess = m.shininess;
+    p.transmission = m.transmission;
+    p.fit = m.fit;
+    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
+        p.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale.x / 3.14159265);
+    }
+    if (m.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    return p;
+}

@@ -134,22 +134,7 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     var effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_tap(in.shadow_pos); }
-    var p: ShadeParams;
-    p.effects = effects;
-    p.two_sided = material.two_sided;
-    p.falloff = material.falloff;
-    p.ambient = frame.ambient.rgb;
-    p.shift = material.shift;
-    p.sun = frame.sun_color.rgb;
-    p.specular = material.specular;
-    p.shininess = material.shininess;
-    p.transmission = material.transmission;
-    p.fit = material.fit;
-    // Directional sky light: crown tops facing the sky get more ambient than undersides.
-    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
-        p.ambient = sh_irradiance(in.normal, frame.sh) * (frame.sh_scale.x / 3.14159265);
-    }
-    if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    let p = shade_params(material, effects, in.normal);
     var c = shade(p, in.color, in.normal, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);
     c = mix(c, frame.sky_horizon.rgb, fog);

@@ -45,22 +45,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     effects = effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
-    var p: ShadeParams;
-    p.effects = effects;
-    p.two_sided = material.two_sided;
-    p.falloff = material.falloff;
-    p.ambient = frame.ambient.rgb;
-    p.shift = material.shift;
-    p.sun = frame.sun_color.rgb;
-    p.specular = material.specular;
-    p.shininess = material.shininess;
-    p.transmission = material.transmission;
-    p.fit = material.fit;
-    // Directional sky light: crown tops facing the sky get more ambient than undersides.
-    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
-        p.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale.x / 3.14159265);
-    }
-    if (material.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
+    let p = shade_params(material, effects, n);
     if (frame.view != 0u) {
         let lum = falloff_select(material.falloff, in.lum, material.fit);
         var term = mix(0.25, 1.0, shadow);
