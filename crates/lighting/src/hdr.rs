@@ -53,27 +53,14 @@ impl HdrStage {
             compilation_options: Default::default(),
             cache: None,
         });
-        let tm = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("tonemap"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_tonemap"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_tonemap"),
-                compilation_options: Default::default(),
-                targets: &[Some(output.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let tm = crate::pipelines::fullscreen_pipeline(
+            device,
+            "tonemap",
+            None,
+            &module,
+            ("vs_tonemap", "fs_tonemap"),
+            output,
+        );
         let exposure = wgpu::util::DeviceExt::create_buffer_init(
             device,
             &wgpu::util::BufferInitDescriptor {

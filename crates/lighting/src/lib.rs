@@ -6,6 +6,7 @@ pub mod hdr;
 pub mod lod_draw;
 pub mod model;
 mod pipelines;
+pub use pipelines::fullscreen_pipeline;
 pub mod reference;
 pub mod renderer;
 pub mod settings;
