@@ -1,5 +1,6 @@
 // Per-frame and per-material data shared by the scene, shadow and sky passes.
 
+// Twin of gpu_types::FrameUniform (a test compares every field's offset).
 struct Frame {
     // Camera-relative world position → clip space of the camera.
     view_proj: mat4x4<f32>,
@@ -7,41 +8,59 @@ struct Frame {
     light_view_proj: mat4x4<f32>,
     // Inverse of view_proj, for the sky's view rays.
     inv_view_proj: mat4x4<f32>,
-    // xyz: unit vector toward the sun; w: normal offset for shadow lookups (metres).
-    to_sun: vec4<f32>,
-    // rgb: sun colour; w: one shadow-map texel in uv units.
-    sun_color: vec4<f32>,
-    // rgb: ambient light; w: fog density (1/m).
-    ambient: vec4<f32>,
-    sky_zenith: vec4<f32>,
-    sky_horizon: vec4<f32>,
+    // Unit vector toward the sun, and the normal offset of shadow lookups (metres).
+    to_sun: vec3<f32>,
+    shadow_normal_offset: f32,
+    // Sun colour, and one shadow-map texel in uv units.
+    sun_color: vec3<f32>,
+    shadow_texel: f32,
+    // Constant ambient light, and the fog density (1/m).
+    ambient: vec3<f32>,
+    fog_density: f32,
+    // Sky colour overhead, and the scale of the SH ambient (irradiance / π).
+    sky_zenith: vec3<f32>,
+    sh_scale: f32,
+    // Sky colour at the horizon (the fog colour), and the EFFECT_* bits.
+    sky_horizon: vec3<f32>,
     effects: u32,
     pcf_radius: u32,
-    // 0 lit, 1 shadow term, 2 luminance term, 3 sun visibility (see DebugView).
+    // VIEW_* (see DebugView).
     view: u32,
-    _pad: u32,
-    // Camera right and up (xyz); w of cam_right: angle of one pixel (radians).
-    cam_right: vec4<f32>,
-    cam_up: vec4<f32>,
+    _pad0: vec2<u32>,
+    // Camera right, and the angle of one pixel (radians).
+    cam_right: vec3<f32>,
+    pixel_angle: f32,
+    cam_up: vec3<f32>,
+    _pad1: f32,
     // The sun's right and up, for quads in the shadow pass.
-    light_right: vec4<f32>,
-    light_up: vec4<f32>,
-    // Sky radiance as order-2 SH (xyz); sh_scale.x scales the SH ambient (irradiance / π).
+    light_right: vec3<f32>,
+    _pad2: f32,
+    light_up: vec3<f32>,
+    _pad3: f32,
+    // Sky radiance as order-2 SH (xyz).
     sh: array<vec4<f32>, 9>,
-    sh_scale: vec4<f32>,
 };
 
+// What the lighting pass shows (DebugView).
+const VIEW_LIT: u32 = 0u;
+const VIEW_SHADOW_TERM: u32 = 1u;
+const VIEW_LUMINANCE_TERM: u32 = 2u;
+const VIEW_VISIBILITY: u32 = 3u;
+
+// Twin of gpu_types::MaterialUniform.
 struct Material {
     alpha_cutoff: f32,
     two_sided: u32,
     luminance_on: u32,
+    // FALLOFF_*.
     falloff: u32,
     shift: f32,
     specular: f32,
     shininess: f32,
     transmission: f32,
-    // Fitted falloff (gamma, scale, offset, _) when falloff is 3.
-    fit: vec4<f32>,
+    // Fitted falloff (gamma, scale, offset) when falloff is FALLOFF_FITTED.
+    fit: vec3<f32>,
+    _pad: f32,
 };
 
 struct Vertex {
@@ -50,8 +69,9 @@ struct Vertex {
     @location(2) uv: vec2<f32>,
 };
 
-// Per instance: model matrix (camera-relative translation) and the world bounding sphere
-// (camera-relative centre, diameter) that the luminance term needs.
+// Per instance (twin of gpu_types::GpuInstance): model matrix columns (camera-relative
+// translation) and the world bounding sphere (camera-relative centre, diameter) that the
+// luminance term needs.
 struct Instance {
     @location(3) m0: vec4<f32>,
     @location(4) m1: vec4<f32>,
@@ -67,21 +87,22 @@ fn instance_matrix(i: Instance) -> mat4x4<f32> {
 // The model's parameters for a material under this frame's light (reads the pass's `frame`
 // uniform, which every pass including this module declares). With EFFECT_SKY_SH the ambient
 // is the sky's SH irradiance for the aligned normal `n` (crown tops facing the sky get more
-// than undersides); materials without a crown (the ground) drop the luminance term.
+// than undersides); materials without a crown (the ground) drop the luminance term. Twin of
+// sylva_lighting::model::shade_params.
 fn shade_params(m: Material, effects: u32, n: vec3<f32>) -> ShadeParams {
     var p: ShadeParams;
     p.effects = effects;
     p.two_sided = m.two_sided;
     p.falloff = m.falloff;
-    p.ambient = frame.ambient.rgb;
+    p.ambient = frame.ambient;
     p.shift = m.shift;
-    p.sun = frame.sun_color.rgb;
+    p.sun = frame.sun_color;
     p.specular = m.specular;
     p.shininess = m.shininess;
     p.transmission = m.transmission;
-    p.fit = m.fit;
-    if ((frame.effects & EFFECT_SKY_SH) != 0u) {
-        p.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale.x / 3.14159265);
+    p.fit = vec4<f32>(m.fit, 0.0);
+    if ((effects & EFFECT_SKY_SH) != 0u) {
+        p.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale / 3.14159265);
     }
     if (m.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     return p;

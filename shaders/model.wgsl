@@ -11,6 +11,12 @@ const EFFECT_LUMINANCE: u32 = 64u;
 const EFFECT_TRANSLUCENCY: u32 = 128u;
 const EFFECT_SKY_SH: u32 = 256u;
 
+// Luminance falloff kinds (Falloff::index; FALLOFF_FITTED is the fitted family).
+const FALLOFF_LINEAR: u32 = 0u;
+const FALLOFF_QUADRATIC: u32 = 1u;
+const FALLOFF_SQRT: u32 = 2u;
+const FALLOFF_FITTED: u32 = 3u;
+
 fn clamp01(x: f32) -> f32 {
     // clamp() of NaN is implementation-defined; max(NaN, 0) is not guaranteed either, so
     // test explicitly (x != x is true only for NaN).
@@ -53,8 +59,8 @@ fn luminance(p: vec3<f32>, center: vec3<f32>, diameter: f32, to_sun: vec3<f32>) 
 
 fn falloff_apply(kind: u32, x_in: f32) -> f32 {
     let x = clamp01(x_in);
-    if (kind == 1u) { return x * x; }
-    if (kind == 2u) { return sqrt(x); }
+    if (kind == FALLOFF_QUADRATIC) { return x * x; }
+    if (kind == FALLOFF_SQRT) { return sqrt(x); }
     return x;
 }
 
@@ -69,9 +75,9 @@ fn fitted_falloff(x_in: f32, gamma: f32, scale: f32, offset: f32) -> f32 {
     return clamp01(scale * xg + offset);
 }
 
-// Falloff by kind; kind 3 is the fitted family with `fit` = (gamma, scale, offset, _).
-fn falloff_select(kind: u32, x: f32, fit: vec4<f32>) -> f32 {
-    if (kind == 3u) { return fitted_falloff(x, fit.x, fit.y, fit.z); }
+// Falloff by kind; FALLOFF_FITTED is the fitted family with `fit` = (gamma, scale, offset).
+fn falloff_select(kind: u32, x: f32, fit: vec3<f32>) -> f32 {
+    if (kind == FALLOFF_FITTED) { return fitted_falloff(x, fit.x, fit.y, fit.z); }
     return falloff_apply(kind, x);
 }
 
@@ -192,7 +198,7 @@ fn shade(p: ShadeParams, albedo: vec3<f32>, normal: vec3<f32>, to_sun: vec3<f32>
         var s = 1.0;
         if ((e & EFFECT_SHADOWS) != 0u) { s = clamp01(shadow); }
         var vis = s;
-        if ((e & EFFECT_LUMINANCE) != 0u) { vis = sun_visibility(s, falloff_select(p.falloff, lum, p.fit)); }
+        if ((e & EFFECT_LUMINANCE) != 0u) { vis = sun_visibility(s, falloff_select(p.falloff, lum, p.fit.xyz)); }
         let ndl = dot(n, l);
         if ((e & EFFECT_DIFFUSE) != 0u) {
             var shift = 0.0;

@@ -1,5 +1,6 @@
 // Test harness: evaluates every model function over a buffer of inputs so that a GPU test
-// can compare them with the CPU reference. Needs model.wgsl before it.
+// can compare them with the CPU reference; `shade` runs through `shade_params` with the
+// frame and material uniforms the passes use. Needs model.wgsl and frame.wgsl before it.
 
 struct EvalInput {
     a: vec4<f32>,   // p (xyz), diameter (w)
@@ -14,15 +15,15 @@ struct EvalOutput {
     translucency: vec4<f32>,   // xyz; w = luminance
     aligned: vec4<f32>,        // xyz; w = wrap_diffuse
     scalars: vec4<f32>,        // sun_visibility, phong_specular, falloff lin, falloff quad
-    shaded: vec4<f32>,         // shade (xyz), falloff sqrt (w)
-    fitted: vec4<f32>,         // fitted_falloff with params.fit (x), sh_irradiance (yzw)
-    toned: vec4<f32>,          // aces_tonemap of colour × 8 (xyz)
+    shaded: vec4<f32>,         // shade through shade_params (xyz), falloff sqrt (w)
+    fitted: vec4<f32>,         // fitted_falloff with material.fit (x), sh_irradiance (yzw)
+    toned: vec4<f32>,          // aces_tonemap of colour × 8 (xyz), falloff_select (w)
 };
 
 @group(0) @binding(0) var<storage, read> inputs: array<EvalInput>;
 @group(0) @binding(1) var<storage, read_write> outputs: array<EvalOutput>;
-@group(0) @binding(2) var<uniform> params: ShadeParams;
-@group(0) @binding(3) var<uniform> sky_sh: array<vec4<f32>, 9>;
+@group(0) @binding(2) var<uniform> frame: Frame;
+@group(0) @binding(3) var<uniform> material: Material;
 
 @compute @workgroup_size(64)
 fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -35,11 +36,12 @@ fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
     o.scalars = vec4<f32>(
         sun_visibility(x.d.w, x.e.w),
         phong_specular(x.d.xyz, x.c.xyz, x.e.xyz, x.f.w),
-        falloff_apply(0u, x.e.w),
-        falloff_apply(1u, x.e.w),
+        falloff_apply(FALLOFF_LINEAR, x.e.w),
+        falloff_apply(FALLOFF_QUADRATIC, x.e.w),
     );
-    o.shaded = vec4<f32>(shade(params, x.f.xyz, x.d.xyz, x.c.xyz, x.e.xyz, x.d.w, x.e.w), falloff_apply(2u, x.e.w));
-    o.fitted = vec4<f32>(fitted_falloff(x.e.w, params.fit.x, params.fit.y, params.fit.z), sh_irradiance(x.d.xyz, sky_sh));
-    o.toned = vec4<f32>(aces_tonemap(x.f.xyz * 8.0), 0.0);
+    let p = shade_params(material, frame.effects, x.d.xyz);
+    o.shaded = vec4<f32>(shade(p, x.f.xyz, x.d.xyz, x.c.xyz, x.e.xyz, x.d.w, x.e.w), falloff_apply(FALLOFF_SQRT, x.e.w));
+    o.fitted = vec4<f32>(fitted_falloff(x.e.w, material.fit.x, material.fit.y, material.fit.z), sh_irradiance(x.d.xyz, frame.sh));
+    o.toned = vec4<f32>(aces_tonemap(x.f.xyz * 8.0), falloff_select(material.falloff, x.e.w, material.fit));
     outputs[i] = o;
 }

@@ -3,6 +3,7 @@
 // frame.wgsl before it. A draw covers a bucket of instances with one vertex count; each
 // instance stops at its own prefix length (vertices past it collapse outside the clip volume).
 
+// Twin of gpu_types::GpuPoint.
 struct LodPoint {
     position: vec3<f32>,
     size: f32,
@@ -10,6 +11,7 @@ struct LodPoint {
     color: u32,
 };
 
+// Twin of gpu_types::GpuLine.
 struct LodLine {
     a: vec3<f32>,
     width: f32,
@@ -17,16 +19,19 @@ struct LodLine {
     color: u32,
 };
 
+// Twin of gpu_types::GpuLodInstance.
 struct LodInstance {
     @location(3) m0: vec4<f32>,
     @location(4) m1: vec4<f32>,
     @location(5) m2: vec4<f32>,
     @location(6) m3: vec4<f32>,
     @location(7) sphere: vec4<f32>,
-    // x: prefix length; y: first element; z: 1 for two-sided organ points.
-    @location(8) counts: vec4<u32>,
-    // x: point size factor √(total / drawn).
-    @location(9) scale: vec4<f32>,
+    // Points or lines drawn: a prefix of the set.
+    @location(8) prefix: u32,
+    // 1 for two-sided organ points.
+    @location(9) two_sided: u32,
+    // Point size factor √(total / drawn).
+    @location(10) point_scale: f32,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -64,14 +69,14 @@ fn culled() -> LodOut {
 }
 
 fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, inst: LodInstance, corner: vec2<f32>) -> LodOut {
-    let l = frame.to_sun.xyz;
+    let l = frame.to_sun;
     var out: LodOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
     out.rel_pos = world;
     out.normal = n;
     out.color = color;
     let ns = select(-n, n, dot(n, l) >= 0.0);
-    let sp = frame.light_view_proj * vec4<f32>(center + ns * frame.to_sun.w, 1.0);
+    let sp = frame.light_view_proj * vec4<f32>(center + ns * frame.shadow_normal_offset, 1.0);
     out.shadow_pos = vec3<f32>(sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), sp.z);
     if (material.luminance_on != 0u) {
         out.lum = luminance(center, inst.sphere.xyz, inst.sphere.w, l);
@@ -84,32 +89,32 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
 
 // Quad side in world units: the point's own size, never under one pixel.
 fn quad_size(size: f32, dist: f32) -> f32 {
-    return max(size, dist * frame.cam_right.w * 1.2);
+    return max(size, dist * frame.pixel_angle * 1.2);
 }
 
 @vertex
 fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let k = vi / 6u;
-    if (k >= inst.counts.x) { return culled(); }
-    let p = points[inst.counts.y + k];
+    if (k >= inst.prefix) { return culled(); }
+    let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
     var n = safe_unit((m * vec4<f32>(p.normal, 0.0)).xyz);
     let to_eye = -center;
     // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
-    if (inst.counts.z != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
+    if (inst.two_sided != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
     let scale = length(inst.m0.xyz);
-    let s = quad_size(p.size * scale * inst.scale.x, length(center)) * 0.5;
+    let s = quad_size(p.size * scale * inst.point_scale, length(center)) * 0.5;
     let c = CORNERS[vi % 6u];
-    let world = center + (frame.cam_right.xyz * c.x + frame.cam_up.xyz * c.y) * s;
+    let world = center + (frame.cam_right * c.x + frame.cam_up * c.y) * s;
     return finish(world, center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), inst, c);
 }
 
 @vertex
 fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let k = vi / 6u;
-    if (k >= inst.counts.x) { return culled(); }
-    let ln = lines[inst.counts.y + k];
+    if (k >= inst.prefix) { return culled(); }
+    let ln = lines[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
     let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
@@ -119,7 +124,7 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let axis = safe_unit(b - a);
     let to_eye = safe_unit(-p);
     var side = safe_unit(cross(axis, to_eye));
-    if (dot(side, side) == 0.0) { side = frame.cam_right.xyz; }
+    if (dot(side, side) == 0.0) { side = frame.cam_right; }
     let w = quad_size(ln.width * length(inst.m0.xyz), length(p)) * 0.5;
     let world = p + side * (c.x * w);
     // A tube seen from the side: its normal points at the viewer, bent by the side offset.
@@ -135,9 +140,9 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_tap(in.shadow_pos); }
     let p = shade_params(material, effects, in.normal);
-    var c = shade(p, in.color, in.normal, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
-    let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);
-    c = mix(c, frame.sky_horizon.rgb, fog);
+    var c = shade(p, in.color, in.normal, frame.to_sun, -in.rel_pos, shadow, in.lum);
+    let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
+    c = mix(c, frame.sky_horizon, fog);
     return vec4<f32>(c, 1.0);
 }
 
@@ -150,13 +155,13 @@ struct LodShadowOut {
 fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
     var out: LodShadowOut;
     let k = vi / 6u;
-    if (k >= inst.counts.x) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
-    let p = points[inst.counts.y + k];
+    if (k >= inst.prefix) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
+    let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
-    let s = p.size * length(inst.m0.xyz) * inst.scale.x * 0.5;
+    let s = p.size * length(inst.m0.xyz) * inst.point_scale * 0.5;
     let c = CORNERS[vi % 6u];
-    let world = center + (frame.light_right.xyz * c.x + frame.light_up.xyz * c.y) * s;
+    let world = center + (frame.light_right * c.x + frame.light_up * c.y) * s;
     out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
     return out;
 }
@@ -165,15 +170,15 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
 fn vs_lines_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
     var out: LodShadowOut;
     let k = vi / 6u;
-    if (k >= inst.counts.x) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
-    let ln = lines[inst.counts.y + k];
+    if (k >= inst.prefix) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
+    let ln = lines[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
     let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
     let c = CORNERS[vi % 6u];
     let p = mix(a, b, c.y * 0.5 + 0.5);
-    var side = safe_unit(cross(b - a, frame.to_sun.xyz));
-    if (dot(side, side) == 0.0) { side = frame.light_right.xyz; }
+    var side = safe_unit(cross(b - a, frame.to_sun));
+    if (dot(side, side) == 0.0) { side = frame.light_right; }
     let world = p + side * (c.x * ln.width * length(inst.m0.xyz) * 0.5);
     out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
     return out;

@@ -15,7 +15,7 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
     let m = instance_matrix(inst);
     let wp = m * vec4<f32>(v.position, 1.0);
     let n = safe_unit((m * vec4<f32>(v.normal, 0.0)).xyz);
-    let l = frame.to_sun.xyz;
+    let l = frame.to_sun;
     var out: VsOut;
     out.clip = frame.view_proj * wp;
     out.rel_pos = wp.xyz;
@@ -23,7 +23,7 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
     out.uv = v.uv;
     // Normal offset toward the lit side, so both faces of a leaf look up the right depth.
     let ns = select(-n, n, dot(n, l) >= 0.0);
-    let sp = frame.light_view_proj * vec4<f32>(wp.xyz + ns * frame.to_sun.w, 1.0);
+    let sp = frame.light_view_proj * vec4<f32>(wp.xyz + ns * frame.shadow_normal_offset, 1.0);
     out.shadow_pos = vec3<f32>(sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), sp.z);
     if (material.luminance_on != 0u) {
         out.lum = luminance(wp.xyz, inst.sphere.xyz, inst.sphere.w, l);
@@ -46,16 +46,16 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
     let p = shade_params(material, effects, n);
-    if (frame.view != 0u) {
+    if (frame.view != VIEW_LIT) {
         let lum = falloff_select(material.falloff, in.lum, material.fit);
         var term = mix(0.25, 1.0, shadow);
-        if (frame.view == 2u) { term = select(1.0, lum, material.luminance_on != 0u); }
-        if (frame.view == 3u) { term = select(shadow, sun_visibility(shadow, lum), material.luminance_on != 0u); }
+        if (frame.view == VIEW_LUMINANCE_TERM) { term = select(1.0, lum, material.luminance_on != 0u); }
+        if (frame.view == VIEW_VISIBILITY) { term = select(shadow, sun_visibility(shadow, lum), material.luminance_on != 0u); }
         return vec4<f32>(tex.rgb * term, 1.0);
     }
-    var c = shade(p, tex.rgb, n, frame.to_sun.xyz, -in.rel_pos, shadow, in.lum);
+    var c = shade(p, tex.rgb, n, frame.to_sun, -in.rel_pos, shadow, in.lum);
     // Aerial perspective: distant plants fade toward the horizon colour.
-    let fog = 1.0 - exp(-length(in.rel_pos) * frame.ambient.w);
-    c = mix(c, frame.sky_horizon.rgb, fog);
+    let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
+    c = mix(c, frame.sky_horizon, fog);
     return vec4<f32>(c, 1.0);
 }

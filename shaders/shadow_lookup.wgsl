@@ -5,7 +5,7 @@
 fn shadow_factor(p: vec3<f32>) -> f32 {
     if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0) { return 1.0; }
     let r = i32(frame.pcf_radius);
-    let texel = frame.sun_color.w;
+    let texel = frame.shadow_texel;
     var sum = 0.0;
     var count = 0.0;
     for (var y = -r; y <= r; y++) {

@@ -1,5 +1,6 @@
 // HDR to display: automatic exposure from the frame's log-average luminance (smoothed over
-// frames) or a fixed one, then the ACES filmic fit. Needs model.wgsl before it.
+// frames) or a fixed one, then the ACES filmic fit. Needs model.wgsl and fullscreen.wgsl
+// before it.
 
 @group(0) @binding(0) var hdr_texture: texture_2d<f32>;
 // [exposure, initialised, key, fixed exposure (> 0 to use it)]
@@ -43,20 +44,8 @@ fn cs_exposure(@builtin(local_invocation_index) li: u32) {
 @group(0) @binding(0) var tm_texture: texture_2d<f32>;
 @group(0) @binding(1) var<storage, read> tm_exposure: array<f32, 4>;
 
-struct TmOut {
-    @builtin(position) clip: vec4<f32>,
-};
-
-@vertex
-fn vs_tonemap(@builtin(vertex_index) i: u32) -> TmOut {
-    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
-    var out: TmOut;
-    out.clip = vec4<f32>(xy, 0.0, 1.0);
-    return out;
-}
-
 @fragment
-fn fs_tonemap(in: TmOut) -> @location(0) vec4<f32> {
+fn fs_tonemap(in: FullscreenOut) -> @location(0) vec4<f32> {
     let c = textureLoad(tm_texture, vec2<i32>(in.clip.xy), 0).rgb * tm_exposure[0];
     return vec4<f32>(aces_tonemap(c), 1.0);
 }

@@ -4,12 +4,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use crate::frame::{Frames, FramesConfig};
 use anyhow::Result;
 use serde::Serialize;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
-use sylva_population::draws::collect_visible;
+use sylva_population::collect_visible;
 
 use crate::output::write_bytes;
 use crate::scene::Scene;
@@ -76,8 +77,8 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let base = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0));
     // Full polygons for every plant: the lighting terms are compared on the same geometry.
     let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
-    let mut ldr = crate::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, full, false)?;
-    let mut hdr = crate::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, full, true)?;
+    let mut ldr = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(full).hdr(false))?;
+    let mut hdr = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(full).hdr(true))?;
     let renderer = &mut ldr.renderer;
     let visible = collect_visible(&scene.population, Some(&camera.frustum()));
     let fit = renderer.fit_shadow(&base);

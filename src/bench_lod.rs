@@ -13,7 +13,7 @@ use serde::Serialize;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, CameraPath, LodSettings};
 
-use crate::frame::{Frames, draw_frame, frames_with, render_frame};
+use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
 use crate::scene::Scene;
@@ -174,7 +174,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let aspect = a.width as f32 / a.height as f32;
     let sun = FrameSettings::sun_direction(200.0, 32.0);
     let base = LodSettings { viewport_height: a.height as f32, ..Default::default() };
-    let mut frames = frames_with(&gpu, &scene, a.width, a.height, LodSettings { enabled: false, ..base })?;
+    let mut frames =
+        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }))?;
     let dir = a.json.with_extension("");
     let views = views(&scene, aspect);
     eprintln!("adapter {}; {} plants; {} views", gpu.describe(), a.plants, views.len());

@@ -8,7 +8,7 @@ use sylva_lighting::model::{Effects, Falloff};
 use sylva_lighting::{DebugView, FrameSettings, Gpu};
 use sylva_population::Camera;
 
-use crate::frame::{render_frame, renderer_for};
+use crate::frame::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
 use crate::scene::Scene;
 
@@ -57,7 +57,7 @@ fn figures() -> Vec<Figure> {
 pub fn render_figures(out: &Path, species: &str, size: u32) -> Result<Vec<String>> {
     let scene = Scene::single(species)?;
     let gpu = Gpu::headless()?;
-    let mut renderer = renderer_for(&gpu, &scene, size, size)?;
+    let mut renderer = Frames::new(&gpu, &scene, &FramesConfig::new(size, size))?;
     let mut written = Vec::new();
     for fig in figures() {
         let (eye, target) = scene.framing(20.0, fig.camera_distance);
@@ -74,7 +74,7 @@ pub fn render_figures(out: &Path, species: &str, size: u32) -> Result<Vec<String
         written.push(file);
     }
     // Before/after of HDR and of the SH sky light, sun from the side and from behind.
-    let mut ldr = crate::frame::frames_with_hdr(&gpu, &scene, size, size, Default::default(), false)?;
+    let mut ldr = Frames::new(&gpu, &scene, &FramesConfig::new(size, size).hdr(false))?;
     let no_sh = Effects { sky_sh: false, ..Effects::ALL };
     for (name, hdr, effects, sun) in [
         ("17_8bit_constant_ambient", false, no_sh, (140.0, 50.0)),

@@ -15,11 +15,11 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{CameraPath, LodSettings};
 use tracing_subscriber::layer::SubscriberExt;
 
-use crate::frame::draw_frame_timed;
+use crate::frame::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
 use crate::scene::Scene;
-use crate::scene_file::load_scene_file;
+use crate::scene_file::LoadedScene;
 
 /// Arguments of `sylva fly`.
 #[derive(clap::Args, Debug)]
@@ -52,8 +52,8 @@ pub struct FlyArgs {
     #[arg(long)]
     pub no_frames: bool,
     /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
-    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-    pub hdr: String,
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub hdr: crate::Switch,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -77,35 +77,39 @@ struct FrameRow {
     draw_calls: u32,
 }
 
-const COLUMNS: [&str; 11] = [
-    "total_ms",
-    "cull_lod_ms",
-    "casters_ms",
-    "cells_ms",
-    "upload_ms",
-    "encode_ms",
-    "submit_ms",
-    "wait_ms",
-    "gpu_shadow_ms",
-    "gpu_lighting_ms",
-    "readback_ms",
+/// One column of the report: its name (as in `FrameRow`), its value, and whether it is a
+/// time (times get summary rows; counts do not).
+struct Column {
+    name: &'static str,
+    value: fn(&FrameRow) -> Option<f64>,
+    time: bool,
+}
+
+macro_rules! columns {
+    ($($kind:ident $field:ident),* $(,)?) => {
+        &[$(Column { name: stringify!($field), value: |r| columns!(@get $kind r.$field), time: columns!(@time $kind) }),*]
+    };
+    (@get ms $v:expr) => { Some($v) };
+    (@get opt $v:expr) => { $v };
+    (@get count $v:expr) => { Some($v as f64) };
+    (@time count) => { false };
+    (@time $k:ident) => { true };
+}
+
+/// Every column of the CSV after `frame`, in order; the JSON rows are `FrameRow` itself (a
+/// test holds the two together).
+const COLUMNS: &[Column] = columns![
+    ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
+    ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, ms readback_ms,
+    count visible_plants, count triangles, count points, count lines, count draw_calls,
 ];
 
-fn column(r: &FrameRow, c: &str) -> Option<f64> {
-    Some(match c {
-        "total_ms" => r.total_ms,
-        "cull_lod_ms" => r.cull_lod_ms,
-        "casters_ms" => r.casters_ms,
-        "cells_ms" => r.cells_ms,
-        "upload_ms" => r.upload_ms,
-        "encode_ms" => r.encode_ms,
-        "submit_ms" => r.submit_ms,
-        "wait_ms" => r.wait_ms,
-        "gpu_shadow_ms" => return r.gpu_shadow_ms,
-        "gpu_lighting_ms" => return r.gpu_lighting_ms,
-        "readback_ms" => r.readback_ms,
-        _ => return None,
-    })
+fn column(r: &FrameRow, name: &str) -> Option<f64> {
+    COLUMNS.iter().find(|c| c.name == name).and_then(|c| (c.value)(r))
+}
+
+fn times() -> impl Iterator<Item = &'static Column> {
+    COLUMNS.iter().filter(|c| c.time)
 }
 
 /// Percentile by nearest rank.
@@ -119,14 +123,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 fn summary(rows: &[FrameRow]) -> serde_json::Value {
     let mut out = serde_json::Map::new();
-    for c in COLUMNS {
-        let mut v: Vec<f64> = rows.iter().filter_map(|r| column(r, c)).collect();
+    for c in times() {
+        let mut v: Vec<f64> = rows.iter().filter_map(c.value).collect();
         if v.is_empty() {
             continue;
         }
         v.sort_by(f64::total_cmp);
         out.insert(
-            c.into(),
+            c.name.into(),
             serde_json::json!({
                 "median": percentile(&v, 50.0), "p95": percentile(&v, 95.0),
                 "p99": percentile(&v, 99.0), "max": v[v.len() - 1],
@@ -137,41 +141,32 @@ fn summary(rows: &[FrameRow]) -> serde_json::Value {
 }
 
 fn csv(rows: &[FrameRow]) -> String {
-    let mut s = String::from(
-        "frame,total_ms,cull_lod_ms,casters_ms,cells_ms,upload_ms,encode_ms,submit_ms,wait_ms,gpu_shadow_ms,gpu_lighting_ms,readback_ms,visible_plants,triangles,points,lines,draw_calls\n",
-    );
-    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.3}"));
-    for r in rows {
-        s += &format!(
-            "{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{:.3},{},{},{},{},{}\n",
-            r.frame,
-            r.total_ms,
-            r.cull_lod_ms,
-            r.casters_ms,
-            r.cells_ms,
-            r.upload_ms,
-            r.encode_ms,
-            r.submit_ms,
-            r.wait_ms,
-            opt(r.gpu_shadow_ms),
-            opt(r.gpu_lighting_ms),
-            r.readback_ms,
-            r.visible_plants,
-            r.triangles,
-            r.points,
-            r.lines,
-            r.draw_calls
-        );
+    let mut s = String::from("frame");
+    for c in COLUMNS {
+        s += ",";
+        s += c.name;
     }
-    // Summary rows: the frame column names the statistic.
+    s += "\n";
+    for r in rows {
+        s += &r.frame.to_string();
+        for c in COLUMNS {
+            s += &match ((c.value)(r), c.time) {
+                (None, _) => ",".to_string(),
+                (Some(v), true) => format!(",{v:.3}"),
+                (Some(v), false) => format!(",{v}"),
+            };
+        }
+        s += "\n";
+    }
+    // Summary rows of the times: the frame column names the statistic.
     for (name, p) in [("median", 50.0), ("p95", 95.0), ("p99", 99.0), ("max", 100.0)] {
         s += name;
         for c in COLUMNS {
-            let mut v: Vec<f64> = rows.iter().filter_map(|r| column(r, c)).collect();
+            let mut v: Vec<f64> = if c.time { rows.iter().filter_map(c.value).collect() } else { Vec::new() };
             v.sort_by(f64::total_cmp);
             s += &if v.is_empty() { ",".to_string() } else { format!(",{:.3}", percentile(&v, p)) };
         }
-        s += ",,,,,\n";
+        s += "\n";
     }
     s
 }
@@ -185,17 +180,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
-    let (scene, path, sun, cell_size) = match &a.scene {
-        Some(p) => {
-            let l = load_scene_file(p)?;
-            (l.scene, l.path, l.sun, l.cell_size)
-        }
-        None => {
-            let s = Scene::default_scene(a.plants, 1)?;
-            let p = CameraPath::default_walk(&s.terrain);
-            (s, p, (215.0, 22.0), crate::frame::CELL_SIZE)
-        }
-    };
+    let LoadedScene { scene, path, sun, cell_size } = LoadedScene::load(a.scene.as_deref(), a.plants)?;
     std::fs::create_dir_all(a.out.join("frames")).with_context(|| a.out.display().to_string())?;
     let trace_tmp = a.out.join("trace.json.tmp");
     let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().file(&trace_tmp).include_args(true).build();
@@ -215,10 +200,8 @@ fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size
     }
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
-    let mut frames = crate::frame::frames_with_hdr(&gpu, scene, a.width, a.height, lod, a.hdr == "on")?;
-    if cell_size != crate::frame::CELL_SIZE {
-        frames.lod.cells = sylva_population::Cells::build(&frames.index, frames.index.len() as u32, cell_size);
-    }
+    let mut frames =
+        Frames::new(&gpu, scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).cell_size(cell_size))?;
     let bar = indicatif::ProgressBar::new(a.frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -328,4 +311,25 @@ fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) ->
         gpu.describe()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The CSV header and the JSON rows name the same columns.
+    #[test]
+    fn csv_columns_are_the_json_fields() {
+        let row = FrameRow { gpu_shadow_ms: Some(1.0), ..Default::default() };
+        let json = serde_json::to_value(&row).unwrap();
+        let mut fields: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        let text = csv(&[row]);
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let mut sorted = header.clone();
+        sorted.sort();
+        fields.sort();
+        assert_eq!(sorted, fields);
+        assert_eq!(text.lines().nth(1).unwrap().split(',').count(), header.len());
+        assert_eq!(text.lines().last().unwrap().split(',').count(), header.len());
+    }
 }

@@ -6,8 +6,8 @@ use glam::Vec3;
 use image::RgbaImage;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
-use sylva_lighting::lod_draw::{GpuPoint, gpu_point};
-use sylva_lighting::{FrameSettings, FrameStats, Gpu, Renderer, SpeciesAsset};
+use sylva_lighting::gpu_types::GpuPoint;
+use sylva_lighting::{FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset};
 use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, SpeciesId, Transform};
 
 use crate::scene::Scene;
@@ -29,43 +29,61 @@ pub struct Frames {
     pub casters: FrameDraws,
 }
 
-/// Creates a renderer and LOD state for a scene at `width` × `height`.
-pub fn renderer_for(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<Frames> {
-    frames_with(gpu, scene, width, height, LodSettings { viewport_height: height as f32, ..Default::default() })
+/// How frames of a scene are set up: the renderer (size, shadow map, HDR) and the level of
+/// detail (quality, on/off, cell size). `FramesConfig::new(w, h)` is the default view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FramesConfig {
+    /// Frame size, shadow map size and the HDR path.
+    pub renderer: RendererConfig,
+    /// Level-of-detail settings (`viewport_height` follows the frame height).
+    pub lod: LodSettings,
+    /// Side of the far cells in metres.
+    pub cell_size: f32,
 }
 
-/// [`renderer_for`] with explicit LOD settings (`enabled: false` draws full polygons), HDR on.
-pub fn frames_with(gpu: &Gpu, scene: &Scene, width: u32, height: u32, lod: LodSettings) -> Result<Frames> {
-    frames_with_hdr(gpu, scene, width, height, lod, true)
+impl FramesConfig {
+    /// A `width` × `height` HDR frame with default LOD and cells.
+    pub fn new(width: u32, height: u32) -> Self {
+        Self { renderer: RendererConfig::new(width, height), lod: LodSettings::default(), cell_size: CELL_SIZE }
+    }
+
+    /// The same with the HDR path on or off.
+    pub fn hdr(mut self, on: bool) -> Self {
+        self.renderer.hdr = on;
+        self
+    }
+
+    /// The same with these LOD settings (`enabled: false` draws full polygons).
+    pub fn lod(mut self, lod: LodSettings) -> Self {
+        self.lod = lod;
+        self
+    }
+
+    /// The same with far cells of `size` metres.
+    pub fn cell_size(mut self, size: f32) -> Self {
+        self.cell_size = size;
+        self
+    }
 }
 
-/// [`frames_with`] choosing the HDR path (`false`: the 8-bit path).
-pub fn frames_with_hdr(
-    gpu: &Gpu,
-    scene: &Scene,
-    width: u32,
-    height: u32,
-    lod: LodSettings,
-    hdr: bool,
-) -> Result<Frames> {
-    let assets: Vec<SpeciesAsset> = scene
-        .species
-        .iter()
-        .zip(&scene.lod_sets)
-        .map(|(s, l)| SpeciesAsset { model: &s.model, optics: s.optics, lod: Some(l) })
-        .collect();
-    let mesh = scene.terrain.mesh(160);
-    let origin = Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
-    let renderer = Renderer::new(gpu, &assets, &mesh, origin, &scene.ground, width, height, 2048, hdr)?;
-    let index = PlantIndex::build(&scene.population);
-    let lod = Lod::new(
-        scene.lod_species(),
-        LodSettings { viewport_height: height as f32, ..lod },
-        &index,
-        index.len() as u32,
-        CELL_SIZE,
-    );
-    Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default() })
+impl Frames {
+    /// Uploads a scene to a new renderer and builds its BVH and LOD state.
+    pub fn new(gpu: &Gpu, scene: &Scene, config: &FramesConfig) -> Result<Frames> {
+        let assets: Vec<SpeciesAsset> = scene
+            .species
+            .iter()
+            .zip(&scene.lod_sets)
+            .map(|(s, l)| SpeciesAsset { model: &s.model, optics: s.optics, lod: Some(l) })
+            .collect();
+        let mesh = scene.terrain.mesh(160);
+        let terrain_origin = Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
+        let assets = SceneAssets { species: &assets, terrain: &mesh, terrain_origin, ground: &scene.ground };
+        let renderer = Renderer::new(gpu, &assets, &config.renderer)?;
+        let index = PlantIndex::build(&scene.population);
+        let lod_settings = LodSettings { viewport_height: config.renderer.height as f32, ..config.lod };
+        let lod = Lod::new(scene.lod_species(), lod_settings, &index, index.len() as u32, config.cell_size);
+        Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default() })
+    }
 }
 
 /// The merged, randomly ordered point set of a far cell: the first points of each member's
@@ -86,7 +104,7 @@ pub fn cell_points(scene: &Scene, frames: &Frames, cell: u32) -> (Vec3, Vec<GpuP
         let size = sets.organ_point_size * (sets.organ_points.len() as f32 / n as f32).sqrt() * t.scale;
         let m = t.matrix_relative(origin);
         for p in &sets.organ_points[..n] {
-            let mut g = gpu_point(p, size);
+            let mut g = GpuPoint::from_sample(p, size);
             g.position = m.transform_point3(Vec3::from(p.position)).to_array();
             g.normal = m.transform_vector3(Vec3::from(p.normal)).normalize_or(Vec3::Y).to_array();
             out.push(g);

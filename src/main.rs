@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use glam::Vec3;
-use sylva::frame::render_frame;
+use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva::output::write_png;
 use sylva::scene::Scene;
 use sylva_lighting::model::{Effects, Falloff};
@@ -64,10 +64,10 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Eye X,Y,Z.
-        #[arg(long, value_parser = parse_vec3)]
+        #[arg(long, value_parser = sylva::parse_vec3_arg)]
         eye: Vec3,
         /// Target X,Y,Z.
-        #[arg(long, value_parser = parse_vec3)]
+        #[arg(long, value_parser = sylva::parse_vec3_arg)]
         target: Vec3,
         /// Vertical field of view in degrees.
         #[arg(long, default_value_t = 60.0)]
@@ -114,19 +114,19 @@ struct RenderArgs {
     #[arg(long, default_value_t = 540)]
     height: u32,
     /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`.
-    #[arg(long, default_value = "200,28", value_parser = parse_pair)]
+    #[arg(long, default_value = "200,28", value_parser = sylva::parse_pair_arg)]
     sun: (f32, f32),
-    /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency.
+    /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
     effects: String,
     /// Override every species' luminance falloff: linear, quadratic or sqrt.
     #[arg(long)]
     luminance: Option<String>,
     /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge).
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = sylva::parse_vec3_arg)]
     eye: Option<Vec3>,
     /// Point looked at X,Y,Z.
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = sylva::parse_vec3_arg)]
     target: Option<Vec3>,
     /// Vertical field of view in degrees.
     #[arg(long, default_value_t = 60.0)]
@@ -138,8 +138,8 @@ struct RenderArgs {
     #[arg(long)]
     no_lod: bool,
     /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
-    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-    hdr: String,
+    #[arg(long, value_enum, default_value_t = sylva::Switch::On)]
+    hdr: sylva::Switch,
     /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
     #[arg(long, default_value = "auto")]
     exposure: String,
@@ -212,24 +212,6 @@ enum SpeciesCommand {
     },
     /// List the built-in species with their counts.
     List,
-}
-
-fn parse_pair(s: &str) -> Result<(f32, f32), String> {
-    let v: Vec<f32> =
-        s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
-    match v[..] {
-        [a, b] if a.is_finite() && b.is_finite() => Ok((a, b)),
-        _ => Err(format!("`{s}`: expected two finite numbers like 135,35")),
-    }
-}
-
-fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f32> =
-        s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
-    match v[..] {
-        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!("`{s}`: expected three finite numbers like 0,1.7,80")),
-    }
 }
 
 fn main() -> ExitCode {
@@ -325,7 +307,7 @@ fn render(a: RenderArgs) -> Result<()> {
                 .with_context(|| format!("--exposure `{e}`: expected auto or a positive number"))?,
         ),
     };
-    let mut frames = sylva::frame::frames_with_hdr(&gpu, &scene, a.width, a.height, lod, a.hdr == "on")?;
+    let mut frames = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()))?;
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
     eprintln!(

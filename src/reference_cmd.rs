@@ -5,16 +5,16 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use glam::Vec3;
 use sylva_lighting::FrameSettings;
 use sylva_lighting::model::{Falloff, fitted_falloff, sun_visibility};
 use sylva_lighting::reference::{Sample, Tracer, error, fit, model_vis};
-use sylva_plants::LuminanceFit;
 use sylva_plants::lod_sets::build_lod_sets;
 
+use crate::optics_store::{optics_file, write_fit};
 use crate::output::{write_bytes, write_png};
-use crate::scene::{load_builtin, plants_dir};
+use crate::scene::load_builtin;
 
 /// Arguments of `sylva reference`.
 #[derive(clap::Args, Debug)]
@@ -40,44 +40,6 @@ pub struct ReferenceArgs {
     /// Report file; the image goes beside it.
     #[arg(long, default_value = "reference.json")]
     pub json: PathBuf,
-}
-
-/// The optics overrides file the renderer reads.
-pub fn optics_file() -> PathBuf {
-    plants_dir().join("optics.toml")
-}
-
-/// Reads a stored fit for a species, if any.
-pub fn stored_fit(species: &str) -> Result<Option<LuminanceFit>> {
-    let path = optics_file();
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
-    let table: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let Some(entry) = table.get(species) else { return Ok(None) };
-    let fit: LuminanceFit =
-        entry.clone().try_into().map_err(|e| anyhow::anyhow!("{}: [{species}]: {e}", path.display()))?;
-    for (k, v) in [("gamma", fit.gamma), ("scale", fit.scale), ("offset", fit.offset)] {
-        if !v.is_finite() {
-            anyhow::bail!("{}: [{species}].{k} is not finite", path.display());
-        }
-    }
-    Ok(Some(fit))
-}
-
-fn write_fit(species: &str, f: &LuminanceFit) -> Result<()> {
-    let path = optics_file();
-    let mut table: toml::Table = match std::fs::read_to_string(&path) {
-        Ok(t) => t.parse().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
-        Err(_) => toml::Table::new(),
-    };
-    table.insert(species.to_string(), toml::Value::try_from(f)?);
-    let text = format!(
-        "# Luminance falloffs fitted to the ray-traced reference by `sylva reference --fit --write`:\n# f(x) = clamp(scale * x^gamma + offset, 0, 1). The renderer uses them as each species' default.\n{}",
-        toml::to_string(&table)?
-    );
-    write_bytes(text.as_bytes(), &path)
 }
 
 /// A side view of the samples, coloured by albedo × (ambient + visibility).

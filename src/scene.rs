@@ -1,7 +1,5 @@
 //! Scenes: terrain, species (built-in `.glb` files or user glTF) and the scattered population.
 
-use std::path::{Path, PathBuf};
-
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use image::RgbaImage;
@@ -48,11 +46,6 @@ pub struct Scene {
     pub lod_sets: Vec<LodSets>,
 }
 
-/// Folder of the shipped plant models (`data/plants`).
-pub fn plants_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/plants")
-}
-
 /// The default mix: (species, share, scale range).
 pub const DEFAULT_MIX: [(&str, f32, (f32, f32)); 6] = [
     ("broadleaf", 0.10, (0.8, 1.2)),
@@ -66,14 +59,14 @@ pub const DEFAULT_MIX: [(&str, f32, (f32, f32)); 6] = [
 /// Loads a built-in species from its shipped `.glb`, with the recipe's optics.
 pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
     let r = recipe(name).with_context(|| format!("no built-in species `{name}`"))?;
-    let path = plants_dir().join(format!("{name}.glb"));
+    let path = crate::plants_dir().join(format!("{name}.glb"));
     if !path.exists() {
         bail!("{}: missing; run `sylva species export` to regenerate the shipped models", path.display());
     }
     let model = load_gltf(&path, &LoadLimits::default())?;
     // A falloff fitted to the ray-traced reference replaces the recipe's.
     let mut optics = r.optics;
-    if let Some(fit) = crate::reference_cmd::stored_fit(name)? {
+    if let Some(fit) = crate::optics_store::stored_fit(name)? {
         optics.fit = Some(fit);
     }
     Ok((model, optics))

@@ -96,6 +96,26 @@ fn positive(v: f32, field: &str) -> Result<f32> {
     Ok(v)
 }
 
+/// Sun of the built-in scene (azimuth, elevation in degrees): low, so shadows are long.
+pub const DEFAULT_SUN: (f32, f32) = (215.0, 22.0);
+
+impl LoadedScene {
+    /// The built-in scene with `plants` plants, its default walk, sun and cells.
+    pub fn builtin(plants: usize) -> Result<LoadedScene> {
+        let scene = Scene::default_scene(plants, 1)?;
+        let path = CameraPath::default_walk(&scene.terrain);
+        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::frame::CELL_SIZE })
+    }
+
+    /// The scene file at `file`, or the built-in scene with `plants` plants.
+    pub fn load(file: Option<&Path>, plants: usize) -> Result<LoadedScene> {
+        match file {
+            Some(p) => load_scene_file(p),
+            None => LoadedScene::builtin(plants),
+        }
+    }
+}
+
 /// Reads and validates a scene file.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     let name = path.display().to_string();

@@ -1,7 +1,9 @@
 //! `sylva view`: an interactive window (winit + wgpu surface). Mouse-look with the left button
-//! held, WASD to fly (Space/Shift up/down, Ctrl faster), arrow keys move the sun, 1–8 toggle
-//! the effects, +/− change the LOD quality, L toggles LOD, Esc quits. Frame time and counts
-//! are shown in the title bar. Resizes, minimising and lost or outdated surfaces are handled.
+//! held, WASD to fly (Space/Shift up/down, Ctrl faster), arrow keys move the sun, 1–9 toggle
+//! the effects (in `Effects::NAMES` order), +/− change the LOD quality, L toggles LOD, P
+//! walks the scene's camera path, Esc quits. A scene file's sun, camera path and cell size
+//! are used. Frame time and counts are shown in the title bar. Resizes, minimising and lost
+//! or outdated surfaces are handled.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -9,16 +11,16 @@ use std::time::Instant;
 use anyhow::{Context, Result, anyhow};
 use glam::Vec3;
 use sylva_lighting::model::Effects;
-use sylva_lighting::{FrameSettings, Gpu, shaders};
-use sylva_population::{Camera, LodSettings};
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::Camera;
 use winit::application::ApplicationHandler;
 use winit::event::{DeviceEvent, ElementState, MouseButton, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use crate::frame::{Frames, draw_frame, frames_with};
-use crate::scene::Scene;
+use crate::frame::{Frames, FramesConfig, draw_frame};
+use crate::scene_file::LoadedScene;
 
 /// Arguments of `sylva view`.
 #[derive(clap::Args, Debug)]
@@ -40,14 +42,10 @@ struct Gfx {
     config: wgpu::SurfaceConfiguration,
     gpu: Gpu,
     frames: Frames,
-    blit: wgpu::RenderPipeline,
-    blit_layout: wgpu::BindGroupLayout,
-    blit_bind: wgpu::BindGroup,
-    sampler: wgpu::Sampler,
 }
 
 struct App {
-    scene: Scene,
+    scene: LoadedScene,
     args: ViewArgs,
     gfx: Option<Gfx>,
     error: Option<anyhow::Error>,
@@ -58,6 +56,8 @@ struct App {
     effects: Effects,
     quality: f32,
     lod: bool,
+    /// Position along the camera path (0..1) while it is being walked.
+    walking: Option<f32>,
     keys: std::collections::HashSet<KeyCode>,
     looking: bool,
     last: Instant,
@@ -65,21 +65,8 @@ struct App {
     ms: f64,
 }
 
-fn blit_bind(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    view: &wgpu::TextureView,
-    sampler: &wgpu::Sampler,
-) -> wgpu::BindGroup {
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("blit"),
-        layout,
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(view) },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) },
-        ],
-    })
-}
+/// Walking speed along the camera path (m/s).
+const WALK_SPEED: f32 = 1.4;
 
 impl App {
     fn init(&mut self, event_loop: &ActiveEventLoop) -> Result<Gfx> {
@@ -95,8 +82,8 @@ impl App {
         let adapter = adapters
             .into_iter()
             .filter(|a| a.is_surface_supported(&surface))
-            .max_by_key(|a| sylva_lighting::gpu::adapter_score(&a.get_info()))
-            .ok_or_else(|| anyhow!("{}", sylva_lighting::gpu::NO_ADAPTER_HELP))?;
+            .max_by_key(|a| sylva_lighting::adapter_score(&a.get_info()))
+            .ok_or_else(|| anyhow!("{}", sylva_lighting::NO_ADAPTER_HELP))?;
         let gpu = Gpu::from_adapter(instance, adapter)?;
         let size = window.inner_size();
         let caps = surface.get_capabilities(&gpu.adapter);
@@ -119,47 +106,16 @@ impl App {
             view_formats: vec![],
         };
         surface.configure(&gpu.device, &config);
-        let frames = frames_with(&gpu, &self.scene, config.width, config.height, LodSettings::default())?;
-        let device = &gpu.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit"),
-            source: wgpu::ShaderSource::Wgsl(shaders::BLIT.into()),
-        });
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("blit"),
-            bind_group_layouts: &[Some(&blit_layout)],
-            immediate_size: 0,
-        });
-        let blit =
-            sylva_lighting::fullscreen_pipeline(device, "blit", Some(&pl), &module, ("vs_blit", "fs_blit"), format);
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        });
-        let blit_bind = blit_bind(device, &blit_layout, frames.renderer.color_view(), &sampler);
-        Ok(Gfx { window, surface, config, gpu, frames, blit, blit_layout, blit_bind, sampler })
+        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size);
+        let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
+        Ok(Gfx { window, surface, config, gpu, frames })
+    }
+
+    /// Looks from `eye` along `dir`.
+    fn look(&mut self, eye: Vec3, dir: Vec3) {
+        self.eye = eye;
+        self.yaw = dir.x.atan2(-dir.z);
+        self.pitch = dir.y.clamp(-1.0, 1.0).asin();
     }
 
     fn camera(&self, aspect: f32) -> Camera {
@@ -168,6 +124,18 @@ impl App {
     }
 
     fn step(&mut self, dt: f32) {
+        if let Some(t) = self.walking {
+            let path = &self.scene.path;
+            let terrain = &self.scene.scene.terrain;
+            let length = (0..64)
+                .map(|i| path.ground(i as f32 / 64.0).distance(path.ground((i + 1) as f32 / 64.0)))
+                .sum::<f32>()
+                .max(1.0);
+            let t = (t + dt * WALK_SPEED / length).fract();
+            self.walking = Some(t);
+            let cam = path.camera(terrain, t, 60.0, 1.0);
+            self.look(cam.eye, cam.forward());
+        }
         let fwd = Vec3::new(self.yaw.sin(), 0.0, -self.yaw.cos());
         let right = Vec3::new(self.yaw.cos(), 0.0, self.yaw.sin());
         let speed = if self.keys.contains(&KeyCode::ControlLeft) { 30.0 } else { 6.0 } * dt;
@@ -176,7 +144,7 @@ impl App {
             + right * (k(KeyCode::KeyD) - k(KeyCode::KeyA))
             + Vec3::Y * (k(KeyCode::Space) - k(KeyCode::ShiftLeft));
         self.eye += mv * speed;
-        let ground = self.scene.terrain.height(self.eye.x, self.eye.z) + 0.3;
+        let ground = self.scene.scene.terrain.height(self.eye.x, self.eye.z) + 0.3;
         self.eye.y = self.eye.y.max(ground);
         self.sun.0 += (k(KeyCode::ArrowRight) - k(KeyCode::ArrowLeft)) * 40.0 * dt;
         self.sun.1 = (self.sun.1 + (k(KeyCode::ArrowUp) - k(KeyCode::ArrowDown)) * 20.0 * dt).clamp(-10.0, 90.0);
@@ -207,37 +175,15 @@ impl App {
         g.frames.lod.settings.quality = quality;
         g.frames.lod.settings.enabled = lod;
         let t = Instant::now();
-        let stats = draw_frame(&g.gpu, &mut g.frames, &self.scene, &s)?;
+        let stats = draw_frame(&g.gpu, &mut g.frames, &self.scene.scene, &s)?;
         let view = frame.texture.create_view(&Default::default());
-        let mut enc = g.gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("blit"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&g.blit);
-            pass.set_bind_group(0, &g.blit_bind, &[]);
-            pass.draw(0..3, 0..1);
-        }
-        g.gpu.queue.submit([enc.finish()]);
+        g.frames.renderer.copy_to(&g.gpu, &view, g.config.format);
         g.window.pre_present_notify();
         g.gpu.queue.present(frame);
         g.gpu.wait()?;
         self.ms = self.ms * 0.8 + t.elapsed().as_secs_f64() * 1e3 * 0.2;
         g.window.set_title(&format!(
-            "sylva — {:.0} ms — {} plants, {} k triangles, {} k points, {} draws — quality {quality:.2}{} — sun {:.0}°/{:.0}°",
+            "sylva — {:.0} ms — {} plants, {} k triangles, {} k points, {} draws — quality {quality:.2}{} — sun {:.0}°/{:.0}°{}",
             self.ms,
             stats.instances,
             stats.triangles / 1000,
@@ -245,7 +191,8 @@ impl App {
             stats.draw_calls,
             if lod { "" } else { " (LOD off)" },
             sun.0,
-            sun.1
+            sun.1,
+            off_effects(effects)
         ));
         self.drawn += 1;
         if self.args.frames > 0 && self.drawn >= self.args.frames {
@@ -257,52 +204,36 @@ impl App {
     }
 
     fn key(&mut self, code: KeyCode, event_loop: &ActiveEventLoop) {
-        let toggle = |e: &mut Effects, i: usize| {
-            let flags = [
-                &mut e.ambient,
-                &mut e.diffuse,
-                &mut e.shift,
-                &mut e.specular,
-                &mut e.align,
-                &mut e.shadows,
-                &mut e.luminance,
-                &mut e.translucency,
-            ];
-            if let Some(f) = flags.into_iter().nth(i) {
-                *f = !*f;
-            }
-        };
+        const DIGITS: [KeyCode; 9] = [
+            KeyCode::Digit1,
+            KeyCode::Digit2,
+            KeyCode::Digit3,
+            KeyCode::Digit4,
+            KeyCode::Digit5,
+            KeyCode::Digit6,
+            KeyCode::Digit7,
+            KeyCode::Digit8,
+            KeyCode::Digit9,
+        ];
+        if let Some(i) = DIGITS.iter().position(|k| *k == code) {
+            self.effects.toggle(i);
+            return;
+        }
         match code {
             KeyCode::Escape => event_loop.exit(),
-            KeyCode::Digit1
-            | KeyCode::Digit2
-            | KeyCode::Digit3
-            | KeyCode::Digit4
-            | KeyCode::Digit5
-            | KeyCode::Digit6
-            | KeyCode::Digit7
-            | KeyCode::Digit8 => {
-                let i = [
-                    KeyCode::Digit1,
-                    KeyCode::Digit2,
-                    KeyCode::Digit3,
-                    KeyCode::Digit4,
-                    KeyCode::Digit5,
-                    KeyCode::Digit6,
-                    KeyCode::Digit7,
-                    KeyCode::Digit8,
-                ]
-                .iter()
-                .position(|k| *k == code)
-                .unwrap_or(0);
-                toggle(&mut self.effects, i);
-            }
             KeyCode::Equal | KeyCode::NumpadAdd => self.quality = (self.quality * 1.25).min(8.0),
             KeyCode::Minus | KeyCode::NumpadSubtract => self.quality = (self.quality / 1.25).max(0.1),
             KeyCode::KeyL => self.lod = !self.lod,
+            KeyCode::KeyP => self.walking = if self.walking.is_some() { None } else { Some(0.0) },
             _ => {}
         }
     }
+}
+
+/// The effects switched off, for the title (empty when all are on).
+fn off_effects(e: Effects) -> String {
+    let off: Vec<&str> = Effects::NAMES.iter().enumerate().filter(|(i, _)| !e.get(*i)).map(|(_, n)| *n).collect();
+    if off.is_empty() { String::new() } else { format!(" — off: {}", off.join(",")) }
 }
 
 impl ApplicationHandler for App {
@@ -337,8 +268,6 @@ impl ApplicationHandler for App {
                             return;
                         }
                         g.frames.lod.settings.viewport_height = size.height as f32;
-                        g.blit_bind =
-                            blit_bind(&g.gpu.device, &g.blit_layout, g.frames.renderer.color_view(), &g.sampler);
                         g.window.request_redraw();
                     }
                 }
@@ -380,11 +309,9 @@ impl ApplicationHandler for App {
 
 /// Runs `sylva view`.
 pub fn view(args: ViewArgs) -> Result<()> {
-    let scene = match &args.scene {
-        Some(p) => crate::scene_file::load_scene_file(p)?.scene,
-        None => Scene::default_scene(args.plants, 1)?,
-    };
-    let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 8.0, 1.7);
+    let scene = LoadedScene::load(args.scene.as_deref(), args.plants)?;
+    let start = scene.path.camera(&scene.scene.terrain, 0.0, 60.0, 1.0);
+    let sun = scene.sun;
     let event_loop = EventLoop::new()
         .map_err(|e| anyhow!("no window system ({e}); `sylva view` needs a display, `sylva fly` runs headless"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
@@ -393,19 +320,21 @@ pub fn view(args: ViewArgs) -> Result<()> {
         args,
         gfx: None,
         error: None,
-        eye,
+        eye: Vec3::ZERO,
         yaw: 0.0,
         pitch: 0.0,
-        sun: (215.0, 25.0),
+        sun,
         effects: Effects::ALL,
         quality: 1.0,
         lod: true,
+        walking: None,
         keys: Default::default(),
         looking: false,
         last: Instant::now(),
         drawn: 0,
         ms: 0.0,
     };
+    app.look(start.eye, start.forward());
     event_loop.run_app(&mut app).map_err(|e| anyhow!("event loop: {e}"))?;
     match app.error {
         Some(e) => Err(e),

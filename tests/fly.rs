@@ -16,7 +16,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         effects: "all".into(),
         quality: 1.0,
         no_frames: false,
-        hdr: "on".into(),
+        hdr: sylva::Switch::On,
     }
 }
 

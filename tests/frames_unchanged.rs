@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
+use sylva::frame::{Frames, FramesConfig};
 use sylva::scene::Scene;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
@@ -32,7 +33,7 @@ fn default_frame(gpu: &Gpu) -> RgbaImage {
     let target = scene.eye_at(0.0, 0.0, 4.0);
     let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
     let settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0));
-    let mut frames = sylva::frame::renderer_for(gpu, &scene, W, H).unwrap();
+    let mut frames = Frames::new(gpu, &scene, &FramesConfig::new(W, H)).unwrap();
     sylva::frame::render_frame(gpu, &mut frames, &scene, &settings).unwrap().0
 }
 

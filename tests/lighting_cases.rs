@@ -3,7 +3,7 @@
 //! below the horizon leaves ambient light only.
 
 use glam::Vec2;
-use sylva::frame::{render_frame, renderer_for};
+use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva::scene::{Scene, SceneSpecies, load_builtin};
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
@@ -29,13 +29,13 @@ fn camera(s: &Scene, offset: Vec2) -> Camera {
 }
 
 fn render(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
-    let mut r = renderer_for(gpu, s, W, H).unwrap();
+    let mut r = Frames::new(gpu, s, &FramesConfig::new(W, H)).unwrap();
     render_frame(gpu, &mut r, s, set).unwrap().0
 }
 
 /// The 8-bit path: for tests about geometry and shadows, not tone mapping.
 fn render_ldr(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
-    let mut r = sylva::frame::frames_with_hdr(gpu, s, W, H, Default::default(), false).unwrap();
+    let mut r = Frames::new(gpu, s, &FramesConfig::new(W, H).hdr(false)).unwrap();
     r.lod.settings.viewport_height = H as f32;
     render_frame(gpu, &mut r, s, set).unwrap().0
 }
@@ -109,7 +109,7 @@ fn sun_below_the_horizon_leaves_ambient_only() {
 fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
     let gpu = Gpu::headless().unwrap();
     let s = scene(Vec2::ZERO, 4.0, 400);
-    let mut frames = renderer_for(&gpu, &s, W, H).unwrap();
+    let mut frames = Frames::new(&gpu, &s, &FramesConfig::new(W, H)).unwrap();
     assert!(frames.renderer.is_hdr());
     for el in [-3.0, 0.5, 5.0, 35.0, 90.0] {
         let set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, el));

@@ -1,6 +1,6 @@
 //! End-to-end frames of the default scene on whatever adapter the machine has (lavapipe in CI).
 
-use sylva::frame::{render_frame, renderer_for};
+use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva::scene::Scene;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
@@ -19,7 +19,7 @@ fn settings(scene: &Scene) -> FrameSettings {
 fn frame(plants: usize, seed: u64) -> image::RgbaImage {
     let scene = Scene::default_scene(plants, seed).unwrap();
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let mut r = renderer_for(&gpu, &scene, W, H).unwrap();
+    let mut r = Frames::new(&gpu, &scene, &FramesConfig::new(W, H)).unwrap();
     render_frame(&gpu, &mut r, &scene, &settings(&scene)).unwrap().0
 }
 
@@ -63,8 +63,8 @@ fn lod_frame_stays_close_to_full_polygons_with_far_fewer_triangles() {
     // The 8-bit path: LOD fidelity, not tone mapping (HDR's contrast roughly doubles the
     // per-pixel difference of point clouds against leaves).
     let lod = sylva_population::LodSettings { viewport_height: H as f32, ..Default::default() };
-    let mut a = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
-    let mut b = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, lod, false).unwrap();
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(full).hdr(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(lod).hdr(false)).unwrap();
     let (ref_img, ref_stats) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
     let (lod_img, lod_stats) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     let n = (W * H) as f64;
@@ -89,8 +89,8 @@ fn instance_runs_split_across_small_buffers_render_the_same() {
     let gpu = Gpu::headless().unwrap();
     let s = settings(&scene);
     let full = sylva_population::LodSettings { enabled: false, ..Default::default() };
-    let mut a = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
-    let mut b = sylva::frame::frames_with_hdr(&gpu, &scene, W, H, full, false).unwrap();
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(full).hdr(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(full).hdr(false)).unwrap();
     // 37 instances per buffer: every species' run crosses several buffers.
     b.renderer.set_instance_chunk(37);
     let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
@@ -104,7 +104,7 @@ fn instance_runs_split_across_small_buffers_render_the_same() {
 fn four_million_plants_render_without_a_validation_error() {
     let scene = Scene::default_scene(4_000_000, 1).unwrap();
     let gpu = Gpu::headless().unwrap();
-    let mut f = renderer_for(&gpu, &scene, 160, 90).unwrap();
+    let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(160, 90)).unwrap();
     let mut s = settings(&scene);
     s.camera.aspect = 160.0 / 90.0;
     let (img, stats) = render_frame(&gpu, &mut f, &scene, &s).unwrap();

@@ -122,11 +122,18 @@ impl Gpu {
         }
     }
 
-    /// Reads an `Rgba8Unorm(Srgb)` texture back into an image (rows are padded to 256 bytes
-    /// on the GPU side and unpadded here).
+    /// Reads an `Rgba8Unorm(Srgb)` texture back into an image (waits for the GPU).
     pub fn read_rgba8(&self, texture: &wgpu::Texture) -> Result<RgbaImage, LightingError> {
+        let bytes = self.read_texture(texture, 4)?;
+        RgbaImage::from_raw(texture.width(), texture.height(), bytes)
+            .ok_or_else(|| LightingError::Device("readback size mismatch".into()))
+    }
+
+    /// Reads a texture of `bytes_per_texel` back, rows unpadded (they are padded to 256 bytes
+    /// on the GPU side).
+    pub fn read_texture(&self, texture: &wgpu::Texture, bytes_per_texel: u32) -> Result<Vec<u8>, LightingError> {
         let (w, h) = (texture.width(), texture.height());
-        let unpadded = w * 4;
+        let unpadded = w * bytes_per_texel;
         let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -149,7 +156,21 @@ impl Gpu {
         for row in bytes.chunks_exact(padded as usize) {
             out.extend_from_slice(&row[..unpadded as usize]);
         }
-        RgbaImage::from_raw(w, h, out).ok_or_else(|| LightingError::Device("readback size mismatch".into()))
+        Ok(out)
+    }
+
+    /// Copies the first `size` bytes of a `COPY_SRC` buffer back (waits for the GPU).
+    pub fn read_buffer(&self, source: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, LightingError> {
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("buffer readback"),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(source, 0, &buffer, 0, size);
+        self.queue.submit([enc.finish()]);
+        self.map_read(&buffer)
     }
 
     /// Maps a `MAP_READ` buffer and copies its contents out.

@@ -1,22 +1,33 @@
 //! The Sylva lighting model: [`model`] is the CPU reference of every shading formula; the
-//! GPU side ([`gpu`], [`renderer`]) runs the shadow and lighting passes with their WGSL twins.
+//! GPU side ([`Gpu`], [`Renderer`]) runs the shadow, lighting and tone-mapping passes with
+//! their WGSL twins. `docs/ARCHITECTURE.md` shows the passes and who owns what.
+#![warn(missing_docs)]
 
-pub mod gpu;
-pub mod hdr;
-pub mod lod_draw;
+mod gpu;
+pub mod gpu_types;
+mod instances;
+mod layouts;
 pub mod model;
-mod pipelines;
-pub use pipelines::fullscreen_pipeline;
+mod passes;
 pub mod reference;
-pub mod renderer;
-pub mod settings;
+mod renderer;
+mod settings;
 pub mod shaders;
-pub mod shadow_fit;
+mod shadow_fit;
 pub mod sky;
+mod species_gpu;
+mod targets;
 mod textures;
+mod timestamps;
 
-pub use gpu::Gpu;
-pub use renderer::{DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, Renderer, SpeciesAsset};
+pub use gpu::{Gpu, NO_ADAPTER_HELP, adapter_score};
+pub use passes::tonemap::EXPOSURE_KEY;
+pub use renderer::Renderer;
+pub use settings::{
+    DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets, SpeciesAsset,
+};
+pub use shadow_fit::LightFit;
+pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};
 
 /// Errors of the GPU side.
 #[derive(Debug, thiserror::Error)]

@@ -208,6 +208,18 @@ impl Effects {
         Ok(e)
     }
 
+    /// Whether effect `i` of [`Effects::NAMES`] is on (`false` past the end).
+    pub fn get(mut self, i: usize) -> bool {
+        self.flags_mut().get(i).is_some_and(|f| **f)
+    }
+
+    /// Switches effect `i` of [`Effects::NAMES`] (nothing past the end).
+    pub fn toggle(&mut self, i: usize) {
+        if let Some(f) = self.flags_mut().into_iter().nth(i) {
+            *f = !*f;
+        }
+    }
+
     /// Bit mask for the shaders, bit i for [`Effects::NAMES`]\[i].
     pub fn bits(mut self) -> u32 {
         self.flags_mut().iter().enumerate().fold(0, |acc, (i, f)| acc | ((**f as u32) << i))
@@ -301,6 +313,64 @@ pub fn shade(p: &ShadeParams, i: &ShadeInput) -> Vec3 {
     }
     let c = c.as_vec3();
     if c.is_finite() { c } else { Vec3::ZERO }
+}
+
+/// A material's shading constants (what the shaders' `Material` holds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaterialParams {
+    /// Two-sided parts (leaves, petals) are aligned and translucent.
+    pub two_sided: bool,
+    /// Whether the luminance term applies (plants, not the ground).
+    pub luminance_on: bool,
+    /// Luminance falloff (unless `fit` is given).
+    pub falloff: Falloff,
+    /// Fitted falloff, which replaces `falloff`.
+    pub fit: Option<LuminanceFit>,
+    /// Interval shift.
+    pub shift: f32,
+    /// Specular strength.
+    pub specular: f32,
+    /// Phong exponent.
+    pub shininess: f32,
+    /// Translucency weight.
+    pub transmission: f32,
+}
+
+/// The frame's light as shading reads it (what the shaders' `Frame` holds of it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameLight {
+    /// Constant ambient light.
+    pub ambient: Vec3,
+    /// Sun colour.
+    pub sun: Vec3,
+    /// Sky radiance as order-2 SH (used with `sky_sh`).
+    pub sky: crate::sky::Sh9,
+    /// Scale of the SH ambient (irradiance / π).
+    pub sh_scale: f32,
+}
+
+/// The model's parameters for a material under a frame's light, for the aligned normal `n`:
+/// with `sky_sh` the ambient is the sky's SH irradiance for `n` times `sh_scale / π` (crown
+/// tops facing the sky get more than undersides); materials without a crown drop the
+/// luminance term. Twin of `shade_params` in `frame.wgsl`.
+pub fn shade_params(m: &MaterialParams, light: &FrameLight, effects: Effects, n: Vec3) -> ShadeParams {
+    let ambient = if effects.sky_sh {
+        (light.sky.irradiance(n).as_dvec3() * (light.sh_scale as f64 / std::f64::consts::PI)).as_vec3()
+    } else {
+        light.ambient
+    };
+    ShadeParams {
+        effects: Effects { luminance: effects.luminance && m.luminance_on, ..effects },
+        ambient,
+        sun: light.sun,
+        shift: m.shift,
+        specular: m.specular,
+        shininess: m.shininess,
+        transmission: m.transmission,
+        falloff: m.falloff,
+        fit: m.fit,
+        two_sided: m.two_sided,
+    }
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
 //! Per-frame settings and statistics of the renderer.
 
 use glam::Vec3;
+use image::RgbaImage;
 use sylva_plants::lod_sets::LodSets;
 use sylva_plants::{Optics, PlantModel};
-use sylva_population::Camera;
+use sylva_population::{Camera, TerrainMesh};
 
 use crate::model::{Effects, Falloff};
 
@@ -15,6 +16,39 @@ pub struct SpeciesAsset<'a> {
     pub optics: Optics,
     /// Point and line sets (none: the species is always drawn with polygons).
     pub lod: Option<&'a LodSets>,
+}
+
+/// What a renderer draws: the species (indexed by `SpeciesId`), the terrain mesh placed at
+/// `terrain_origin`, and the ground texture.
+pub struct SceneAssets<'a> {
+    /// Species in `SpeciesId` order.
+    pub species: &'a [SpeciesAsset<'a>],
+    /// The terrain mesh (vertices relative to `terrain_origin`).
+    pub terrain: &'a TerrainMesh,
+    /// World position of the terrain mesh's origin.
+    pub terrain_origin: Vec3,
+    /// Ground texture (repeated).
+    pub ground: &'a RgbaImage,
+}
+
+/// How a renderer is set up: frame size, shadow map size and the HDR path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RendererConfig {
+    /// Frame width in pixels.
+    pub width: u32,
+    /// Frame height in pixels.
+    pub height: u32,
+    /// Side of the square shadow map in texels (clamped to 16..the adapter's limit).
+    pub shadow_size: u32,
+    /// HDR target with exposure and tone mapping (`false`: the 8-bit path).
+    pub hdr: bool,
+}
+
+impl RendererConfig {
+    /// A `width` × `height` HDR frame with a 2048² shadow map.
+    pub fn new(width: u32, height: u32) -> Self {
+        Self { width, height, shadow_size: 2048, hdr: true }
+    }
 }
 
 /// Light, view and effect settings of one frame.
@@ -68,6 +102,15 @@ pub enum DebugView {
     Visibility,
 }
 
+impl DebugView {
+    /// Every view, in shader-number order.
+    pub const ALL: [DebugView; 4] =
+        [DebugView::Lit, DebugView::ShadowTerm, DebugView::LuminanceTerm, DebugView::Visibility];
+    /// The WGSL constants of [`DebugView::ALL`] (`frame.wgsl`).
+    pub const WGSL_NAMES: [&'static str; 4] =
+        ["VIEW_LIT", "VIEW_SHADOW_TERM", "VIEW_LUMINANCE_TERM", "VIEW_VISIBILITY"];
+}
+
 impl FrameSettings {
     /// Unit vector toward a sun at `azimuth_deg` (clockwise from north, −Z) and
     /// `elevation_deg` above the horizon.
@@ -104,7 +147,7 @@ impl FrameSettings {
 pub struct FrameStats {
     /// Plant instances in the lighting pass.
     pub instances: u64,
-    /// Plant instances in the shadow pass.
+    /// Plant instances in the shadow pass (polygons, mixed, lines and points).
     pub shadow_instances: u64,
     /// Triangles in the lighting pass (terrain included).
     pub triangles: u64,
@@ -116,6 +159,10 @@ pub struct FrameStats {
     pub points: u64,
     /// Lines drawn in the lighting pass.
     pub lines: u64,
+    /// Points drawn in the shadow pass.
+    pub shadow_points: u64,
+    /// Lines drawn in the shadow pass.
+    pub shadow_lines: u64,
 }
 
 /// CPU time of the renderer's stages in the last frame.

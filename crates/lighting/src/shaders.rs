@@ -1,35 +1,56 @@
-//! WGSL sources of the passes, each with the shared modules prepended at build time.
+//! WGSL sources of the passes, each composed from `shaders/` files at build time. The one
+//! `shaders!` list declares every composition and [`ALL`] at once, so no shader can miss
+//! validation; a test also checks that every file in `shaders/` is part of a composition.
 
-macro_rules! shader {
-    ($($file:literal),+) => {
-        concat!($(include_str!(concat!("../../../shaders/", $file)), "\n"),+)
+/// A composed WGSL shader: the files it is made of (in order) and their concatenation.
+#[derive(Debug, Clone, Copy)]
+pub struct Shader {
+    /// Name for labels and error messages.
+    pub name: &'static str,
+    /// Files of `shaders/`, in the order they are concatenated.
+    pub files: &'static [&'static str],
+    /// The WGSL source.
+    pub source: &'static str,
+}
+
+impl Shader {
+    /// Creates the wgpu shader module.
+    pub fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(self.name),
+            source: wgpu::ShaderSource::Wgsl(self.source.into()),
+        })
+    }
+}
+
+macro_rules! shaders {
+    ($($(#[$m:meta])* $name:ident = [$($file:literal),+];)+) => {
+        $($(#[$m])* pub const $name: Shader = Shader {
+            name: stringify!($name),
+            files: &[$($file),+],
+            source: concat!($(include_str!(concat!("../../../shaders/", $file)), "\n"),+),
+        };)+
+        /// Every composed shader, for validation.
+        pub const ALL: &[Shader] = &[$($name),+];
     };
 }
 
-/// Lighting pass over polygons.
-pub const SCENE: &str = shader!("model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "shadow_lookup.wgsl", "scene.wgsl");
-/// Lighting and shadow passes over points and lines.
-pub const POINTS: &str = shader!("model.wgsl", "frame.wgsl", "points.wgsl", "shadow_lookup.wgsl");
-/// Depth pass from the sun.
-pub const SHADOW: &str = shader!("model.wgsl", "frame.wgsl", "shadow.wgsl");
-/// Sky background.
-pub const SKY: &str = shader!("model.wgsl", "frame.wgsl", "sky.wgsl");
-/// Automatic exposure and tone mapping of the HDR frame.
-pub const TONEMAP: &str = shader!("model.wgsl", "tonemap.wgsl");
-/// Copy of the offscreen frame to a window surface.
-pub const BLIT: &str = shader!("blit.wgsl");
-/// Compute harness that evaluates the model functions (used by the GPU twin test).
-pub const MODEL_EVAL: &str = shader!("model.wgsl", "model_eval.wgsl");
-
-/// Every composed shader with a name, for validation.
-pub const ALL: [(&str, &str); 6] = [
-    ("scene", SCENE),
-    ("points", POINTS),
-    ("shadow", SHADOW),
-    ("sky", SKY),
-    ("blit", BLIT),
-    ("model_eval", MODEL_EVAL),
-];
+shaders! {
+    /// Lighting pass over polygons.
+    SCENE = ["model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "shadow_lookup.wgsl", "scene.wgsl"];
+    /// Lighting and shadow passes over points and lines.
+    POINTS = ["model.wgsl", "frame.wgsl", "points.wgsl", "shadow_lookup.wgsl"];
+    /// Depth pass from the sun.
+    SHADOW = ["model.wgsl", "frame.wgsl", "shadow.wgsl"];
+    /// Sky background.
+    SKY = ["model.wgsl", "frame.wgsl", "fullscreen.wgsl", "sky.wgsl"];
+    /// Automatic exposure and tone mapping of the HDR frame.
+    TONEMAP = ["model.wgsl", "fullscreen.wgsl", "tonemap.wgsl"];
+    /// Copy of the frame into a texture of another format (a window surface).
+    BLIT = ["fullscreen.wgsl", "blit.wgsl"];
+    /// Compute harness that evaluates the model functions (used by the GPU twin test).
+    MODEL_EVAL = ["model.wgsl", "frame.wgsl", "model_eval.wgsl"];
+}
 
 #[cfg(test)]
 mod tests {
@@ -37,12 +58,31 @@ mod tests {
     /// on a machine without any GPU adapter.
     #[test]
     fn all_shaders_validate_with_naga() {
-        for (name, src) in super::ALL {
-            let module =
-                naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+        for s in super::ALL {
+            let module = naga::front::wgsl::parse_str(s.source)
+                .unwrap_or_else(|e| panic!("{}: {}", s.name, e.emit_to_string(s.source)));
             naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
                 .validate(&module)
-                .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+                .unwrap_or_else(|e| panic!("{}: {}", s.name, e.emit_to_string(s.source)));
+        }
+    }
+
+    /// No file in `shaders/` is left out of every validated composition.
+    #[test]
+    fn every_wgsl_file_is_validated() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+        let mut files: Vec<String> = std::fs::read_dir(&dir)
+            .expect("shaders/")
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".wgsl"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 10, "{files:?}");
+        for f in &files {
+            assert!(
+                super::ALL.iter().any(|s| s.files.contains(&f.as_str())),
+                "shaders/{f} is in no composition of ALL"
+            );
         }
     }
 }

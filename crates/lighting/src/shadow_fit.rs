@@ -1,7 +1,7 @@
 //! Fitting the sun's orthographic shadow map to the part of the view that needs shadows.
 
 use glam::{DVec3, Mat4, Vec3};
-use sylva_population::{Camera, Frustum};
+use sylva_population::{Camera, Frustum, right_up, up_hint};
 
 /// The sun's shadow projection for one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,9 +22,7 @@ pub fn fit(camera: &Camera, to_sun: Vec3, distance: f32, reach: f32, map_size: u
     let l = to_sun.normalize_or(Vec3::Y);
     let far = camera.far.min(distance).max(camera.near * 2.0);
     let f = camera.forward();
-    let up_hint = if f.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
-    let right = f.cross(up_hint).normalize();
-    let up = right.cross(f);
+    let (right, up) = right_up(f);
     let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
     let tx = ty * camera.aspect;
     let mut corners = Vec::with_capacity(8);
@@ -36,8 +34,7 @@ pub fn fit(camera: &Camera, to_sun: Vec3, distance: f32, reach: f32, map_size: u
     // A bounding sphere keeps the map's size fixed as the view turns (no shimmering).
     let center = corners.iter().copied().sum::<Vec3>() / 8.0;
     let radius = corners.iter().map(|c| c.distance(center)).fold(0.0, f32::max).max(1e-3);
-    let light_up = if l.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
-    let rot = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, -l, light_up);
+    let rot = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, -l, up_hint(-l));
     let texel = 2.0 * radius / map_size.max(1) as f32;
     // Snap the centre, in world-fixed light space, to whole texels (in f64: the eye may be far).
     let rot_d = glam::DMat4::from_cols_array(&rot.to_cols_array().map(f64::from));

@@ -1,33 +1,21 @@
 //! The WGSL twins of the lighting model, run on the GPU over thousands of random and hard
-//! inputs, agree with the CPU reference to 1e-5.
+//! inputs, agree with the CPU reference to 1e-5. `shade` goes through `shade_params` with the
+//! frame and material uniforms the passes use, under many configurations: every effect
+//! alone, random effect subsets, every falloff (the fitted one too), one- and two-sided
+//! parts, materials without a crown, and constant against SH sky ambient.
 
 use glam::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sylva_lighting::model::{self, Effects, Falloff, ShadeInput, ShadeParams};
+use sylva_lighting::gpu_types::{FrameUniform, MaterialUniform};
+use sylva_lighting::model::{self, Effects, Falloff, FrameLight, LuminanceFit, MaterialParams, ShadeInput};
+use sylva_lighting::sky::{Sh9, SkyModel};
 use sylva_lighting::{Gpu, shaders};
 use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct EvalInput([[f32; 4]; 6]);
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct GpuParams {
-    effects: u32,
-    two_sided: u32,
-    falloff: u32,
-    _pad0: u32,
-    ambient: [f32; 3],
-    shift: f32,
-    sun: [f32; 3],
-    specular: f32,
-    shininess: f32,
-    transmission: f32,
-    _pad1: [f32; 2],
-    fit: [f32; 4],
-}
 
 struct Case {
     p: Vec3,
@@ -96,22 +84,164 @@ fn cases() -> Vec<Case> {
     out
 }
 
-#[test]
-fn wgsl_model_matches_cpu_reference() {
-    let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let cases = cases();
-    let params = ShadeParams {
-        effects: Effects::ALL,
-        ambient: Vec3::new(0.3, 0.32, 0.4),
-        sun: Vec3::new(1.0, 0.9, 0.8),
+/// One configuration of the uniforms and its CPU twin.
+struct Config {
+    name: String,
+    effects: Effects,
+    material: MaterialParams,
+}
+
+const FIT: LuminanceFit = LuminanceFit { gamma: 1.7, scale: 0.9, offset: 0.05 };
+
+fn configs() -> Vec<Config> {
+    let base = MaterialParams {
+        two_sided: true,
+        luminance_on: true,
+        falloff: Falloff::Sqrt,
+        fit: None,
         shift: 1.0,
         specular: 0.3,
         shininess: 20.0,
         transmission: 0.6,
-        falloff: Falloff::Sqrt,
-        fit: None,
-        two_sided: true,
     };
+    let mut out = vec![Config { name: "all, two-sided, sqrt".into(), effects: Effects::ALL, material: base }];
+    for (name, falloff, fit) in [
+        ("linear", Falloff::Linear, None),
+        ("quadratic", Falloff::Quadratic, None),
+        ("fitted", Falloff::Linear, Some(FIT)),
+    ] {
+        out.push(Config {
+            name: format!("all, {name}"),
+            effects: Effects::ALL,
+            material: MaterialParams { falloff, fit, ..base },
+        });
+    }
+    let one_sided = MaterialParams { two_sided: false, ..base };
+    out.push(Config { name: "all, one-sided".into(), effects: Effects::ALL, material: one_sided });
+    let ground = MaterialParams { luminance_on: false, two_sided: false, ..base };
+    out.push(Config { name: "all, no crown".into(), effects: Effects::ALL, material: ground });
+    let no_sh = Effects { sky_sh: false, ..Effects::ALL };
+    out.push(Config { name: "constant ambient".into(), effects: no_sh, material: base });
+    for i in 0..Effects::NAMES.len() {
+        let mut e = Effects::NONE;
+        e.toggle(i);
+        out.push(Config { name: format!("{} alone", Effects::NAMES[i]), effects: e, material: base });
+    }
+    let mut rng = Pcg64Mcg::seed_from_u64(7);
+    for k in 0..10 {
+        let mut e = Effects::NONE;
+        for i in 0..Effects::NAMES.len() {
+            if rng.random_bool(0.5) {
+                e.toggle(i);
+            }
+        }
+        let material = MaterialParams { two_sided: k % 2 == 0, fit: (k % 3 == 0).then_some(FIT), ..base };
+        out.push(Config { name: format!("random effects {:#05x}", e.bits()), effects: e, material });
+    }
+    out
+}
+
+fn sky() -> Sh9 {
+    SkyModel {
+        zenith: Vec3::new(0.2, 0.4, 0.9),
+        horizon: Vec3::new(0.7, 0.75, 0.85),
+        ground: Vec3::new(0.1, 0.12, 0.05),
+        to_sun: Vec3::new(0.3, 0.5, -0.2),
+        glow: Vec3::splat(0.7),
+    }
+    .sh()
+}
+
+fn uniforms(c: &Config, light: &FrameLight) -> (FrameUniform, MaterialUniform) {
+    let m = &c.material;
+    let mut frame: FrameUniform = bytemuck::Zeroable::zeroed();
+    frame.effects = c.effects.bits();
+    frame.ambient = light.ambient.to_array();
+    frame.sun_color = light.sun.to_array();
+    frame.sh_scale = light.sh_scale;
+    frame.sh = light.sky.c.map(|v| v.extend(0.0).to_array());
+    let (falloff, fit) = match m.fit {
+        Some(f) => (3, [f.gamma, f.scale, f.offset]),
+        None => (m.falloff.index(), [1.0, 1.0, 0.0]),
+    };
+    let material = MaterialUniform {
+        alpha_cutoff: 0.0,
+        two_sided: m.two_sided as u32,
+        luminance_on: m.luminance_on as u32,
+        falloff,
+        shift: m.shift,
+        specular: m.specular,
+        shininess: m.shininess,
+        transmission: m.transmission,
+        fit,
+        _pad: 0.0,
+    };
+    (frame, material)
+}
+
+/// Runs the harness over `inputs` with one configuration's uniforms.
+fn evaluate(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    inputs: &[EvalInput],
+    frame: &FrameUniform,
+    material: &MaterialUniform,
+) -> Vec<[f32; 24]> {
+    let dev = &gpu.device;
+    let init = |contents: &[u8], usage| {
+        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
+    };
+    let input_buf = init(bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
+    let frame_buf = init(bytemuck::bytes_of(frame), wgpu::BufferUsages::UNIFORM);
+    let material_buf = init(bytemuck::bytes_of(material), wgpu::BufferUsages::UNIFORM);
+    let out_size = (inputs.len() * 96) as u64;
+    let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: out_size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: out_buf.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: frame_buf.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: material_buf.as_entire_binding() },
+        ],
+    });
+    let mut enc = dev.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
+    }
+    gpu.queue.submit([enc.finish()]);
+    let bytes = gpu.read_buffer(&out_buf, out_size).unwrap();
+    bytemuck::cast_slice(&bytes).to_vec()
+}
+
+const NAMES: [&str; 12] = [
+    "translucency",
+    "luminance",
+    "align_normal",
+    "wrap_diffuse",
+    "sun_visibility",
+    "phong_specular",
+    "falloff",
+    "shade",
+    "fitted_falloff",
+    "sh_irradiance",
+    "aces_tonemap",
+    "falloff_select",
+];
+
+#[test]
+fn wgsl_model_matches_cpu_reference() {
+    let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
+    let cases = cases();
     let inputs: Vec<EvalInput> = cases
         .iter()
         .map(|c| {
@@ -125,26 +255,8 @@ fn wgsl_model_matches_cpu_reference() {
             ])
         })
         .collect();
-    let gp = GpuParams {
-        effects: params.effects.bits(),
-        two_sided: 1,
-        falloff: params.falloff.index(),
-        _pad0: 0,
-        ambient: params.ambient.to_array(),
-        shift: params.shift,
-        sun: params.sun.to_array(),
-        specular: params.specular,
-        shininess: params.shininess,
-        transmission: params.transmission,
-        _pad1: [0.0; 2],
-        fit: [1.7, 0.9, 0.05, 0.0],
-    };
-    let dev = &gpu.device;
-    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("model_eval"),
-        source: wgpu::ShaderSource::Wgsl(shaders::MODEL_EVAL.into()),
-    });
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+    let module = shaders::MODEL_EVAL.module(&gpu.device);
+    let pipeline = gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("model_eval"),
         layout: None,
         module: &module,
@@ -152,112 +264,63 @@ fn wgsl_model_matches_cpu_reference() {
         compilation_options: Default::default(),
         cache: None,
     });
-    let input_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::cast_slice(&inputs),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let out_size = (cases.len() * 96) as u64;
-    let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: out_size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let read_buf = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: out_size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let param_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::bytes_of(&gp),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let sky = sylva_lighting::sky::SkyModel {
-        zenith: Vec3::new(0.2, 0.4, 0.9),
-        horizon: Vec3::new(0.7, 0.75, 0.85),
-        ground: Vec3::new(0.1, 0.12, 0.05),
-        to_sun: Vec3::new(0.3, 0.5, -0.2),
-        glow: Vec3::splat(0.7),
-    }
-    .sh();
-    let sh_data: Vec<[f32; 4]> = sky.c.iter().map(|c| c.extend(0.0).to_array()).collect();
-    let sh_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::cast_slice(&sh_data),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: out_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: param_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: sh_buf.as_entire_binding() },
-        ],
-    });
-    let mut enc = dev.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups((cases.len() as u32).div_ceil(64), 1, 1);
-    }
-    enc.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, out_size);
-    gpu.queue.submit([enc.finish()]);
-    let bytes = gpu.map_read(&read_buf).unwrap();
-    let out: &[[f32; 24]] = bytemuck::cast_slice(&bytes);
-
-    let mut worst = [0.0f32; 11];
-    let names = [
-        "translucency",
-        "luminance",
-        "align_normal",
-        "wrap_diffuse",
-        "sun_visibility",
-        "phong_specular",
-        "falloff",
-        "shade",
-        "fitted_falloff",
-        "sh_irradiance",
-        "aces_tonemap",
-    ];
-    assert_eq!(names.len(), worst.len());
-    for (c, o) in cases.iter().zip(out) {
-        let g = |k: usize| Vec4::from_slice(&o[k * 4..k * 4 + 4]);
-        let err3 = |a: Vec3, b: Vec3| (a - b).abs().max_element();
-        let mut e = vec![
-            err3(g(0).truncate(), model::translucency(c.col)),
-            (g(0).w - model::luminance(c.p, c.c, c.d, c.l)).abs(),
-            err3(g(1).truncate(), model::align_normal(c.n, c.v)),
-            (g(1).w - model::wrap_diffuse(c.ndl, c.shift)).abs(),
-            (g(2).x - model::sun_visibility(c.shadow, c.lum)).abs(),
-            (g(2).y - model::phong_specular(c.n, c.l, c.v, c.shin)).abs(),
-            (g(2).z - Falloff::Linear.apply(c.lum))
-                .abs()
-                .max((g(2).w - Falloff::Quadratic.apply(c.lum)).abs())
-                .max((g(3).w - Falloff::Sqrt.apply(c.lum)).abs()),
-            err3(
-                g(3).truncate(),
-                model::shade(
-                    &params,
-                    &ShadeInput { albedo: c.col, normal: c.n, to_sun: c.l, to_eye: c.v, shadow: c.shadow, lum: c.lum },
-                ),
-            ),
-            (g(4).x - model::fitted_falloff(c.lum, 1.7, 0.9, 0.05)).abs(),
-            // Irradiance is up to ~π·radiance: compare relative to its size.
-            err3(Vec3::new(g(4).y, g(4).z, g(4).w), sky.irradiance(c.n)) / sky.irradiance(c.n).max_element().max(1.0),
-        ];
-        e.push(err3(g(5).truncate(), model::aces_tonemap(c.col * 8.0)));
-        for k in 0..11 {
-            worst[k] = worst[k].max(e[k]);
+    let light =
+        FrameLight { ambient: Vec3::new(0.3, 0.32, 0.4), sun: Vec3::new(1.0, 0.9, 0.8), sky: sky(), sh_scale: 0.7 };
+    let mut failures = Vec::new();
+    let configs = configs();
+    for config in &configs {
+        let (frame, material) = uniforms(config, &light);
+        let out = evaluate(&gpu, &pipeline, &inputs, &frame, &material);
+        let m = &config.material;
+        let mut worst = [0.0f32; NAMES.len()];
+        for (c, o) in cases.iter().zip(&out) {
+            let g = |k: usize| Vec4::from_slice(&o[k * 4..k * 4 + 4]);
+            let err3 = |a: Vec3, b: Vec3| (a - b).abs().max_element();
+            let params = model::shade_params(m, &light, config.effects, c.n);
+            let input =
+                ShadeInput { albedo: c.col, normal: c.n, to_sun: c.l, to_eye: c.v, shadow: c.shadow, lum: c.lum };
+            let f = m.fit.unwrap_or(LuminanceFit { gamma: 1.0, scale: 1.0, offset: 0.0 });
+            let selected = match m.fit {
+                Some(f) => model::fitted_falloff(c.lum, f.gamma, f.scale, f.offset),
+                None => m.falloff.apply(c.lum),
+            };
+            let irradiance = light.sky.irradiance(c.n);
+            let e = [
+                err3(g(0).truncate(), model::translucency(c.col)),
+                (g(0).w - model::luminance(c.p, c.c, c.d, c.l)).abs(),
+                err3(g(1).truncate(), model::align_normal(c.n, c.v)),
+                (g(1).w - model::wrap_diffuse(c.ndl, c.shift)).abs(),
+                (g(2).x - model::sun_visibility(c.shadow, c.lum)).abs(),
+                (g(2).y - model::phong_specular(c.n, c.l, c.v, c.shin)).abs(),
+                (g(2).z - Falloff::Linear.apply(c.lum))
+                    .abs()
+                    .max((g(2).w - Falloff::Quadratic.apply(c.lum)).abs())
+                    .max((g(3).w - Falloff::Sqrt.apply(c.lum)).abs()),
+                // Shaded colour reaches a few units with the SH ambient: relative above 1.
+                err3(g(3).truncate(), model::shade(&params, &input))
+                    / model::shade(&params, &input).max_element().max(1.0),
+                (g(4).x - model::fitted_falloff(c.lum, f.gamma, f.scale, f.offset)).abs(),
+                // Irradiance is up to ~π·radiance: compare relative to its size.
+                err3(Vec3::new(g(4).y, g(4).z, g(4).w), irradiance) / irradiance.max_element().max(1.0),
+                err3(g(5).truncate(), model::aces_tonemap(c.col * 8.0)),
+                (g(5).w - selected).abs(),
+            ];
+            for (w, e) in worst.iter_mut().zip(e) {
+                *w = w.max(e);
+            }
+        }
+        eprintln!(
+            "{}: worst {:?}",
+            config.name,
+            NAMES.iter().zip(worst).filter(|(n, _)| ["shade", "falloff_select"].contains(n)).collect::<Vec<_>>()
+        );
+        for (name, w) in NAMES.iter().zip(worst) {
+            if w.is_nan() || w > 1e-5 {
+                failures.push(format!("{}: {name}: max error {w} > 1e-5", config.name));
+            }
         }
     }
-    eprintln!("adapter {}; worst errors: {:?}", gpu.describe(), names.iter().zip(worst).collect::<Vec<_>>());
-    for (name, w) in names.iter().zip(worst) {
-        assert!(w <= 1e-5, "{name}: max abs error {w} > 1e-5");
-    }
+    eprintln!("adapter {}; {} configurations × {} inputs", gpu.describe(), configs.len(), cases.len());
+    assert!(configs.len() >= 25);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -1,13 +1,14 @@
 //! Plant models for Sylva: bracketed L-systems and their turtle, meshes of tapered
 //! cylinders and textured leaf quads, generated textures, built-in species, glTF export and
 //! a glTF import that is safe for untrusted files. No GPU code.
+#![warn(missing_docs)]
 
 pub mod gltf_io;
 pub mod lod_sets;
 pub mod lsystem;
 pub mod mesh;
-pub mod model;
-pub mod optics;
+mod model;
+mod optics;
 pub mod species;
 pub mod texture;
 pub mod turtle;

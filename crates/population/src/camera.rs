@@ -2,6 +2,18 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+/// An up vector for looking along `dir`: +Y, or +Z where `dir` is (nearly) vertical.
+pub fn up_hint(dir: Vec3) -> Vec3 {
+    if dir.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y }
+}
+
+/// Right and up unit vectors of a view along the unit vector `dir` (right-handed, up toward
+/// [`up_hint`]).
+pub fn right_up(dir: Vec3) -> (Vec3, Vec3) {
+    let right = dir.cross(up_hint(dir)).normalize();
+    (right, right.cross(dir))
+}
+
 /// A perspective camera, right-handed, +Y up, depth 0..1 (wgpu convention).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
@@ -27,7 +39,7 @@ impl Camera {
 
     /// An up vector that is never parallel to the view direction.
     fn up(&self) -> Vec3 {
-        if self.forward().cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y }
+        up_hint(self.forward())
     }
 
     /// View matrix with the eye at the origin: the renderer draws camera-relative so that far

@@ -1,17 +1,20 @@
 //! Plant populations for Sylva: the hecs world of plants, terrain, cameras and frustums,
-//! visibility and the per-frame [`draws::FrameDraws`] handed to the renderer. No GPU code.
+//! visibility and the per-frame [`FrameDraws`] handed to the renderer. No GPU code.
+#![warn(missing_docs)]
 
-pub mod camera;
-pub mod cull;
-pub mod draws;
-pub mod lod;
-pub mod path;
-pub mod terrain;
-pub mod world;
+mod camera;
+mod cull;
+mod draws;
+mod lod;
+mod path;
+mod terrain;
+mod world;
 
-pub use camera::{Camera, Frustum};
+pub use camera::{Camera, Frustum, right_up, up_hint};
 pub use cull::PlantIndex;
-pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws};
+pub use draws::{
+    CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible, farthest_extent,
+};
 pub use lod::{Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;
 pub use terrain::{Terrain, TerrainMesh};

@@ -1,0 +1,283 @@
+//! Every struct the shaders read, declared once. [`gpu_struct!`] emits the `#[repr(C)]` Pod
+//! struct together with the list of its fields (name, offset, size); [`vertex_struct!`] also
+//! emits the vertex attributes, one consecutive shader location per field, with offsets and
+//! stride taken from the struct itself. A test reflects the WGSL twins with naga and compares
+//! size and every field, so a field added on one side only fails CI instead of shifting data.
+
+use bytemuck::{Pod, Zeroable};
+
+/// One field of a struct shared with WGSL.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GpuField {
+    /// Field name (the WGSL member has the same name).
+    pub name: &'static str,
+    /// Byte offset in the struct.
+    pub offset: usize,
+    /// Byte size.
+    pub size: usize,
+}
+
+/// A struct with a WGSL twin of the same layout.
+pub trait GpuLayout: Pod {
+    /// Name of the WGSL struct.
+    const WGSL_NAME: &'static str;
+    /// Fields in declaration order.
+    fn fields() -> Vec<GpuField>;
+}
+
+/// The vertex format of a field type.
+pub trait VertexFormatOf {
+    /// The format.
+    const FORMAT: wgpu::VertexFormat;
+}
+
+macro_rules! vertex_format_of {
+    ($($t:ty => $f:ident),* $(,)?) => {
+        $(impl VertexFormatOf for $t { const FORMAT: wgpu::VertexFormat = wgpu::VertexFormat::$f; })*
+    };
+}
+vertex_format_of!(
+    f32 => Float32, [f32; 2] => Float32x2, [f32; 3] => Float32x3, [f32; 4] => Float32x4,
+    u32 => Uint32, [u32; 2] => Uint32x2, [u32; 4] => Uint32x4,
+);
+
+/// Declares a struct shared with WGSL: `gpu_struct! { struct Name as "WgslName" { fields } }`.
+macro_rules! gpu_struct {
+    ($(#[$m:meta])* $vis:vis struct $name:ident as $wgsl:literal {
+        $($(#[$fm:meta])* $fvis:vis $field:ident : $ty:ty),* $(,)?
+    }) => {
+        $(#[$m])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+        $vis struct $name { $($(#[$fm])* $fvis $field: $ty),* }
+
+        impl GpuLayout for $name {
+            const WGSL_NAME: &'static str = $wgsl;
+            fn fields() -> Vec<GpuField> {
+                vec![$(GpuField {
+                    name: stringify!($field),
+                    offset: std::mem::offset_of!($name, $field),
+                    size: std::mem::size_of::<$ty>(),
+                }),*]
+            }
+        }
+    };
+}
+
+/// Declares a vertex-input struct: [`gpu_struct!`] plus `ATTRIBUTES`, one shader location
+/// per field counting up from `at`.
+macro_rules! vertex_struct {
+    ($(#[$m:meta])* $vis:vis struct $name:ident as $wgsl:literal at $loc:literal {
+        $($(#[$fm:meta])* $fvis:vis $field:ident : $ty:ty),* $(,)?
+    }) => {
+        gpu_struct! { $(#[$m])* $vis struct $name as $wgsl { $($(#[$fm])* $fvis $field: $ty),* } }
+
+        impl $name {
+            /// Vertex attributes, one location per field.
+            pub const ATTRIBUTES: &'static [wgpu::VertexAttribute] = &{
+                let mut location = $loc;
+                #[allow(unused_assignments)]
+                [$({
+                    let a = wgpu::VertexAttribute {
+                        format: <$ty as VertexFormatOf>::FORMAT,
+                        offset: std::mem::offset_of!($name, $field) as u64,
+                        shader_location: location,
+                    };
+                    location += 1;
+                    a
+                }),*]
+            };
+            /// Bytes per element.
+            pub const STRIDE: u64 = std::mem::size_of::<$name>() as u64;
+
+            /// The buffer layout with this struct's attributes.
+            pub fn layout(step_mode: wgpu::VertexStepMode) -> wgpu::VertexBufferLayout<'static> {
+                wgpu::VertexBufferLayout { array_stride: Self::STRIDE, step_mode, attributes: Self::ATTRIBUTES }
+            }
+        }
+    };
+}
+
+gpu_struct! {
+    /// Per-frame data of every pass (`frame.wgsl`'s `Frame`). Positions are camera-relative.
+    pub struct FrameUniform as "Frame" {
+        /// Camera-relative world position → the camera's clip space.
+        pub view_proj: [[f32; 4]; 4],
+        /// Camera-relative world position → the shadow map's clip space.
+        pub light_view_proj: [[f32; 4]; 4],
+        /// Inverse of `view_proj` (the sky's view rays).
+        pub inv_view_proj: [[f32; 4]; 4],
+        /// Unit vector toward the sun.
+        pub to_sun: [f32; 3],
+        /// Normal offset of shadow lookups (metres).
+        pub shadow_normal_offset: f32,
+        /// Sun colour (linear, scaled for the HDR path).
+        pub sun_color: [f32; 3],
+        /// One shadow-map texel in uv units.
+        pub shadow_texel: f32,
+        /// Constant ambient light.
+        pub ambient: [f32; 3],
+        /// Aerial-perspective density (1/m).
+        pub fog_density: f32,
+        /// Sky colour overhead.
+        pub sky_zenith: [f32; 3],
+        /// Scale of the SH ambient (irradiance / π).
+        pub sh_scale: f32,
+        /// Sky colour at the horizon (also the fog colour).
+        pub sky_horizon: [f32; 3],
+        /// Bit mask of the effects (`EFFECT_*`, bit i for `Effects::NAMES[i]`).
+        pub effects: u32,
+        /// PCF kernel radius in texels.
+        pub pcf_radius: u32,
+        /// What the lighting pass shows (`VIEW_*`, see `DebugView`).
+        pub view: u32,
+        /// Padding.
+        pub _pad0: [u32; 2],
+        /// Camera right (unit).
+        pub cam_right: [f32; 3],
+        /// Angle of one pixel (radians), for quads of at least a pixel.
+        pub pixel_angle: f32,
+        /// Camera up (unit).
+        pub cam_up: [f32; 3],
+        /// Padding.
+        pub _pad1: f32,
+        /// The sun's right, for quads in the shadow pass.
+        pub light_right: [f32; 3],
+        /// Padding.
+        pub _pad2: f32,
+        /// The sun's up.
+        pub light_up: [f32; 3],
+        /// Padding.
+        pub _pad3: f32,
+        /// Sky radiance as order-2 SH (xyz of each; w unused).
+        pub sh: [[f32; 4]; 9],
+    }
+}
+
+gpu_struct! {
+    /// Per-material data (`frame.wgsl`'s `Material`).
+    pub struct MaterialUniform as "Material" {
+        /// Alpha below which fragments are discarded (0: opaque).
+        pub alpha_cutoff: f32,
+        /// 1 for two-sided parts (leaves, petals).
+        pub two_sided: u32,
+        /// 1 where the luminance term applies (plants, not the ground).
+        pub luminance_on: u32,
+        /// Falloff kind (`FALLOFF_*`).
+        pub falloff: u32,
+        /// Interval shift of the diffuse term.
+        pub shift: f32,
+        /// Specular strength.
+        pub specular: f32,
+        /// Phong exponent.
+        pub shininess: f32,
+        /// Translucency weight.
+        pub transmission: f32,
+        /// Fitted falloff (gamma, scale, offset) for `FALLOFF_FITTED`.
+        pub fit: [f32; 3],
+        /// Padding.
+        pub _pad: f32,
+    }
+}
+
+gpu_struct! {
+    /// A point of a level-of-detail set as the shaders read it (`points.wgsl`'s `LodPoint`).
+    pub struct GpuPoint as "LodPoint" {
+        /// Position (model space, or relative to the cell origin for cells).
+        pub position: [f32; 3],
+        /// Quad side in metres when the whole set is drawn.
+        pub size: f32,
+        /// Unit normal.
+        pub normal: [f32; 3],
+        /// sRGB colour, RGBA8 packed little-endian.
+        pub color: u32,
+    }
+}
+
+gpu_struct! {
+    /// A line of a level-of-detail set (`points.wgsl`'s `LodLine`).
+    pub struct GpuLine as "LodLine" {
+        /// One end (model space).
+        pub a: [f32; 3],
+        /// Width in metres.
+        pub width: f32,
+        /// The other end.
+        pub b: [f32; 3],
+        /// sRGB colour, RGBA8 packed little-endian.
+        pub color: u32,
+    }
+}
+
+vertex_struct! {
+    /// A mesh vertex (`frame.wgsl`'s `Vertex`, locations 0–2).
+    pub struct GpuVertex as "Vertex" at 0 {
+        /// Model-space position.
+        pub position: [f32; 3],
+        /// Model-space normal.
+        pub normal: [f32; 3],
+        /// Texture coordinates.
+        pub uv: [f32; 2],
+    }
+}
+
+vertex_struct! {
+    /// A polygon instance (`frame.wgsl`'s `Instance`, locations 3–7): model matrix columns
+    /// with a camera-relative translation, and the world bounding sphere.
+    pub struct GpuInstance as "Instance" at 3 {
+        /// Model matrix column 0.
+        pub m0: [f32; 4],
+        /// Column 1.
+        pub m1: [f32; 4],
+        /// Column 2.
+        pub m2: [f32; 4],
+        /// Column 3 (camera-relative translation).
+        pub m3: [f32; 4],
+        /// Camera-relative sphere centre (xyz) and diameter (w), for the luminance term.
+        pub sphere: [f32; 4],
+    }
+}
+
+vertex_struct! {
+    /// A level-of-detail instance (`points.wgsl`'s `LodInstance`, locations 3–9).
+    pub struct GpuLodInstance as "LodInstance" at 3 {
+        /// Model matrix column 0.
+        pub m0: [f32; 4],
+        /// Column 1.
+        pub m1: [f32; 4],
+        /// Column 2.
+        pub m2: [f32; 4],
+        /// Column 3 (camera-relative translation).
+        pub m3: [f32; 4],
+        /// Camera-relative sphere centre (xyz) and diameter (w).
+        pub sphere: [f32; 4],
+        /// Points or lines drawn: a prefix of the randomly ordered set.
+        pub prefix: u32,
+        /// 1 for two-sided organ points (aligned toward the viewer).
+        pub two_sided: u32,
+        /// Point size factor √(total / drawn).
+        pub point_scale: f32,
+    }
+}
+
+/// Packs an sRGB colour as RGBA8, little-endian, opaque.
+pub(crate) fn pack_rgb(c: [u8; 3]) -> u32 {
+    u32::from_le_bytes([c[0], c[1], c[2], 255])
+}
+
+impl GpuPoint {
+    /// The GPU point of a sample, with the quad size its share of the set stands for.
+    pub fn from_sample(p: &sylva_plants::lod_sets::LodPoint, size: f32) -> Self {
+        Self { position: p.position, size, normal: p.normal, color: pack_rgb(p.color) }
+    }
+}
+
+impl GpuInstance {
+    /// An instance from a model matrix and a sphere (camera-relative centre, diameter).
+    pub fn new(model: glam::Mat4, sphere: [f32; 4]) -> Self {
+        let [m0, m1, m2, m3] = model.to_cols_array_2d();
+        Self { m0, m1, m2, m3, sphere }
+    }
+}
+
+#[cfg(test)]
+mod tests;

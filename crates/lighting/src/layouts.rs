@@ -1,0 +1,144 @@
+//! Bind-group layouts shared by the passes, and the frame uniform's bind groups.
+//!
+//! Group 0 is the frame: `basic` (the uniform alone, for passes that write the shadow map)
+//! or `scene` (uniform, shadow map, comparison sampler). Group 1 is what is drawn: a
+//! `material` (uniform, base texture, sampler) or a level-of-detail `set` (uniform, points,
+//! lines).
+
+use crate::gpu_types::{FrameUniform, MaterialUniform};
+
+/// The shared layouts.
+pub(crate) struct BindLayouts {
+    pub(crate) frame_basic: wgpu::BindGroupLayout,
+    pub(crate) frame_scene: wgpu::BindGroupLayout,
+    pub(crate) material: wgpu::BindGroupLayout,
+    pub(crate) lod_set: wgpu::BindGroupLayout,
+}
+
+fn uniform_entry(binding: u32, size: usize) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(size as u64),
+        },
+        count: None,
+    }
+}
+
+fn storage_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn fragment_entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::FRAGMENT, ty, count: None }
+}
+
+fn texture_2d(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
+    wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false }
+}
+
+impl BindLayouts {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
+        };
+        let frame = uniform_entry(0, std::mem::size_of::<FrameUniform>());
+        let material = uniform_entry(0, std::mem::size_of::<MaterialUniform>());
+        Self {
+            frame_basic: layout("frame (basic)", &[frame]),
+            frame_scene: layout(
+                "frame (scene)",
+                &[
+                    frame,
+                    fragment_entry(1, texture_2d(wgpu::TextureSampleType::Depth)),
+                    fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
+                ],
+            ),
+            material: layout(
+                "material",
+                &[
+                    material,
+                    fragment_entry(1, texture_2d(wgpu::TextureSampleType::Float { filterable: true })),
+                    fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                ],
+            ),
+            lod_set: layout("lod set", &[material, storage_entry(1), storage_entry(2)]),
+        }
+    }
+
+    /// A pipeline layout of the frame group (basic or scene) and, optionally, one more group.
+    pub(crate) fn pipeline(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        scene: bool,
+        group1: Option<&wgpu::BindGroupLayout>,
+    ) -> wgpu::PipelineLayout {
+        let frame = if scene { &self.frame_scene } else { &self.frame_basic };
+        let groups: Vec<Option<&wgpu::BindGroupLayout>> =
+            [Some(frame), group1].into_iter().flatten().map(Some).collect();
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &groups,
+            immediate_size: 0,
+        })
+    }
+}
+
+/// The frame uniform buffer and its two bind groups.
+pub(crate) struct FrameBindings {
+    pub(crate) buffer: wgpu::Buffer,
+    pub(crate) basic: wgpu::BindGroup,
+    pub(crate) scene: wgpu::BindGroup,
+}
+
+impl FrameBindings {
+    /// Binds the uniform and the shadow map it is looked up in.
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, shadow_view: &wgpu::TextureView) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let compare = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow compare"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let scene = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame (scene)"),
+            layout: &layouts.frame_scene,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(shadow_view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&compare) },
+            ],
+        });
+        let basic = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame (basic)"),
+            layout: &layouts.frame_basic,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+        });
+        Self { buffer, basic, scene }
+    }
+
+    /// Writes this frame's uniform.
+    pub(crate) fn write(&self, queue: &wgpu::Queue, uniform: &FrameUniform) {
+        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(uniform));
+    }
+}

@@ -1,0 +1,115 @@
+//! The lighting pass: sky, terrain and plants lit by the full model into the frame's colour
+//! target (HDR or 8-bit), with the LOD points and lines drawn in the same render pass.
+
+use super::points::PointsPass;
+use super::sky::SkyPass;
+use super::{Geometry, depth_state, draw_part, polygon_buffers};
+use crate::instances::TERRAIN;
+use crate::layouts::{BindLayouts, FrameBindings};
+use crate::settings::FrameStats;
+use crate::shaders;
+use crate::targets::FrameTargets;
+
+/// The polygon pipelines of the lighting pass.
+pub(crate) struct LightingPass {
+    one_sided: wgpu::RenderPipeline,
+    two_sided: wgpu::RenderPipeline,
+}
+
+impl LightingPass {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat) -> Self {
+        let module = shaders::SCENE.module(device);
+        let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));
+        let buffers = polygon_buffers();
+        let pipeline = |cull: Option<wgpu::Face>, label: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: cull,
+                    front_face: wgpu::FrontFace::Ccw,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(target.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Self {
+            one_sided: pipeline(Some(wgpu::Face::Back), "scene one-sided"),
+            two_sided: pipeline(None, "scene two-sided"),
+        }
+    }
+
+    /// Records the pass: sky, terrain, full-polygon plants, mixed plants' stems, then the
+    /// points and lines.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        frame: &FrameBindings,
+        sky: &SkyPass,
+        geometry: &Geometry,
+        points: &PointsPass,
+        timestamps: Option<wgpu::RenderPassTimestampWrites>,
+        stats: &mut FrameStats,
+    ) {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("lighting"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: targets.lit_view(),
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        sky.record(&mut pass, frame, stats);
+        pass.set_bind_group(0, &frame.scene, &[]);
+        let g = geometry;
+        draw_part(&mut pass, &self.one_sided, g.terrain, g.instances, TERRAIN, stats);
+        stats.triangles += g.terrain.triangles();
+        for (sp, runs) in g.species.iter().zip(g.runs) {
+            let run = runs.visible;
+            if run.count > 0 {
+                for part in &sp.parts {
+                    let pipe = if part.two_sided { &self.two_sided } else { &self.one_sided };
+                    draw_part(&mut pass, pipe, part, g.instances, run, stats);
+                }
+                stats.instances += run.count;
+                stats.triangles += sp.triangles * run.count;
+            }
+        }
+        for (sp, runs) in g.species.iter().zip(g.runs) {
+            let run = runs.mixed;
+            if run.count > 0 {
+                for part in sp.stems() {
+                    draw_part(&mut pass, &self.one_sided, part, g.instances, run, stats);
+                    stats.triangles += part.triangles() * run.count;
+                }
+            }
+        }
+        points.record_main(&mut pass, stats);
+    }
+}

@@ -1,0 +1,69 @@
+//! The passes of a frame, one module each. A pass owns its pipelines, bind groups and
+//! buffers. Passes with a render pass of their own ([`shadow`], [`lighting`], [`tonemap`],
+//! [`blit`]) record into the command encoder; the sky and the level-of-detail points draw
+//! inside the lighting (and shadow) render pass and record into it.
+
+pub(crate) mod blit;
+pub(crate) mod lighting;
+pub(crate) mod points;
+pub(crate) mod shadow;
+pub(crate) mod sky;
+pub(crate) mod tonemap;
+
+use crate::gpu_types::{GpuInstance, GpuVertex};
+use crate::instances::{InstanceChunks, Run};
+use crate::settings::FrameStats;
+use crate::species_gpu::Part;
+use crate::targets::DEPTH_FORMAT;
+
+/// Vertex buffers of polygon pipelines: mesh vertices, then instances.
+pub(crate) fn polygon_buffers() -> [Option<wgpu::VertexBufferLayout<'static>>; 2] {
+    [Some(GpuVertex::layout(wgpu::VertexStepMode::Vertex)), Some(GpuInstance::layout(wgpu::VertexStepMode::Instance))]
+}
+
+/// Depth state of the frame's depth format.
+pub(crate) fn depth_state(
+    write: bool,
+    compare: wgpu::CompareFunction,
+    bias: wgpu::DepthBiasState,
+) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias,
+    }
+}
+
+/// Slope-scaled bias of every pass that writes the shadow map (the normal offset is applied
+/// at lookup).
+pub(crate) const SHADOW_BIAS: wgpu::DepthBiasState = wgpu::DepthBiasState { constant: 1, slope_scale: 1.5, clamp: 0.0 };
+
+/// Draws a run of instances of one part (split across instance buffers where needed).
+pub(crate) fn draw_part(
+    pass: &mut wgpu::RenderPass,
+    pipeline: &wgpu::RenderPipeline,
+    part: &Part,
+    instances: &InstanceChunks<GpuInstance>,
+    run: Run,
+    stats: &mut FrameStats,
+) {
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(1, &part.material, &[]);
+    pass.set_vertex_buffer(0, part.vertex.slice(..));
+    pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
+    for (slice, n) in instances.pieces(run.first, run.count) {
+        pass.set_vertex_buffer(1, slice);
+        pass.draw_indexed(0..part.index_count, 0, 0..n);
+        stats.draw_calls += 1;
+    }
+}
+
+/// What the polygon passes draw: the terrain and the species, with this frame's instances.
+pub(crate) struct Geometry<'a> {
+    pub(crate) terrain: &'a Part,
+    pub(crate) species: &'a [crate::species_gpu::SpeciesGpu],
+    pub(crate) instances: &'a InstanceChunks<GpuInstance>,
+    pub(crate) runs: &'a [crate::instances::SpeciesRuns],
+}

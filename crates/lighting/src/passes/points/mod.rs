@@ -1,0 +1,161 @@
+//! Points and lines of the level of detail, drawn as camera-facing quads in the lighting
+//! pass and as sun-facing quads in the shadow pass. Each draw selects a prefix of a randomly
+//! ordered set per instance, so no primitive is uploaded per frame; only the instances are.
+
+mod batch;
+pub(crate) mod sets;
+
+use glam::Vec3;
+use sylva_plants::Optics;
+use sylva_plants::lod_sets::LodSets;
+use sylva_population::FrameDraws;
+
+use self::batch::{BatchCounts, DrawSet, LodDraw};
+use self::sets::LodSetsGpu;
+use super::{SHADOW_BIAS, depth_state};
+use crate::gpu_types::{GpuLodInstance, GpuPoint};
+use crate::instances::InstanceChunks;
+use crate::layouts::BindLayouts;
+use crate::settings::FrameStats;
+use crate::shaders;
+
+/// The point and line pipelines, sets and this frame's draws.
+pub(crate) struct PointsPass {
+    points_scene: wgpu::RenderPipeline,
+    lines_scene: wgpu::RenderPipeline,
+    points_shadow: wgpu::RenderPipeline,
+    lines_shadow: wgpu::RenderPipeline,
+    pub(crate) sets: LodSetsGpu,
+    instances: InstanceChunks<GpuLodInstance>,
+    frame: u64,
+    main_draws: Vec<LodDraw>,
+    shadow_draws: Vec<LodDraw>,
+}
+
+/// What this frame's point and line draws hold, per pass.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct PointCounts {
+    pub(crate) main: BatchCounts,
+    pub(crate) shadow: BatchCounts,
+}
+
+impl PointsPass {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layouts: &BindLayouts,
+        target: wgpu::TextureFormat,
+        sets: &[(Option<&LodSets>, Optics)],
+    ) -> Self {
+        let module = shaders::POINTS.module(device);
+        let scene_layout = layouts.pipeline(device, "lod", true, Some(&layouts.lod_set));
+        // The shadow pass cannot bind the map it writes: its entry points use only the uniform.
+        let shadow_layout = layouts.pipeline(device, "lod shadow", false, Some(&layouts.lod_set));
+        let buffers = [Some(GpuLodInstance::layout(wgpu::VertexStepMode::Instance))];
+        let targets = [Some(wgpu::ColorTargetState::from(target))];
+        let pipeline = |vs: &str, shadow: bool| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(vs),
+                layout: Some(if shadow { &shadow_layout } else { &scene_layout }),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(depth_state(
+                    true,
+                    wgpu::CompareFunction::Less,
+                    if shadow { SHADOW_BIAS } else { Default::default() },
+                )),
+                multisample: Default::default(),
+                fragment: (!shadow).then(|| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_lod"),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Self {
+            points_scene: pipeline("vs_points", false),
+            lines_scene: pipeline("vs_lines", false),
+            points_shadow: pipeline("vs_points_shadow", true),
+            lines_shadow: pipeline("vs_lines_shadow", true),
+            sets: LodSetsGpu::new(device, &layouts.lod_set, sets),
+            instances: InstanceChunks::new(device, "lod instances"),
+            frame: 0,
+            main_draws: Vec::new(),
+            shadow_draws: Vec::new(),
+        }
+    }
+
+    /// Uploads a far cell's merged points (positions relative to `origin`).
+    pub(crate) fn upload_cell(&mut self, device: &wgpu::Device, cell: u32, origin: Vec3, points: &[GpuPoint]) {
+        self.sets.upload_cell(device, cell, origin, points, self.frame);
+    }
+
+    /// Sets the instances per buffer (tests of the split).
+    pub(crate) fn set_instance_chunk(&mut self, n: u64) {
+        self.instances.set_per_chunk(n);
+    }
+
+    /// Builds and uploads this frame's draws for the view and the shadow casters.
+    pub(crate) fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        visible: &FrameDraws,
+        casters: Option<&FrameDraws>,
+        eye: Vec3,
+    ) -> PointCounts {
+        self.frame += 1;
+        let mut data = Vec::new();
+        let (mut main, mut shadow) = (Vec::new(), Vec::new());
+        let mut counts = PointCounts {
+            main: batch::collect(&mut self.sets, visible, eye, Some(self.frame), &mut data, &mut main),
+            ..Default::default()
+        };
+        if let Some(c) = casters {
+            counts.shadow = batch::collect(&mut self.sets, c, eye, None, &mut data, &mut shadow);
+        }
+        self.instances.write(device, queue, &data);
+        (self.main_draws, self.shadow_draws) = (main, shadow);
+        counts
+    }
+
+    /// Records the lighting-pass draws (frame group 0 must hold the scene bindings).
+    pub(crate) fn record_main(&self, pass: &mut wgpu::RenderPass, stats: &mut FrameStats) {
+        self.record(pass, &self.main_draws, false, stats);
+    }
+
+    /// Records the shadow-pass draws (frame group 0 must hold the basic bindings).
+    pub(crate) fn record_shadow(&self, pass: &mut wgpu::RenderPass, stats: &mut FrameStats) {
+        self.record(pass, &self.shadow_draws, true, stats);
+    }
+
+    fn record(&self, pass: &mut wgpu::RenderPass, draws: &[LodDraw], shadow: bool, stats: &mut FrameStats) {
+        for d in draws {
+            let set = match d.set {
+                DrawSet::Species(si, kind) => self.sets.species.get(si).and_then(|s| s.get(kind)),
+                DrawSet::Cell(c) => self.sets.cell(c),
+            };
+            let Some(set) = set else { continue };
+            let pipeline = match (d.is_lines(), shadow) {
+                (false, false) => &self.points_scene,
+                (true, false) => &self.lines_scene,
+                (false, true) => &self.points_shadow,
+                (true, true) => &self.lines_shadow,
+            };
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, &set.bind, &[]);
+            for (slice, n) in self.instances.pieces(d.first, d.count) {
+                pass.set_vertex_buffer(0, slice);
+                pass.draw(0..d.max_prefix * 6, 0..n);
+                stats.draw_calls += 1;
+            }
+        }
+    }
+}

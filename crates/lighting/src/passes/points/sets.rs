@@ -1,0 +1,183 @@
+//! Point and line sets on the GPU: each species' sets live in storage buffers once, and far
+//! cells' merged point sets are uploaded when first seen (least recently drawn go first).
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+use sylva_plants::Optics;
+use sylva_plants::lod_sets::{LodLine, LodSets};
+use wgpu::util::DeviceExt;
+
+use crate::gpu_types::{GpuLine, GpuPoint, MaterialUniform, pack_rgb};
+
+/// Most far cells kept on the GPU.
+const MAX_CELLS: usize = 4096;
+
+fn gpu_line(l: &LodLine) -> GpuLine {
+    GpuLine { a: l.a, width: l.width, b: l.b, color: pack_rgb(l.color) }
+}
+
+/// One bound set: its bind group and length.
+pub(crate) struct SetGpu {
+    pub(crate) bind: wgpu::BindGroup,
+    pub(crate) len: u32,
+}
+
+/// Which set of a species.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub(crate) enum SetKind {
+    Organ,
+    Stem,
+    Lines,
+}
+
+/// A species' three sets (absent when empty).
+pub(crate) struct SpeciesSets {
+    organ: Option<SetGpu>,
+    stem: Option<SetGpu>,
+    lines: Option<SetGpu>,
+}
+
+impl SpeciesSets {
+    pub(crate) fn get(&self, kind: SetKind) -> Option<&SetGpu> {
+        match kind {
+            SetKind::Organ => self.organ.as_ref(),
+            SetKind::Stem => self.stem.as_ref(),
+            SetKind::Lines => self.lines.as_ref(),
+        }
+    }
+
+    /// Length of a set (0 when absent).
+    pub(crate) fn len(&self, kind: SetKind) -> u32 {
+        self.get(kind).map_or(0, |s| s.len)
+    }
+}
+
+struct CellGpu {
+    set: SetGpu,
+    origin: Vec3,
+    last_used: u64,
+}
+
+/// Every species' sets and the far cells.
+pub(crate) struct LodSetsGpu {
+    layout: wgpu::BindGroupLayout,
+    pub(crate) species: Vec<SpeciesSets>,
+    dummy: wgpu::Buffer,
+    cell_material: wgpu::Buffer,
+    cells: HashMap<u32, CellGpu>,
+}
+
+impl LodSetsGpu {
+    /// Uploads the sets of each species (`None`: drawn with polygons only).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        sets: &[(Option<&LodSets>, Optics)],
+    ) -> Self {
+        let dummy = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lod dummy"),
+            size: 32,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let init = |label: &str, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let make_set = |bytes: &[u8], len: usize, is_lines: bool, material: MaterialUniform, label: &str| {
+            if len == 0 {
+                return None;
+            }
+            let data = init(label, bytes, wgpu::BufferUsages::STORAGE);
+            let mat = init(label, bytemuck::bytes_of(&material), wgpu::BufferUsages::UNIFORM);
+            let (pts, lns) = if is_lines { (&dummy, &data) } else { (&data, &dummy) };
+            Some(SetGpu { bind: bind(device, layout, &mat, pts, lns, label), len: len as u32 })
+        };
+        let species = sets
+            .iter()
+            .map(|(s, optics)| {
+                let Some(s) = s else { return SpeciesSets { organ: None, stem: None, lines: None } };
+                let organ: Vec<GpuPoint> =
+                    s.organ_points.iter().map(|p| GpuPoint::from_sample(p, s.organ_point_size)).collect();
+                let stem: Vec<GpuPoint> =
+                    s.stem_points.iter().map(|p| GpuPoint::from_sample(p, s.stem_point_size)).collect();
+                let lines: Vec<GpuLine> = s.lines.iter().map(gpu_line).collect();
+                let (organ_mat, plain_mat) =
+                    (MaterialUniform::lod_set(Some(optics), true), MaterialUniform::lod_set(Some(optics), false));
+                SpeciesSets {
+                    organ: make_set(bytemuck::cast_slice(&organ), organ.len(), false, organ_mat, "organ points"),
+                    stem: make_set(bytemuck::cast_slice(&stem), stem.len(), false, plain_mat, "stem points"),
+                    lines: make_set(bytemuck::cast_slice(&lines), lines.len(), true, plain_mat, "lines"),
+                }
+            })
+            .collect();
+        let cell_material = init(
+            "cell material",
+            bytemuck::bytes_of(&MaterialUniform::lod_set(None, true)),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        Self { layout: layout.clone(), species, dummy, cell_material, cells: HashMap::new() }
+    }
+
+    /// Whether a far cell's merged set is on the GPU.
+    pub(crate) fn has_cell(&self, cell: u32) -> bool {
+        self.cells.contains_key(&cell)
+    }
+
+    /// Uploads a far cell's merged points (positions relative to `origin`).
+    pub(crate) fn upload_cell(
+        &mut self,
+        device: &wgpu::Device,
+        cell: u32,
+        origin: Vec3,
+        points: &[GpuPoint],
+        frame: u64,
+    ) {
+        if points.is_empty() {
+            return;
+        }
+        if self.cells.len() >= MAX_CELLS
+            && let Some((&old, _)) = self.cells.iter().min_by_key(|(_, c)| c.last_used)
+        {
+            self.cells.remove(&old);
+        }
+        let data = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cell points"),
+            contents: bytemuck::cast_slice(points),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let bind = bind(device, &self.layout, &self.cell_material, &data, &self.dummy, "cell");
+        self.cells.insert(cell, CellGpu { set: SetGpu { bind, len: points.len() as u32 }, origin, last_used: frame });
+    }
+
+    /// A cell's set and origin, marked as used in `frame`.
+    pub(crate) fn use_cell(&mut self, cell: u32, frame: u64) -> Option<(u32, Vec3)> {
+        let c = self.cells.get_mut(&cell)?;
+        c.last_used = frame;
+        Some((c.set.len, c.origin))
+    }
+
+    /// A cell's set.
+    pub(crate) fn cell(&self, cell: u32) -> Option<&SetGpu> {
+        self.cells.get(&cell).map(|c| &c.set)
+    }
+}
+
+fn bind(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    material: &wgpu::Buffer,
+    points: &wgpu::Buffer,
+    lines: &wgpu::Buffer,
+    label: &str,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: material.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: points.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: lines.as_entire_binding() },
+        ],
+    })
+}

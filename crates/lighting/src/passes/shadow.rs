@@ -1,0 +1,118 @@
+//! The shadow pass: depth from the sun into a square map, terrain and plants (full polygons,
+//! mixed plants' stems, LOD points and lines as sun-facing quads). Alpha-masked parts
+//! discard outside their texture's outline, so leaves cast leaf-shaped shadows.
+
+use super::points::PointsPass;
+use super::{Geometry, SHADOW_BIAS, depth_state, draw_part, polygon_buffers};
+use crate::instances::TERRAIN;
+use crate::layouts::{BindLayouts, FrameBindings};
+use crate::settings::FrameStats;
+use crate::shaders;
+use crate::targets::DEPTH_FORMAT;
+
+/// The shadow map and the pipelines that write it.
+pub(crate) struct ShadowPass {
+    pub(crate) view: wgpu::TextureView,
+    pub(crate) size: u32,
+    opaque: wgpu::RenderPipeline,
+    masked: wgpu::RenderPipeline,
+}
+
+impl ShadowPass {
+    /// A map of `size`² texels (clamped to 16..the adapter's limit).
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, size: u32) -> Self {
+        let size = size.clamp(16, device.limits().max_texture_dimension_2d);
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let module = shaders::SHADOW.module(device);
+        let layout = layouts.pipeline(device, "shadow", false, Some(&layouts.material));
+        let buffers = polygon_buffers();
+        let pipeline = |masked: bool, label: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_shadow"),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                // Both faces cast: leaves are cards and stems may be seen from inside the map.
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, SHADOW_BIAS)),
+                multisample: Default::default(),
+                fragment: masked.then(|| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_shadow_masked"),
+                    compilation_options: Default::default(),
+                    targets: &[],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Self {
+            view: texture.create_view(&Default::default()),
+            size,
+            opaque: pipeline(false, "shadow opaque"),
+            masked: pipeline(true, "shadow masked"),
+        }
+    }
+
+    /// Records the pass: clears the map and draws every caster.
+    pub(crate) fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &FrameBindings,
+        geometry: &Geometry,
+        points: &PointsPass,
+        timestamps: Option<wgpu::RenderPassTimestampWrites>,
+        stats: &mut FrameStats,
+    ) {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.basic, &[]);
+        let g = geometry;
+        draw_part(&mut pass, &self.opaque, g.terrain, g.instances, TERRAIN, stats);
+        stats.shadow_triangles += g.terrain.triangles();
+        for (sp, runs) in g.species.iter().zip(g.runs) {
+            let run = runs.casters;
+            if run.count > 0 {
+                for part in &sp.parts {
+                    let pipe = if part.masked { &self.masked } else { &self.opaque };
+                    draw_part(&mut pass, pipe, part, g.instances, run, stats);
+                }
+                stats.shadow_instances += run.count;
+                stats.shadow_triangles += sp.triangles * run.count;
+            }
+        }
+        for (sp, runs) in g.species.iter().zip(g.runs) {
+            let run = runs.mixed_casters;
+            if run.count > 0 {
+                for part in sp.stems() {
+                    draw_part(&mut pass, &self.opaque, part, g.instances, run, stats);
+                    stats.shadow_triangles += part.triangles() * run.count;
+                }
+            }
+        }
+        points.record_shadow(&mut pass, stats);
+    }
+}

@@ -1,0 +1,265 @@
+//! GPU-resident species and terrain: one vertex/index buffer pair, material uniform and
+//! texture per part, uploaded once.
+
+use glam::Vec3;
+use image::RgbaImage;
+use sylva_plants::Optics;
+use sylva_population::TerrainMesh;
+use wgpu::util::DeviceExt;
+
+use crate::LightingError;
+use crate::gpu_types::{GpuVertex, MaterialUniform};
+use crate::layouts::BindLayouts;
+use crate::model::Falloff;
+use crate::settings::{FrameSettings, SpeciesAsset};
+use crate::textures;
+
+/// Falloff kind of the fitted family `clamp(a·x^γ + b)` (`FALLOFF_FITTED` in WGSL).
+pub(crate) const FALLOFF_FITTED: u32 = 3;
+
+/// Falloff kind and fitted parameters for the shaders: an override wins, then a stored fit,
+/// then the species' own falloff.
+fn falloff_of(o: &Optics, over: Option<Falloff>) -> (u32, [f32; 3]) {
+    match (over, o.fit) {
+        (Some(f), _) => (f.index(), [1.0, 1.0, 0.0]),
+        (None, Some(f)) => (FALLOFF_FITTED, [f.gamma, f.scale, f.offset]),
+        (None, None) => (o.falloff.index(), [1.0, 1.0, 0.0]),
+    }
+}
+
+impl MaterialUniform {
+    /// A plant part's material.
+    pub(crate) fn plant(o: &Optics, alpha_cutoff: f32, two_sided: bool) -> Self {
+        let (falloff, fit) = falloff_of(o, None);
+        Self {
+            alpha_cutoff,
+            two_sided: two_sided as u32,
+            luminance_on: 1,
+            falloff,
+            shift: 1.0,
+            specular: o.specular,
+            shininess: o.shininess,
+            transmission: o.transmission,
+            fit,
+            _pad: 0.0,
+        }
+    }
+
+    /// The ground: one-sided, no crown, a little specular.
+    pub(crate) fn ground() -> Self {
+        Self {
+            alpha_cutoff: 0.0,
+            two_sided: 0,
+            luminance_on: 0,
+            falloff: 0,
+            shift: 1.0,
+            specular: 0.04,
+            shininess: 8.0,
+            transmission: 0.0,
+            fit: [1.0, 1.0, 0.0],
+            _pad: 0.0,
+        }
+    }
+
+    /// A level-of-detail set: organ points are two-sided and translucent; stems and lines
+    /// are not. `None`: a far cell's merged points (no single crown, so no luminance term).
+    pub(crate) fn lod_set(o: Option<&Optics>, organ: bool) -> Self {
+        let optics = o.copied().unwrap_or_default();
+        Self {
+            luminance_on: o.is_some() as u32,
+            transmission: if organ { optics.transmission } else { 0.0 },
+            ..Self::plant(&optics, 0.0, organ)
+        }
+    }
+
+    /// This material under a frame's settings (falloff override, interval shift).
+    fn for_frame(&self, optics: Option<&Optics>, settings: &FrameSettings) -> Self {
+        let mut u = Self { shift: settings.shift, ..*self };
+        if let Some(o) = optics {
+            (u.falloff, u.fit) = falloff_of(o, settings.falloff_override);
+        }
+        u
+    }
+}
+
+/// One drawable part: mesh, material and texture.
+pub(crate) struct Part {
+    pub(crate) vertex: wgpu::Buffer,
+    pub(crate) index: wgpu::Buffer,
+    pub(crate) index_count: u32,
+    pub(crate) material: wgpu::BindGroup,
+    material_buf: wgpu::Buffer,
+    uniform: MaterialUniform,
+    pub(crate) two_sided: bool,
+    pub(crate) masked: bool,
+}
+
+/// A mesh's arrays, borrowed.
+pub(crate) struct MeshData<'a> {
+    pub(crate) positions: &'a [[f32; 3]],
+    pub(crate) normals: &'a [[f32; 3]],
+    pub(crate) uvs: &'a [[f32; 2]],
+    pub(crate) indices: &'a [u32],
+}
+
+impl Part {
+    fn new(
+        gpu: (&wgpu::Device, &wgpu::Queue),
+        layouts: &BindLayouts,
+        mesh: MeshData,
+        (texture, sampler): (&RgbaImage, &wgpu::Sampler),
+        uniform: MaterialUniform,
+        masked: bool,
+        label: &str,
+    ) -> Self {
+        let (device, queue) = gpu;
+        let verts: Vec<GpuVertex> = mesh
+            .positions
+            .iter()
+            .zip(mesh.normals)
+            .zip(mesh.uvs)
+            .map(|((p, n), uv)| GpuVertex { position: *p, normal: *n, uv: *uv })
+            .collect();
+        let buffer = |contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let vertex = buffer(bytemuck::cast_slice(&verts), wgpu::BufferUsages::VERTEX);
+        let index = buffer(bytemuck::cast_slice(mesh.indices), wgpu::BufferUsages::INDEX);
+        let material_buf =
+            buffer(bytemuck::bytes_of(&uniform), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+        let tex = textures::upload(device, queue, texture, masked.then_some(uniform.alpha_cutoff), label);
+        let view = tex.create_view(&Default::default());
+        let material = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &layouts.material,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: material_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(sampler) },
+            ],
+        });
+        Self {
+            vertex,
+            index,
+            index_count: mesh.indices.len() as u32,
+            material,
+            material_buf,
+            uniform,
+            two_sided: uniform.two_sided != 0,
+            masked,
+        }
+    }
+
+    /// Rewrites the material uniform when the frame's settings change it.
+    fn update(&mut self, queue: &wgpu::Queue, optics: Option<&Optics>, settings: &FrameSettings) {
+        let u = self.uniform.for_frame(optics, settings);
+        if u != self.uniform {
+            self.uniform = u;
+            queue.write_buffer(&self.material_buf, 0, bytemuck::bytes_of(&u));
+        }
+    }
+
+    /// Triangles of the part.
+    pub(crate) fn triangles(&self) -> u64 {
+        self.index_count as u64 / 3
+    }
+}
+
+/// The samplers of plant textures (clamped) and the ground (repeated).
+pub(crate) struct Samplers {
+    organ: wgpu::Sampler,
+    repeat: wgpu::Sampler,
+}
+
+impl Samplers {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let linear = wgpu::SamplerDescriptor {
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        };
+        Self {
+            organ: device.create_sampler(&wgpu::SamplerDescriptor { label: Some("organ"), ..linear.clone() }),
+            repeat: device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("repeat"),
+                address_mode_u: wgpu::AddressMode::Repeat,
+                address_mode_v: wgpu::AddressMode::Repeat,
+                anisotropy_clamp: 1,
+                ..linear
+            }),
+        }
+    }
+}
+
+/// A species on the GPU: its parts, optics and triangle count.
+pub(crate) struct SpeciesGpu {
+    pub(crate) parts: Vec<Part>,
+    pub(crate) optics: Optics,
+    pub(crate) triangles: u64,
+}
+
+impl SpeciesGpu {
+    /// Uploads every non-empty primitive of a species as a part.
+    pub(crate) fn new(
+        gpu: (&wgpu::Device, &wgpu::Queue),
+        layouts: &BindLayouts,
+        samplers: &Samplers,
+        asset: &SpeciesAsset,
+        index: usize,
+    ) -> Result<Self, LightingError> {
+        let (model, optics) = (asset.model, asset.optics);
+        let mut parts = Vec::new();
+        for (pi, p) in model.primitives.iter().enumerate().filter(|(_, p)| !p.indices.is_empty()) {
+            let mat = model.materials.get(p.material).ok_or_else(|| {
+                LightingError::Invalid(format!("{}: primitive {pi} uses missing material {}", model.name, p.material))
+            })?;
+            let uniform = MaterialUniform::plant(&optics, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided);
+            let mesh = MeshData { positions: &p.positions, normals: &p.normals, uvs: &p.uvs, indices: &p.indices };
+            let label = format!("species {index} part {pi}");
+            let texture = (&*mat.base_color, &samplers.organ);
+            parts.push(Part::new(gpu, layouts, mesh, texture, uniform, mat.alpha_cutoff.is_some(), &label));
+        }
+        let triangles = parts.iter().map(Part::triangles).sum();
+        Ok(Self { parts, optics, triangles })
+    }
+
+    /// Applies a frame's falloff override and shift to every part.
+    pub(crate) fn update(&mut self, queue: &wgpu::Queue, settings: &FrameSettings) {
+        for part in &mut self.parts {
+            part.update(queue, Some(&self.optics), settings);
+        }
+    }
+
+    /// The stem parts (one-sided), which mixed plants draw as polygons.
+    pub(crate) fn stems(&self) -> impl Iterator<Item = &Part> {
+        self.parts.iter().filter(|p| !p.two_sided)
+    }
+}
+
+/// The terrain mesh, placed at an origin (drawn camera-relative).
+pub(crate) struct TerrainGpu {
+    pub(crate) part: Part,
+    pub(crate) origin: Vec3,
+}
+
+impl TerrainGpu {
+    pub(crate) fn new(
+        gpu: (&wgpu::Device, &wgpu::Queue),
+        layouts: &BindLayouts,
+        samplers: &Samplers,
+        mesh: &TerrainMesh,
+        origin: Vec3,
+        ground: &RgbaImage,
+    ) -> Self {
+        let data =
+            MeshData { positions: &mesh.positions, normals: &mesh.normals, uvs: &mesh.uvs, indices: &mesh.indices };
+        let texture = (ground, &samplers.repeat);
+        let part = Part::new(gpu, layouts, data, texture, MaterialUniform::ground(), false, "terrain");
+        Self { part, origin }
+    }
+
+    pub(crate) fn update(&mut self, queue: &wgpu::Queue, settings: &FrameSettings) {
+        self.part.update(queue, None, settings);
+    }
+}

@@ -1,0 +1,95 @@
+//! Texture formats and the frame's render targets: the 8-bit sRGB colour texture that frames
+//! are read from, the depth buffer and, on the HDR path, the Rgba16Float texture the lighting
+//! pass writes before tone mapping.
+
+use crate::LightingError;
+use crate::gpu::Gpu;
+
+/// Colour target format: 8-bit sRGB.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Format of the HDR target.
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Depth format of the frame and the shadow map.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The frame's textures at one size.
+pub(crate) struct FrameTargets {
+    pub(crate) color: wgpu::Texture,
+    pub(crate) color_view: wgpu::TextureView,
+    pub(crate) depth_view: wgpu::TextureView,
+    /// The HDR texture and its view (HDR path only).
+    pub(crate) hdr: Option<(wgpu::Texture, wgpu::TextureView)>,
+}
+
+fn texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let t = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let v = t.create_view(&Default::default());
+    (t, v)
+}
+
+/// Checks a frame size against the adapter's texture limit.
+pub(crate) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), LightingError> {
+    let max_side = device.limits().max_texture_dimension_2d;
+    if width == 0 || height == 0 || width > max_side || height > max_side {
+        return Err(LightingError::Invalid(format!("frame size {width}×{height} must be within 1..={max_side}")));
+    }
+    Ok(())
+}
+
+impl FrameTargets {
+    /// Targets of `width` × `height` (checked against the adapter's limits).
+    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32, hdr: bool) -> Result<Self, LightingError> {
+        check_size(device, width, height)?;
+        use wgpu::TextureUsages as U;
+        let size = (width, height);
+        let (color, color_view) =
+            texture(device, "colour", size, COLOR_FORMAT, U::RENDER_ATTACHMENT | U::COPY_SRC | U::TEXTURE_BINDING);
+        let (_, depth_view) = texture(device, "depth", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT);
+        let hdr = hdr.then(|| {
+            texture(device, "hdr frame", size, HDR_FORMAT, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC)
+        });
+        Ok(Self { color, color_view, depth_view, hdr })
+    }
+
+    /// Width and height.
+    pub(crate) fn size(&self) -> (u32, u32) {
+        (self.color.width(), self.color.height())
+    }
+
+    /// Where the lighting pass draws: the HDR texture, or the 8-bit one.
+    pub(crate) fn lit_view(&self) -> &wgpu::TextureView {
+        self.hdr.as_ref().map_or(&self.color_view, |(_, v)| v)
+    }
+
+    /// Format of [`FrameTargets::lit_view`].
+    pub(crate) fn lit_format(&self) -> wgpu::TextureFormat {
+        if self.hdr.is_some() { HDR_FORMAT } else { COLOR_FORMAT }
+    }
+
+    /// The HDR frame as linear RGBA f32 (waits for the GPU); `None` on the 8-bit path.
+    pub(crate) fn read_hdr(&self, gpu: &Gpu) -> Result<Option<Vec<f32>>, LightingError> {
+        let Some((texture, _)) = &self.hdr else { return Ok(None) };
+        let (w, h) = (texture.width(), texture.height());
+        let bytes = gpu.read_texture(texture, 8)?;
+        let mut out = Vec::with_capacity((w * h * 4) as usize);
+        for c in bytes.chunks_exact(2) {
+            out.push(half::f16::from_le_bytes([c[0], c[1]]).to_f32());
+        }
+        Ok(Some(out))
+    }
+}
