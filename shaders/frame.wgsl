@@ -107,3 +107,14 @@ fn shade_params(m: Material, effects: u32, n: vec3<f32>) -> ShadeParams {
     if (m.luminance_on == 0u) { p.effects = p.effects & ~EFFECT_LUMINANCE; }
     return p;
 }
+
+// What a debug view (VIEW_*, not VIEW_LIT) multiplies the texture colour by: the shadow
+// term S (with a little ambient), the luminance term after falloff Lum', or the sun
+// visibility Vis = S + (1 − S)·Lum'. Reads the pass's `frame` uniform.
+fn debug_view_term(m: Material, shadow: f32, lum: f32) -> f32 {
+    let l = falloff_select(m.falloff, lum, m.fit);
+    var term = mix(0.25, 1.0, shadow);
+    if (frame.view == VIEW_LUMINANCE_TERM) { term = select(1.0, l, m.luminance_on != 0u); }
+    if (frame.view == VIEW_VISIBILITY) { term = select(shadow, sun_visibility(shadow, l), m.luminance_on != 0u); }
+    return term;
+}

@@ -139,6 +139,7 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     var effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_tap(in.shadow_pos); }
+    if (frame.view != VIEW_LIT) { return vec4<f32>(in.color * debug_view_term(material, shadow, in.lum), 1.0); }
     let p = shade_params(material, effects, in.normal);
     var c = shade(p, in.color, in.normal, frame.to_sun, -in.rel_pos, shadow, in.lum);
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);

@@ -46,13 +46,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
     let p = shade_params(material, effects, n);
-    if (frame.view != VIEW_LIT) {
-        let lum = falloff_select(material.falloff, in.lum, material.fit);
-        var term = mix(0.25, 1.0, shadow);
-        if (frame.view == VIEW_LUMINANCE_TERM) { term = select(1.0, lum, material.luminance_on != 0u); }
-        if (frame.view == VIEW_VISIBILITY) { term = select(shadow, sun_visibility(shadow, lum), material.luminance_on != 0u); }
-        return vec4<f32>(tex.rgb * term, 1.0);
-    }
+    if (frame.view != VIEW_LIT) { return vec4<f32>(tex.rgb * debug_view_term(material, shadow, in.lum), 1.0); }
     var c = shade(p, tex.rgb, n, frame.to_sun, -in.rel_pos, shadow, in.lum);
     // Aerial perspective: distant plants fade toward the horizon colour.
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);

@@ -112,3 +112,38 @@ fn four_million_plants_render_without_a_validation_error() {
     assert_eq!(img.dimensions(), (160, 90));
     assert!(stats.instances > 0 && stats.points > 0);
 }
+
+#[test]
+fn lod_instance_runs_split_across_small_buffers_render_the_same() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    // 37 instances per buffer, points and lines included.
+    b.renderer.set_instance_chunk(37);
+    let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    assert!(sa.points > 0 && sa.lines > 0, "the view draws no LOD");
+    assert!(sb.draw_calls > sa.draw_calls, "{} vs {} draws: nothing was split", sb.draw_calls, sa.draw_calls);
+    assert_eq!((sa.points, sa.lines, sa.shadow_points), (sb.points, sb.lines, sb.shadow_points));
+    assert!(ia == ib, "split LOD instance buffers changed the frame");
+}
+
+/// The shadow pass counts every caster it draws: full polygons, mixed plants, lines and points.
+#[test]
+fn shadow_statistics_count_every_caster() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(W, H)).unwrap();
+    let (_, stats) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
+    let c = &f.casters;
+    use sylva_population::Representation as R;
+    let lod_casters = c.count(R::Mixed) + c.count(R::LinesPoints) + c.count(R::Points);
+    eprintln!("shadow: {stats:?}; {lod_casters} LOD casters of {}", c.instances());
+    assert!(lod_casters > 0, "no LOD casters in the view");
+    assert_eq!(stats.shadow_instances, c.instances() as u64);
+    assert!(stats.shadow_points > 0);
+    assert!(stats.shadow_triangles > 0);
+}

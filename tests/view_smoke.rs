@@ -1,12 +1,18 @@
 //! `sylva view` opens a real window, renders a few frames and closes, under Xvfb. The test
-//! needs `xvfb-run` (CI installs it); without it the test says so and checks nothing else.
+//! needs `xvfb-run`: under CI (`CI` set) its absence fails the test, since CI installs it;
+//! elsewhere the test says why it skips.
 
 use std::process::Command;
 
 #[test]
 fn viewer_renders_frames_under_xvfb() {
     if Command::new("xvfb-run").arg("--help").output().is_err() {
-        eprintln!("xvfb-run not installed: skipping the window smoke test (apt-get install xvfb xauth)");
+        let msg = "xvfb-run not installed (apt-get install xvfb xauth)";
+        assert!(
+            std::env::var_os("CI").is_none_or(|v| v.is_empty() || v == "false"),
+            "{msg}: CI must run the window test"
+        );
+        eprintln!("{msg}: skipping the window smoke test");
         return;
     }
     let out = Command::new("xvfb-run")
@@ -16,10 +22,10 @@ fn viewer_renders_frames_under_xvfb() {
             "-screen 0 1024x640x24",
             env!("CARGO_BIN_EXE_sylva"),
             "view",
-            "--plants",
-            "300",
             "--frames",
             "4",
+            "--scene",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/meadow.toml"),
         ])
         .output()
         .expect("running xvfb-run");

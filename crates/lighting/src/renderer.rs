@@ -118,7 +118,7 @@ impl Renderer {
         self.terrain.update(queue, settings);
         let casters = shadows.then_some(casters);
         let polygons = PolygonInstances::new(self.species.len(), visible, casters, eye, self.terrain.origin);
-        let points = self.points.prepare(device, queue, visible, casters, eye);
+        let points = self.points.prepare((device, queue), settings, visible, casters);
         self.instances.write(device, queue, &polygons.data);
 
         let t_encode = Instant::now();

@@ -73,7 +73,7 @@ impl MaterialUniform {
     }
 
     /// This material under a frame's settings (falloff override, interval shift).
-    fn for_frame(&self, optics: Option<&Optics>, settings: &FrameSettings) -> Self {
+    pub(crate) fn for_frame(&self, optics: Option<&Optics>, settings: &FrameSettings) -> Self {
         let mut u = Self { shift: settings.shift, ..*self };
         if let Some(o) = optics {
             (u.falloff, u.fit) = falloff_of(o, settings.falloff_override);

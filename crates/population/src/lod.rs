@@ -135,14 +135,18 @@ impl Cells {
             self.slot_cell.resize(slot as usize + 1, u32::MAX);
         }
         self.slot_cell[slot as usize] = c;
+        let was_empty = self.members[c as usize].is_empty();
         self.members[c as usize].push(slot);
         self.sum_r2[c as usize] += s.w * s.w;
         let cs = self.spheres[c as usize];
-        if cs.w > 0.0 || cs.truncate() != Vec3::ZERO {
+        self.spheres[c as usize] = if was_empty {
+            // The first plant of a cell is its sphere.
+            s
+        } else {
             // Grow the cell's sphere to hold the new plant.
             let d = cs.truncate().distance(s.truncate()) + s.w;
-            self.spheres[c as usize] = cs.truncate().extend(cs.w.max(d));
-        }
+            cs.truncate().extend(cs.w.max(d))
+        };
     }
 
     /// Removes a felled slot (call before its sphere is freed, or with its old sphere).

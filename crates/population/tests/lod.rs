@@ -156,3 +156,43 @@ fn far_cells_cover_the_plants_they_replace() {
     assert_eq!(missing, 0, "{missing} visible plants are neither instances nor in a drawn cell");
     assert!(drawn < all.len(), "cells replaced no plant");
 }
+
+/// A plant planted into a cell that had none gives the cell its sphere (it used to stay
+/// zero, so the cell was never drawn or culled right).
+#[test]
+fn planting_into_an_empty_cell_sets_its_sphere() {
+    let info = SpeciesInfo {
+        name: "tree".into(),
+        sphere_center: Vec3::new(0.0, 5.0, 0.0),
+        sphere_radius: 5.0,
+        weight: 1.0,
+        scale_range: (1.0, 1.0),
+    };
+    let mut pop = Population::new(vec![info]);
+    for x in [0.0, 100.0] {
+        pop.plant(SpeciesId(0), Transform { position: Vec3::new(x, 0.0, 0.0), yaw: 0.0, scale: 1.0 }).unwrap();
+    }
+    let mut index = PlantIndex::build(&pop);
+    let mut cells = sylva_population::Cells::build(&index, index.len() as u32, 32.0);
+    let t = Transform { position: Vec3::new(50.0, 0.0, 0.0), yaw: 0.0, scale: 1.0 };
+    index.plant(&mut pop, SpeciesId(0), t).unwrap();
+    let slot = index.len() as u32 - 1;
+    let cell = cells.cell_of_slot(slot);
+    assert_eq!(cell, u32::MAX, "not in a cell before insert");
+    cells.insert(&index, slot);
+    let cell = cells.cell_of_slot(slot);
+    assert_eq!(cells.members(cell), &[slot]);
+    let sphere = cells.sphere(cell);
+    assert_eq!(sphere, index.sphere(slot), "the cell's sphere is the plant's");
+    assert!(sphere.w > 0.0);
+    // A second plant grows it to hold both.
+    let t2 = Transform { position: Vec3::new(52.0, 0.0, 3.0), yaw: 0.0, scale: 1.0 };
+    index.plant(&mut pop, SpeciesId(0), t2).unwrap();
+    let slot2 = index.len() as u32 - 1;
+    cells.insert(&index, slot2);
+    let grown = cells.sphere(cell);
+    for s in [slot, slot2] {
+        let p = index.sphere(s);
+        assert!(grown.truncate().distance(p.truncate()) + p.w <= grown.w + 1e-4);
+    }
+}

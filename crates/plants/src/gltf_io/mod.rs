@@ -2,6 +2,7 @@
 //! and resolves every buffer and image with [`resolve::Resolver`], so untrusted files cannot
 //! read outside their folder, panic the reader, or make us allocate what they merely claim.
 
+mod checks;
 mod export;
 mod import;
 pub mod resolve;

@@ -16,7 +16,7 @@ use super::{SHADOW_BIAS, depth_state};
 use crate::gpu_types::{GpuLodInstance, GpuPoint};
 use crate::instances::InstanceChunks;
 use crate::layouts::BindLayouts;
-use crate::settings::FrameStats;
+use crate::settings::{FrameSettings, FrameStats};
 use crate::shaders;
 
 /// The point and line pipelines, sets and this frame's draws.
@@ -102,16 +102,19 @@ impl PointsPass {
         self.instances.set_per_chunk(n);
     }
 
-    /// Builds and uploads this frame's draws for the view and the shadow casters.
+    /// Builds and uploads this frame's draws for the view and the shadow casters, and the
+    /// sets' materials for its settings.
     pub(crate) fn prepare(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        gpu: (&wgpu::Device, &wgpu::Queue),
+        settings: &FrameSettings,
         visible: &FrameDraws,
         casters: Option<&FrameDraws>,
-        eye: Vec3,
     ) -> PointCounts {
+        let (device, queue) = gpu;
+        let eye = settings.camera.eye;
         self.frame += 1;
+        self.sets.update(queue, settings);
         let mut data = Vec::new();
         let (mut main, mut shadow) = (Vec::new(), Vec::new());
         let mut counts = PointCounts {

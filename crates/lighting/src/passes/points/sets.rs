@@ -9,6 +9,7 @@ use sylva_plants::lod_sets::{LodLine, LodSets};
 use wgpu::util::DeviceExt;
 
 use crate::gpu_types::{GpuLine, GpuPoint, MaterialUniform, pack_rgb};
+use crate::settings::FrameSettings;
 
 /// Most far cells kept on the GPU.
 const MAX_CELLS: usize = 4096;
@@ -17,10 +18,18 @@ fn gpu_line(l: &LodLine) -> GpuLine {
     GpuLine { a: l.a, width: l.width, b: l.b, color: pack_rgb(l.color) }
 }
 
-/// One bound set: its bind group and length.
+/// One bound set: its bind group, length and material.
 pub(crate) struct SetGpu {
     pub(crate) bind: wgpu::BindGroup,
     pub(crate) len: u32,
+    material: Option<SetMaterial>,
+}
+
+/// A species set's material uniform, rewritten when a frame's falloff or shift changes it.
+struct SetMaterial {
+    buffer: wgpu::Buffer,
+    uniform: MaterialUniform,
+    optics: Optics,
 }
 
 /// Which set of a species.
@@ -84,15 +93,25 @@ impl LodSetsGpu {
         let init = |label: &str, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
-        let make_set = |bytes: &[u8], len: usize, is_lines: bool, material: MaterialUniform, label: &str| {
-            if len == 0 {
-                return None;
-            }
-            let data = init(label, bytes, wgpu::BufferUsages::STORAGE);
-            let mat = init(label, bytemuck::bytes_of(&material), wgpu::BufferUsages::UNIFORM);
-            let (pts, lns) = if is_lines { (&dummy, &data) } else { (&data, &dummy) };
-            Some(SetGpu { bind: bind(device, layout, &mat, pts, lns, label), len: len as u32 })
-        };
+        let make_set =
+            |bytes: &[u8], len: usize, is_lines: bool, material: MaterialUniform, optics: Optics, label: &str| {
+                if len == 0 {
+                    return None;
+                }
+                let data = init(label, bytes, wgpu::BufferUsages::STORAGE);
+                let mat = init(
+                    label,
+                    bytemuck::bytes_of(&material),
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                );
+                let (pts, lns) = if is_lines { (&dummy, &data) } else { (&data, &dummy) };
+                let bind = bind(device, layout, &mat, pts, lns, label);
+                Some(SetGpu {
+                    bind,
+                    len: len as u32,
+                    material: Some(SetMaterial { buffer: mat, uniform: material, optics }),
+                })
+            };
         let species = sets
             .iter()
             .map(|(s, optics)| {
@@ -105,9 +124,16 @@ impl LodSetsGpu {
                 let (organ_mat, plain_mat) =
                     (MaterialUniform::lod_set(Some(optics), true), MaterialUniform::lod_set(Some(optics), false));
                 SpeciesSets {
-                    organ: make_set(bytemuck::cast_slice(&organ), organ.len(), false, organ_mat, "organ points"),
-                    stem: make_set(bytemuck::cast_slice(&stem), stem.len(), false, plain_mat, "stem points"),
-                    lines: make_set(bytemuck::cast_slice(&lines), lines.len(), true, plain_mat, "lines"),
+                    organ: make_set(
+                        bytemuck::cast_slice(&organ),
+                        organ.len(),
+                        false,
+                        organ_mat,
+                        *optics,
+                        "organ points",
+                    ),
+                    stem: make_set(bytemuck::cast_slice(&stem), stem.len(), false, plain_mat, *optics, "stem points"),
+                    lines: make_set(bytemuck::cast_slice(&lines), lines.len(), true, plain_mat, *optics, "lines"),
                 }
             })
             .collect();
@@ -117,6 +143,19 @@ impl LodSetsGpu {
             wgpu::BufferUsages::UNIFORM,
         );
         Self { layout: layout.clone(), species, dummy, cell_material, cells: HashMap::new() }
+    }
+
+    /// Applies a frame's falloff override and shift to the species sets' materials (far
+    /// cells have no crown, so no falloff; they keep the default shift).
+    pub(crate) fn update(&mut self, queue: &wgpu::Queue, settings: &FrameSettings) {
+        let sets = self.species.iter_mut().flat_map(|s| [&mut s.organ, &mut s.stem, &mut s.lines]);
+        for m in sets.flatten().filter_map(|s| s.material.as_mut()) {
+            let u = m.uniform.for_frame(Some(&m.optics), settings);
+            if u != m.uniform {
+                m.uniform = u;
+                queue.write_buffer(&m.buffer, 0, bytemuck::bytes_of(&u));
+            }
+        }
     }
 
     /// Whether a far cell's merged set is on the GPU.
@@ -147,7 +186,8 @@ impl LodSetsGpu {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let bind = bind(device, &self.layout, &self.cell_material, &data, &self.dummy, "cell");
-        self.cells.insert(cell, CellGpu { set: SetGpu { bind, len: points.len() as u32 }, origin, last_used: frame });
+        let set = SetGpu { bind, len: points.len() as u32, material: None };
+        self.cells.insert(cell, CellGpu { set, origin, last_used: frame });
     }
 
     /// A cell's set and origin, marked as used in `frame`.
