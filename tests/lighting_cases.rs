@@ -2,7 +2,7 @@
 //! shadow acne, a scene 100 km from the origin renders like one at the origin, and a sun
 //! below the horizon leaves ambient light only.
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva::scene::{Scene, SceneSpecies, load_builtin};
 use sylva_lighting::model::Effects;
@@ -130,4 +130,50 @@ fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
     set.exposure = Some(0.5);
     render_frame(&gpu, &mut frames, &s, &set).unwrap();
     assert_eq!(frames.renderer.exposure(&gpu).unwrap(), Some(0.5));
+}
+
+/// Mean absolute Laplacian of the luma in each vertical twelfth of the lower third.
+fn ground_detail(img: &image::RgbaImage) -> [f64; 12] {
+    let (w, h) = img.dimensions();
+    let luma = |x: u32, y: u32| {
+        let p = img.get_pixel(x, y).0;
+        0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64
+    };
+    let mut out = [0.0; 12];
+    for (k, o) in out.iter_mut().enumerate() {
+        let (x0, x1) = ((k as u32 * w / 12).max(1), ((k as u32 + 1) * w / 12).min(w - 1));
+        let (mut sum, mut n) = (0.0, 0.0);
+        for y in (2 * h / 3).max(1)..h - 1 {
+            for x in x0..x1 {
+                let l = 4.0 * luma(x, y) - luma(x - 1, y) - luma(x + 1, y) - luma(x, y - 1) - luma(x, y + 1);
+                sum += l.abs();
+                n += 1.0;
+            }
+        }
+        *o = sum / n;
+    }
+    out
+}
+
+/// Bare ground keeps its texture detail across the whole frame, also where the view runs
+/// along the world's x = 0 and z = 0 lines (texture coordinates used to wrap there, and the
+/// sampler took the coarsest mip for the triangles that straddle the wrap).
+#[test]
+fn bare_ground_is_sharp_across_the_frame() {
+    let gpu = Gpu::headless().unwrap();
+    let s = Scene::default_scene(0, 1).unwrap();
+    let views = [(Vec3::new(0.0, 0.0, 100.0), Vec3::new(0.0, 0.0, 0.0)), (Vec3::new(100.0, 0.0, 0.0), Vec3::ZERO)];
+    for (eye, target) in views {
+        let eye = s.eye_at(eye.x, eye.z, 1.7);
+        let target = s.eye_at(target.x, target.z, 0.0);
+        let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 400.0 };
+        let set = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 40.0));
+        let img = render_ldr(&gpu, &s, &set);
+        let d = ground_detail(&img);
+        let best = d.iter().copied().fold(0.0, f64::max);
+        let worst = d.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!("view from {eye}: detail per twelfth {d:.2?}");
+        assert!(best > 1.0, "no ground detail at all: {d:?}");
+        assert!(worst >= 0.6 * best, "a blurred strip: {worst:.2} against {best:.2} ({d:.2?})");
+    }
 }

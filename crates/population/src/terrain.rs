@@ -2,6 +2,9 @@
 
 use glam::{Vec2, Vec3};
 
+/// Metres of ground per repeat of the ground texture.
+const UV_METRES: f32 = 8.0;
+
 /// A square height field centred on the origin, +Y up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Terrain {
@@ -73,15 +76,18 @@ impl Terrain {
         let cells = cells.clamp(1, 2048);
         let mut m = TerrainMesh::default();
         let n = cells + 1;
+        // Texture coordinates follow the world (one repeat per 8 m) but stay small and
+        // continuous: only the phase of the centre matters to a repeating texture, so the
+        // mesh's u, v are local ones plus that phase (taken in f64: the centre may be far).
+        let phase = |c: f32| ((c as f64 / UV_METRES as f64).rem_euclid(1.0)) as f32;
+        let (pu, pv) = (phase(self.center.x), phase(self.center.y));
         for j in 0..n {
             for i in 0..n {
                 let x = (i as f32 / cells as f32 - 0.5) * self.size;
                 let z = (j as f32 / cells as f32 - 0.5) * self.size;
                 m.positions.push([x, self.local_height(x, z), z]);
                 m.normals.push(self.local_normal(x, z).to_array());
-                // Texture coordinates follow the world, wrapped to keep them small.
-                let (u, v) = ((x + self.center.x) / 8.0, (z + self.center.y) / 8.0);
-                m.uvs.push([u.rem_euclid(1024.0), v.rem_euclid(1024.0)]);
+                m.uvs.push([x / UV_METRES + pu, z / UV_METRES + pv]);
             }
         }
         for j in 0..cells {
@@ -109,5 +115,27 @@ mod tests {
             assert!((b - a).cross(c - a).y > 0.0);
         }
         assert!(m.normals.iter().all(|n| n[1] > 0.7));
+    }
+
+    /// Texture coordinates are continuous inside every triangle (no wrap to mix 1023 with
+    /// 0), follow the world's 8 m repeat, and stay small 100 km from the origin.
+    #[test]
+    fn uvs_are_continuous_small_and_world_aligned() {
+        for center in [Vec2::ZERO, Vec2::new(1.0e5 + 3.0, -2.5e5)] {
+            let t = Terrain { size: 240.0, relief: 6.0, seed: 1, center };
+            let m = t.mesh(160);
+            let step = 240.0 / 160.0 / UV_METRES;
+            for tri in m.indices.chunks(3) {
+                for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[0], tri[2])] {
+                    let (ua, ub) = (m.uvs[a as usize], m.uvs[b as usize]);
+                    assert!((ua[0] - ub[0]).abs() <= step * 1.01 && (ua[1] - ub[1]).abs() <= step * 1.01);
+                }
+            }
+            assert!(m.uvs.iter().all(|uv| uv[0].abs() < 20.0 && uv[1].abs() < 20.0));
+            // World-aligned: the fractional part of u is that of world x / 8.
+            let (p, uv) = (m.positions[0], m.uvs[0]);
+            let world_u = (p[0] as f64 + center.x as f64) / UV_METRES as f64;
+            assert!(((uv[0] as f64 - world_u).rem_euclid(1.0) + 1e-4) % 1.0 < 2e-4, "{uv:?} vs {world_u}");
+        }
     }
 }
