@@ -39,7 +39,15 @@ struct Frame {
     _pad3: f32,
     // Sky radiance as order-2 SH (xyz).
     sh: array<vec4<f32>, 9>,
+    // Where shadows are looked up: camera-relative centre, radius (w <= 0: everywhere).
+    shadow_range: vec4<f32>,
 };
+
+// Whether a camera-relative position is inside the shadow range.
+fn in_shadow_range(rel_pos: vec3<f32>) -> bool {
+    let r = frame.shadow_range;
+    return r.w <= 0.0 || distance(rel_pos, r.xyz) <= r.w;
+}
 
 // What the lighting pass shows (DebugView).
 const VIEW_LIT: u32 = 0u;

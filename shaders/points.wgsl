@@ -138,7 +138,7 @@ fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     if (dot(in.corner, in.corner) > 1.0) { discard; }
     var effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
-    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_tap(in.shadow_pos); }
+    if ((effects & EFFECT_SHADOWS) != 0u && in_shadow_range(in.rel_pos)) { shadow = shadow_tap(in.shadow_pos); }
     if (frame.view != VIEW_LIT) { return vec4<f32>(in.color * debug_view_term(material, shadow, in.lum), 1.0); }
     let p = shade_params(material, effects, in.normal);
     var c = shade(p, in.color, in.normal, frame.to_sun, -in.rel_pos, shadow, in.lum);

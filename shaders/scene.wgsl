@@ -44,7 +44,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     if (material.two_sided != 0u && (effects & EFFECT_ALIGN) != 0u && !front) { n = -n; }
     effects = effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
-    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = shadow_factor(in.shadow_pos); }
+    if ((effects & EFFECT_SHADOWS) != 0u && in_shadow_range(in.rel_pos)) { shadow = shadow_factor(in.shadow_pos); }
     let p = shade_params(material, effects, n);
     if (frame.view != VIEW_LIT) { return vec4<f32>(tex.rgb * debug_view_term(material, shadow, in.lum), 1.0); }
     var c = shade(p, tex.rgb, n, frame.to_sun, -in.rel_pos, shadow, in.lum);

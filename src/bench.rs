@@ -81,8 +81,8 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let mut hdr = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(full).hdr(true))?;
     let renderer = &mut ldr.renderer;
     let visible = collect_visible(&scene.population, Some(&camera.frustum()));
-    let fit = renderer.fit_shadow(&base);
-    let casters = collect_visible(&scene.population, Some(&fit.frustum));
+    let plan = renderer.plan_shadow(&base, 0);
+    let casters = collect_visible(&scene.population, Some(&plan.fit.frustum));
     let p = Effects::PHONG;
     let no_sh = Effects { sky_sh: false, ..Effects::ALL };
     // The paper's model on the 8-bit constant-ambient path; then SH sky light and HDR.
@@ -107,7 +107,7 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
             gpu.wait()?;
             let t = Instant::now();
             let r = if i >= 9 { &mut hdr.renderer } else { &mut *renderer };
-            let st = r.render(&gpu, &s, &visible, &casters, &fit)?;
+            let st = r.render(&gpu, &s, &visible, &casters, &plan)?;
             gpu.wait()?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if round >= 2 {

@@ -54,6 +54,9 @@ pub struct FlyArgs {
     /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub hdr: crate::Switch,
+    /// Reuse the sun's shadow map while the view slice stays inside it (see `bench frame`).
+    #[arg(long)]
+    pub shadow_cache: bool,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -201,7 +204,7 @@ fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
     let mut frames =
-        Frames::new(&gpu, scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).cell_size(cell_size))?;
+        Frames::new(&gpu, scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).cell_size(cell_size).shadow_cache(a.shadow_cache))?;
     let bar = indicatif::ProgressBar::new(a.frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

@@ -59,6 +59,12 @@ impl FramesConfig {
         self
     }
 
+    /// The same with the shadow map cached (camera-centred, redrawn when needed) or not.
+    pub fn shadow_cache(mut self, on: bool) -> Self {
+        self.renderer.shadow_cache = on;
+        self
+    }
+
     /// The same with far cells of `size` metres.
     pub fn cell_size(mut self, size: f32) -> Self {
         self.cell_size = size;
@@ -168,10 +174,11 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
-    let fit = frames.renderer.fit_shadow(settings);
-    {
+    let plan = frames.renderer.plan_shadow(settings, frames.index.generation());
+    if plan.redraw {
         let _s = tracing::info_span!("casters").entered();
-        frames.lod.select_casters(&scene.population, &frames.index, &fit.frustum, &cam, &mut frames.casters);
+        let (pop, index, light) = (&scene.population, &frames.index, &plan.fit.frustum);
+        frames.lod.select_casters(pop, index, light, &cam, &mut frames.casters);
     }
     st.casters_ms = ms(t);
     let t = std::time::Instant::now();
@@ -187,7 +194,7 @@ pub fn draw_frame_timed(
     st.cells_ms = ms(t);
     let stats = {
         let _s = tracing::info_span!("render").entered();
-        frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &fit)?
+        frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &plan)?
     };
     let r = frames.renderer.timings();
     (st.upload_ms, st.encode_ms, st.submit_ms) = (r.upload_ms, r.encode_ms, r.submit_ms);

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod bench_cull;
+pub mod bench_frame;
 pub mod bench_lod;
 pub mod figures;
 pub mod fly;

@@ -200,6 +200,8 @@ enum BenchCommand {
     Cull(sylva::bench_cull::CullArgs),
     /// Level of detail: frame time against image error (FLIP, RMSE) over quality settings.
     Lod(sylva::bench_lod::LodArgs),
+    /// Frame cost along the walk: the baseline against each speed-up and all together.
+    Frame(sylva::bench_frame::FrameArgs),
 }
 
 #[derive(Subcommand)]
@@ -251,6 +253,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Effects(a) => sylva::bench::effects(&a),
             BenchCommand::Cull(a) => sylva::bench_cull::cull(&a),
             BenchCommand::Lod(a) => sylva::bench_lod::lod(&a),
+            BenchCommand::Frame(a) => sylva::bench_frame::frame(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => export_species(&out),

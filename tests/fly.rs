@@ -17,6 +17,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         quality: 1.0,
         no_frames: false,
         hdr: sylva::Switch::On,
+        shadow_cache: false,
     }
 }
 

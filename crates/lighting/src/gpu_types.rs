@@ -151,6 +151,10 @@ gpu_struct! {
         pub _pad3: f32,
         /// Sky radiance as order-2 SH (xyz of each; w unused).
         pub sh: [[f32; 4]; 9],
+        /// Where shadows are looked up: camera-relative centre and radius (w ≤ 0: wherever
+        /// the map reaches). A cached map covers more than a per-frame one would; this keeps
+        /// shadows to the view slice's sphere.
+        pub shadow_range: [f32; 4],
     }
 }
 

@@ -22,7 +22,7 @@ mod timestamps;
 
 pub use gpu::{Gpu, NO_ADAPTER_HELP, adapter_score};
 pub use passes::tonemap::EXPOSURE_KEY;
-pub use renderer::Renderer;
+pub use renderer::{Renderer, ShadowPlan};
 pub use settings::{
     DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets, SpeciesAsset,
 };

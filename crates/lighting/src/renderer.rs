@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use image::RgbaImage;
 use sylva_population::{FrameDraws, Representation, right_up};
 
@@ -48,7 +48,52 @@ pub struct Renderer {
     timer: Option<PassTimer>,
     timings: RenderTimings,
     sky_cache: Option<(SkyModel, Sh9)>,
+    /// The cached shadow map's fit, when `RendererConfig::shadow_cache` is on.
+    shadow_cache: Option<ShadowCache>,
+    cache_shadows: bool,
+    /// Side of the per-frame map (the cached one has `CACHE_SCALE` times as many texels).
+    shadow_size: u32,
 }
+
+/// The shadow map a frame uses: its fit, and whether it is drawn this frame (then the
+/// casters are needed) or a cached map is reused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowPlan {
+    /// The light's projection for this frame's eye; its frustum culls the casters.
+    pub fit: LightFit,
+    /// Whether the map is drawn this frame.
+    pub redraw: bool,
+    /// Shadows are looked up inside this sphere only (camera-relative centre, radius): the
+    /// view slice a per-frame map would cover. `None`: wherever the map reaches.
+    pub range: Option<(Vec3, f32)>,
+}
+
+/// What a cached map was drawn for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ShadowKey {
+    to_sun: Vec3,
+    distance: f32,
+    reach: f32,
+    fov_y_deg: f32,
+    aspect: f32,
+    generation: u64,
+}
+
+struct ShadowCache {
+    fit: LightFit,
+    /// The eye the map was fitted at.
+    eye: DVec3,
+    /// World centre and radius of the sphere the map covers.
+    center: DVec3,
+    radius: f64,
+    key: ShadowKey,
+    drawn: bool,
+}
+
+/// Texels a side of the cached map per texel of the per-frame map: 12.5 % more reach, so
+/// the view slice may move by an eighth of its radius (about 19 m in the default view)
+/// before the map is drawn again.
+const CACHE_SCALE: f32 = 1.125;
 
 impl Renderer {
     /// Uploads the scene's species, terrain and ground texture and creates the targets and
@@ -58,7 +103,12 @@ impl Renderer {
         let targets = FrameTargets::new(device, config.width, config.height, config.hdr)?;
         let layouts = BindLayouts::new(device);
         let samplers = Samplers::new(device);
-        let shadow = ShadowPass::new(device, &layouts, config.shadow_size);
+        let map_size = if config.shadow_cache {
+            (config.shadow_size as f32 * CACHE_SCALE).round() as u32
+        } else {
+            config.shadow_size
+        };
+        let shadow = ShadowPass::new(device, &layouts, map_size);
         let frame = FrameBindings::new(device, &layouts, &shadow.view);
         let species = (scene.species.iter().enumerate())
             .map(|(i, s)| SpeciesGpu::new((device, queue), &layouts, &samplers, s, i))
@@ -81,6 +131,9 @@ impl Renderer {
             timer: PassTimer::new(gpu),
             timings: RenderTimings::default(),
             sky_cache: None,
+            shadow_cache: None,
+            cache_shadows: config.shadow_cache,
+            shadow_size: config.shadow_size.clamp(16, gpu.device.limits().max_texture_dimension_2d),
             targets,
         })
     }
@@ -96,27 +149,75 @@ impl Renderer {
         shadow_fit::fit(c, settings.to_sun, settings.shadow_distance, settings.shadow_reach, self.shadow.size)
     }
 
+    /// The shadow map of a frame: fitted to the view and drawn every frame, or (with
+    /// `RendererConfig::shadow_cache`) a camera-centred map drawn again only when the sun,
+    /// the shadow settings or the plants (`generation`, see `PlantIndex::generation`)
+    /// change, or the eye leaves the region it covers. Cull casters with `fit.frustum` only
+    /// when `redraw` is set.
+    pub fn plan_shadow(&mut self, settings: &FrameSettings, generation: u64) -> ShadowPlan {
+        if !self.cache_shadows {
+            return ShadowPlan { fit: self.fit_shadow(settings), redraw: true, range: None };
+        }
+        let c = &settings.camera;
+        let key = ShadowKey {
+            to_sun: settings.to_sun,
+            distance: settings.shadow_distance,
+            reach: settings.shadow_reach,
+            fov_y_deg: c.fov_y_deg,
+            aspect: c.aspect,
+            generation,
+        };
+        // The per-frame map's sphere around this frame's view slice, in world space.
+        let eye = c.eye.as_dvec3();
+        let (slice_center, slice_radius) = shadow_fit::view_slice_sphere(c, settings.shadow_distance);
+        let center = eye + slice_center.as_dvec3();
+        let range = Some((slice_center, slice_radius));
+        if let Some(cache) = &self.shadow_cache
+            && cache.drawn
+            && cache.key == key
+            && center.distance(cache.center) + slice_radius as f64 <= cache.radius
+        {
+            let fit = cache.fit.moved((eye - cache.eye).as_vec3());
+            return ShadowPlan { fit, redraw: false, range };
+        }
+        // The cached map has the per-frame map's texel size and world-fixed texel grid, so
+        // that shadows are sampled as a per-frame map would sample them; its extra texels
+        // let the view slice move (walking, turning) before the map is drawn again.
+        let texel = 2.0 * slice_radius / self.shadow_size as f32;
+        let l = settings.to_sun.normalize_or(Vec3::Y);
+        let fit = shadow_fit::fit_texels(c.eye, slice_center, texel, self.shadow.size, l, settings.shadow_reach);
+        let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
+        self.shadow_cache = Some(ShadowCache { fit, eye, center, radius, key, drawn: false });
+        ShadowPlan { fit, redraw: true, range }
+    }
+
     /// Records and submits one frame. `visible` are the plants in the view, `casters` those in
-    /// the light volume of `fit` (see [`Renderer::fit_shadow`]).
+    /// the light volume of the plan's fit (see [`Renderer::plan_shadow`]; ignored when the
+    /// plan reuses a cached map).
     pub fn render(
         &mut self,
         gpu: &Gpu,
         settings: &FrameSettings,
         visible: &FrameDraws,
         casters: &FrameDraws,
-        fit: &LightFit,
+        plan: &ShadowPlan,
     ) -> Result<FrameStats, LightingError> {
         let (device, queue) = (&gpu.device, &gpu.queue);
         let t_start = Instant::now();
         let eye = settings.camera.eye;
         let shadows = settings.effects.shadows && settings.to_sun.y > 0.0;
-        let uniform = self.frame_uniform(settings, fit, shadows);
+        let draw_shadows = shadows && plan.redraw;
+        let fit = &plan.fit;
+        let mut uniform = self.frame_uniform(settings, fit, shadows);
+        if let Some((c, r)) = plan.range {
+            uniform.shadow_range = c.extend(r).to_array();
+        }
         self.frame.write(queue, &uniform);
         for s in &mut self.species {
             s.update(queue, settings);
         }
         self.terrain.update(queue, settings);
-        let casters = shadows.then_some(casters);
+        let casters = draw_shadows.then_some(casters);
         let polygons = PolygonInstances::new(self.species.len(), visible, casters, eye, self.terrain.origin);
         let points = self.points.prepare((device, queue), settings, visible, casters);
         self.instances.write(device, queue, &polygons.data);
@@ -135,6 +236,10 @@ impl Renderer {
             self.shadow.record(&mut enc, &self.frame, &geometry, &self.points, ts, &mut stats);
             stats.shadow_instances += (casters.instances() - casters.count(Representation::Polygons)) as u64;
             (stats.shadow_points, stats.shadow_lines) = (points.shadow.points, points.shadow.lines);
+            stats.shadow_drawn = true;
+            if let Some(c) = &mut self.shadow_cache {
+                c.drawn = true;
+            }
         }
         let ts = self.timer.as_ref().map(PassTimer::lighting);
         self.lighting.record(&mut enc, &self.targets, &self.frame, &self.sky, &geometry, &self.points, ts, &mut stats);
@@ -145,7 +250,7 @@ impl Renderer {
             stats.draw_calls += 1;
         }
         if let Some(t) = &mut self.timer {
-            t.resolve(&mut enc, shadows);
+            t.resolve(&mut enc, draw_shadows);
         }
 
         let t_submit = Instant::now();
@@ -196,6 +301,7 @@ impl Renderer {
             light_up: light_up.to_array(),
             _pad3: 0.0,
             sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
+            shadow_range: [0.0; 4],
         }
     }
 

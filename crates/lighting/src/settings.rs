@@ -42,12 +42,16 @@ pub struct RendererConfig {
     pub shadow_size: u32,
     /// HDR target with exposure and tone mapping (`false`: the 8-bit path).
     pub hdr: bool,
+    /// Cache the sun's shadow map: a map fitted to the view slice with 12.5 % more texels a
+    /// side, drawn again only when the sun, the plants or the shadow settings change or the
+    /// view slice leaves the region it covers (`false`: a map fitted to the view, every frame).
+    pub shadow_cache: bool,
 }
 
 impl RendererConfig {
     /// A `width` × `height` HDR frame with a 2048² shadow map.
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, shadow_size: 2048, hdr: true }
+        Self { width, height, shadow_size: 2048, hdr: true, shadow_cache: false }
     }
 }
 
@@ -163,6 +167,8 @@ pub struct FrameStats {
     pub shadow_points: u64,
     /// Lines drawn in the shadow pass.
     pub shadow_lines: u64,
+    /// Whether the shadow map was drawn this frame (a cached map is reused otherwise).
+    pub shadow_drawn: bool,
 }
 
 /// CPU time of the renderer's stages in the last frame.

@@ -29,6 +29,9 @@ pub struct PlantIndex {
     /// Entity id → slot.
     slot_of: Vec<u32>,
     free: Vec<u32>,
+    /// Counts plantings and fellings, so that caches of the plants (a shadow map) know when
+    /// they are stale.
+    generation: u64,
 }
 
 fn sphere_aabb(s: Vec4) -> Aabb {
@@ -90,7 +93,7 @@ impl PlantIndex {
             let mut t = std::time::Duration::ZERO;
             obvhs::bvh2::builder::build_bvh2(&aabbs, obvhs::BvhBuildParams::fast_build(), &mut t)
         };
-        Self { bvh, spheres, entities, slot_of, free: Vec::new() }
+        Self { bvh, spheres, entities, slot_of, free: Vec::new(), generation: 0 }
     }
 
     /// Number of live plants indexed.
@@ -156,8 +159,11 @@ impl PlantIndex {
             self.slot_of.resize(id + 1, INVALID);
         }
         self.slot_of[id] = slot;
+        self.generation += 1;
         if self.bvh.nodes.is_empty() {
+            let generation = self.generation;
             *self = PlantIndex::build(pop);
+            self.generation = generation;
         } else {
             self.bvh.insert_primitive(sphere_aabb(s), slot);
         }
@@ -174,7 +180,13 @@ impl PlantIndex {
         self.spheres[slot as usize] = FREE;
         self.slot_of[e.id() as usize] = INVALID;
         self.free.push(slot);
+        self.generation += 1;
         true
+    }
+
+    /// Changes with every planting and felling since the index was built.
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// Visible slots by BVH traversal, appended to `out` (cleared first).

@@ -333,8 +333,8 @@ impl Lod {
 
     /// Shadow casters: plants in the light volume `light`, with representations chosen by
     /// their size as seen from `camera` (shadow detail matters where the viewer looks). No
-    /// cells: the light volume only reaches the shadow distance. Hysteresis state is read,
-    /// not written, so casters follow the view's choices.
+    /// cells: the light volume only reaches the shadow distance.
+    /// Hysteresis state is read, not written, so casters follow the view's choices.
     pub fn select_casters(
         &mut self,
         pop: &Population,

@@ -1,0 +1,184 @@
+//! `sylva bench frame`: where a fly-through frame's time goes, and what each speed-up buys.
+//! Along the default walk, the baseline (today's path: shadow map every frame, no depth
+//! pre-pass, per-fragment point shading) and each change alone and all together render the
+//! same frames, interleaved frame by frame so that the machine's drift hits all alike; each
+//! config's frames are compared with the baseline's (mean FLIP).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use image::RgbaImage;
+use serde::Serialize;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::LodSettings;
+
+use crate::bench_lod::flip_mean;
+use crate::frame::{Frames, FramesConfig, draw_frame};
+use crate::output::{write_bytes, write_png};
+use crate::plot::{Series, plot};
+use crate::scene_file::LoadedScene;
+
+/// Arguments of `sylva bench frame`.
+#[derive(clap::Args, Debug)]
+pub struct FrameArgs {
+    /// Plants in the default scene.
+    #[arg(long, default_value_t = 4000)]
+    pub plants: usize,
+    /// Frames measured: the first of the walk (each config renders all of them).
+    #[arg(long, default_value_t = 24)]
+    pub frames: usize,
+    /// Frames the whole walk is divided into (the step between frames; `fly`'s default).
+    #[arg(long, default_value_t = 120)]
+    pub walk_frames: usize,
+    /// Frame width.
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    /// Frame height.
+    #[arg(long, default_value_t = 360)]
+    pub height: u32,
+    /// Report file; the plot goes beside it.
+    #[arg(long, default_value = "bench_frame.json")]
+    pub json: PathBuf,
+}
+
+/// One configuration of the frame's speed-ups.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FramePath {
+    /// Shadow map cached and redrawn only when needed.
+    pub shadow_cache: bool,
+}
+
+impl FramePath {
+    /// Today's path.
+    pub const BASELINE: FramePath = FramePath { shadow_cache: false };
+    /// Every speed-up.
+    pub const ALL: FramePath = FramePath { shadow_cache: true };
+}
+
+#[derive(Serialize)]
+struct Row {
+    config: String,
+    median_ms: f64,
+    p95_ms: f64,
+    max_ms: f64,
+    speedup: f64,
+    mean_flip: f64,
+    max_flip: f64,
+    shadow_redraws: usize,
+    frame_ms: Vec<f64>,
+    frame_flip: Vec<f64>,
+}
+
+fn percentile(v: &[f64], p: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() { f64::NAN } else { s[((p / 100.0) * (s.len() - 1) as f64).round() as usize] }
+}
+
+/// Runs `sylva bench frame`.
+pub fn frame(a: &FrameArgs) -> Result<()> {
+    anyhow::ensure!(a.frames > 0 && a.walk_frames > 0, "--frames and --walk-frames must be at least 1");
+    let loaded = LoadedScene::builtin(a.plants)?;
+    let gpu = Gpu::headless()?;
+    let configs: Vec<(&str, FramePath)> = vec![
+        ("baseline", FramePath::BASELINE),
+        ("shadow cache", FramePath { shadow_cache: true }),
+        ("all", FramePath::ALL),
+    ];
+    let lod = LodSettings::default();
+    let mut frames: Vec<Frames> = configs
+        .iter()
+        .map(|(_, p)| {
+            let c =
+                FramesConfig::new(a.width, a.height).lod(lod).cell_size(loaded.cell_size).shadow_cache(p.shadow_cache);
+            Frames::new(&gpu, &loaded.scene, &c)
+        })
+        .collect::<Result<_>>()?;
+    let aspect = a.width as f32 / a.height as f32;
+    let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
+    let mut times = vec![Vec::new(); configs.len()];
+    let mut flips = vec![Vec::new(); configs.len()];
+    let mut redraws = vec![0usize; configs.len()];
+    // One untimed warm-up frame per config (pipelines, first uploads).
+    for f in &mut frames {
+        let cam = loaded.path.camera(&loaded.scene.terrain, 0.0, 60.0, aspect);
+        draw_frame(&gpu, f, &loaded.scene, &FrameSettings::daylight(cam, to_sun))?;
+        gpu.wait()?;
+    }
+    let stem = a.json.file_stem().map_or("bench_frame".into(), |s| s.to_string_lossy().into_owned());
+    let bar = indicatif::ProgressBar::new((a.frames * configs.len()) as u64);
+    for i in 0..a.frames {
+        let cam = loaded.path.camera(&loaded.scene.terrain, i as f32 / a.walk_frames as f32, 60.0, aspect);
+        let s = FrameSettings::daylight(cam, to_sun);
+        let mut base: Option<RgbaImage> = None;
+        for (k, f) in frames.iter_mut().enumerate() {
+            gpu.wait()?;
+            let t = Instant::now();
+            let stats = draw_frame(&gpu, f, &loaded.scene, &s)?;
+            gpu.wait()?;
+            times[k].push(t.elapsed().as_secs_f64() * 1e3);
+            redraws[k] += stats.shadow_drawn as usize;
+            let img = f.renderer.read_frame(&gpu)?;
+            flips[k].push(base.as_ref().map_or(0.0, |b| flip_mean(b, &img)));
+            if i == a.frames / 2 || std::env::var("SYLVA_BENCH_FRAME_DUMP").is_ok_and(|v| v == i.to_string()) {
+                let name = format!("{}_{}.png", stem, configs[k].0.replace(' ', "_"));
+                write_png(&img, &a.json.with_file_name(name))?;
+            }
+            base.get_or_insert(img);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    let base_ms = percentile(&times[0], 50.0);
+    let rows: Vec<Row> = configs
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _))| Row {
+            config: name.to_string(),
+            median_ms: percentile(&times[k], 50.0),
+            p95_ms: percentile(&times[k], 95.0),
+            max_ms: percentile(&times[k], 100.0),
+            speedup: base_ms / percentile(&times[k], 50.0),
+            mean_flip: flips[k].iter().sum::<f64>() / flips[k].len() as f64,
+            max_flip: flips[k].iter().copied().fold(0.0, f64::max),
+            shadow_redraws: redraws[k],
+            frame_ms: times[k].clone(),
+            frame_flip: flips[k].clone(),
+        })
+        .collect();
+    for r in &rows {
+        println!(
+            "{:<16} median {:>7.1} ms (×{:.2}), p95 {:>7.1}, max {:>7.1}; mean FLIP {:.4} (max {:.4}); shadow drawn {}×",
+            r.config, r.median_ms, r.speedup, r.p95_ms, r.max_ms, r.mean_flip, r.max_flip, r.shadow_redraws
+        );
+    }
+    let report = serde_json::json!({
+        "adapter": gpu.describe(),
+        "plants": a.plants,
+        "width": a.width,
+        "height": a.height,
+        "frames": a.frames,
+        "timing": "draw_frame (cull, LOD, casters, upload, encode, submit) to device idle; configs interleaved frame by frame; one warm-up frame each",
+        "rows": rows,
+    });
+    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
+    let series: Vec<Series> = rows
+        .iter()
+        .map(|r| Series {
+            name: r.config.clone(),
+            points: r.frame_ms.iter().enumerate().map(|(i, &v)| (i as f64, v)).collect(),
+            markers: false,
+        })
+        .collect();
+    let png = a.json.with_extension("png");
+    plot(
+        &png,
+        &format!("Frame time along the walk ({}×{}, {} plants)", a.width, a.height, a.plants),
+        "frame",
+        "milliseconds",
+        &series,
+        (1000, 600),
+    )?;
+    Ok(())
+}

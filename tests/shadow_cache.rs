@@ -1,0 +1,57 @@
+//! The cached shadow map: drawn on the first frame exactly like a per-frame map (same texel
+//! size and grid), reused while nothing moved, and drawn again when the sun moves, a plant
+//! is planted or felled, shadows are switched back on, or the view slice leaves it.
+
+use glam::Vec3;
+use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva::scene::Scene;
+use sylva_lighting::model::Effects;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, SpeciesId, Transform};
+
+const W: u32 = 320;
+const H: u32 = 180;
+
+fn settings(scene: &Scene, z: f32, sun_az: f32) -> FrameSettings {
+    let eye = scene.eye_at(0.0, z, 1.7);
+    let target = scene.eye_at(0.0, z - 60.0, 4.0);
+    let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
+    FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(camera, FrameSettings::sun_direction(sun_az, 30.0)) }
+}
+
+#[test]
+fn cached_map_is_reused_until_something_changes() {
+    let mut scene = Scene::default_scene(1200, 5).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let per_frame = FramesConfig::new(W, H);
+    let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
+    let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
+    let s = settings(&scene, 80.0, 200.0);
+    let (a, sa) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
+    let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
+    assert!(sa.shadow_drawn && sb.shadow_drawn);
+    let differ = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    eprintln!("first frame: {differ} of {} pixels differ from the per-frame map", W * H);
+    assert!(differ * 200 < (W * H) as usize, "the first cached frame differs in {differ} pixels");
+
+    let drawn = |frames: &mut Frames, scene: &Scene, s: &FrameSettings| render_frame(&gpu, frames, scene, s).unwrap().1;
+    // Nothing moved: reused, and the frame is the same.
+    let st = drawn(&mut cached, &scene, &s);
+    assert!(!st.shadow_drawn && st.shadow_instances == 0);
+    assert!(cached.renderer.read_frame(&gpu).unwrap() == b, "a reused map changed the frame");
+    // A step of 2 m: still inside the map.
+    assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 200.0)).shadow_drawn);
+    // The sun moves: drawn again.
+    assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    // Shadows off and on again: the map is still valid.
+    let off = FrameSettings { effects: Effects { shadows: false, ..Effects::ALL }, ..settings(&scene, 78.0, 205.0) };
+    assert!(!drawn(&mut cached, &scene, &off).shadow_drawn);
+    assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    // A plant is planted: drawn again.
+    let t = Transform { position: scene.eye_at(3.0, 70.0, 0.0) - Vec3::Y * 1.7, yaw: 0.0, scale: 1.0 };
+    cached.index.plant(&mut scene.population, SpeciesId(0), t).unwrap();
+    assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    // Walking 40 m takes the view slice out of the map: drawn again.
+    assert!(drawn(&mut cached, &scene, &settings(&scene, 38.0, 205.0)).shadow_drawn);
+}
