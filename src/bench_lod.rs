@@ -42,6 +42,10 @@ pub struct LodArgs {
     /// Report file; the plot and images go beside it.
     #[arg(long, default_value = "bench_lod.json")]
     pub json: PathBuf,
+    /// Supersampling of the truth: full polygons at this many times the size a side, box
+    /// filtered (in linear light) to the frame size (0: no truth).
+    #[arg(long, default_value_t = 4)]
+    pub truth_supersample: u32,
 }
 
 #[derive(Serialize, Clone)]
@@ -54,6 +58,8 @@ struct Measurement {
     frame_ms: f64,
     flip_mean: f64,
     rmse: f64,
+    /// Mean FLIP against the supersampled truth (NaN without one).
+    flip_truth: f64,
 }
 
 #[derive(Serialize)]
@@ -63,6 +69,7 @@ struct Setting {
     speedup_vs_full: f64,
     mean_flip: f64,
     mean_rmse: f64,
+    mean_flip_truth: f64,
     views: Vec<Measurement>,
 }
 
@@ -168,6 +175,54 @@ fn side_by_side(a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
     out
 }
 
+/// Box-filters an sRGB image by `k` a side, averaging linear light.
+fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
+    let lin = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    };
+    let enc = |c: f64| {
+        let s = if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        (s.clamp(0.0, 1.0) * 255.0).round() as u8
+    };
+    RgbaImage::from_fn(img.width() / k, img.height() / k, |x, y| {
+        let mut sum = [0.0f64; 3];
+        for dy in 0..k {
+            for dx in 0..k {
+                let p = img.get_pixel(x * k + dx, y * k + dy).0;
+                (0..3).for_each(|c| sum[c] += lin(p[c]));
+            }
+        }
+        let n = (k * k) as f64;
+        image::Rgba([enc(sum[0] / n), enc(sum[1] / n), enc(sum[2] / n), 255])
+    })
+}
+
+/// The truth of each view: full polygons at `truth_supersample`² samples a pixel.
+fn truth_frames(
+    gpu: &Gpu,
+    scene: &Scene,
+    views: &[(String, Camera)],
+    sun: Vec3,
+    a: &LodArgs,
+) -> Result<Vec<RgbaImage>> {
+    let k = a.truth_supersample;
+    if k == 0 {
+        return Ok(Vec::new());
+    }
+    let (w, h) = (a.width * k, a.height * k);
+    let lod = LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
+    let mut frames = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod))?;
+    let mut out = Vec::new();
+    for (name, cam) in views {
+        let t = Instant::now();
+        let (img, _) = render_frame(gpu, &mut frames, scene, &FrameSettings::daylight(*cam, sun))?;
+        eprintln!("truth {name}: {w}×{h} in {:.1} s", t.elapsed().as_secs_f64());
+        out.push(box_down(&img, k));
+    }
+    Ok(out)
+}
+
 /// Runs `sylva bench lod`.
 pub fn lod(a: &LodArgs) -> Result<()> {
     let scene = Scene::default_scene(a.plants, 1)?;
@@ -181,9 +236,11 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let views = views(&scene, aspect);
     eprintln!("adapter {}; {} plants; {} views", gpu.describe(), a.plants, views.len());
 
+    let truths = truth_frames(&gpu, &scene, &views, sun, a)?;
+    let truth_flip = |k: usize, img: &RgbaImage| truths.get(k).map_or(f64::NAN, |t| flip_mean(t, img));
     let mut refs = Vec::new();
     let mut full = Vec::new();
-    for (name, cam) in &views {
+    for (k, (name, cam)) in views.iter().enumerate() {
         let s = FrameSettings::daylight(*cam, sun);
         let (ms, img, st) = measure(&gpu, &mut frames, &scene, &s, a.frames)?;
         eprintln!("reference {name}: {ms:.0} ms, {} triangles", st.triangles);
@@ -196,22 +253,26 @@ pub fn lod(a: &LodArgs) -> Result<()> {
             frame_ms: ms,
             flip_mean: 0.0,
             rmse: 0.0,
+            flip_truth: truth_flip(k, &img),
         });
         refs.push(img);
     }
     let full_ms = full.iter().map(|m| m.frame_ms).sum::<f64>() / full.len() as f64;
+    let mean_truth = |v: &[Measurement]| v.iter().map(|m| m.flip_truth).sum::<f64>() / v.len().max(1) as f64;
     let mut settings = vec![Setting {
         quality: None,
         mean_frame_ms: full_ms,
         speedup_vs_full: 1.0,
         mean_flip: 0.0,
         mean_rmse: 0.0,
+        mean_flip_truth: mean_truth(&full),
         views: full,
     }];
+    eprintln!("full polygons against the truth (the aliasing floor): FLIP {:.4}", settings[0].mean_flip_truth);
     for &q in &a.qualities {
         frames.lod.settings = LodSettings { quality: q, enabled: true, ..base };
         let mut ms = Vec::new();
-        for ((name, cam), r) in views.iter().zip(&refs) {
+        for (k, ((name, cam), r)) in views.iter().zip(&refs).enumerate() {
             let s = FrameSettings::daylight(*cam, sun);
             let (t, img, st) = measure(&gpu, &mut frames, &scene, &s, a.frames)?;
             if q == 1.0 && name == "middle" {
@@ -226,6 +287,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
                 frame_ms: t,
                 flip_mean: flip_mean(r, &img),
                 rmse: rmse(r, &img),
+                flip_truth: truth_flip(k, &img),
             });
         }
         let n = ms.len() as f64;
@@ -236,11 +298,12 @@ pub fn lod(a: &LodArgs) -> Result<()> {
             speedup_vs_full: full_ms / mean_ms,
             mean_flip: ms.iter().map(|m| m.flip_mean).sum::<f64>() / n,
             mean_rmse: ms.iter().map(|m| m.rmse).sum::<f64>() / n,
+            mean_flip_truth: mean_truth(&ms),
             views: ms,
         };
         eprintln!(
-            "quality {q}: {:.0} ms (×{:.1}), FLIP {:.4}, RMSE {:.4}",
-            s.mean_frame_ms, s.speedup_vs_full, s.mean_flip, s.mean_rmse
+            "quality {q}: {:.0} ms (×{:.1}), FLIP {:.4}, RMSE {:.4}, FLIP against the truth {:.4}",
+            s.mean_frame_ms, s.speedup_vs_full, s.mean_flip, s.mean_rmse, s.mean_flip_truth
         );
         settings.push(s);
     }

@@ -203,8 +203,15 @@ fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size
     }
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
-    let mut frames =
-        Frames::new(&gpu, scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).cell_size(cell_size).shadow_cache(a.shadow_cache))?;
+    let mut frames = Frames::new(
+        &gpu,
+        scene,
+        &FramesConfig::new(a.width, a.height)
+            .lod(lod)
+            .hdr(a.hdr.on())
+            .cell_size(cell_size)
+            .shadow_cache(a.shadow_cache),
+    )?;
     let bar = indicatif::ProgressBar::new(a.frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
