@@ -7,15 +7,18 @@ use sylva_population::{
     SpeciesInfo, Terrain, Transform,
 };
 
-fn one_plant() -> (Population, PlantIndex) {
-    let info = SpeciesInfo {
+fn tree() -> SpeciesInfo {
+    SpeciesInfo {
         name: "tree".into(),
         sphere_center: Vec3::new(0.0, 5.0, 0.0),
         sphere_radius: 5.0,
         weight: 1.0,
         scale_range: (1.0, 1.0),
-    };
-    let mut pop = Population::new(vec![info]);
+    }
+}
+
+fn one_plant() -> (Population, PlantIndex) {
+    let mut pop = Population::new(vec![tree()]);
     pop.plant(SpeciesId(0), Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 }).unwrap();
     let index = PlantIndex::build(&pop);
     (pop, index)
@@ -161,14 +164,7 @@ fn far_cells_cover_the_plants_they_replace() {
 /// zero, so the cell was never drawn or culled right).
 #[test]
 fn planting_into_an_empty_cell_sets_its_sphere() {
-    let info = SpeciesInfo {
-        name: "tree".into(),
-        sphere_center: Vec3::new(0.0, 5.0, 0.0),
-        sphere_radius: 5.0,
-        weight: 1.0,
-        scale_range: (1.0, 1.0),
-    };
-    let mut pop = Population::new(vec![info]);
+    let mut pop = Population::new(vec![tree()]);
     for x in [0.0, 100.0] {
         pop.plant(SpeciesId(0), Transform { position: Vec3::new(x, 0.0, 0.0), yaw: 0.0, scale: 1.0 }).unwrap();
     }

@@ -38,6 +38,27 @@ pub(crate) fn fullscreen_pipeline(
     })
 }
 
+/// Begins a render pass that clears `view` and draws into it alone (no depth).
+pub(crate) fn begin_fullscreen<'a>(
+    enc: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+) -> wgpu::RenderPass<'a> {
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// Copies the frame's colour texture into views of any format (one pipeline per format,
 /// made on first use; the bind group follows the source view).
 pub(crate) struct BlitPass {
@@ -120,19 +141,7 @@ impl BlitPass {
         let pipeline = self.pipelines.entry(format).or_insert_with(|| {
             fullscreen_pipeline(device, "blit", Some(&self.pipeline_layout), &self.module, "fs_blit", format)
         });
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("blit"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_fullscreen(enc, "blit", output);
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.bind, &[]);
         pass.draw(0..3, 0..1);

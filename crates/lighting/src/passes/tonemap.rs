@@ -2,7 +2,7 @@
 //! log-average luminance and sets the exposure (smoothed over frames, or fixed), then a
 //! full-screen pass maps the HDR target through the ACES fit into the 8-bit sRGB frame.
 
-use super::blit::fullscreen_pipeline;
+use super::blit::{begin_fullscreen, fullscreen_pipeline};
 use crate::LightingError;
 use crate::gpu::Gpu;
 use crate::shaders;
@@ -88,19 +88,7 @@ impl ToneMapPass {
             pass.set_bind_group(0, &self.measure_bind, &[]);
             pass.dispatch_workgroups(1, 1, 1);
         }
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tonemap"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: output,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_fullscreen(enc, "tonemap", output);
         pass.set_pipeline(&self.map);
         pass.set_bind_group(0, &self.map_bind, &[]);
         pass.draw(0..3, 0..1);
