@@ -57,10 +57,23 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.04045));
 }
 
-const CORNERS = array<vec2<f32>, 6>(
+// Vertices a quad costs: 4 with an index buffer making its two triangles (0, 1, 2),
+// (0, 2, 3), so each corner is shaded once; 6 for unindexed triangles (each corner shared
+// by both is shaded twice). Set per pipeline.
+override QUAD_VERTICES: u32 = 4u;
+
+const CORNERS4 = array<vec2<f32>, 4>(
+    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+);
+const CORNERS6 = array<vec2<f32>, 6>(
     vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
     vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
 );
+
+fn quad_corner(vi: u32) -> vec2<f32> {
+    if (QUAD_VERTICES == 6u) { return CORNERS6[vi % 6u]; }
+    return CORNERS4[vi % 4u];
+}
 
 fn culled() -> LodOut {
     var out: LodOut;
@@ -94,7 +107,7 @@ fn quad_size(size: f32, dist: f32) -> f32 {
 
 @vertex
 fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
-    let k = vi / 6u;
+    let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { return culled(); }
     let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
@@ -105,20 +118,20 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     if (inst.two_sided != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
     let scale = length(inst.m0.xyz);
     let s = quad_size(p.size * scale * inst.point_scale, length(center)) * 0.5;
-    let c = CORNERS[vi % 6u];
+    let c = quad_corner(vi);
     let world = center + (frame.cam_right * c.x + frame.cam_up * c.y) * s;
     return finish(world, center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), inst, c);
 }
 
 @vertex
 fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
-    let k = vi / 6u;
+    let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { return culled(); }
     let ln = lines[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
     let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
-    let c = CORNERS[vi % 6u];
+    let c = quad_corner(vi);
     let t = c.y * 0.5 + 0.5;
     let p = mix(a, b, t);
     let axis = safe_unit(b - a);
@@ -155,13 +168,13 @@ struct LodShadowOut {
 @vertex
 fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
     var out: LodShadowOut;
-    let k = vi / 6u;
+    let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
     let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
     let s = p.size * length(inst.m0.xyz) * inst.point_scale * 0.5;
-    let c = CORNERS[vi % 6u];
+    let c = quad_corner(vi);
     let world = center + (frame.light_right * c.x + frame.light_up * c.y) * s;
     out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
     return out;
@@ -170,13 +183,13 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
 @vertex
 fn vs_lines_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShadowOut {
     var out: LodShadowOut;
-    let k = vi / 6u;
+    let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
     let ln = lines[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let a = (m * vec4<f32>(ln.a, 1.0)).xyz;
     let b = (m * vec4<f32>(ln.b, 1.0)).xyz;
-    let c = CORNERS[vi % 6u];
+    let c = quad_corner(vi);
     let p = mix(a, b, c.y * 0.5 + 0.5);
     var side = safe_unit(cross(b - a, frame.to_sun));
     if (dot(side, side) == 0.0) { side = frame.light_right; }

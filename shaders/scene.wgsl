@@ -2,7 +2,8 @@
 // term per vertex. Needs model.wgsl and frame.wgsl before it.
 
 struct VsOut {
-    @builtin(position) clip: vec4<f32>,
+    // Invariant: the depth pre-pass and the lighting pass must compute the same depth.
+    @builtin(position) @invariant clip: vec4<f32>,
     @location(0) rel_pos: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
@@ -37,6 +38,25 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let tex = textureSample(base_texture, base_sampler, in.uv);
     if (tex.a < material.alpha_cutoff) { discard; }
+    return lit(in, front, tex);
+}
+
+// After a depth pre-pass: only the nearest fragment passes the Equal depth test, so there is
+// nothing to discard (and without discard the rasteriser tests depth before shading).
+@fragment
+fn fs_main_prepassed(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return lit(in, front, textureSample(base_texture, base_sampler, in.uv));
+}
+
+// Depth pre-pass of alpha-masked parts: the same outline test as fs_main.
+@fragment
+fn fs_depth_masked(in: VsOut) {
+    let a = textureSample(base_texture, base_sampler, in.uv).a;
+    if (a < material.alpha_cutoff) { discard; }
+}
+
+// The lit colour of a fragment with texture colour `tex`.
+fn lit(in: VsOut, front: bool, tex: vec4<f32>) -> vec4<f32> {
     var n = safe_unit(in.normal);
     // Two-sided parts light the side the viewer sees; the rasteriser's facing is stable
     // for edge-on leaves where an interpolated N·V test would flicker.

@@ -47,13 +47,18 @@ pub struct FrameArgs {
 pub struct FramePath {
     /// Shadow map cached and redrawn only when needed.
     pub shadow_cache: bool,
+    /// Depth pre-pass of the view's polygons.
+    pub depth_prepass: bool,
+    /// LOD quads of 4 indexed vertices instead of 6.
+    pub indexed_quads: bool,
 }
 
 impl FramePath {
     /// Today's path.
-    pub const BASELINE: FramePath = FramePath { shadow_cache: false };
-    /// Every speed-up.
-    pub const ALL: FramePath = FramePath { shadow_cache: true };
+    pub const BASELINE: FramePath = FramePath { shadow_cache: false, depth_prepass: false, indexed_quads: false };
+    /// Every speed-up that pays on this kind of machine (the depth pre-pass does not: see
+    /// docs/PERFORMANCE.md).
+    pub const ALL: FramePath = FramePath { shadow_cache: true, depth_prepass: false, indexed_quads: true };
 }
 
 #[derive(Serialize)]
@@ -81,17 +86,24 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
     anyhow::ensure!(a.frames > 0 && a.walk_frames > 0, "--frames and --walk-frames must be at least 1");
     let loaded = LoadedScene::builtin(a.plants)?;
     let gpu = Gpu::headless()?;
+    let base = FramePath::BASELINE;
     let configs: Vec<(&str, FramePath)> = vec![
-        ("baseline", FramePath::BASELINE),
-        ("shadow cache", FramePath { shadow_cache: true }),
+        ("baseline", base),
+        ("shadow cache", FramePath { shadow_cache: true, ..base }),
+        ("depth pre-pass", FramePath { depth_prepass: true, ..base }),
+        ("indexed quads", FramePath { indexed_quads: true, ..base }),
         ("all", FramePath::ALL),
     ];
     let lod = LodSettings::default();
     let mut frames: Vec<Frames> = configs
         .iter()
         .map(|(_, p)| {
-            let c =
-                FramesConfig::new(a.width, a.height).lod(lod).cell_size(loaded.cell_size).shadow_cache(p.shadow_cache);
+            let c = FramesConfig::new(a.width, a.height)
+                .lod(lod)
+                .cell_size(loaded.cell_size)
+                .shadow_cache(p.shadow_cache)
+                .depth_prepass(p.depth_prepass)
+                .indexed_quads(p.indexed_quads);
             Frames::new(&gpu, &loaded.scene, &c)
         })
         .collect::<Result<_>>()?;

@@ -65,6 +65,18 @@ impl FramesConfig {
         self
     }
 
+    /// The same with a depth pre-pass of the view's polygons or not.
+    pub fn depth_prepass(mut self, on: bool) -> Self {
+        self.renderer.depth_prepass = on;
+        self
+    }
+
+    /// The same with LOD quads of 4 indexed vertices (the default) or 6 unindexed ones.
+    pub fn indexed_quads(mut self, on: bool) -> Self {
+        self.renderer.indexed_quads = on;
+        self
+    }
+
     /// The same with far cells of `size` metres.
     pub fn cell_size(mut self, size: f32) -> Self {
         self.cell_size = size;

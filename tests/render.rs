@@ -147,3 +147,37 @@ fn shadow_statistics_count_every_caster() {
     assert!(stats.shadow_points > 0);
     assert!(stats.shadow_triangles > 0);
 }
+
+/// The depth pre-pass changes what is shaded, not what is seen: the nearest fragment of each
+/// pixel is the same with and without it (the shaders' position is invariant).
+#[test]
+fn depth_prepass_renders_the_same_frame() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false).depth_prepass(true)).unwrap();
+    let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    gpu.wait().unwrap();
+    assert!(sb.draw_calls > sa.draw_calls, "no pre-pass draws");
+    assert_eq!((sa.triangles, sa.points), (sb.triangles, sb.points));
+    let differ = ia.pixels().zip(ib.pixels()).filter(|(p, q)| p != q).count();
+    eprintln!("{differ} of {} pixels differ with the depth pre-pass", W * H);
+    assert!(differ * 1000 < (W * H) as usize, "{differ} pixels differ");
+}
+
+/// Quads of 4 indexed vertices draw the same points and lines as 6 unindexed ones.
+#[test]
+fn indexed_quads_render_the_same_frame() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false).indexed_quads(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    assert!(sa.points > 0 && sa.lines > 0 && sa.shadow_points > 0);
+    assert_eq!((sa.points, sa.lines, sa.draw_calls), (sb.points, sb.lines, sb.draw_calls));
+    assert!(ia == ib, "indexed quads changed the frame");
+}

@@ -17,6 +17,7 @@ use crate::passes::Geometry;
 use crate::passes::blit::BlitPass;
 use crate::passes::lighting::LightingPass;
 use crate::passes::points::PointsPass;
+use crate::passes::prepass::PrepassPass;
 use crate::passes::shadow::ShadowPass;
 use crate::passes::sky::SkyPass;
 use crate::passes::tonemap::ToneMapPass;
@@ -42,6 +43,7 @@ pub struct Renderer {
     shadow: ShadowPass,
     sky: SkyPass,
     lighting: LightingPass,
+    prepass: Option<PrepassPass>,
     points: PointsPass,
     tonemap: Option<ToneMapPass>,
     blit: Option<BlitPass>,
@@ -124,8 +126,9 @@ impl Renderer {
             instances: InstanceChunks::new(device, "instances"),
             shadow,
             sky: SkyPass::new(device, &layouts, lit),
-            lighting: LightingPass::new(device, &layouts, lit),
-            points: PointsPass::new(device, &layouts, lit, &sets),
+            lighting: LightingPass::new(device, &layouts, lit, config.depth_prepass),
+            prepass: config.depth_prepass.then(|| PrepassPass::new(device, &layouts)),
+            points: PointsPass::new(device, &layouts, lit, &sets, config.indexed_quads),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
             blit: None,
             timer: PassTimer::new(gpu),
@@ -240,6 +243,9 @@ impl Renderer {
             if let Some(c) = &mut self.shadow_cache {
                 c.drawn = true;
             }
+        }
+        if let Some(p) = &self.prepass {
+            p.record(&mut enc, &self.targets, &self.frame, &geometry, &mut stats);
         }
         let ts = self.timer.as_ref().map(PassTimer::lighting);
         self.lighting.record(&mut enc, &self.targets, &self.frame, &self.sky, &geometry, &self.points, ts, &mut stats);

@@ -46,12 +46,25 @@ pub struct RendererConfig {
     /// side, drawn again only when the sun, the plants or the shadow settings change or the
     /// view slice leaves the region it covers (`false`: a map fitted to the view, every frame).
     pub shadow_cache: bool,
+    /// Depth pre-pass of the view's polygons, so that foliage overdraw is shaded once.
+    pub depth_prepass: bool,
+    /// LOD quads as 4 indexed vertices, each corner shaded once (`false`: 6 unindexed
+    /// vertices, as before; for comparisons).
+    pub indexed_quads: bool,
 }
 
 impl RendererConfig {
     /// A `width` × `height` HDR frame with a 2048² shadow map.
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, shadow_size: 2048, hdr: true, shadow_cache: false }
+        Self {
+            width,
+            height,
+            shadow_size: 2048,
+            hdr: true,
+            shadow_cache: false,
+            depth_prepass: false,
+            indexed_quads: true,
+        }
     }
 }
 

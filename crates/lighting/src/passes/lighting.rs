@@ -14,10 +14,19 @@ use crate::targets::FrameTargets;
 pub(crate) struct LightingPass {
     one_sided: wgpu::RenderPipeline,
     two_sided: wgpu::RenderPipeline,
+    /// After a depth pre-pass: the depth buffer is loaded, not cleared.
+    prepassed: bool,
 }
 
 impl LightingPass {
-    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat) -> Self {
+    /// Pipelines writing `target`; with `prepassed`, polygons are shaded where their depth
+    /// equals the pre-pass's (no depth write, no discard).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layouts: &BindLayouts,
+        target: wgpu::TextureFormat,
+        prepassed: bool,
+    ) -> Self {
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));
         let buffers = polygon_buffers();
@@ -36,11 +45,15 @@ impl LightingPass {
                     front_face: wgpu::FrontFace::Ccw,
                     ..Default::default()
                 },
-                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
+                depth_stencil: Some(if prepassed {
+                    depth_state(false, wgpu::CompareFunction::Equal, Default::default())
+                } else {
+                    depth_state(true, wgpu::CompareFunction::Less, Default::default())
+                }),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(if prepassed { "fs_main_prepassed" } else { "fs_main" }),
                     compilation_options: Default::default(),
                     targets: &[Some(target.into())],
                 }),
@@ -51,6 +64,7 @@ impl LightingPass {
         Self {
             one_sided: pipeline(Some(wgpu::Face::Back), "scene one-sided"),
             two_sided: pipeline(None, "scene two-sided"),
+            prepassed,
         }
     }
 
@@ -78,7 +92,10 @@ impl LightingPass {
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                depth_ops: Some(wgpu::Operations {
+                    load: if self.prepassed { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(1.0) },
+                    store: wgpu::StoreOp::Store,
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes: timestamps,

@@ -6,6 +6,7 @@
 pub(crate) mod blit;
 pub(crate) mod lighting;
 pub(crate) mod points;
+pub(crate) mod prepass;
 pub(crate) mod shadow;
 pub(crate) mod sky;
 pub(crate) mod tonemap;
@@ -66,4 +67,25 @@ pub(crate) struct Geometry<'a> {
     pub(crate) species: &'a [crate::species_gpu::SpeciesGpu],
     pub(crate) instances: &'a InstanceChunks<GpuInstance>,
     pub(crate) runs: &'a [crate::instances::SpeciesRuns],
+}
+
+impl<'a> Geometry<'a> {
+    /// Every polygon draw of the view, in the lighting pass's order: the terrain, the
+    /// full-polygon plants' parts, then mixed plants' stems.
+    pub(crate) fn view_draws(&self) -> impl Iterator<Item = (&'a Part, Run)> + '_ {
+        let terrain = std::iter::once((self.terrain, crate::instances::TERRAIN));
+        let full = self
+            .species
+            .iter()
+            .zip(self.runs)
+            .filter(|(_, r)| r.visible.count > 0)
+            .flat_map(|(sp, r)| sp.parts.iter().map(move |p| (p, r.visible)));
+        let mixed = self
+            .species
+            .iter()
+            .zip(self.runs)
+            .filter(|(_, r)| r.mixed.count > 0)
+            .flat_map(|(sp, r)| sp.stems().map(move |p| (p, r.mixed)));
+        terrain.chain(full).chain(mixed)
+    }
 }

@@ -30,6 +30,24 @@ pub(crate) struct PointsPass {
     frame: u64,
     main_draws: Vec<LodDraw>,
     shadow_draws: Vec<LodDraw>,
+    /// Indices of quads (4 vertices, 2 triangles each), for the longest prefix drawn so far.
+    quads: wgpu::Buffer,
+    quad_capacity: u32,
+    /// Quads as 4 indexed vertices (`false`: 6 unindexed, each shared corner shaded twice).
+    indexed: bool,
+}
+
+/// An index buffer of `n` quads: (4k, 4k+1, 4k+2), (4k, 4k+2, 4k+3).
+fn quad_indices(device: &wgpu::Device, n: u32) -> wgpu::Buffer {
+    let indices: Vec<u32> = (0..n.max(1)).flat_map(|k| [0, 1, 2, 0, 2, 3].map(|i| 4 * k + i)).collect();
+    wgpu::util::DeviceExt::create_buffer_init(
+        device,
+        &wgpu::util::BufferInitDescriptor {
+            label: Some("quad indices"),
+            contents: bytemuck::cast_slice(&indices),
+            usage: wgpu::BufferUsages::INDEX,
+        },
+    )
 }
 
 /// What this frame's point and line draws hold, per pass.
@@ -45,6 +63,7 @@ impl PointsPass {
         layouts: &BindLayouts,
         target: wgpu::TextureFormat,
         sets: &[(Option<&LodSets>, Optics)],
+        indexed: bool,
     ) -> Self {
         let module = shaders::POINTS.module(device);
         let scene_layout = layouts.pipeline(device, "lod", true, Some(&layouts.lod_set));
@@ -52,6 +71,8 @@ impl PointsPass {
         let shadow_layout = layouts.pipeline(device, "lod shadow", false, Some(&layouts.lod_set));
         let buffers = [Some(GpuLodInstance::layout(wgpu::VertexStepMode::Instance))];
         let targets = [Some(wgpu::ColorTargetState::from(target))];
+        let constants = [("QUAD_VERTICES", if indexed { 4.0 } else { 6.0 })];
+        let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         let pipeline = |vs: &str, shadow: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(vs),
@@ -59,7 +80,7 @@ impl PointsPass {
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some(vs),
-                    compilation_options: Default::default(),
+                    compilation_options: options.clone(),
                     buffers: &buffers,
                 },
                 primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
@@ -72,7 +93,7 @@ impl PointsPass {
                 fragment: (!shadow).then(|| wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fs_lod"),
-                    compilation_options: Default::default(),
+                    compilation_options: options.clone(),
                     targets: &targets,
                 }),
                 multiview_mask: None,
@@ -89,6 +110,9 @@ impl PointsPass {
             frame: 0,
             main_draws: Vec::new(),
             shadow_draws: Vec::new(),
+            quads: quad_indices(device, 1024),
+            quad_capacity: 1024,
+            indexed,
         }
     }
 
@@ -125,6 +149,11 @@ impl PointsPass {
             counts.shadow = batch::collect(&mut self.sets, c, eye, None, &mut data, &mut shadow);
         }
         self.instances.write(device, queue, &data);
+        let longest = main.iter().chain(&shadow).map(|d| d.max_prefix).max().unwrap_or(0);
+        if longest > self.quad_capacity {
+            self.quad_capacity = longest.next_power_of_two();
+            self.quads = quad_indices(device, self.quad_capacity);
+        }
         (self.main_draws, self.shadow_draws) = (main, shadow);
         counts
     }
@@ -154,9 +183,16 @@ impl PointsPass {
             };
             pass.set_pipeline(pipeline);
             pass.set_bind_group(1, &set.bind, &[]);
+            if self.indexed {
+                pass.set_index_buffer(self.quads.slice(..), wgpu::IndexFormat::Uint32);
+            }
             for (slice, n) in self.instances.pieces(d.first, d.count) {
                 pass.set_vertex_buffer(0, slice);
-                pass.draw(0..d.max_prefix * 6, 0..n);
+                if self.indexed {
+                    pass.draw_indexed(0..d.max_prefix * 6, 0, 0..n);
+                } else {
+                    pass.draw(0..d.max_prefix * 6, 0..n);
+                }
                 stats.draw_calls += 1;
             }
         }

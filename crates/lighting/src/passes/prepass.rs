@@ -1,0 +1,84 @@
+//! The depth pre-pass: the view's polygons into the depth buffer only (alpha-masked parts
+//! with their outline test), so that the lighting pass shades each pixel's nearest polygon
+//! fragment once (depth Equal, no discard) instead of every overlapping leaf.
+
+use super::{Geometry, depth_state, draw_part, polygon_buffers};
+use crate::layouts::{BindLayouts, FrameBindings};
+use crate::settings::FrameStats;
+use crate::shaders;
+use crate::targets::FrameTargets;
+
+/// Depth-only pipelines: one- and two-sided, opaque and masked.
+pub(crate) struct PrepassPass {
+    one_sided: [wgpu::RenderPipeline; 2],
+    two_sided: [wgpu::RenderPipeline; 2],
+}
+
+impl PrepassPass {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts) -> Self {
+        let module = shaders::SCENE.module(device);
+        let layout = layouts.pipeline(device, "depth pre-pass", true, Some(&layouts.material));
+        let buffers = polygon_buffers();
+        let pipeline = |cull: Option<wgpu::Face>, masked: bool| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("depth pre-pass"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    // The lighting pass's own vertex shader: the same depth, bit for bit.
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: cull,
+                    front_face: wgpu::FrontFace::Ccw,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
+                multisample: Default::default(),
+                fragment: masked.then(|| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_depth_masked"),
+                    compilation_options: Default::default(),
+                    targets: &[],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let back = Some(wgpu::Face::Back);
+        Self {
+            one_sided: [pipeline(back, false), pipeline(back, true)],
+            two_sided: [pipeline(None, false), pipeline(None, true)],
+        }
+    }
+
+    /// Clears the depth buffer and writes the view's polygons into it.
+    pub(crate) fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        frame: &FrameBindings,
+        geometry: &Geometry,
+        stats: &mut FrameStats,
+    ) {
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("depth pre-pass"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.scene, &[]);
+        for (part, run) in geometry.view_draws() {
+            let set = if part.two_sided { &self.two_sided } else { &self.one_sided };
+            draw_part(&mut pass, &set[part.masked as usize], part, geometry.instances, run, stats);
+        }
+    }
+}
