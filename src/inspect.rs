@@ -64,9 +64,7 @@ pub struct CullCamera {
 
 /// Writes the ids of the plants visible from a camera (BVH cull, exact sphere test).
 pub fn cull(plants: usize, seed: u64, c: &CullCamera, json: &Path) -> Result<()> {
-    if !(c.fov > 0.0 && c.fov < 180.0) {
-        bail!("--fov {}: must be in (0, 180) degrees", c.fov);
-    }
+    crate::check_fov(c.fov, "--fov")?;
     if !(c.aspect > 0.0 && c.aspect.is_finite()) {
         bail!("--aspect {}: must be positive", c.aspect);
     }

@@ -38,6 +38,25 @@ impl Switch {
     }
 }
 
+/// Checks a vertical field of view in degrees, for every command that takes one (below a
+/// tenth of a degree the projection degenerates to a flat frame).
+pub fn check_fov(fov: f32, what: &str) -> anyhow::Result<()> {
+    anyhow::ensure!((0.1..=179.0).contains(&fov), "{what} {fov}: must be in 0.1..179 degrees");
+    Ok(())
+}
+
+/// Checks a sun (azimuth, elevation) in degrees: finite, elevation within −90..90, as scene
+/// files require.
+pub fn check_sun(sun: (f32, f32), what: &str) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        sun.0.is_finite() && (-90.0..=90.0).contains(&sun.1),
+        "{what} {},{}: the elevation must lie in -90..90 degrees",
+        sun.0,
+        sun.1
+    );
+    Ok(())
+}
+
 /// Parses `A,B` into two finite numbers (for command-line arguments).
 pub fn parse_pair_arg(s: &str) -> Result<(f32, f32), String> {
     let v = parse_numbers(s)?;

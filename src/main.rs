@@ -64,10 +64,10 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Eye X,Y,Z.
-        #[arg(long, value_parser = sylva::parse_vec3_arg)]
+        #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
         eye: Vec3,
         /// Target X,Y,Z.
-        #[arg(long, value_parser = sylva::parse_vec3_arg)]
+        #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
         target: Vec3,
         /// Vertical field of view in degrees.
         #[arg(long, default_value_t = 60.0)]
@@ -114,7 +114,7 @@ struct RenderArgs {
     #[arg(long, default_value_t = 540)]
     height: u32,
     /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`.
-    #[arg(long, default_value = "200,28", value_parser = sylva::parse_pair_arg)]
+    #[arg(long, default_value = "200,28", value_parser = sylva::parse_pair_arg, allow_hyphen_values = true)]
     sun: (f32, f32),
     /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
@@ -123,10 +123,10 @@ struct RenderArgs {
     #[arg(long)]
     luminance: Option<String>,
     /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge).
-    #[arg(long, value_parser = sylva::parse_vec3_arg)]
+    #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
     eye: Option<Vec3>,
     /// Point looked at X,Y,Z.
-    #[arg(long, value_parser = sylva::parse_vec3_arg)]
+    #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
     target: Option<Vec3>,
     /// Vertical field of view in degrees.
     #[arg(long, default_value_t = 60.0)]
@@ -279,29 +279,11 @@ fn render(a: RenderArgs) -> Result<()> {
     if a.plants > 50_000_000 {
         bail!("--plants {}: at most 50,000,000", a.plants);
     }
-    let scene = match &a.single {
-        Some(name) => Scene::single(name)?,
-        None => Scene::default_scene(a.plants, a.seed)?,
-    };
-    let gpu = Gpu::headless()?;
-    eprintln!("adapter: {}", gpu.describe());
-    let (default_eye, default_target) = if a.single.is_some() {
-        scene.framing(20.0, 2.6)
-    } else {
-        (scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7), scene.eye_at(0.0, 0.0, 4.0))
-    };
-    let eye = a.eye.unwrap_or(default_eye);
-    let target = a.target.unwrap_or(default_target);
-    let camera =
-        Camera { eye, target, fov_y_deg: a.fov, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
-    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
-    settings.effects = effects;
-    settings.falloff_override = falloff;
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
-    let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
-    settings.exposure = match a.exposure.as_str() {
+    sylva::check_fov(a.fov, "--fov")?;
+    let exposure = match a.exposure.as_str() {
         "auto" => None,
         e => Some(
             e.parse::<f32>()
@@ -310,6 +292,33 @@ fn render(a: RenderArgs) -> Result<()> {
                 .with_context(|| format!("--exposure `{e}`: expected auto or a positive number"))?,
         ),
     };
+    sylva::check_sun(a.sun, "--sun")?;
+    if !a.hdr.on() && a.exposure != "auto" {
+        bail!("--exposure {}: applies to the HDR path only; drop it or use --hdr on", a.exposure);
+    }
+    let scene = match &a.single {
+        Some(name) => Scene::single(name)?,
+        None => Scene::default_scene(a.plants, a.seed)?,
+    };
+    let (default_eye, default_target) = if a.single.is_some() {
+        scene.framing(20.0, 2.6)
+    } else {
+        (scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7), scene.eye_at(0.0, 0.0, 4.0))
+    };
+    let eye = a.eye.unwrap_or(default_eye);
+    let target = a.target.unwrap_or(default_target);
+    if (target - eye).length_squared() == 0.0 {
+        bail!("--target must differ from --eye");
+    }
+    let gpu = Gpu::headless()?;
+    eprintln!("adapter: {}", gpu.describe());
+    let camera =
+        Camera { eye, target, fov_y_deg: a.fov, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
+    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
+    settings.effects = effects;
+    settings.falloff_override = falloff;
+    let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
+    settings.exposure = exposure;
     let mut frames = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()))?;
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;

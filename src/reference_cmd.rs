@@ -23,7 +23,7 @@ pub struct ReferenceArgs {
     #[arg(long, default_value = "broadleaf")]
     pub species: String,
     /// Sun azimuth and elevation in degrees (the image uses this sun; the table adds 10–90°).
-    #[arg(long, default_value = "200,35", value_parser = crate::parse_pair_arg)]
+    #[arg(long, default_value = "200,35", value_parser = crate::parse_pair_arg, allow_hyphen_values = true)]
     pub sun: (f32, f32),
     /// Sample points on the leaves.
     #[arg(long, default_value_t = 1500)]
@@ -73,6 +73,7 @@ fn splat(points: &[(Vec3, [u8; 3])], vis: &[f32], size: u32, center: Vec3, radiu
 
 /// Runs `sylva reference`.
 pub fn reference(a: &ReferenceArgs) -> Result<()> {
+    crate::check_sun(a.sun, "--sun")?;
     let (model, optics) = load_builtin(&a.species)?;
     let sets = build_lod_sets(&model, 7);
     let pts = &sets.organ_points[..a.samples.min(sets.organ_points.len())];

@@ -1,0 +1,71 @@
+//! Camera and sun values on the command line: negative coordinates are accepted in both
+//! spellings, and values that would render nonsense (a zero or non-finite field of view, a
+//! sun at 1000° elevation, an exposure the 8-bit path ignores) are refused with one line
+//! naming the option and exit code 2, before anything is written.
+
+use std::process::Command;
+
+fn sylva(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sylva")).args(args).output().expect("running sylva");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn tmp(name: &str) -> String {
+    std::env::temp_dir().join(format!("sylva-cli-{}-{name}", std::process::id())).display().to_string()
+}
+
+#[test]
+fn negative_coordinates_are_accepted_in_both_spellings() {
+    let json = tmp("cull.json");
+    for eye in [vec!["--eye", "-10,1.7,5"], vec!["--eye=-10,1.7,5"]] {
+        let mut args = vec!["cull", "--plants", "50"];
+        args.extend(eye);
+        args.extend(["--target", "-20,1,-30", "--json", &json]);
+        let (code, err) = sylva(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_file(&json);
+    let png = tmp("neg.png");
+    let (code, err) = sylva(&[
+        "render",
+        "--plants",
+        "20",
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--eye",
+        "-10,2,5",
+        "--target",
+        "-12,1,-20",
+        "--sun",
+        "-30,20",
+        "--out",
+        &png,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::path::Path::new(&png).is_file());
+    let _ = std::fs::remove_file(&png);
+}
+
+#[test]
+fn nonsense_camera_and_sun_values_are_refused() {
+    let png = tmp("bad.png");
+    for (args, needle) in [
+        (vec!["--fov", "0"], "--fov"),
+        (vec!["--fov", "NaN"], "--fov"),
+        (vec!["--fov", "1e-30"], "--fov"),
+        (vec!["--fov", "360"], "--fov"),
+        (vec!["--fov=-5"], "--fov"),
+        (vec!["--sun", "0,1000"], "--sun"),
+        (vec!["--hdr", "off", "--exposure", "5"], "--exposure"),
+        (vec!["--eye", "1,2,3", "--target", "1,2,3"], "--target"),
+    ] {
+        let mut all = vec!["render", "--plants", "10", "--width", "32", "--height", "18", "--out", &png];
+        all.extend(args.iter().copied());
+        let (code, err) = sylva(&all);
+        assert_eq!(code, 2, "{args:?} was accepted: {err}");
+        assert!(err.contains(needle) && err.lines().count() == 1, "{args:?}: {err}");
+        assert!(!std::path::Path::new(&png).exists(), "{args:?} wrote the output");
+    }
+}
