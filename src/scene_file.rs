@@ -119,11 +119,8 @@ impl LoadedScene {
 /// Reads and validates a scene file.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     let name = path.display().to_string();
-    let meta = std::fs::metadata(path).with_context(|| name.clone())?;
-    if meta.len() > MAX_SCENE_BYTES {
-        bail!("{name}: {} bytes, over the limit of {MAX_SCENE_BYTES}", meta.len());
-    }
-    let text = std::fs::read_to_string(path).with_context(|| name.clone())?;
+    let bytes = sylva_plants::files::read_limited(path, MAX_SCENE_BYTES).with_context(|| name.clone())?;
+    let text = String::from_utf8(bytes).map_err(|e| anyhow::anyhow!("{name}: not UTF-8 text ({e})"))?;
     let de = toml::Deserializer::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {}", e.message()))?;
     let file: SceneFile = serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("{name}: field `{}`: {}", e.path(), e.inner().message()))?;

@@ -69,3 +69,43 @@ fn nonsense_camera_and_sun_values_are_refused() {
         assert!(!std::path::Path::new(&png).exists(), "{args:?} wrote the output");
     }
 }
+
+/// Models and scenes must be regular files: a device is refused at once (it used to be read
+/// until memory ran out), and so is a FIFO (opening it used to wait forever for a writer).
+#[test]
+fn device_and_fifo_inputs_are_refused_at_once() {
+    let fifo = tmp("fifo.glb");
+    let made = Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success());
+    let mut cases = vec![
+        vec!["check-model", "/dev/zero"],
+        vec!["check-model", "/dev/urandom"],
+        vec!["fly", "--scene", "/dev/zero", "--frames", "1", "--out", "/tmp/sylva-never"],
+    ];
+    if made {
+        cases.push(vec!["check-model", fifo.as_str()]);
+    }
+    for args in cases {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sylva"))
+            .args(&args)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if start.elapsed().as_secs() > 20 {
+                let _ = child.kill();
+                panic!("{args:?} hung");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("not a regular file"), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_file(&fifo);
+    assert!(!std::path::Path::new("/tmp/sylva-never").exists());
+}

@@ -3,6 +3,7 @@
 //! a glTF import that is safe for untrusted files. No GPU code.
 #![warn(missing_docs)]
 
+pub mod files;
 pub mod gltf_io;
 pub mod lod_sets;
 pub mod lsystem;

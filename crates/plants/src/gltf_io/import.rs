@@ -20,14 +20,7 @@ use crate::model::{Material, PartKind, PlantModel, Primitive};
 pub fn load_gltf(path: &Path, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
     let file = path.display().to_string();
     let io = |source| PlantError::Io { file: file.clone(), source };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.len() > limits.max_file_bytes {
-        return Err(PlantError::Gltf {
-            file,
-            why: format!("file is {} bytes, over the limit of {}", meta.len(), limits.max_file_bytes),
-        });
-    }
-    let bytes = std::fs::read(path).map_err(io)?;
+    let bytes = crate::files::read_limited(path, limits.max_file_bytes).map_err(io)?;
     let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
     let base =
         base.map(|b| b.canonicalize().map_err(|source| PlantError::Io { file: file.clone(), source })).transpose()?;

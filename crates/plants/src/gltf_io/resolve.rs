@@ -98,18 +98,7 @@ impl Resolver {
         if !canon.starts_with(base) {
             return Err(bad("points outside the model's folder"));
         }
-        let meta = std::fs::metadata(&canon).map_err(|e| bad(&e.to_string()))?;
-        if !meta.is_file() {
-            return Err(bad("is not a file"));
-        }
-        if meta.len() > self.limits.max_file_bytes {
-            return Err(bad(&format!(
-                "file is {} bytes, over the limit of {}",
-                meta.len(),
-                self.limits.max_file_bytes
-            )));
-        }
-        std::fs::read(&canon).map_err(|e| bad(&e.to_string()))
+        crate::files::read_limited(&canon, self.limits.max_file_bytes).map_err(|e| bad(&e.to_string()))
     }
 
     fn data_uri(&self, rest: &str, what: &str) -> Result<Vec<u8>, String> {
