@@ -8,7 +8,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use sylva_lighting::gpu_types::GpuPoint;
 use sylva_lighting::{FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset};
-use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, SpeciesId, Transform};
+use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, Transform};
 
 use crate::scene::Scene;
 
@@ -85,6 +85,30 @@ impl FramesConfig {
 }
 
 impl Frames {
+    /// Plants a plant: into the population, the BVH and its LOD cell (whose merged point set
+    /// is rebuilt when next drawn).
+    pub fn plant(&mut self, pop: &mut Population, species: SpeciesId, t: Transform) -> Result<hecs::Entity> {
+        let e = self.index.plant(pop, species, t)?;
+        if let Some(slot) = self.index.slot(e) {
+            self.lod.cells.insert(&self.index, slot);
+            self.renderer.forget_cell(self.lod.cells.cell_of_slot(slot));
+        }
+        Ok(e)
+    }
+
+    /// Fells a plant: from the population, the BVH and its LOD cell (whose merged point set
+    /// is rebuilt when next drawn). False if it was not planted.
+    pub fn fell(&mut self, pop: &mut Population, e: hecs::Entity) -> bool {
+        let Some(slot) = self.index.slot(e) else { return false };
+        let (cell, radius) = (self.lod.cells.cell_of_slot(slot), self.index.sphere(slot).w);
+        if !self.index.fell(pop, e) {
+            return false;
+        }
+        self.lod.cells.remove(slot, radius);
+        self.renderer.forget_cell(cell);
+        true
+    }
+
     /// Uploads a scene to a new renderer and builds its BVH and LOD state.
     pub fn new(gpu: &Gpu, scene: &Scene, config: &FramesConfig) -> Result<Frames> {
         let assets: Vec<SpeciesAsset> = scene

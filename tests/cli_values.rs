@@ -85,11 +85,8 @@ fn device_and_fifo_inputs_are_refused_at_once() {
         cases.push(vec!["check-model", fifo.as_str()]);
     }
     for args in cases {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_sylva"))
-            .args(&args)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
+        let mut child =
+            Command::new(env!("CARGO_BIN_EXE_sylva")).args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
         let start = std::time::Instant::now();
         let status = loop {
             if let Some(s) = child.try_wait().unwrap() {

@@ -181,3 +181,41 @@ fn indexed_quads_render_the_same_frame() {
     assert_eq!((sa.points, sa.lines, sa.draw_calls), (sb.points, sb.lines, sb.draw_calls));
     assert!(ia == ib, "indexed quads changed the frame");
 }
+
+/// Felling every plant of a far cell removes the cell from the frame (it used to keep
+/// drawing its merged points), and planting into it again brings it back, rebuilt.
+#[test]
+fn felling_a_far_cells_plants_empties_it() {
+    let mut scene = Scene::default_scene(10_000, 1).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let c = scene.terrain.center;
+    let eye = scene.eye_at(c.x, c.y + scene.terrain.size * 0.5 - 5.0, 30.0);
+    let camera = Camera {
+        eye,
+        target: scene.eye_at(c.x, c.y, 0.0),
+        fov_y_deg: 60.0,
+        aspect: W as f32 / H as f32,
+        near: 0.1,
+        far: 900.0,
+    };
+    let s = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 32.0));
+    let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    let (_, before) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
+    let cell = f.visible.cells.first().expect("a far cell in view").cell;
+    assert!(!f.renderer.needs_cell(cell), "drawn cells are on the GPU");
+    let members: Vec<_> = f.lod.cells.members(cell).iter().map(|&slot| f.index.entity(slot)).collect();
+    assert!(!members.is_empty());
+    let positions: Vec<_> =
+        members.iter().map(|&e| *scene.population.world.get::<&sylva_population::Transform>(e).unwrap()).collect();
+    for e in members {
+        assert!(f.fell(&mut scene.population, e));
+    }
+    let (_, after) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
+    assert!(f.visible.cells.iter().all(|d| d.cell != cell), "the emptied cell is still drawn");
+    assert!(after.points < before.points);
+    // Planting one plant back: the cell is drawn again, from a rebuilt set.
+    f.plant(&mut scene.population, sylva_population::SpeciesId(0), positions[0]).unwrap();
+    assert!(f.renderer.needs_cell(cell), "the stale merged set was kept");
+    render_frame(&gpu, &mut f, &scene, &s).unwrap();
+    assert!(f.visible.cells.iter().any(|d| d.cell == cell), "the replanted cell is not drawn");
+}

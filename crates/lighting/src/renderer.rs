@@ -399,6 +399,12 @@ impl Renderer {
         !self.points.sets.has_cell(cell)
     }
 
+    /// Drops a far cell's merged point set (a plant of it was planted or felled), so that
+    /// [`Renderer::needs_cell`] asks for it again.
+    pub fn forget_cell(&mut self, cell: u32) {
+        self.points.sets.forget_cell(cell);
+    }
+
     /// Uploads a far cell's merged point set (positions relative to `origin`).
     pub fn upload_cell(&mut self, gpu: &Gpu, cell: u32, origin: Vec3, points: &[GpuPoint]) {
         self.points.upload_cell(&gpu.device, cell, origin, points);

@@ -111,6 +111,12 @@ impl PlantIndex {
         self.entities[slot as usize]
     }
 
+    /// The slot of a planted entity.
+    pub fn slot(&self, e: Entity) -> Option<u32> {
+        let slot = *self.slot_of.get(e.id() as usize)?;
+        (slot != INVALID && self.entities.get(slot as usize) == Some(&e)).then_some(slot)
+    }
+
     /// Sphere (centre, radius) of a slot.
     pub fn sphere(&self, slot: u32) -> Vec4 {
         self.spheres[slot as usize]

@@ -190,6 +190,11 @@ impl LodSetsGpu {
         self.cells.insert(cell, CellGpu { set, origin, last_used: frame });
     }
 
+    /// Drops a cell's merged set (its plants changed); it is built again when next seen.
+    pub(crate) fn forget_cell(&mut self, cell: u32) {
+        self.cells.remove(&cell);
+    }
+
     /// A cell's set and origin, marked as used in `frame`.
     pub(crate) fn use_cell(&mut self, cell: u32, frame: u64) -> Option<(u32, Vec3)> {
         let c = self.cells.get_mut(&cell)?;
