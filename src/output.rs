@@ -1,28 +1,100 @@
-//! Output files, written to a temporary name and renamed so that an interrupted run leaves
-//! complete files only.
+//! Output files. Every file the CLI writes goes through [`write_bytes`]:
+//! - `-` is standard output;
+//! - a symlink is followed and its target written;
+//! - a character device or FIFO (`/dev/null`, `/dev/stdout`, a pipe) is written straight
+//!   through, never replaced;
+//! - a regular file, or a path that does not exist yet, is replaced atomically: the bytes go
+//!   to a temporary file beside it, which is synced and renamed over it, so an interrupted or
+//!   failed write (a full disk) leaves the old content and no temporary file;
+//! - anything else (a directory, a socket) is an error naming the path.
 
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 
-/// Writes a PNG atomically (temporary file, then rename).
+/// Encodes a PNG in memory and writes it with [`write_bytes`].
 pub fn write_png(img: &image::RgbaImage, path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-    }
-    let tmp = path.with_extension("png.tmp");
-    img.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("{}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
-    Ok(())
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .with_context(|| format!("{}: encoding the PNG", path.display()))?;
+    write_bytes(&bytes, path)
 }
 
-/// Writes bytes atomically.
+/// Writes bytes to `path` by the rules of this module.
 pub fn write_bytes(bytes: &[u8], path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    let name = path.display().to_string();
+    if path.as_os_str() == "-" {
+        let mut out = std::io::stdout().lock();
+        return out.write_all(bytes).and_then(|_| out.flush()).with_context(|| "standard output".to_string());
     }
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("{}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}", path.display()))?;
+    // The metadata of what the path leads to (symlinks followed).
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => replace(bytes, &std::fs::canonicalize(path).with_context(|| name.clone())?),
+        Ok(m) if is_stream(&m) => {
+            // Opened by its own name: `/dev/stdout` leads to a pipe that has no path.
+            let mut f = std::fs::OpenOptions::new().write(true).open(path).with_context(|| name.clone())?;
+            f.write_all(bytes).and_then(|_| f.flush()).with_context(|| name.clone())
+        }
+        Ok(m) if m.is_dir() => bail!("{name}: is a directory"),
+        Ok(_) => bail!("{name}: not a regular file, device or FIFO; not replaced"),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            // A new file, or the missing target of a dangling symlink.
+            let target = resolve(path).with_context(|| name.clone())?;
+            if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+            }
+            replace(bytes, &target)
+        }
+        Err(e) => Err(e).with_context(|| name.clone()),
+    }
+}
+
+/// The path a chain of symlinks leads to (the path itself when it is not a symlink).
+fn resolve(path: &Path) -> std::io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p)?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+#[cfg(unix)]
+fn is_stream(m: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    let t = m.file_type();
+    t.is_char_device() || t.is_fifo()
+}
+
+#[cfg(not(unix))]
+fn is_stream(_: &std::fs::Metadata) -> bool {
+    false
+}
+
+/// Writes a temporary file beside `target`, syncs it and renames it over `target`; the
+/// temporary file is removed on every error.
+fn replace(bytes: &[u8], target: &Path) -> Result<()> {
+    let name = target.display().to_string();
+    let file_name = target.file_name().with_context(|| format!("{name}: no file name"))?;
+    let tmp = target.with_file_name(format!(".{}.{}.tmp", file_name.to_string_lossy(), std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, target)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| name);
+    }
     Ok(())
 }
