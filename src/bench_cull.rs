@@ -161,6 +161,11 @@ fn run_one(plants: usize, frames: usize, height: u32) -> Result<RunReport> {
 
 /// Runs `sylva bench cull`.
 pub fn cull(a: &CullArgs) -> Result<()> {
+    anyhow::ensure!(a.frames > 0, "--frames {}: must be at least 1", a.frames);
+    anyhow::ensure!(!a.plants.is_empty(), "--plants: give at least one count");
+    for &n in &a.plants {
+        crate::scene::check_plants(n, "--plants")?;
+    }
     let mut runs = Vec::new();
     for &n in &a.plants {
         let r = run_one(n, a.frames, a.height)?;

@@ -276,9 +276,7 @@ fn render(a: RenderArgs) -> Result<()> {
         }
         None => None,
     };
-    if a.plants > 50_000_000 {
-        bail!("--plants {}: at most 50,000,000", a.plants);
-    }
+    sylva::scene::check_plants(a.plants, "--plants")?;
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }

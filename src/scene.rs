@@ -27,6 +27,18 @@ pub struct SceneSpecies {
 /// grow the terrain so the density stays that of a walkable landscape.
 pub const DEFAULT_DENSITY: f32 = 2000.0 / (240.0 * 240.0);
 
+/// Most plants any command builds (about 10 GB with the BVH and LOD state): checked before
+/// anything is allocated.
+pub const MAX_PLANTS: usize = 50_000_000;
+
+/// Checks a plant count against [`MAX_PLANTS`]; `what` names the option or field.
+pub fn check_plants(plants: usize, what: &str) -> Result<()> {
+    if plants > MAX_PLANTS {
+        bail!("{what} {plants}: at most {MAX_PLANTS} plants");
+    }
+    Ok(())
+}
+
 /// Side of the default scene's terrain for a plant count.
 pub fn default_terrain_size(plants: usize) -> f32 {
     (plants as f32 / DEFAULT_DENSITY).sqrt().max(240.0)
@@ -95,6 +107,7 @@ impl Scene {
 
     /// The default scene: a hilly 240 m square with the default species mix.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
+        check_plants(plants, "--plants")?;
         let terrain =
             Terrain { size: default_terrain_size(plants), relief: 6.0, seed: seed as u32, center: glam::Vec2::ZERO };
         let mut species = Vec::new();
@@ -127,6 +140,7 @@ impl Scene {
 
     /// Scatters `plants` plants of `species` over `terrain`.
     pub fn build(terrain: Terrain, species: Vec<SceneSpecies>, plants: usize, seed: u64) -> Result<Scene> {
+        check_plants(plants, "plants")?;
         let infos = species
             .iter()
             .map(|s| {

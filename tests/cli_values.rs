@@ -106,3 +106,25 @@ fn device_and_fifo_inputs_are_refused_at_once() {
     let _ = std::fs::remove_file(&fifo);
     assert!(!std::path::Path::new("/tmp/sylva-never").exists());
 }
+
+/// Plant counts beyond the shared limit are refused by every command before anything is
+/// allocated (they used to abort with "memory allocation of 160000000000 bytes failed").
+#[test]
+fn huge_plant_counts_are_refused_everywhere() {
+    let json = tmp("never.json");
+    for args in [
+        vec!["fly", "--plants", "4000000000", "--frames", "1", "--out", "/tmp/sylva-never-fly"],
+        vec!["scene", "dump", "--plants", "4000000000", "--json", &json],
+        vec!["cull", "--plants", "4000000000", "--eye", "0,2,5", "--target", "0,1,0", "--json", &json],
+        vec!["bench", "cull", "--plants", "4000000000", "--frames", "1", "--json", &json],
+        vec!["render", "--plants", "4000000000", "--out", &json],
+    ] {
+        let (code, err) = sylva(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains("--plants 4000000000: at most 50000000 plants"), "{args:?}: {err}");
+    }
+    let (code, err) = sylva(&["bench", "cull", "--plants", "100", "--frames", "0", "--json", &json]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--frames 0"), "{err}");
+    assert!(!std::path::Path::new(&json).exists() && !std::path::Path::new("/tmp/sylva-never-fly").exists());
+}
