@@ -216,13 +216,28 @@ enum SpeciesCommand {
     List,
 }
 
+/// Cuts a message to about `max` characters (a 4 MB value is not echoed whole).
+fn clip(s: &str, max: usize) -> String {
+    if s.chars().count() <= max {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(max).collect();
+    format!("{head}… ({} more characters)", s.chars().count() - max)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("sylva: {}", chain.join(": "));
+            // Each cause once: a cause whose text its context already carries is left out.
+            let mut line = String::new();
+            for c in e.chain().map(|c| c.to_string()) {
+                if !line.contains(&c) {
+                    line = if line.is_empty() { c } else { format!("{line}: {c}") };
+                }
+            }
+            eprintln!("sylva: {}", clip(&line, 400));
             ExitCode::from(2)
         }
     }

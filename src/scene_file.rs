@@ -116,14 +116,25 @@ impl LoadedScene {
     }
 }
 
+/// `:line:column` (1-based) of a byte offset in `text`.
+fn line_col(text: &str, offset: usize) -> String {
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!(":{line}:{col}")
+}
+
 /// Reads and validates a scene file.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     let name = path.display().to_string();
     let bytes = sylva_plants::files::read_limited(path, MAX_SCENE_BYTES).with_context(|| name.clone())?;
     let text = String::from_utf8(bytes).map_err(|e| anyhow::anyhow!("{name}: not UTF-8 text ({e})"))?;
-    let de = toml::Deserializer::parse(&text).map_err(|e| anyhow::anyhow!("{name}: {}", e.message()))?;
-    let file: SceneFile = serde_path_to_error::deserialize(de)
-        .map_err(|e| anyhow::anyhow!("{name}: field `{}`: {}", e.path(), e.inner().message()))?;
+    let at = |span: Option<std::ops::Range<usize>>| span.map(|s| line_col(&text, s.start)).unwrap_or_default();
+    let de =
+        toml::Deserializer::parse(&text).map_err(|e| anyhow::anyhow!("{name}{}: {}", at(e.span()), e.message()))?;
+    let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
+        anyhow::anyhow!("{name}{}: field `{}`: {}", at(e.inner().span()), e.path(), e.inner().message())
+    })?;
     let ctx = |field: &str| format!("{name}: {field}");
     let base = path.parent().unwrap_or(Path::new("."));
 

@@ -42,19 +42,49 @@ pub fn adapter_score(info: &wgpu::AdapterInfo) -> u32 {
     kind + backend
 }
 
+/// Checks a `WGPU_BACKEND` value: a comma-separated list of backend names.
+fn check_backends(value: &str) -> Result<(), LightingError> {
+    const KNOWN: [&str; 7] = ["vulkan", "gl", "metal", "dx12", "webgpu", "primary", "secondary"];
+    let bad: Vec<&str> =
+        value.split(',').map(str::trim).filter(|b| !KNOWN.contains(&b.to_lowercase().as_str())).collect();
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(LightingError::Invalid(format!(
+            "WGPU_BACKEND={value}: unknown backend `{}`; use {} (comma-separated)",
+            bad.join("`, `"),
+            KNOWN.join(", ")
+        )))
+    }
+}
+
 impl Gpu {
     /// Creates a headless device on the best adapter. `WGPU_BACKEND` limits the backends
     /// searched and `WGPU_ADAPTER_NAME` (a substring) picks an adapter by name.
     pub fn headless() -> Result<Gpu, LightingError> {
+        if let Ok(b) = std::env::var("WGPU_BACKEND") {
+            check_backends(&b)?;
+        }
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let backends = wgpu::Backends::all().with_env();
         let adapters = pollster::block_on(instance.enumerate_adapters(backends));
         let wanted = std::env::var("WGPU_ADAPTER_NAME").ok().map(|s| s.to_lowercase());
+        let names: Vec<String> =
+            adapters.iter().map(|a| a.get_info()).map(|i| format!("{} ({:?})", i.name, i.backend)).collect();
         let adapter = adapters
             .into_iter()
             .filter(|a| wanted.as_ref().is_none_or(|w| a.get_info().name.to_lowercase().contains(w)))
-            .max_by_key(|a| adapter_score(&a.get_info()))
-            .ok_or(LightingError::NoAdapter)?;
+            .max_by_key(|a| adapter_score(&a.get_info()));
+        let adapter = match (adapter, wanted) {
+            (Some(a), _) => a,
+            (None, Some(w)) if !names.is_empty() => {
+                return Err(LightingError::Invalid(format!(
+                    "WGPU_ADAPTER_NAME={w}: no adapter's name contains it; adapters here: {}",
+                    names.join(", ")
+                )));
+            }
+            (None, _) => return Err(LightingError::NoAdapter),
+        };
         Self::from_adapter(instance, adapter)
     }
 

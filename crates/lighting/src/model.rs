@@ -200,6 +200,9 @@ impl Effects {
         }
         let mut e = Effects::NONE;
         for name in s.split(',').map(str::trim) {
+            if ["all", "none", "phong"].contains(&name) {
+                return Err(format!("`{name}` stands alone: give it by itself, not in a list with other effects"));
+            }
             let i = Effects::NAMES.iter().position(|n| *n == name).ok_or_else(|| {
                 format!("unknown effect `{name}` (known: all, none, phong, {})", Effects::NAMES.join(", "))
             })?;

@@ -20,6 +20,14 @@ pub use optics::{Falloff, LuminanceFit, Optics};
 /// Errors from building, reading or writing plant models.
 #[derive(Debug, thiserror::Error)]
 pub enum PlantError {
+    /// The axiom is malformed.
+    #[error("axiom `{axiom}`: {why}")]
+    Axiom {
+        /// The axiom as written.
+        axiom: String,
+        /// What is wrong.
+        why: String,
+    },
     /// A production could not be parsed.
     #[error("rule `{rule}`: {why}")]
     Rule {

@@ -90,7 +90,7 @@ impl LSystem {
 
     /// Rewrites the axiom `iterations` times. Fails if the string would pass [`MAX_SYMBOLS`].
     pub fn derive(&self, iterations: u32) -> Result<String, PlantError> {
-        check_brackets(&self.axiom).map_err(|why| PlantError::Rule { rule: self.axiom.clone(), why })?;
+        check_brackets(&self.axiom).map_err(|why| PlantError::Axiom { axiom: self.axiom.clone(), why })?;
         let mut table: [Option<&Rule>; 128] = [None; 128];
         let mut others: Vec<&Rule> = Vec::new();
         for rule in &self.rules {
