@@ -1,24 +1,23 @@
 //! `sylva fly`: walk a camera path through a scene, headless, and profile every frame.
 //! Writes the frames, a CSV and a JSON report of CPU stage and GPU pass times with summary
 //! rows, a plot of stage times along the path, and a Chrome/Perfetto trace of the CPU spans.
-//! Ctrl-C stops after the current frame; the report then covers the frames done.
+//! SIGINT and SIGTERM stop after the current frame; what is kept on faults is described in
+//! [`crate::fly_output`].
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use serde::Serialize;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
-use sylva_population::{CameraPath, LodSettings};
+use sylva_population::LodSettings;
 use tracing_subscriber::layer::SubscriberExt;
 
+use crate::fly_output::{FlyFiles, Interrupted, SharedBuf, Signals};
 use crate::frame::{Frames, FramesConfig, draw_frame_timed};
-use crate::output::{write_bytes, write_png};
+use crate::output::write_png;
 use crate::plot::{Series, plot};
-use crate::scene::Scene;
 use crate::scene_file::LoadedScene;
 
 /// Arguments of `sylva fly`.
@@ -143,25 +142,30 @@ fn summary(rows: &[FrameRow]) -> serde_json::Value {
     serde_json::Value::Object(out)
 }
 
-fn csv(rows: &[FrameRow]) -> String {
+fn csv_header() -> String {
     let mut s = String::from("frame");
     for c in COLUMNS {
         s += ",";
         s += c.name;
     }
-    s += "\n";
-    for r in rows {
-        s += &r.frame.to_string();
-        for c in COLUMNS {
-            s += &match ((c.value)(r), c.time) {
-                (None, _) => ",".to_string(),
-                (Some(v), true) => format!(",{v:.3}"),
-                (Some(v), false) => format!(",{v}"),
-            };
-        }
-        s += "\n";
+    s + "\n"
+}
+
+fn csv_row(r: &FrameRow) -> String {
+    let mut s = r.frame.to_string();
+    for c in COLUMNS {
+        s += &match ((c.value)(r), c.time) {
+            (None, _) => ",".to_string(),
+            (Some(v), true) => format!(",{v:.3}"),
+            (Some(v), false) => format!(",{v}"),
+        };
     }
-    // Summary rows of the times: the frame column names the statistic.
+    s + "\n"
+}
+
+/// Summary rows of the times: the frame column names the statistic.
+fn csv_summary(rows: &[FrameRow]) -> String {
+    let mut s = String::new();
     for (name, p) in [("median", 50.0), ("p95", 95.0), ("p99", 99.0), ("max", 100.0)] {
         s += name;
         for c in COLUMNS {
@@ -174,7 +178,13 @@ fn csv(rows: &[FrameRow]) -> String {
     s
 }
 
-/// Runs `sylva fly`.
+#[cfg(test)]
+fn csv(rows: &[FrameRow]) -> String {
+    csv_header() + &rows.iter().map(csv_row).collect::<String>() + &csv_summary(rows)
+}
+
+/// Runs `sylva fly`. Everything that can fail (arguments, scene, models, adapter, frame
+/// size) is checked before the output folder is touched.
 pub fn fly(a: &FlyArgs) -> Result<()> {
     let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
     if a.frames == 0 || a.frames > 1_000_000 {
@@ -183,99 +193,127 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
-    let LoadedScene { scene, path, sun, cell_size } = LoadedScene::load(a.scene.as_deref(), a.plants)?;
-    std::fs::create_dir_all(a.out.join("frames")).with_context(|| a.out.display().to_string())?;
-    let trace_tmp = a.out.join("trace.json.tmp");
-    let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().file(&trace_tmp).include_args(true).build();
-    let subscriber = tracing_subscriber::registry().with(chrome);
-    let result = tracing::subscriber::with_default(subscriber, || run(a, &scene, &path, sun, cell_size, effects));
-    drop(guard);
-    std::fs::rename(&trace_tmp, a.out.join("trace.json")).context("trace.json")?;
-    result
-}
-
-fn run(a: &FlyArgs, scene: &Scene, path: &CameraPath, sun: (f32, f32), cell_size: f32, effects: Effects) -> Result<()> {
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler (tests, a library user) is not an error: Ctrl-C then just ends.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let loaded = LoadedScene::load(a.scene.as_deref(), a.plants)?;
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
-    let mut frames = Frames::new(
-        &gpu,
-        scene,
-        &FramesConfig::new(a.width, a.height)
-            .lod(lod)
-            .hdr(a.hdr.on())
-            .cell_size(cell_size)
-            .shadow_cache(a.shadow_cache),
-    )?;
-    let bar = indicatif::ProgressBar::new(a.frames as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} flying [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let aspect = a.width as f32 / a.height as f32;
-    let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
-    let mut rows = Vec::new();
-    for i in 0..a.frames {
-        if stop.load(Ordering::SeqCst) {
-            bar.println("interrupted: writing the report of the frames done");
-            break;
-        }
-        let _span = tracing::info_span!("frame", i).entered();
-        let cam = path.camera(&scene.terrain, i as f32 / a.frames as f32, 60.0, aspect);
-        let mut s = FrameSettings::daylight(cam, to_sun);
-        s.effects = effects;
-        let t0 = Instant::now();
-        let (stats, st) = draw_frame_timed(&gpu, &mut frames, scene, &s)?;
-        let tw = Instant::now();
-        {
-            let _w = tracing::info_span!("submit/wait").entered();
-            gpu.wait()?;
-        }
-        let wait_ms = tw.elapsed().as_secs_f64() * 1e3;
-        let total_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let passes = frames.renderer.pass_times(&gpu)?;
-        let tr = Instant::now();
-        if !a.no_frames {
-            let _r = tracing::info_span!("readback+png").entered();
-            let img = frames.renderer.read_frame(&gpu)?;
-            write_png(&img, &a.out.join("frames").join(format!("{i:04}.png")))?;
-        }
-        rows.push(FrameRow {
-            frame: i,
-            total_ms,
-            cull_lod_ms: st.cull_lod_ms,
-            casters_ms: st.casters_ms,
-            cells_ms: st.cells_ms,
-            upload_ms: st.upload_ms,
-            encode_ms: st.encode_ms,
-            submit_ms: st.submit_ms,
-            wait_ms,
-            gpu_shadow_ms: passes.map(|p| p.shadow_ms),
-            gpu_lighting_ms: passes.map(|p| p.lighting_ms),
-            readback_ms: tr.elapsed().as_secs_f64() * 1e3,
-            visible_plants: stats.instances,
-            triangles: stats.triangles,
-            points: stats.points,
-            lines: stats.lines,
-            draw_calls: stats.draw_calls,
-        });
-        bar.set_message(format!("{total_ms:.0} ms/frame"));
-        bar.inc(1);
+    let config = FramesConfig::new(a.width, a.height)
+        .lod(lod)
+        .hdr(a.hdr.on())
+        .cell_size(loaded.cell_size)
+        .shadow_cache(a.shadow_cache);
+    let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
+    let signals = Signals::install()?;
+    let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
+    // The trace goes to memory and is written whole at the end: complete or absent.
+    let trace = SharedBuf::default();
+    let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().writer(trace.clone()).include_args(true).build();
+    let subscriber = tracing_subscriber::registry().with(chrome);
+    let walk = Walk { a, loaded: &loaded, gpu: &gpu, effects, signals: &signals };
+    let result = tracing::subscriber::with_default(subscriber, || walk.run(&mut frames, &mut files));
+    drop(guard);
+    let (rows, interrupted) = result?;
+    files.append_csv(&csv_summary(&rows))?;
+    write_report(a, &gpu, &rows, frames.renderer.has_timestamps(), &mut files)?;
+    write_plot(a, &rows, frames.renderer.has_timestamps(), &mut files)?;
+    files.write("trace.json", &trace.take())?;
+    files.finish(interrupted)?;
+    print_summary(a, &gpu, &rows);
+    match interrupted {
+        Some(i) => Err(i.into()),
+        None => Ok(()),
     }
-    bar.finish_and_clear();
-    write_outputs(a, &gpu, &rows, frames.renderer.has_timestamps())
 }
 
-fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) -> Result<()> {
-    write_bytes(csv(rows).as_bytes(), &a.out.join("frame_times.csv"))?;
+/// What a walk needs besides the frames and files.
+struct Walk<'a> {
+    a: &'a FlyArgs,
+    loaded: &'a LoadedScene,
+    gpu: &'a Gpu,
+    effects: Effects,
+    signals: &'a Signals,
+}
+
+impl Walk<'_> {
+    /// Renders the frames; returns their rows and the signal that stopped the walk, if any.
+    fn run(&self, frames: &mut Frames, files: &mut FlyFiles) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
+        let (a, gpu, scene, path, sun) = (self.a, self.gpu, &self.loaded.scene, &self.loaded.path, self.loaded.sun);
+        let effects = self.effects;
+        let bar = indicatif::ProgressBar::new(a.frames as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} flying [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        let aspect = a.width as f32 / a.height as f32;
+        let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
+        let mut rows = Vec::new();
+        let mut interrupted = None;
+        for i in 0..a.frames {
+            if let Some(sig) = self.signals.caught() {
+                interrupted = Some(Interrupted { done: rows.len(), requested: a.frames, ..sig });
+                break;
+            }
+            let _span = tracing::info_span!("frame", i).entered();
+            let cam = path.camera(&scene.terrain, i as f32 / a.frames as f32, 60.0, aspect);
+            let mut s = FrameSettings::daylight(cam, to_sun);
+            s.effects = effects;
+            let t0 = Instant::now();
+            let (stats, st) = draw_frame_timed(gpu, frames, scene, &s)?;
+            let tw = Instant::now();
+            {
+                let _w = tracing::info_span!("submit/wait").entered();
+                gpu.wait()?;
+            }
+            let wait_ms = tw.elapsed().as_secs_f64() * 1e3;
+            let total_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let passes = frames.renderer.pass_times(gpu)?;
+            let tr = Instant::now();
+            if !a.no_frames {
+                let _r = tracing::info_span!("readback+png").entered();
+                let img = frames.renderer.read_frame(gpu)?;
+                write_png(&img, &files.path("frames").join(format!("{i:04}.png")))?;
+                files.frame_written();
+            }
+            rows.push(FrameRow {
+                frame: i,
+                total_ms,
+                cull_lod_ms: st.cull_lod_ms,
+                casters_ms: st.casters_ms,
+                cells_ms: st.cells_ms,
+                upload_ms: st.upload_ms,
+                encode_ms: st.encode_ms,
+                submit_ms: st.submit_ms,
+                wait_ms,
+                gpu_shadow_ms: passes.map(|p| p.shadow_ms),
+                gpu_lighting_ms: passes.map(|p| p.lighting_ms),
+                readback_ms: tr.elapsed().as_secs_f64() * 1e3,
+                visible_plants: stats.instances,
+                triangles: stats.triangles,
+                points: stats.points,
+                lines: stats.lines,
+                draw_calls: stats.draw_calls,
+            });
+            if let Some(r) = rows.last() {
+                files.append_csv(&csv_row(r))?;
+            }
+            // A killed run keeps a report at most this many frames old.
+            if rows.len() % REPORT_EVERY == 0 {
+                write_report(a, gpu, &rows, frames.renderer.has_timestamps(), files)?;
+            }
+            bar.set_message(format!("{total_ms:.0} ms/frame"));
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        Ok((rows, interrupted))
+    }
+}
+
+/// Frames between rewrites of `report.json` during a run.
+const REPORT_EVERY: usize = 8;
+
+fn write_report(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool, files: &mut FlyFiles) -> Result<()> {
     let report = serde_json::json!({
         "adapter": gpu.describe(),
         "width": a.width,
@@ -287,7 +325,10 @@ fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) ->
         "summary": summary(rows),
         "frames": rows,
     });
-    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.out.join("report.json"))?;
+    files.write("report.json", serde_json::to_string_pretty(&report)?.as_bytes())
+}
+
+fn write_plot(a: &FlyArgs, rows: &[FrameRow], timestamps: bool, files: &mut FlyFiles) -> Result<()> {
     let stage = |c: &str| Series {
         name: c.trim_end_matches("_ms").to_string(),
         points: rows.iter().filter_map(|r| column(r, c).map(|v| (r.frame as f64, v))).collect(),
@@ -301,14 +342,20 @@ fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) ->
         series.push(stage("gpu_shadow_ms"));
         series.push(stage("gpu_lighting_ms"));
     }
+    let png = files.path("frame_times.png");
     plot(
-        &a.out.join("frame_times.png"),
+        &png,
         &format!("Frame times along the walk ({}×{})", a.width, a.height),
         "frame",
         "milliseconds",
         &series,
         (1000, 600),
     )?;
+    files.record("frame_times.png");
+    Ok(())
+}
+
+fn print_summary(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow]) {
     let mut total: Vec<f64> = rows.iter().map(|r| r.total_ms).collect();
     total.sort_by(f64::total_cmp);
     println!(
@@ -320,7 +367,6 @@ fn write_outputs(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool) ->
         total.last().copied().unwrap_or(f64::NAN),
         gpu.describe()
     );
-    Ok(())
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ pub mod bench_frame;
 pub mod bench_lod;
 pub mod figures;
 pub mod fly;
+pub mod fly_output;
 pub mod frame;
 pub mod inspect;
 pub mod optics_store;

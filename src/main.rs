@@ -229,6 +229,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<sylva::fly_output::Interrupted>().is_some() => {
+            let i = e.downcast_ref::<sylva::fly_output::Interrupted>().copied();
+            eprintln!("sylva: {e}");
+            ExitCode::from(i.map_or(130, |i| i.code))
+        }
         Err(e) => {
             // Each cause once: a cause whose text its context already carries is left out.
             let mut line = String::new();
