@@ -382,6 +382,7 @@ fn lsystem(a: LsystemArgs) -> Result<()> {
 
 fn check_model(file: &std::path::Path) -> Result<()> {
     let m = sylva_plants::gltf_io::load_gltf(file, &sylva_plants::gltf_io::LoadLimits::default())?;
+    sylva::scene::check_plant_size(&m, (1.0, 1.0)).with_context(|| file.display().to_string())?;
     let c = m.triangle_counts();
     let b = m.bounding_sphere();
     let tex: Vec<String> =

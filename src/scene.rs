@@ -39,6 +39,31 @@ pub fn check_plants(plants: usize, what: &str) -> Result<()> {
     Ok(())
 }
 
+/// Smallest and largest plant (bounding-sphere diameter times scale), metres.
+pub const PLANT_SIZE: (f32, f32) = (0.01, 1000.0);
+
+/// Checks that a model at the scales of `range` stays within [`PLANT_SIZE`] and has finite
+/// bounds (a vertex at 1e12 m would overflow the LOD grid).
+pub fn check_plant_size(model: &PlantModel, range: (f32, f32)) -> Result<()> {
+    let b = model.bounding_sphere();
+    let d = b.diameter();
+    let (lo, hi) = (d * range.0, d * range.1);
+    if !(d.is_finite() && b.center.iter().all(|c| c.is_finite() && c.abs() <= PLANT_SIZE.1)) {
+        bail!("{}: bounds of {d} m around {:?}: plants must lie within 1 km of their origin", model.name, b.center);
+    }
+    if lo < PLANT_SIZE.0 || hi > PLANT_SIZE.1 {
+        bail!(
+            "{}: {lo:.3}..{hi:.3} m at scales {}..{}: plants must measure {}..{} m",
+            model.name,
+            range.0,
+            range.1,
+            PLANT_SIZE.0,
+            PLANT_SIZE.1
+        );
+    }
+    Ok(())
+}
+
 /// Side of the default scene's terrain for a plant count.
 pub fn default_terrain_size(plants: usize) -> f32 {
     (plants as f32 / DEFAULT_DENSITY).sqrt().max(240.0)

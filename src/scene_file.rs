@@ -15,6 +15,18 @@ use crate::scene::{Scene, SceneSpecies, load_builtin};
 
 /// Largest scene file read.
 const MAX_SCENE_BYTES: u64 = 4 << 20;
+/// Highest hills, metres (beyond, the camera sees sky or the underside of the ground).
+const MAX_RELIEF: f32 = 2000.0;
+/// Highest eye above the ground, metres.
+const MAX_EYE_HEIGHT: f32 = 1000.0;
+
+/// A two-element array: `[a, b]`, nothing more or less.
+fn pair(v: &[f32], field: &str) -> Result<[f32; 2]> {
+    match v {
+        [a, b] => Ok([*a, *b]),
+        _ => bail!("{field}: {} numbers where two are expected ([a, b])", v.len()),
+    }
+}
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
@@ -57,7 +69,7 @@ struct SpeciesSpec {
     /// …or a glTF file, relative to the scene file.
     model: Option<PathBuf>,
     density: f32,
-    scale: Option<[f32; 2]>,
+    scale: Option<Vec<f32>>,
     falloff: Option<Falloff>,
     translucency: Option<f32>,
 }
@@ -66,7 +78,7 @@ struct SpeciesSpec {
 #[serde(deny_unknown_fields)]
 struct CameraSpec {
     eye_height: Option<f32>,
-    keys: Vec<[f32; 2]>,
+    keys: Vec<Vec<f32>>,
     closed: Option<bool>,
 }
 
@@ -146,13 +158,16 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
         bail!("{}: {size} m is over the limit of 200 km", ctx("terrain.size"));
     }
     let relief = finite(file.terrain.relief, &ctx("terrain.relief"))?;
-    if relief < 0.0 {
-        bail!("{}: {relief} must not be negative", ctx("terrain.relief"));
+    if !(0.0..=MAX_RELIEF).contains(&relief) {
+        bail!("{}: {relief} m must lie in 0..{MAX_RELIEF}", ctx("terrain.relief"));
     }
     let cell_size = match &file.cells {
         Some(c) => positive(c.size, &ctx("cells.size"))?,
         None => crate::frame::CELL_SIZE,
     };
+    if !(1.0..=size.max(1.0)).contains(&cell_size) {
+        bail!("{}: {cell_size} m must lie in 1..{size} (the terrain's size)", ctx("cells.size"));
+    }
     let sun = (finite(file.sun.azimuth, &ctx("sun.azimuth"))?, finite(file.sun.elevation, &ctx("sun.elevation"))?);
     if !(-90.0..=90.0).contains(&sun.1) {
         bail!("{}: {} must lie in -90..90", ctx("sun.elevation"), sun.1);
@@ -164,7 +179,10 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     for (i, s) in file.species.iter().enumerate() {
         let f = |k: &str| ctx(&format!("species[{i}].{k}"));
         let density = positive(s.density, &f("density"))?;
-        let scale = s.scale.unwrap_or([1.0, 1.0]);
+        let scale = match &s.scale {
+            Some(v) => pair(v, &f("scale"))?,
+            None => [1.0, 1.0],
+        };
         let (lo, hi) = (positive(scale[0], &f("scale[0]"))?, positive(scale[1], &f("scale[1]"))?);
         if lo > hi {
             bail!("{}: [{lo}, {hi}] is not an increasing range", f("scale"));
@@ -192,6 +210,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
             }
             optics.transmission = t;
         }
+        crate::scene::check_plant_size(&model, (lo, hi)).with_context(|| f("scale"))?;
         species.push(SceneSpecies { name: label, model, optics, weight: density, scale_range: (lo, hi) });
     }
     let seed = file.seed.unwrap_or(1);
@@ -203,6 +222,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
             }
             let mut keys = Vec::new();
             for (k, key) in c.keys.iter().enumerate() {
+                let key = pair(key, &ctx(&format!("camera.keys[{k}]")))?;
                 let p = Vec2::new(
                     finite(key[0], &ctx(&format!("camera.keys[{k}][0]")))?,
                     finite(key[1], &ctx(&format!("camera.keys[{k}][1]")))?,
@@ -213,6 +233,9 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
                 keys.push(p);
             }
             let eye_height = positive(c.eye_height.unwrap_or(1.7), &ctx("camera.eye_height"))?;
+            if eye_height > MAX_EYE_HEIGHT {
+                bail!("{}: {eye_height} m is over the limit of {MAX_EYE_HEIGHT} m", ctx("camera.eye_height"));
+            }
             CameraPath { keys, closed: c.closed.unwrap_or(true), eye_height, look_ahead: 0.02 }
         }
         None => CameraPath::default_walk(&terrain),
@@ -264,6 +287,13 @@ falloff = "sqrt"
             (GOOD.replace("builtin = \"bush\"", "builtin = \"baobab\""), "species[0].builtin"),
             (GOOD.replace("falloff = \"sqrt\"", "falloff = \"cubic\""), "falloff"),
             (GOOD.replace("scale = [0.8, 1.2]", "scale = [1.2, 0.8]"), "species[0].scale"),
+            // Issue 12 item 6: extra elements, silent clamps, absurd heights and sizes.
+            (GOOD.replace("scale = [0.8, 1.2]", "scale = [0.8, 1.2, 3.0]"), "species[0].scale"),
+            (GOOD.to_string() + "[camera]\nkeys = [[0.0, 0.0, 5.0]]\n", "camera.keys[0]"),
+            (GOOD.to_string() + "[cells]\nsize = 0.001\n", "cells.size"),
+            (GOOD.replace("relief = 3.0", "relief = 1e9"), "terrain.relief"),
+            (GOOD.to_string() + "[camera]\neye_height = 1e9\nkeys = [[0.0, 0.0]]\n", "camera.eye_height"),
+            (GOOD.replace("scale = [0.8, 1.2]", "scale = [1e12, 1e12]"), "species[0].scale"),
         ];
         for (text, field) in cases {
             let p = write(&dir, "bad.toml", &text);

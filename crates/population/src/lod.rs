@@ -99,8 +99,9 @@ impl Cells {
             lo = Vec2::ZERO;
             hi = Vec2::ZERO;
         }
-        let nx = (((hi.x - lo.x) / size).floor() as u32 + 1).min(4096);
-        let nz = (((hi.y - lo.y) / size).floor() as u32 + 1).min(4096);
+        // In f64 and clamped before the cast: extents of 1e12 m must not overflow the grid.
+        let cells = |extent: f32| ((extent as f64 / size as f64).floor() + 1.0).clamp(1.0, 4096.0) as u32;
+        let (nx, nz) = (cells(hi.x - lo.x), cells(hi.y - lo.y));
         let n = (nx * nz) as usize;
         let mut cells = Cells {
             size,
@@ -122,8 +123,8 @@ impl Cells {
     }
 
     fn cell_of(&self, p: Vec3) -> u32 {
-        let x = (((p.x - self.origin.x) / self.size).floor().max(0.0) as u32).min(self.nx - 1);
-        let z = (((p.z - self.origin.y) / self.size).floor().max(0.0) as u32).min(self.nz - 1);
+        let index = |v: f32, o: f32, n: u32| ((((v - o) / self.size).floor() as f64).clamp(0.0, (n - 1) as f64)) as u32;
+        let (x, z) = (index(p.x, self.origin.x, self.nx), index(p.z, self.origin.y, self.nz));
         z * self.nx + x
     }
 

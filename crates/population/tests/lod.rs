@@ -192,3 +192,19 @@ fn planting_into_an_empty_cell_sets_its_sphere() {
         assert!(grown.truncate().distance(p.truncate()) + p.w <= grown.w + 1e-4);
     }
 }
+
+/// Plants a trillion metres apart make a clamped grid, not an overflow (it used to panic
+/// with an index out of bounds).
+#[test]
+fn cells_of_far_flung_plants_do_not_overflow() {
+    let mut pop = Population::new(vec![tree()]);
+    for x in [0.0, 1.0e12, -1.0e12] {
+        pop.plant(SpeciesId(0), Transform { position: Vec3::new(x, 0.0, x), yaw: 0.0, scale: 1.0 }).unwrap();
+    }
+    let index = PlantIndex::build(&pop);
+    let cells = sylva_population::Cells::build(&index, index.len() as u32, 32.0);
+    assert!(cells.len() <= 4096 * 4096);
+    for s in 0..3 {
+        assert!((cells.cell_of_slot(s) as usize) < cells.len());
+    }
+}
