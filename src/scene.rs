@@ -43,13 +43,13 @@ pub fn check_plants(plants: usize, what: &str) -> Result<()> {
 pub const PLANT_SIZE: (f32, f32) = (0.01, 1000.0);
 
 /// Checks that a model at the scales of `range` stays within [`PLANT_SIZE`] and has finite
-/// bounds (a vertex at 1e12 m would overflow the LOD grid).
+/// bounds (a model 1e12 m across would overflow the LOD grid).
 pub fn check_plant_size(model: &PlantModel, range: (f32, f32)) -> Result<()> {
     let b = model.bounding_sphere();
     let d = b.diameter();
     let (lo, hi) = (d * range.0, d * range.1);
-    if !(d.is_finite() && b.center.iter().all(|c| c.is_finite() && c.abs() <= PLANT_SIZE.1)) {
-        bail!("{}: bounds of {d} m around {:?}: plants must lie within 1 km of their origin", model.name, b.center);
+    if !(d.is_finite() && b.center.iter().all(|c| c.is_finite())) {
+        bail!("{}: non-finite bounds", model.name);
     }
     if lo < PLANT_SIZE.0 || hi > PLANT_SIZE.1 {
         bail!(

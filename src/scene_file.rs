@@ -11,7 +11,7 @@ use sylva_plants::gltf_io::{LoadLimits, load_gltf};
 use sylva_plants::{Falloff, Optics};
 use sylva_population::{CameraPath, Terrain};
 
-use crate::scene::{Scene, SceneSpecies, load_builtin};
+use crate::scene::{PLANT_SIZE, Scene, SceneSpecies, load_builtin};
 
 /// Largest scene file read.
 const MAX_SCENE_BYTES: u64 = 4 << 20;
@@ -194,7 +194,13 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
             }
             (None, Some(p)) => {
                 let full = base.join(p);
-                let m = load_gltf(&full, &LoadLimits::default()).with_context(|| f("model"))?;
+                let mut m = load_gltf(&full, &LoadLimits::default()).with_context(|| f("model"))?;
+                // Exported far from its own origin (survey coordinates): placed by its base,
+                // so that it stands where it is planted and costs what a centred model costs.
+                let c = m.bounding_sphere().center;
+                if c.iter().any(|v| v.abs() > PLANT_SIZE.1) {
+                    m.place_at_base();
+                }
                 let label = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                 (m, Optics::default(), label)
             }
@@ -299,6 +305,29 @@ falloff = "sqrt"
             let p = write(&dir, "bad.toml", &text);
             let e = format!("{:#}", load_scene_file(&p).err().unwrap_or_else(|| panic!("accepted bad {field}")));
             assert!(e.contains(field) && e.contains("bad.toml"), "error `{e}` does not name {field}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A model exported 5,000 km from its origin (survey coordinates) is placed by its base:
+    /// its plants stand on the terrain, not 5e6 m away (issue 12 item 5).
+    #[test]
+    fn survey_offset_models_are_placed_by_their_base() {
+        let dir = std::env::temp_dir().join(format!("sylva-survey-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (mut model, _) = sylva_plants::species::recipe("bush").unwrap().build().unwrap();
+        for p in model.primitives.iter_mut().flat_map(|p| p.positions.iter_mut()) {
+            p[0] += 5.0e6;
+            p[2] -= 3.0e6;
+        }
+        sylva_plants::gltf_io::write_glb(&model, &dir.join("far.glb")).unwrap();
+        let text = GOOD.replace("builtin = \"bush\"", "model = \"far.glb\"");
+        let s = load_scene_file(&write(&dir, "survey.toml", &text)).unwrap();
+        let b = s.scene.species[0].model.bounding_sphere();
+        assert!(b.center.iter().all(|c| c.abs() < 10.0), "{:?}", b.center);
+        let mut q = s.scene.population.world.query::<&sylva_population::WorldSphere>();
+        for w in q.iter() {
+            assert!(s.scene.terrain.contains(glam::Vec2::new(w.center.x, w.center.z)), "{:?}", w.center);
         }
         std::fs::remove_dir_all(&dir).ok();
     }

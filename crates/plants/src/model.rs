@@ -174,4 +174,27 @@ impl PlantModel {
     pub fn triangles(&self) -> usize {
         self.primitives.iter().map(Primitive::triangles).sum()
     }
+
+    /// Moves the model so that the base of its bounding box (the centre of its lowest face)
+    /// lies at the origin; returns the offset removed. Models exported at survey coordinates
+    /// then stand where they are planted, in small f32 coordinates.
+    pub fn place_at_base(&mut self) -> [f64; 3] {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in self.primitives.iter().flat_map(|p| p.positions.iter()) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k] as f64);
+                hi[k] = hi[k].max(p[k] as f64);
+            }
+        }
+        if lo[0] > hi[0] {
+            return [0.0; 3];
+        }
+        let base = [(lo[0] + hi[0]) * 0.5, lo[1], (lo[2] + hi[2]) * 0.5];
+        for p in self.primitives.iter_mut().flat_map(|p| p.positions.iter_mut()) {
+            for k in 0..3 {
+                p[k] = (p[k] as f64 - base[k]) as f32;
+            }
+        }
+        base
+    }
 }
