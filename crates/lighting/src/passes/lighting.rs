@@ -3,7 +3,7 @@
 
 use super::points::PointsPass;
 use super::sky::SkyPass;
-use super::{Geometry, depth_state, draw_part, polygon_buffers};
+use super::{Geometry, PolygonPipeline, depth_state, draw_part, polygon_pipeline};
 use crate::instances::TERRAIN;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
@@ -29,37 +29,23 @@ impl LightingPass {
     ) -> Self {
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));
-        let buffers = polygon_buffers();
+        let targets = [Some(target.into())];
         let pipeline = |cull: Option<wgpu::Face>, label: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: cull,
-                    front_face: wgpu::FrontFace::Ccw,
-                    ..Default::default()
-                },
-                depth_stencil: Some(if prepassed {
-                    depth_state(false, wgpu::CompareFunction::Equal, Default::default())
-                } else {
-                    depth_state(true, wgpu::CompareFunction::Less, Default::default())
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(if prepassed { "fs_main_prepassed" } else { "fs_main" }),
-                    compilation_options: Default::default(),
-                    targets: &[Some(target.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            let (depth, fragment) = if prepassed {
+                (depth_state(false, wgpu::CompareFunction::Equal, Default::default()), "fs_main_prepassed")
+            } else {
+                (depth_state(true, wgpu::CompareFunction::Less, Default::default()), "fs_main")
+            };
+            let p = PolygonPipeline {
+                label,
+                layout: &layout,
+                module: &module,
+                vertex: "vs_main",
+                cull,
+                depth,
+                fragment: Some((fragment, &targets)),
+            };
+            polygon_pipeline(device, p)
         };
         Self {
             one_sided: pipeline(Some(wgpu::Face::Back), "scene one-sided"),

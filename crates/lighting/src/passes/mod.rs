@@ -22,6 +22,44 @@ pub(crate) fn polygon_buffers() -> [Option<wgpu::VertexBufferLayout<'static>>; 2
     [Some(GpuVertex::layout(wgpu::VertexStepMode::Vertex)), Some(GpuInstance::layout(wgpu::VertexStepMode::Instance))]
 }
 
+/// What sets the polygon pipelines (lighting, depth pre-pass, shadow) apart.
+pub(crate) struct PolygonPipeline<'a> {
+    pub(crate) label: &'a str,
+    pub(crate) layout: &'a wgpu::PipelineLayout,
+    pub(crate) module: &'a wgpu::ShaderModule,
+    pub(crate) vertex: &'a str,
+    pub(crate) cull: Option<wgpu::Face>,
+    pub(crate) depth: wgpu::DepthStencilState,
+    /// Fragment entry point and colour targets (`None`: depth only).
+    pub(crate) fragment: Option<(&'a str, &'a [Option<wgpu::ColorTargetState>])>,
+}
+
+/// A pipeline over meshes with instances (counter-clockwise front faces).
+pub(crate) fn polygon_pipeline(device: &wgpu::Device, p: PolygonPipeline) -> wgpu::RenderPipeline {
+    let buffers = polygon_buffers();
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(p.label),
+        layout: Some(p.layout),
+        vertex: wgpu::VertexState {
+            module: p.module,
+            entry_point: Some(p.vertex),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: p.cull, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
+        depth_stencil: Some(p.depth),
+        multisample: Default::default(),
+        fragment: p.fragment.map(|(entry, targets)| wgpu::FragmentState {
+            module: p.module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// Depth state of the frame's depth format.
 pub(crate) fn depth_state(
     write: bool,

@@ -2,7 +2,7 @@
 //! with their outline test), so that the lighting pass shades each pixel's nearest polygon
 //! fragment once (depth Equal, no discard) instead of every overlapping leaf.
 
-use super::{Geometry, depth_state, draw_part, polygon_buffers};
+use super::{Geometry, PolygonPipeline, depth_state, draw_part, polygon_pipeline};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
@@ -18,34 +18,18 @@ impl PrepassPass {
     pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts) -> Self {
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "depth pre-pass", true, Some(&layouts.material));
-        let buffers = polygon_buffers();
         let pipeline = |cull: Option<wgpu::Face>, masked: bool| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("depth pre-pass"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    // The lighting pass's own vertex shader: the same depth, bit for bit.
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: cull,
-                    front_face: wgpu::FrontFace::Ccw,
-                    ..Default::default()
-                },
-                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
-                multisample: Default::default(),
-                fragment: masked.then(|| wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_depth_masked"),
-                    compilation_options: Default::default(),
-                    targets: &[],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            let p = PolygonPipeline {
+                label: "depth pre-pass",
+                layout: &layout,
+                module: &module,
+                // The lighting pass's own vertex shader: the same depth, bit for bit.
+                vertex: "vs_main",
+                cull,
+                depth: depth_state(true, wgpu::CompareFunction::Less, Default::default()),
+                fragment: masked.then_some(("fs_depth_masked", &[][..])),
+            };
+            polygon_pipeline(device, p)
         };
         let back = Some(wgpu::Face::Back);
         Self {

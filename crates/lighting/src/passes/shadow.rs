@@ -3,7 +3,7 @@
 //! discard outside their texture's outline, so leaves cast leaf-shaped shadows.
 
 use super::points::PointsPass;
-use super::{Geometry, SHADOW_BIAS, depth_state, draw_part, polygon_buffers};
+use super::{Geometry, PolygonPipeline, SHADOW_BIAS, depth_state, draw_part, polygon_pipeline};
 use crate::instances::TERRAIN;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
@@ -34,30 +34,18 @@ impl ShadowPass {
         });
         let module = shaders::SHADOW.module(device);
         let layout = layouts.pipeline(device, "shadow", false, Some(&layouts.material));
-        let buffers = polygon_buffers();
         let pipeline = |masked: bool, label: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_shadow"),
-                    compilation_options: Default::default(),
-                    buffers: &buffers,
-                },
+            let p = PolygonPipeline {
+                label,
+                layout: &layout,
+                module: &module,
+                vertex: "vs_shadow",
                 // Both faces cast: leaves are cards and stems may be seen from inside the map.
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, SHADOW_BIAS)),
-                multisample: Default::default(),
-                fragment: masked.then(|| wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_shadow_masked"),
-                    compilation_options: Default::default(),
-                    targets: &[],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+                cull: None,
+                depth: depth_state(true, wgpu::CompareFunction::Less, SHADOW_BIAS),
+                fragment: masked.then_some(("fs_shadow_masked", &[][..])),
+            };
+            polygon_pipeline(device, p)
         };
         Self {
             view: texture.create_view(&Default::default()),
