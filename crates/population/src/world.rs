@@ -75,6 +75,9 @@ impl SpeciesInfo {
     }
 }
 
+/// Bytes of one plant while it is scattered (transform, species, sphere).
+const PLANT_BYTES: usize = std::mem::size_of::<(Transform, SpeciesId, WorldSphere)>();
+
 /// A plant population: entities with [`Transform`], [`SpeciesId`] and [`WorldSphere`].
 pub struct Population {
     /// The ECS world.
@@ -98,7 +101,12 @@ impl Population {
         }
         let half = (terrain.size * 0.5 - margin).max(0.0);
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        let mut batch = Vec::with_capacity(count);
+        // Asked of the allocator, so that a count the machine cannot hold is an error, not an
+        // abort.
+        let mut batch = Vec::new();
+        batch.try_reserve_exact(count).map_err(|_| {
+            PopulationError::Invalid(format!("{count} plants do not fit in memory ({} bytes each)", PLANT_BYTES))
+        })?;
         for _ in 0..count {
             let mut pick = rng.random::<f32>() * total;
             let mut sid = self.species.len() - 1;

@@ -208,3 +208,12 @@ fn cells_of_far_flung_plants_do_not_overflow() {
         assert!((cells.cell_of_slot(s) as usize) < cells.len());
     }
 }
+
+/// A plant count no machine holds is an error from `scatter`, not an allocation abort.
+#[test]
+fn an_impossible_plant_count_is_an_error() {
+    let mut pop = Population::new(vec![tree()]);
+    let terrain = Terrain { size: 100.0, relief: 0.0, seed: 1, center: Vec2::ZERO };
+    let e = pop.scatter(&terrain, usize::MAX / 4, 1.0, 1).unwrap_err();
+    assert!(e.to_string().contains("do not fit in memory"), "{e}");
+}
