@@ -60,6 +60,27 @@ pub(crate) fn polygon_pipeline(device: &wgpu::Device, p: PolygonPipeline) -> wgp
     })
 }
 
+/// Begins a render pass that clears `depth` and writes depth only.
+pub(crate) fn begin_depth_pass<'a>(
+    enc: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    depth: &wgpu::TextureView,
+    timestamps: Option<wgpu::RenderPassTimestampWrites>,
+) -> wgpu::RenderPass<'a> {
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: timestamps,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// Depth state of the frame's depth format.
 pub(crate) fn depth_state(
     write: bool,

@@ -2,7 +2,7 @@
 //! with their outline test), so that the lighting pass shades each pixel's nearest polygon
 //! fragment once (depth Equal, no discard) instead of every overlapping leaf.
 
-use super::{Geometry, PolygonPipeline, depth_state, draw_part, polygon_pipeline};
+use super::{Geometry, PolygonPipeline, begin_depth_pass, depth_state, draw_part, polygon_pipeline};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
@@ -47,18 +47,7 @@ impl PrepassPass {
         geometry: &Geometry,
         stats: &mut FrameStats,
     ) {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("depth pre-pass"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_depth_pass(enc, "depth pre-pass", &targets.depth_view, None);
         pass.set_bind_group(0, &frame.scene, &[]);
         for (part, run) in geometry.view_draws() {
             let set = if part.two_sided { &self.two_sided } else { &self.one_sided };

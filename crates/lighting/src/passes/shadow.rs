@@ -3,7 +3,7 @@
 //! discard outside their texture's outline, so leaves cast leaf-shaped shadows.
 
 use super::points::PointsPass;
-use super::{Geometry, PolygonPipeline, SHADOW_BIAS, depth_state, draw_part, polygon_pipeline};
+use super::{Geometry, PolygonPipeline, SHADOW_BIAS, begin_depth_pass, depth_state, draw_part, polygon_pipeline};
 use crate::instances::TERRAIN;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
@@ -65,18 +65,7 @@ impl ShadowPass {
         timestamps: Option<wgpu::RenderPassTimestampWrites>,
         stats: &mut FrameStats,
     ) {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin_depth_pass(enc, "shadow", &self.view, timestamps);
         pass.set_bind_group(0, &frame.basic, &[]);
         let g = geometry;
         draw_part(&mut pass, &self.opaque, g.terrain, g.instances, TERRAIN, stats);
