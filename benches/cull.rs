@@ -8,7 +8,7 @@ use sylva_population::{
 
 fn population(n: usize) -> (Population, Terrain) {
     let size = (n as f32 / (2000.0 / (240.0f32 * 240.0))).sqrt().max(240.0);
-    let terrain = Terrain { size, relief: 6.0, seed: 1, center: Vec2::ZERO };
+    let terrain = Terrain::hills(size, 6.0, 1, Vec2::ZERO);
     let species = [(6.0, 5.0), (4.0, 4.0), (0.8, 1.2), (0.25, 0.3)]
         .iter()
         .map(|&(h, r)| SpeciesInfo {

@@ -8,9 +8,9 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use sylva::frame::{Frames, FramesConfig, draw_frame};
-use sylva::scene::{Scene, SceneSpecies, load_builtin};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, SpeciesId, Terrain, Transform};
+use sylva_scene::{Scene, SceneSpecies, load_builtin};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -21,7 +21,7 @@ use winit::window::{Window, WindowId};
 fn grove() -> Result<Scene> {
     let (model, optics) = load_builtin("broadleaf")?;
     let oak = SceneSpecies { name: "oak".into(), model, optics, weight: 1.0, scale_range: (1.0, 1.0) };
-    let terrain = Terrain { size: 160.0, relief: 3.0, seed: 4, center: Vec2::ZERO };
+    let terrain = Terrain::hills(160.0, 3.0, 4, Vec2::ZERO);
     let mut scene = Scene::build(terrain, vec![oak], 0, 1)?;
     for i in 0..400 {
         let (x, z) = ((i % 20) as f32 * 5.0 - 47.5, (i / 20) as f32 * 5.0 - 47.5);

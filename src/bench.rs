@@ -13,7 +13,7 @@ use sylva_population::Camera;
 use sylva_population::collect_visible;
 
 use crate::output::write_bytes;
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
 /// Arguments of `sylva bench effects`.
 #[derive(clap::Args, Debug)]

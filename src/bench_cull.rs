@@ -9,7 +9,7 @@ use serde::Serialize;
 use sylva_population::{CameraPath, CullMode, FrameDraws, Lod, LodSettings, PlantIndex, Population, Representation};
 
 use crate::output::write_bytes;
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
 /// Arguments of `sylva bench cull`.
 #[derive(clap::Args, Debug)]
@@ -164,7 +164,7 @@ pub fn cull(a: &CullArgs) -> Result<()> {
     anyhow::ensure!(a.frames > 0, "--frames {}: must be at least 1", a.frames);
     anyhow::ensure!(!a.plants.is_empty(), "--plants: give at least one count");
     for &n in &a.plants {
-        crate::scene::check_plants(n, "--plants")?;
+        sylva_scene::check_plants(n, "--plants")?;
     }
     let mut runs = Vec::new();
     for &n in &a.plants {

@@ -17,7 +17,7 @@ use crate::bench_lod::flip_mean;
 use crate::frame::{Frames, FramesConfig, draw_frame};
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
-use crate::scene_file::LoadedScene;
+use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva bench frame`.
 #[derive(clap::Args, Debug)]

@@ -16,7 +16,7 @@ use sylva_population::{Camera, CameraPath, LodSettings};
 use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
 /// Arguments of `sylva bench lod`.
 #[derive(clap::Args, Debug)]

@@ -10,7 +10,7 @@ use sylva_population::Camera;
 
 use crate::frame::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
 /// One figure: file name, sun (azimuth, elevation), effects, view, falloff, camera azimuth.
 struct Figure {

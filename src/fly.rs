@@ -18,7 +18,7 @@ use crate::fly_output::{FlyFiles, Interrupted, SharedBuf, Signals};
 use crate::frame::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::write_png;
 use crate::plot::{Series, plot};
-use crate::scene_file::LoadedScene;
+use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva fly`.
 #[derive(clap::Args, Debug)]

@@ -7,13 +7,14 @@ use image::RgbaImage;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use sylva_lighting::gpu_types::GpuPoint;
-use sylva_lighting::{FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset};
-use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, Transform};
+use sylva_lighting::{
+    FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset, TerrainAsset,
+};
+use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform};
 
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
-/// Cell side of the LOD hierarchy in metres.
-pub const CELL_SIZE: f32 = 32.0;
+use sylva_scene::CELL_SIZE;
 
 /// Renderer plus the per-scene culling and LOD state.
 pub struct Frames {
@@ -117,9 +118,19 @@ impl Frames {
             .zip(&scene.lod_sets)
             .map(|(s, l)| SpeciesAsset { model: &s.model, optics: s.optics, lod: Some(l) })
             .collect();
-        let mesh = scene.terrain.mesh(160);
-        let terrain_origin = Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y);
-        let assets = SceneAssets { species: &assets, terrain: &mesh, terrain_origin, ground: &scene.ground };
+        let tiles = TerrainTiles::new(&scene.terrain);
+        let mesh;
+        let terrain = match &tiles {
+            Some(t) => TerrainAsset::Tiles(t),
+            None => {
+                mesh = scene.terrain.mesh(160);
+                TerrainAsset::Mesh {
+                    mesh: &mesh,
+                    origin: Vec3::new(scene.terrain.center.x, 0.0, scene.terrain.center.y),
+                }
+            }
+        };
+        let assets = SceneAssets { species: &assets, terrain, ground: &scene.ground };
         let renderer = Renderer::new(gpu, &assets, &config.renderer)?;
         let index = PlantIndex::build(&scene.population);
         let lod_settings = LodSettings { viewport_height: config.renderer.height as f32, ..config.lod };

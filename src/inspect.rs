@@ -9,7 +9,7 @@ use serde::Serialize;
 use sylva_population::{Camera, PlantIndex, SpeciesId, WorldSphere};
 
 use crate::output::write_bytes;
-use crate::scene::Scene;
+use sylva_scene::Scene;
 
 #[derive(Serialize)]
 struct PlantRow {

@@ -14,14 +14,7 @@ pub mod optics_store;
 pub mod output;
 pub mod plot;
 pub mod reference_cmd;
-pub mod scene;
-pub mod scene_file;
 pub mod view;
-
-/// Folder of the shipped plant models and the optics store (`data/plants`).
-pub fn plants_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/plants")
-}
 
 /// On or off, for command-line switches such as `--hdr on|off`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -8,13 +8,13 @@ use clap::{Parser, Subcommand};
 use glam::Vec3;
 use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva::output::write_png;
-use sylva::scene::Scene;
 use sylva_lighting::model::{Effects, Falloff};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_plants::lsystem::LSystem;
 use sylva_plants::mesh::{MeshParams, build_primitives};
 use sylva_plants::turtle::{OrganKind, TurtleParams, interpret};
 use sylva_population::{Camera, LodSettings};
+use sylva_scene::Scene;
 
 #[derive(Parser)]
 #[command(name = "sylva", version, about = "Real-time rendering of large plant populations with natural lighting")]
@@ -296,7 +296,7 @@ fn render(a: RenderArgs) -> Result<()> {
         }
         None => None,
     };
-    sylva::scene::check_plants(a.plants, "--plants")?;
+    sylva_scene::check_plants(a.plants, "--plants")?;
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
@@ -382,7 +382,7 @@ fn lsystem(a: LsystemArgs) -> Result<()> {
 
 fn check_model(file: &std::path::Path) -> Result<()> {
     let m = sylva_plants::gltf_io::load_gltf(file, &sylva_plants::gltf_io::LoadLimits::default())?;
-    sylva::scene::check_plant_size(&m, (1.0, 1.0)).with_context(|| file.display().to_string())?;
+    sylva_scene::check_plant_size(&m, (1.0, 1.0)).with_context(|| file.display().to_string())?;
     let c = m.triangle_counts();
     let b = m.bounding_sphere();
     let tex: Vec<String> =

@@ -2,37 +2,11 @@
 //! in `data/plants/optics.toml` (written by `sylva reference --fit --write`, read whenever a
 //! built-in species is loaded).
 
-use std::path::PathBuf;
-
-use anyhow::{Context, Result};
+use anyhow::Result;
 use sylva_plants::LuminanceFit;
 
 use crate::output::write_bytes;
-use crate::plants_dir;
-
-/// The optics overrides file the renderer reads.
-pub fn optics_file() -> PathBuf {
-    plants_dir().join("optics.toml")
-}
-
-/// Reads a stored fit for a species, if any.
-pub fn stored_fit(species: &str) -> Result<Option<LuminanceFit>> {
-    let path = optics_file();
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
-    let table: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let Some(entry) = table.get(species) else { return Ok(None) };
-    let fit: LuminanceFit =
-        entry.clone().try_into().map_err(|e| anyhow::anyhow!("{}: [{species}]: {e}", path.display()))?;
-    for (k, v) in [("gamma", fit.gamma), ("scale", fit.scale), ("offset", fit.offset)] {
-        if !v.is_finite() {
-            anyhow::bail!("{}: [{species}].{k} is not finite", path.display());
-        }
-    }
-    Ok(Some(fit))
-}
+use sylva_scene::optics_file;
 
 /// Stores a fit for a species, keeping the other species' entries.
 pub fn write_fit(species: &str, f: &LuminanceFit) -> Result<()> {

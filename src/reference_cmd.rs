@@ -12,9 +12,10 @@ use sylva_lighting::model::{Falloff, fitted_falloff, sun_visibility};
 use sylva_lighting::reference::{Sample, Tracer, error, fit, model_vis};
 use sylva_plants::lod_sets::build_lod_sets;
 
-use crate::optics_store::{optics_file, write_fit};
+use crate::optics_store::write_fit;
 use crate::output::{write_bytes, write_png};
-use crate::scene::load_builtin;
+use sylva_scene::load_builtin;
+use sylva_scene::optics_file;
 
 /// Arguments of `sylva reference`.
 #[derive(clap::Args, Debug)]

@@ -20,7 +20,7 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use crate::frame::{Frames, FramesConfig, draw_frame};
-use crate::scene_file::LoadedScene;
+use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva view`.
 #[derive(clap::Args, Debug)]

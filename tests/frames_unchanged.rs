@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 use sylva::frame::{Frames, FramesConfig};
-use sylva::scene::Scene;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
+use sylva_scene::Scene;
 
 const W: u32 = 320;
 const H: u32 = 180;

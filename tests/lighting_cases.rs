@@ -4,10 +4,10 @@
 
 use glam::{Vec2, Vec3};
 use sylva::frame::{Frames, FramesConfig, render_frame};
-use sylva::scene::{Scene, SceneSpecies, load_builtin};
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, Terrain};
+use sylva_scene::{Scene, SceneSpecies, load_builtin};
 
 const W: u32 = 320;
 const H: u32 = 180;
@@ -19,7 +19,7 @@ fn scene(center: Vec2, relief: f32, plants: usize) -> Scene {
         SceneSpecies { name: "broadleaf".into(), model, optics, weight: 1.0, scale_range: (0.8, 1.2) },
         SceneSpecies { name: "bush".into(), model: bush, optics: bush_optics, weight: 2.0, scale_range: (0.8, 1.2) },
     ];
-    Scene::build(Terrain { size: 200.0, relief, seed: 3, center }, species, plants, 9).unwrap()
+    Scene::build(Terrain::hills(200.0, relief, 3, center), species, plants, 9).unwrap()
 }
 
 fn camera(s: &Scene, offset: Vec2) -> Camera {

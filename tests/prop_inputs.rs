@@ -2,7 +2,7 @@
 //! command-line values, never panic or abort — they load or they fail with an error.
 
 use proptest::prelude::*;
-use sylva::scene_file::load_scene_file;
+use sylva_scene::load_scene_file;
 
 fn number() -> impl Strategy<Value = String> {
     prop_oneof![

@@ -1,9 +1,9 @@
 //! End-to-end frames of the default scene on whatever adapter the machine has (lavapipe in CI).
 
 use sylva::frame::{Frames, FramesConfig, render_frame};
-use sylva::scene::Scene;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
+use sylva_scene::Scene;
 
 const W: u32 = 320;
 const H: u32 = 180;

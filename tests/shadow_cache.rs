@@ -4,10 +4,10 @@
 
 use glam::Vec3;
 use sylva::frame::{Frames, FramesConfig, render_frame};
-use sylva::scene::Scene;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, SpeciesId, Transform};
+use sylva_scene::Scene;
 
 const W: u32 = 320;
 const H: u32 = 180;

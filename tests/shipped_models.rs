@@ -5,7 +5,7 @@ use sylva_plants::species::builtin;
 
 #[test]
 fn shipped_models_match_their_recipes() {
-    let dir = sylva::plants_dir();
+    let dir = sylva_scene::plants_dir();
     for r in builtin() {
         let (model, _) = r.build().unwrap();
         let want = to_glb(&model).unwrap();

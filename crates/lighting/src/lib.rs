@@ -17,6 +17,7 @@ mod shadow_fit;
 pub mod sky;
 mod species_gpu;
 mod targets;
+mod terrain_gpu;
 mod textures;
 mod timestamps;
 
@@ -25,6 +26,7 @@ pub use passes::tonemap::EXPOSURE_KEY;
 pub use renderer::{Renderer, ShadowPlan};
 pub use settings::{
     DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets, SpeciesAsset,
+    TerrainAsset,
 };
 pub use shadow_fit::LightFit;
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};

@@ -24,8 +24,9 @@ use crate::passes::tonemap::ToneMapPass;
 use crate::settings::{FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets};
 use crate::shadow_fit::{self, LightFit};
 use crate::sky::{Sh9, SkyModel};
-use crate::species_gpu::{Samplers, SpeciesGpu, TerrainGpu};
+use crate::species_gpu::{Samplers, SpeciesGpu};
 use crate::targets::{COLOR_FORMAT, FrameTargets};
+use crate::terrain_gpu::TerrainGpu;
 use crate::timestamps::PassTimer;
 
 /// Sun and sky scale of the HDR path (relative to the 8-bit path's display-referred values):
@@ -115,8 +116,7 @@ impl Renderer {
         let species = (scene.species.iter().enumerate())
             .map(|(i, s)| SpeciesGpu::new((device, queue), &layouts, &samplers, s, i))
             .collect::<Result<Vec<_>, _>>()?;
-        let terrain =
-            TerrainGpu::new((device, queue), &layouts, &samplers, scene.terrain, scene.terrain_origin, scene.ground);
+        let terrain = TerrainGpu::new((device, queue), &layouts, &samplers, &scene.terrain, scene.ground);
         let lit = targets.lit_format();
         let sets: Vec<_> = scene.species.iter().map(|s| (s.lod, s.optics)).collect();
         Ok(Self {
@@ -219,6 +219,7 @@ impl Renderer {
         for s in &mut self.species {
             s.update(queue, settings);
         }
+        let tiles_before = self.terrain.tile_stats().map_or(0, |t| t.1);
         self.terrain.update(queue, settings);
         let casters = draw_shadows.then_some(casters);
         let polygons = PolygonInstances::new(self.species.len(), visible, casters, eye, self.terrain.origin);
@@ -227,6 +228,9 @@ impl Renderer {
 
         let t_encode = Instant::now();
         let mut stats = FrameStats::default();
+        if let Some((drawn, built)) = self.terrain.tile_stats() {
+            (stats.terrain_tiles, stats.terrain_tiles_built) = (drawn as u32, (built - tiles_before) as u32);
+        }
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let geometry = Geometry {
             terrain: &self.terrain.part,

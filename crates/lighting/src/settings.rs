@@ -4,7 +4,7 @@ use glam::Vec3;
 use image::RgbaImage;
 use sylva_plants::lod_sets::LodSets;
 use sylva_plants::{Optics, PlantModel};
-use sylva_population::{Camera, TerrainMesh};
+use sylva_population::{Camera, TerrainMesh, TerrainTiles};
 
 use crate::model::{Effects, Falloff};
 
@@ -18,15 +18,26 @@ pub struct SpeciesAsset<'a> {
     pub lod: Option<&'a LodSets>,
 }
 
-/// What a renderer draws: the species (indexed by `SpeciesId`), the terrain mesh placed at
-/// `terrain_origin`, and the ground texture.
+/// The ground a renderer draws.
+pub enum TerrainAsset<'a> {
+    /// One mesh, uploaded once, whose vertices are relative to `origin` (a world position).
+    Mesh {
+        /// The mesh.
+        mesh: &'a TerrainMesh,
+        /// World position of the mesh's origin.
+        origin: Vec3,
+    },
+    /// A DEM's tiles, chosen per frame by the view and uploaded as needed.
+    Tiles(&'a TerrainTiles),
+}
+
+/// What a renderer draws: the species (indexed by `SpeciesId`), the terrain and the ground
+/// texture.
 pub struct SceneAssets<'a> {
     /// Species in `SpeciesId` order.
     pub species: &'a [SpeciesAsset<'a>],
-    /// The terrain mesh (vertices relative to `terrain_origin`).
-    pub terrain: &'a TerrainMesh,
-    /// World position of the terrain mesh's origin.
-    pub terrain_origin: Vec3,
+    /// The ground.
+    pub terrain: TerrainAsset<'a>,
     /// Ground texture (repeated).
     pub ground: &'a RgbaImage,
 }
@@ -182,6 +193,10 @@ pub struct FrameStats {
     pub shadow_lines: u64,
     /// Whether the shadow map was drawn this frame (a cached map is reused otherwise).
     pub shadow_drawn: bool,
+    /// Terrain tiles drawn (a DEM's ground; 0 for a single mesh).
+    pub terrain_tiles: u32,
+    /// Terrain tile meshes built and uploaded this frame (slot misses).
+    pub terrain_tiles_built: u32,
 }
 
 /// CPU time of the renderer's stages in the last frame.

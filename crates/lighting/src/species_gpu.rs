@@ -1,10 +1,8 @@
-//! GPU-resident species and terrain: one vertex/index buffer pair, material uniform and
-//! texture per part, uploaded once.
+//! GPU-resident species: one vertex/index buffer pair, material uniform and texture per
+//! part, uploaded once.
 
-use glam::Vec3;
 use image::RgbaImage;
 use sylva_plants::Optics;
-use sylva_population::TerrainMesh;
 use wgpu::util::DeviceExt;
 
 use crate::LightingError;
@@ -92,6 +90,8 @@ pub(crate) struct Part {
     uniform: MaterialUniform,
     pub(crate) two_sided: bool,
     pub(crate) masked: bool,
+    /// Base vertex of each copy of the index list drawn (one, at 0, but for terrain tiles).
+    pub(crate) bases: Vec<i32>,
 }
 
 /// A mesh's arrays, borrowed.
@@ -103,7 +103,7 @@ pub(crate) struct MeshData<'a> {
 }
 
 impl Part {
-    fn new(
+    pub(crate) fn new(
         gpu: (&wgpu::Device, &wgpu::Queue),
         layouts: &BindLayouts,
         mesh: MeshData,
@@ -147,11 +147,12 @@ impl Part {
             uniform,
             two_sided: uniform.two_sided != 0,
             masked,
+            bases: vec![0],
         }
     }
 
     /// Rewrites the material uniform when the frame's settings change it.
-    fn update(&mut self, queue: &wgpu::Queue, optics: Option<&Optics>, settings: &FrameSettings) {
+    pub(crate) fn update(&mut self, queue: &wgpu::Queue, optics: Option<&Optics>, settings: &FrameSettings) {
         let u = self.uniform.for_frame(optics, settings);
         if u != self.uniform {
             self.uniform = u;
@@ -159,16 +160,16 @@ impl Part {
         }
     }
 
-    /// Triangles of the part.
+    /// Triangles of the part (all its copies).
     pub(crate) fn triangles(&self) -> u64 {
-        self.index_count as u64 / 3
+        self.index_count as u64 / 3 * self.bases.len() as u64
     }
 }
 
 /// The samplers of plant textures (clamped) and the ground (repeated).
 pub(crate) struct Samplers {
     organ: wgpu::Sampler,
-    repeat: wgpu::Sampler,
+    pub(crate) repeat: wgpu::Sampler,
 }
 
 impl Samplers {
@@ -234,32 +235,5 @@ impl SpeciesGpu {
     /// The stem parts (one-sided), which mixed plants draw as polygons.
     pub(crate) fn stems(&self) -> impl Iterator<Item = &Part> {
         self.parts.iter().filter(|p| !p.two_sided)
-    }
-}
-
-/// The terrain mesh, placed at an origin (drawn camera-relative).
-pub(crate) struct TerrainGpu {
-    pub(crate) part: Part,
-    pub(crate) origin: Vec3,
-}
-
-impl TerrainGpu {
-    pub(crate) fn new(
-        gpu: (&wgpu::Device, &wgpu::Queue),
-        layouts: &BindLayouts,
-        samplers: &Samplers,
-        mesh: &TerrainMesh,
-        origin: Vec3,
-        ground: &RgbaImage,
-    ) -> Self {
-        let data =
-            MeshData { positions: &mesh.positions, normals: &mesh.normals, uvs: &mesh.uvs, indices: &mesh.indices };
-        let texture = (ground, &samplers.repeat);
-        let part = Part::new(gpu, layouts, data, texture, MaterialUniform::ground(), false, "terrain");
-        Self { part, origin }
-    }
-
-    pub(crate) fn update(&mut self, queue: &wgpu::Queue, settings: &FrameSettings) {
-        self.part.update(queue, None, settings);
     }
 }

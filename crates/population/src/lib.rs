@@ -5,9 +5,11 @@
 mod camera;
 mod cull;
 mod draws;
+mod heightfield;
 mod lod;
 mod path;
 mod terrain;
+mod terrain_tiles;
 mod world;
 
 pub use camera::{Camera, Frustum, right_up, up_hint};
@@ -15,9 +17,11 @@ pub use cull::PlantIndex;
 pub use draws::{
     CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible, farthest_extent,
 };
+pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;
 pub use terrain::{Terrain, TerrainMesh};
+pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
 pub use world::{Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
 
 /// Errors of population building.

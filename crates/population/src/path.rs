@@ -30,7 +30,7 @@ fn catmull(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
 impl CameraPath {
     /// The default walk: a wavy loop through the middle of the terrain.
     pub fn default_walk(terrain: &Terrain) -> Self {
-        let r = (terrain.size * 0.5 - 10.0).clamp(5.0, 90.0) * 0.7;
+        let r = (terrain.half_extent().min_element() - 10.0).clamp(5.0, 90.0) * 0.7;
         let keys = (0..8)
             .map(|i| {
                 let a = i as f32 / 8.0 * std::f32::consts::TAU;
@@ -83,7 +83,7 @@ mod tests {
 
     #[test]
     fn path_passes_through_keys_and_stays_on_the_terrain() {
-        let t = Terrain { size: 240.0, relief: 6.0, seed: 1, center: Vec2::ZERO };
+        let t = Terrain::hills(240.0, 6.0, 1, Vec2::ZERO);
         let p = CameraPath::default_walk(&t);
         assert!((p.ground(0.0) - p.keys[0]).length() < 1e-4);
         assert!((p.ground(0.125) - p.keys[1]).length() < 1e-3);

@@ -1,22 +1,29 @@
-//! A gentle height field for plants to stand on, and its grid mesh.
+//! The ground plants stand on (procedural hills or a DEM), and its grid mesh.
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-/// Metres of ground per repeat of the ground texture.
-const UV_METRES: f32 = 8.0;
+use crate::heightfield::Heightfield;
 
-/// A square height field centred on the origin, +Y up.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Metres of ground per repeat of the ground texture.
+pub(crate) const UV_METRES: f32 = 8.0;
+
+/// The ground: procedural hills (a square of `size` metres) or a [`Heightfield`] (a DEM),
+/// +Y up, x east, z south.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Terrain {
-    /// Side length in metres.
+    /// Side length in metres (a heightfield: its larger extent).
     pub size: f32,
-    /// Peak-to-valley relief in metres (about).
+    /// Peak-to-valley relief in metres (about; a heightfield: its height range).
     pub relief: f32,
     /// Seed of the hills' phases.
     pub seed: u32,
     /// World (x, z) of the terrain's centre; the mesh is built around it in local
     /// coordinates so that a terrain 100 km from the origin keeps its precision.
     pub center: Vec2,
+    /// Heights from a DEM (`None`: the procedural hills).
+    pub heightfield: Option<Arc<Heightfield>>,
 }
 
 /// Triangle grid of the terrain, plain data for the renderer.
@@ -33,17 +40,41 @@ pub struct TerrainMesh {
 }
 
 impl Terrain {
+    /// Procedural hills: a square of `size` metres with about `relief` metres from valley to
+    /// peak, centred on world (x, z) = `center`.
+    pub fn hills(size: f32, relief: f32, seed: u32, center: Vec2) -> Self {
+        Self { size, relief, seed, center, heightfield: None }
+    }
+
+    /// Ground from a heightfield whose centre lies at world (x, z) = `center`.
+    pub fn from_heightfield(hf: Heightfield, center: Vec2) -> Self {
+        let (e, r) = (hf.extent(), hf.range());
+        Self { size: e.max_element(), relief: r.1 - r.0, seed: 0, center, heightfield: Some(Arc::new(hf)) }
+    }
+
+    /// Half the extent along x and z, metres.
+    pub fn half_extent(&self) -> Vec2 {
+        match &self.heightfield {
+            Some(h) => h.extent() * 0.5,
+            None => Vec2::splat(self.size * 0.5),
+        }
+    }
+
     fn phase(&self, k: u32) -> f32 {
         let h = self.seed.wrapping_mul(0x9E37_79B9).wrapping_add(k.wrapping_mul(0x85EB_CA6B));
         (h >> 8) as f32 / (1u32 << 24) as f32 * std::f32::consts::TAU
     }
 
-    /// Height at world (x, z): a few long, low sine hills, so slopes stay walkable.
+    /// Height at world (x, z): the DEM's bilinear height, or a few long, low sine hills, so
+    /// slopes stay walkable.
     pub fn height(&self, x: f32, z: f32) -> f32 {
         self.local_height(x - self.center.x, z - self.center.y)
     }
 
     fn local_height(&self, x: f32, z: f32) -> f32 {
+        if let Some(h) = &self.heightfield {
+            return h.height(x, z);
+        }
         let waves = [(0.011, 0.007, 0.5), (-0.006, 0.016, 0.3), (0.031, 0.023, 0.12), (0.05, -0.043, 0.08)];
         let mut h = 0.0;
         for (k, (fx, fz, a)) in waves.iter().enumerate() {
@@ -58,6 +89,9 @@ impl Terrain {
     }
 
     fn local_normal(&self, x: f32, z: f32) -> Vec3 {
+        if let Some(h) = &self.heightfield {
+            return h.normal(x, z);
+        }
         let e = 0.25;
         let dx = self.local_height(x + e, z) - self.local_height(x - e, z);
         let dz = self.local_height(x, z + e) - self.local_height(x, z - e);
@@ -66,8 +100,8 @@ impl Terrain {
 
     /// Whether world (x, z) lies on the terrain.
     pub fn contains(&self, p: Vec2) -> bool {
-        let l = p - self.center;
-        l.x.abs() <= self.size * 0.5 && l.y.abs() <= self.size * 0.5
+        let (l, h) = (p - self.center, self.half_extent());
+        l.x.abs() <= h.x && l.y.abs() <= h.y
     }
 
     /// A grid mesh with `cells` × `cells` quads, in coordinates local to [`Terrain::center`]
@@ -83,8 +117,9 @@ impl Terrain {
         let (pu, pv) = (phase(self.center.x), phase(self.center.y));
         for j in 0..n {
             for i in 0..n {
-                let x = (i as f32 / cells as f32 - 0.5) * self.size;
-                let z = (j as f32 / cells as f32 - 0.5) * self.size;
+                let side = self.half_extent() * 2.0;
+                let x = (i as f32 / cells as f32 - 0.5) * side.x;
+                let z = (j as f32 / cells as f32 - 0.5) * side.y;
                 m.positions.push([x, self.local_height(x, z), z]);
                 m.normals.push(self.local_normal(x, z).to_array());
                 m.uvs.push([x / UV_METRES + pu, z / UV_METRES + pv]);
@@ -108,7 +143,7 @@ mod tests {
 
     #[test]
     fn normals_point_up_and_winding_faces_up() {
-        let t = Terrain { size: 200.0, relief: 6.0, seed: 1, center: Vec2::ZERO };
+        let t = Terrain::hills(200.0, 6.0, 1, Vec2::ZERO);
         let m = t.mesh(8);
         for tri in m.indices.chunks(3) {
             let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(m.positions[i as usize]));
@@ -122,7 +157,7 @@ mod tests {
     #[test]
     fn uvs_are_continuous_small_and_world_aligned() {
         for center in [Vec2::ZERO, Vec2::new(1.0e5 + 3.0, -2.5e5)] {
-            let t = Terrain { size: 240.0, relief: 6.0, seed: 1, center };
+            let t = Terrain::hills(240.0, 6.0, 1, center);
             let m = t.mesh(160);
             let step = 240.0 / 160.0 / UV_METRES;
             for tri in m.indices.chunks(3) {

@@ -92,6 +92,28 @@ impl Population {
         Self { world: hecs::World::new(), species }
     }
 
+    /// Plants a batch (an inventory, say): spawned in spatial order like [`Population::scatter`].
+    pub fn plant_batch(
+        &mut self,
+        plants: Vec<(Transform, SpeciesId)>,
+        terrain: &Terrain,
+    ) -> Result<(), PopulationError> {
+        let mut batch = Vec::new();
+        batch
+            .try_reserve_exact(plants.len())
+            .map_err(|_| PopulationError::Invalid(format!("{} plants do not fit in memory", plants.len())))?;
+        for (t, id) in plants {
+            let info = self
+                .species
+                .get(id.0 as usize)
+                .ok_or_else(|| PopulationError::Invalid(format!("species {} of {}", id.0, self.species.len())))?;
+            batch.push((t, id, info.world_sphere(&t)));
+        }
+        sort_spatially(&mut batch, terrain);
+        self.world.spawn_batch(batch);
+        Ok(())
+    }
+
     /// Scatters `count` plants uniformly over the terrain (`margin` metres in from its edge),
     /// picking species by weight, with random yaw and scale; deterministic for a seed.
     pub fn scatter(&mut self, terrain: &Terrain, count: usize, margin: f32, seed: u64) -> Result<(), PopulationError> {
@@ -99,7 +121,7 @@ impl Population {
         if self.species.is_empty() || !(total > 0.0 && total.is_finite()) {
             return Err(PopulationError::Invalid("species weights must be positive and finite".into()));
         }
-        let half = (terrain.size * 0.5 - margin).max(0.0);
+        let half = (terrain.half_extent() - Vec2::splat(margin)).max(Vec2::ZERO);
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         // Asked of the allocator, so that a count the machine cannot hold is an error, not an
         // abort.
@@ -117,7 +139,7 @@ impl Population {
                 }
                 pick -= s.weight.max(0.0);
             }
-            let p = terrain.center + Vec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
+            let p = terrain.center + Vec2::new(rng.random_range(-half.x..=half.x), rng.random_range(-half.y..=half.y));
             let info = &self.species[sid];
             let (lo, hi) = info.scale_range;
             let scale = if hi > lo { rng.random_range(lo..hi) } else { lo };
@@ -128,14 +150,7 @@ impl Population {
             };
             batch.push((t, SpeciesId(sid as u16), info.world_sphere(&t)));
         }
-        // Spawn in Morton order of position: neighbours in space become neighbours in memory,
-        // so culling and LOD walk the ECS columns with few cache misses.
-        let morton = |p: Vec3| {
-            let q =
-                |v: f32, c: f32| ((v - c + terrain.size) / (terrain.size * 2.0) * 65535.0).clamp(0.0, 65535.0) as u32;
-            spread(q(p.x, terrain.center.x)) | (spread(q(p.z, terrain.center.y)) << 1)
-        };
-        batch.sort_by_cached_key(|(t, _, _)| morton(t.position));
+        sort_spatially(&mut batch, terrain);
         self.world.spawn_batch(batch);
         Ok(())
     }
@@ -162,4 +177,15 @@ impl Population {
     pub fn is_empty(&self) -> bool {
         self.world.is_empty()
     }
+}
+
+/// Sorts plants into Morton order of position: neighbours in space become neighbours in
+/// memory, so culling and LOD walk the ECS columns with few cache misses.
+fn sort_spatially(batch: &mut [(Transform, SpeciesId, WorldSphere)], terrain: &Terrain) {
+    let (c, size) = (terrain.center, terrain.size);
+    let morton = |p: Vec3| {
+        let q = |v: f32, c: f32| ((v - c + size) / (size * 2.0) * 65535.0).clamp(0.0, 65535.0) as u32;
+        spread(q(p.x, c.x)) | (spread(q(p.z, c.y)) << 1)
+    };
+    batch.sort_by_cached_key(|(t, _, _)| morton(t.position));
 }

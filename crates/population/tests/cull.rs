@@ -121,7 +121,7 @@ fn hard_cases() {
 
 #[test]
 fn a_million_plants() {
-    let terrain = Terrain { size: 5000.0, relief: 10.0, seed: 2, center: Vec2::ZERO };
+    let terrain = Terrain::hills(5000.0, 10.0, 2, Vec2::ZERO);
     let info = SpeciesInfo {
         name: "s".into(),
         sphere_center: Vec3::new(0.0, 4.0, 0.0),
@@ -142,7 +142,7 @@ fn a_million_plants() {
 
 #[test]
 fn planting_and_felling_keep_the_index_exact() {
-    let terrain = Terrain { size: 400.0, relief: 4.0, seed: 2, center: Vec2::ZERO };
+    let terrain = Terrain::hills(400.0, 4.0, 2, Vec2::ZERO);
     let info = SpeciesInfo {
         name: "s".into(),
         sphere_center: Vec3::new(0.0, 3.0, 0.0),

@@ -94,7 +94,7 @@ fn hysteresis_keeps_the_representation_near_a_bound() {
 
 #[test]
 fn far_cells_cover_the_plants_they_replace() {
-    let terrain = Terrain { size: 1500.0, relief: 5.0, seed: 4, center: Vec2::ZERO };
+    let terrain = Terrain::hills(1500.0, 5.0, 4, Vec2::ZERO);
     let info = SpeciesInfo {
         name: "s".into(),
         sphere_center: Vec3::new(0.0, 4.0, 0.0),
@@ -213,7 +213,7 @@ fn cells_of_far_flung_plants_do_not_overflow() {
 #[test]
 fn an_impossible_plant_count_is_an_error() {
     let mut pop = Population::new(vec![tree()]);
-    let terrain = Terrain { size: 100.0, relief: 0.0, seed: 1, center: Vec2::ZERO };
+    let terrain = Terrain::hills(100.0, 0.0, 1, Vec2::ZERO);
     let e = pop.scatter(&terrain, usize::MAX / 4, 1.0, 1).unwrap_err();
     assert!(e.to_string().contains("do not fit in memory"), "{e}");
 }

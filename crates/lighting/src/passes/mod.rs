@@ -115,8 +115,10 @@ pub(crate) fn draw_part(
     pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
     for (slice, n) in instances.pieces(run.first, run.count) {
         pass.set_vertex_buffer(1, slice);
-        pass.draw_indexed(0..part.index_count, 0, 0..n);
-        stats.draw_calls += 1;
+        for &base in &part.bases {
+            pass.draw_indexed(0..part.index_count, base, 0..n);
+            stats.draw_calls += 1;
+        }
     }
 }
 

@@ -116,7 +116,7 @@ impl LoadedScene {
     pub fn builtin(plants: usize) -> Result<LoadedScene> {
         let scene = Scene::default_scene(plants, 1)?;
         let path = CameraPath::default_walk(&scene.terrain);
-        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::frame::CELL_SIZE })
+        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::CELL_SIZE })
     }
 
     /// The scene file at `file`, or the built-in scene with `plants` plants.
@@ -163,7 +163,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     }
     let cell_size = match &file.cells {
         Some(c) => positive(c.size, &ctx("cells.size"))?,
-        None => crate::frame::CELL_SIZE,
+        None => crate::CELL_SIZE,
     };
     if !(1.0..=size.max(1.0)).contains(&cell_size) {
         bail!("{}: {cell_size} m must lie in 1..{size} (the terrain's size)", ctx("cells.size"));
@@ -220,7 +220,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
         species.push(SceneSpecies { name: label, model, optics, weight: density, scale_range: (lo, hi) });
     }
     let seed = file.seed.unwrap_or(1);
-    let terrain = Terrain { size, relief, seed: seed as u32, center: Vec2::ZERO };
+    let terrain = Terrain::hills(size, relief, seed as u32, Vec2::ZERO);
     let path = match &file.camera {
         Some(c) => {
             if c.keys.is_empty() {

@@ -103,7 +103,7 @@ pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
     let model = load_gltf(&path, &LoadLimits::default())?;
     // A falloff fitted to the ray-traced reference replaces the recipe's.
     let mut optics = r.optics;
-    if let Some(fit) = crate::optics_store::stored_fit(name)? {
+    if let Some(fit) = crate::optics::stored_fit(name)? {
         optics.fit = Some(fit);
     }
     Ok((model, optics))
@@ -133,8 +133,7 @@ impl Scene {
     /// The default scene: a hilly 240 m square with the default species mix.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
         check_plants(plants, "--plants")?;
-        let terrain =
-            Terrain { size: default_terrain_size(plants), relief: 6.0, seed: seed as u32, center: glam::Vec2::ZERO };
+        let terrain = Terrain::hills(default_terrain_size(plants), 6.0, seed as u32, glam::Vec2::ZERO);
         let mut species = Vec::new();
         for (name, weight, scale_range) in DEFAULT_MIX {
             let (model, optics) = load_builtin(name)?;
@@ -146,7 +145,7 @@ impl Scene {
     /// One plant of a built-in species at the origin, on a small flat-ish terrain.
     pub fn single(name: &str) -> Result<Scene> {
         let (model, optics) = load_builtin(name)?;
-        let terrain = Terrain { size: 60.0, relief: 0.0, seed: 1, center: glam::Vec2::ZERO };
+        let terrain = Terrain::hills(60.0, 0.0, 1, glam::Vec2::ZERO);
         let sp = vec![SceneSpecies { name: name.into(), model, optics, weight: 1.0, scale_range: (1.0, 1.0) }];
         let mut scene = Scene::build(terrain, sp, 0, 1)?;
         let t = sylva_population::Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 };

@@ -1,0 +1,22 @@
+//! Scenes for Sylva: the built-in scene, scene files (TOML) and the landscapes they point at.
+//! No GPU: the app turns a [`Scene`] into frames.
+#![warn(missing_docs)]
+
+mod optics;
+mod scene;
+mod scene_file;
+
+pub use optics::{optics_file, stored_fit};
+pub use scene::{
+    DEFAULT_DENSITY, DEFAULT_MIX, MAX_PLANTS, PLANT_SIZE, Scene, SceneSpecies, check_plant_size, check_plants,
+    default_terrain_size, load_builtin,
+};
+pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file};
+
+/// LOD cell side of the built-in scene, metres.
+pub const CELL_SIZE: f32 = 32.0;
+
+/// Folder of the shipped plant models and the optics store (`data/plants`).
+pub fn plants_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/plants")
+}
