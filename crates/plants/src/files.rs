@@ -26,6 +26,43 @@ pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Opens a regular file for streaming reads that fail once more than `limit` bytes are read.
+pub fn open_limited(path: &Path, limit: u64) -> std::io::Result<LimitedReader<std::fs::File>> {
+    use std::io::{Error, ErrorKind};
+    let not_regular = || Error::new(ErrorKind::InvalidInput, "not a regular file");
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(not_regular());
+    }
+    let file = std::fs::File::open(path)?;
+    if !file.metadata()?.is_file() {
+        return Err(not_regular());
+    }
+    Ok(LimitedReader { inner: file, left: limit })
+}
+
+/// A reader that fails with `FileTooLarge` past its limit (see [`open_limited`]).
+pub struct LimitedReader<R> {
+    inner: R,
+    left: u64,
+}
+
+impl<R: Read> Read for LimitedReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            // One byte more tells a file that ends at the limit from one that goes on.
+            let mut probe = [0u8; 1];
+            return match self.inner.read(&mut probe)? {
+                0 => Ok(0),
+                _ => Err(std::io::Error::new(std::io::ErrorKind::FileTooLarge, "larger than the limit")),
+            };
+        }
+        let n = buf.len().min(self.left.min(usize::MAX as u64) as usize);
+        let got = self.inner.read(&mut buf[..n])?;
+        self.left -= got as u64;
+        Ok(got)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,6 +87,11 @@ mod tests {
         std::fs::write(&big, vec![7u8; 1000]).unwrap();
         assert_eq!(read_limited(&big, 1000).unwrap().len(), 1000);
         assert_eq!(read_limited(&big, 999).unwrap_err().kind(), std::io::ErrorKind::FileTooLarge);
+        let mut out = Vec::new();
+        assert_eq!(open_limited(&big, 1000).unwrap().read_to_end(&mut out).unwrap(), 1000);
+        let e = open_limited(&big, 999).unwrap().read_to_end(&mut Vec::new()).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
+        assert!(open_limited(Path::new("/dev/zero"), 10).is_err());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

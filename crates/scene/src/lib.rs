@@ -2,10 +2,14 @@
 //! No GPU: the app turns a [`Scene`] into frames.
 #![warn(missing_docs)]
 
+mod crs;
+mod dem;
 mod optics;
 mod scene;
 mod scene_file;
 
+pub use crs::{SceneFrame, epsg_code};
+pub use dem::{Dem, Georef, PngGeoref, load_dem};
 pub use optics::{optics_file, stored_fit};
 pub use scene::{
     DEFAULT_DENSITY, DEFAULT_MIX, MAX_PLANTS, PLANT_SIZE, Scene, SceneSpecies, check_plant_size, check_plants,

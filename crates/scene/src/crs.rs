@@ -1,0 +1,106 @@
+//! Coordinates: the scene's CRS (x east, y north, metres), GeoJSON's WGS84 reprojected into
+//! it, and the scene origin that keeps world positions small.
+
+use anyhow::{Context, Result, bail};
+use glam::Vec2;
+use proj4rs::Proj;
+
+/// The scene's coordinate reference system, and the origin subtracted (in f64) from every
+/// position so that survey coordinates (easting 512,000, northing 5,400,000) render exactly
+/// like a scene at the origin. World (x, z) = (east − origin east, −(north − origin north)).
+#[derive(Debug, Clone)]
+pub struct SceneFrame {
+    /// `EPSG:nnnn`, where known.
+    pub crs: Option<String>,
+    /// Scene coordinates of the world origin.
+    pub origin: (f64, f64),
+    proj: Option<Proj>,
+}
+
+/// Parses `EPSG:25832` (also `epsg:25832`, `urn:ogc:def:crs:EPSG::25832`) into its code.
+pub fn epsg_code(s: &str) -> Option<u16> {
+    let s = s.trim();
+    let tail = s.rsplit(':').next()?;
+    let upper = s.to_ascii_uppercase();
+    if !upper.contains("EPSG") {
+        return None;
+    }
+    tail.parse().ok()
+}
+
+impl SceneFrame {
+    /// A frame in `crs` (`None`: unknown, so GeoJSON cannot be reprojected) around `origin`.
+    pub fn new(crs: Option<&str>, origin: (f64, f64)) -> Result<Self> {
+        let (crs, proj) = match crs {
+            Some(c) => {
+                let code = epsg_code(c).with_context(|| format!("`{c}`: write the CRS as EPSG:<code>"))?;
+                let proj = Proj::from_epsg_code(code).map_err(|e| anyhow::anyhow!("EPSG:{code}: {e}"))?;
+                if proj.is_latlong() {
+                    bail!("EPSG:{code} is geographic (degrees); a scene needs a metric CRS such as a UTM zone");
+                }
+                (Some(format!("EPSG:{code}")), Some(proj))
+            }
+            None => (None, None),
+        };
+        Ok(Self { crs, origin, proj })
+    }
+
+    /// World (x, z) of scene coordinates.
+    pub fn to_world(&self, east: f64, north: f64) -> Vec2 {
+        Vec2::new((east - self.origin.0) as f32, -((north - self.origin.1) as f32))
+    }
+
+    /// Scene coordinates of world (x, z).
+    pub fn to_scene(&self, x: f32, z: f32) -> (f64, f64) {
+        (x as f64 + self.origin.0, -(z as f64) + self.origin.1)
+    }
+
+    /// Scene coordinates of a WGS84 longitude/latitude (degrees).
+    pub fn from_wgs84(&self, lon: f64, lat: f64) -> Result<(f64, f64)> {
+        let Some(dst) = &self.proj else {
+            bail!("the scene has no `crs`, so WGS84 coordinates cannot be placed (set crs = \"EPSG:…\")");
+        };
+        if !(lon.is_finite() && lat.is_finite() && lon.abs() <= 180.0 && lat.abs() <= 90.0) {
+            bail!("({lon}, {lat}) is not a WGS84 longitude/latitude");
+        }
+        let src = Proj::from_epsg_code(4326).map_err(|e| anyhow::anyhow!("EPSG:4326: {e}"))?;
+        let mut p = (lon.to_radians(), lat.to_radians(), 0.0);
+        proj4rs::transform::transform(&src, dst, &mut p)
+            .map_err(|e| anyhow::anyhow!("reprojecting ({lon}, {lat}): {e}"))?;
+        Ok((p.0, p.1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_and_round_trips() {
+        assert_eq!(epsg_code("EPSG:25832"), Some(25832));
+        assert_eq!(epsg_code("urn:ogc:def:crs:EPSG::25832"), Some(25832));
+        assert_eq!(epsg_code("WGS84"), None);
+        let f = SceneFrame::new(Some("EPSG:25832"), (512_000.0, 5_400_000.0)).unwrap();
+        let w = f.to_world(512_010.5, 5_400_020.25);
+        assert_eq!(w, Vec2::new(10.5, -20.25));
+        assert_eq!(f.to_scene(w.x, w.y), (512_010.5, 5_400_020.25));
+        assert!(SceneFrame::new(Some("EPSG:4326"), (0.0, 0.0)).is_err());
+        assert!(SceneFrame::new(Some("bogus"), (0.0, 0.0)).is_err());
+    }
+
+    /// Against pyproj 3.7 (PROJ): `Transformer.from_crs(4326, 25832, always_xy=True)
+    /// .transform(lon, lat)`. UTM 32N's central meridian is 9° E, so the easting there is the
+    /// false easting exactly.
+    #[test]
+    fn wgs84_to_utm_matches_proj() {
+        let f = SceneFrame::new(Some("EPSG:25832"), (0.0, 0.0)).unwrap();
+        for ((lon, lat), (pe, pn)) in
+            [((9.0, 48.75), (500_000.0, 5_399_665.072_995)), ((9.01, 48.76), (500_734.933_054, 5_400_776.726_287))]
+        {
+            let (e, n) = f.from_wgs84(lon, lat).unwrap();
+            assert!((e - pe).abs() < 1e-3 && (n - pn).abs() < 1e-3, "({e}, {n}) vs pyproj ({pe}, {pn})");
+        }
+        let none = SceneFrame::new(None, (0.0, 0.0)).unwrap();
+        assert!(none.from_wgs84(9.0, 48.75).is_err());
+    }
+}
