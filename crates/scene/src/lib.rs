@@ -1,21 +1,29 @@
-//! Scenes for Sylva: the built-in scene, scene files (TOML) and the landscapes they point at.
-//! No GPU: the app turns a [`Scene`] into frames.
+//! Scenes for Sylva: the built-in scene, scene files (TOML) and the landscapes they point at:
+//! DEMs, tree inventories and vegetation areas in a CRS. No GPU: the app turns a [`Scene`]
+//! into frames.
 #![warn(missing_docs)]
 
+mod areas;
 mod crs;
 mod dem;
+mod geojson_io;
+mod inventory;
+mod landscape;
 mod optics;
 mod scene;
 mod scene_file;
 
+pub use areas::{Stand, fill, read_areas};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
+pub use inventory::{Columns, Row, RowAt, read_inventory};
+pub use landscape::{DemReport, SceneReport, SourceReport};
 pub use optics::{optics_file, stored_fit};
 pub use scene::{
     DEFAULT_DENSITY, DEFAULT_MIX, MAX_PLANTS, PLANT_SIZE, Scene, SceneSpecies, check_plant_size, check_plants,
     default_terrain_size, load_builtin,
 };
-pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file};
+pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file, parse_scene};
 
 /// LOD cell side of the built-in scene, metres.
 pub const CELL_SIZE: f32 = 32.0;

@@ -9,6 +9,8 @@ use sylva_plants::species::recipe;
 use sylva_plants::{Optics, PlantModel};
 use sylva_population::{LodSpecies, Population, SpeciesInfo, Terrain};
 
+use crate::crs::SceneFrame;
+
 /// One species of a scene.
 pub struct SceneSpecies {
     /// Name.
@@ -81,6 +83,8 @@ pub struct Scene {
     pub population: Population,
     /// Point and line sets per species (same order as `species`).
     pub lod_sets: Vec<LodSets>,
+    /// Scene coordinates (CRS and origin) of the world frame.
+    pub frame: SceneFrame,
 }
 
 /// The default mix: (species, share, scale range).
@@ -182,7 +186,8 @@ impl Scene {
         population.scatter(&terrain, plants, 4.0, seed)?;
         let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
         let lod_sets = species.iter().map(|s| build_lod_sets(&s.model, name_seed(&s.name))).collect();
-        Ok(Scene { terrain, ground, species, population, lod_sets })
+        let frame = SceneFrame::new(None, (0.0, 0.0))?;
+        Ok(Scene { terrain, ground, species, population, lod_sets, frame })
     }
 
     /// Height of the ground plus `eye_height` at (x, z).

@@ -11,6 +11,11 @@ use sylva_plants::gltf_io::{LoadLimits, load_gltf};
 use sylva_plants::{Falloff, Optics};
 use sylva_population::{CameraPath, Terrain};
 
+use crate::crs::SceneFrame;
+use crate::dem::{PngGeoref, load_dem};
+use crate::inventory::Columns;
+use crate::landscape::{SceneReport, place_areas, place_inventory};
+
 use crate::scene::{PLANT_SIZE, Scene, SceneSpecies, load_builtin};
 
 /// Largest scene file read.
@@ -31,21 +36,33 @@ fn pair(v: &[f32], field: &str) -> Result<[f32; 2]> {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
+    crs: Option<String>,
     seed: Option<u64>,
-    plants: usize,
+    plants: Option<usize>,
     terrain: TerrainSpec,
     #[serde(default)]
     cells: Option<CellSpec>,
-    sun: SunSpec,
+    sun: Option<SunSpec>,
+    #[serde(default)]
     species: Vec<SpeciesSpec>,
     camera: Option<CameraSpec>,
+    #[serde(default)]
+    inventory: Vec<InventorySpec>,
+    #[serde(default)]
+    area: Vec<AreaSpec>,
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct TerrainSpec {
-    size: f32,
-    relief: f32,
+    size: Option<f32>,
+    relief: Option<f32>,
+    /// A GeoTIFF or greyscale PNG, relative to the scene file.
+    heightmap: Option<PathBuf>,
+    origin: Option<Vec<f64>>,
+    pixel_size: Option<f64>,
+    height_scale: Option<f64>,
+    height_offset: Option<f64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -64,11 +81,13 @@ struct SunSpec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct SpeciesSpec {
+    /// The name inventories and areas use (default: the builtin name or the model's stem).
+    name: Option<String>,
     /// A built-in species name…
     builtin: Option<String>,
     /// …or a glTF file, relative to the scene file.
     model: Option<PathBuf>,
-    density: f32,
+    density: Option<f32>,
     scale: Option<Vec<f32>>,
     falloff: Option<Falloff>,
     translucency: Option<f32>,
@@ -78,14 +97,39 @@ struct SpeciesSpec {
 #[serde(deny_unknown_fields)]
 struct CameraSpec {
     eye_height: Option<f32>,
-    keys: Vec<Vec<f32>>,
+    /// Ground keys (east, north) in scene coordinates…
+    keys: Option<Vec<Vec<f64>>>,
+    /// …or a GeoJSON LineString.
+    path: Option<PathBuf>,
     closed: Option<bool>,
 }
 
-/// A loaded scene file: the scene, its camera path, sun and cell size.
+/// `[[inventory]]`: a CSV or GeoJSON file of plants.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct InventorySpec {
+    pub(crate) file: PathBuf,
+    pub(crate) delimiter: Option<String>,
+    #[serde(default)]
+    pub(crate) columns: Columns,
+    pub(crate) unknown_species: Option<String>,
+    pub(crate) outside: Option<String>,
+}
+
+/// `[[area]]`: a GeoJSON file of vegetation polygons.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AreaSpec {
+    pub(crate) file: PathBuf,
+    pub(crate) seed: Option<u64>,
+}
+
+/// A loaded scene file: the scene, its camera path, sun and cell size, and what was loaded.
 pub struct LoadedScene {
     /// The scene.
     pub scene: Scene,
+    /// What each source contributed (for `scene info`).
+    pub report: SceneReport,
     /// The walk.
     pub path: CameraPath,
     /// Sun (azimuth, elevation) in degrees.
@@ -116,7 +160,7 @@ impl LoadedScene {
     pub fn builtin(plants: usize) -> Result<LoadedScene> {
         let scene = Scene::default_scene(plants, 1)?;
         let path = CameraPath::default_walk(&scene.terrain);
-        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::CELL_SIZE })
+        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::CELL_SIZE, report: SceneReport::default() })
     }
 
     /// The scene file at `file`, or the built-in scene with `plants` plants.
@@ -141,44 +185,48 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     let name = path.display().to_string();
     let bytes = sylva_plants::files::read_limited(path, MAX_SCENE_BYTES).with_context(|| name.clone())?;
     let text = String::from_utf8(bytes).map_err(|e| anyhow::anyhow!("{name}: not UTF-8 text ({e})"))?;
-    let at = |span: Option<std::ops::Range<usize>>| span.map(|s| line_col(&text, s.start)).unwrap_or_default();
-    let de =
-        toml::Deserializer::parse(&text).map_err(|e| anyhow::anyhow!("{name}{}: {}", at(e.span()), e.message()))?;
+    parse_scene(&text, &name, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Validates scene-file text; `name` labels errors and `base` is the folder relative paths
+/// start from.
+pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
+    let at = |span: Option<std::ops::Range<usize>>| span.map(|s| line_col(text, s.start)).unwrap_or_default();
+    let de = toml::Deserializer::parse(text).map_err(|e| anyhow::anyhow!("{name}{}: {}", at(e.span()), e.message()))?;
     let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
         anyhow::anyhow!("{name}{}: field `{}`: {}", at(e.inner().span()), e.path(), e.inner().message())
     })?;
     let ctx = |field: &str| format!("{name}: {field}");
-    let base = path.parent().unwrap_or(Path::new("."));
-
-    if file.plants > 20_000_000 {
-        bail!("{}: {} is over the limit of 20,000,000", ctx("plants"), file.plants);
-    }
-    let size = positive(file.terrain.size, &ctx("terrain.size"))?;
-    if size > 200_000.0 {
-        bail!("{}: {size} m is over the limit of 200 km", ctx("terrain.size"));
-    }
-    let relief = finite(file.terrain.relief, &ctx("terrain.relief"))?;
-    if !(0.0..=MAX_RELIEF).contains(&relief) {
-        bail!("{}: {relief} m must lie in 0..{MAX_RELIEF}", ctx("terrain.relief"));
-    }
+    let landscape = !file.inventory.is_empty() || !file.area.is_empty();
+    let plants = match file.plants {
+        Some(n) => n,
+        None if landscape || file.terrain.heightmap.is_some() => 0,
+        None => bail!("{}: missing (the number of plants to scatter; 0 for none)", ctx("plants")),
+    };
+    crate::check_plants(plants, &ctx("plants"))?;
+    let seed = file.seed.unwrap_or(1);
+    let (terrain, frame, dem_report) = terrain_of(&file, &ctx, base)?;
     let cell_size = match &file.cells {
         Some(c) => positive(c.size, &ctx("cells.size"))?,
         None => crate::CELL_SIZE,
     };
-    if !(1.0..=size.max(1.0)).contains(&cell_size) {
-        bail!("{}: {cell_size} m must lie in 1..{size} (the terrain's size)", ctx("cells.size"));
+    if !(1.0..=terrain.size.max(1.0)).contains(&cell_size) {
+        bail!("{}: {cell_size} m must lie in 1..{} (the terrain's size)", ctx("cells.size"), terrain.size);
     }
-    let sun = (finite(file.sun.azimuth, &ctx("sun.azimuth"))?, finite(file.sun.elevation, &ctx("sun.elevation"))?);
+    let sun = match &file.sun {
+        Some(s) => (finite(s.azimuth, &ctx("sun.azimuth"))?, finite(s.elevation, &ctx("sun.elevation"))?),
+        None => DEFAULT_SUN,
+    };
     if !(-90.0..=90.0).contains(&sun.1) {
         bail!("{}: {} must lie in -90..90", ctx("sun.elevation"), sun.1);
     }
     if file.species.is_empty() {
         bail!("{}: at least one species is needed", ctx("species"));
     }
-    let mut species = Vec::new();
+    let mut species: Vec<SceneSpecies> = Vec::new();
     for (i, s) in file.species.iter().enumerate() {
         let f = |k: &str| ctx(&format!("species[{i}].{k}"));
-        let density = positive(s.density, &f("density"))?;
+        let density = positive(s.density.unwrap_or(1.0), &f("density"))?;
         let scale = match &s.scale {
             Some(v) => pair(v, &f("scale"))?,
             None => [1.0, 1.0],
@@ -206,6 +254,13 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
             }
             _ => bail!("{}: give exactly one of `builtin` and `model`", f("builtin")),
         };
+        let label = s.name.clone().unwrap_or(label);
+        if label.trim().is_empty() {
+            bail!("{}: a species needs a name", f("name"));
+        }
+        if species.iter().any(|o| o.name == label) {
+            bail!("{}: `{label}` names two species; give one of them another `name`", f("name"));
+        }
         if let Some(fo) = s.falloff {
             optics.falloff = fo;
         }
@@ -219,35 +274,154 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
         crate::scene::check_plant_size(&model, (lo, hi)).with_context(|| f("scale"))?;
         species.push(SceneSpecies { name: label, model, optics, weight: density, scale_range: (lo, hi) });
     }
-    let seed = file.seed.unwrap_or(1);
-    let terrain = Terrain::hills(size, relief, seed as u32, Vec2::ZERO);
     let path = match &file.camera {
-        Some(c) => {
-            if c.keys.is_empty() {
-                bail!("{}: at least one key is needed", ctx("camera.keys"));
-            }
-            let mut keys = Vec::new();
-            for (k, key) in c.keys.iter().enumerate() {
-                let key = pair(key, &ctx(&format!("camera.keys[{k}]")))?;
-                let p = Vec2::new(
-                    finite(key[0], &ctx(&format!("camera.keys[{k}][0]")))?,
-                    finite(key[1], &ctx(&format!("camera.keys[{k}][1]")))?,
-                );
-                if !terrain.contains(p) {
-                    bail!("{}: ({}, {}) lies outside the terrain", ctx(&format!("camera.keys[{k}]")), p.x, p.y);
-                }
-                keys.push(p);
-            }
-            let eye_height = positive(c.eye_height.unwrap_or(1.7), &ctx("camera.eye_height"))?;
-            if eye_height > MAX_EYE_HEIGHT {
-                bail!("{}: {eye_height} m is over the limit of {MAX_EYE_HEIGHT} m", ctx("camera.eye_height"));
-            }
-            CameraPath { keys, closed: c.closed.unwrap_or(true), eye_height, look_ahead: 0.02 }
-        }
+        Some(c) => camera_of(c, &ctx, base, &frame, &terrain)?,
         None => CameraPath::default_walk(&terrain),
     };
-    let scene = Scene::build(terrain, species, file.plants, seed)?;
-    Ok(LoadedScene { scene, path, sun, cell_size })
+    let mut scene = Scene::build(terrain, species, plants, seed)?;
+    scene.frame = frame;
+    let mut report = SceneReport { dem: dem_report, scattered: plants, ..Default::default() };
+    for (k, inv) in file.inventory.iter().enumerate() {
+        let what = ctx(&format!("inventory[{k}]"));
+        let src = place_inventory(&mut scene, inv, base).with_context(|| format!("{what}: {}", inv.file.display()))?;
+        report.sources.push(src);
+    }
+    for (k, area) in file.area.iter().enumerate() {
+        let what = ctx(&format!("area[{k}]"));
+        let src = place_areas(&mut scene, area, base, seed ^ (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .with_context(|| format!("{what}: {}", area.file.display()))?;
+        report.sources.push(src);
+    }
+    Ok(LoadedScene { scene, path, sun, cell_size, report })
+}
+
+/// The terrain of `[terrain]`: hills, or a DEM (which also fixes the scene's origin and,
+/// unless the scene names one, its CRS).
+fn terrain_of(
+    file: &SceneFile,
+    ctx: &dyn Fn(&str) -> String,
+    base: &Path,
+) -> Result<(Terrain, SceneFrame, Option<crate::landscape::DemReport>)> {
+    let t = &file.terrain;
+    let crs = file.crs.as_deref();
+    let Some(hm) = &t.heightmap else {
+        let size = positive(
+            t.size.with_context(|| format!("{}: missing (or give a heightmap)", ctx("terrain.size")))?,
+            &ctx("terrain.size"),
+        )?;
+        if size > 200_000.0 {
+            bail!("{}: {size} m is over the limit of 200 km", ctx("terrain.size"));
+        }
+        let relief = finite(t.relief.unwrap_or(0.0), &ctx("terrain.relief"))?;
+        if !(0.0..=MAX_RELIEF).contains(&relief) {
+            bail!("{}: {relief} m must lie in 0..{MAX_RELIEF}", ctx("terrain.relief"));
+        }
+        let seed = file.seed.unwrap_or(1);
+        let frame = SceneFrame::new(crs, (0.0, 0.0)).with_context(|| ctx("crs"))?;
+        return Ok((Terrain::hills(size, relief, seed as u32, Vec2::ZERO), frame, None));
+    };
+    if t.size.is_some() || t.relief.is_some() {
+        bail!("{}: a heightmap sets the terrain's size and relief; remove `size` and `relief`", ctx("terrain"));
+    }
+    let png = match (&t.origin, t.pixel_size) {
+        (Some(o), Some(ps)) => {
+            let o = match o[..] {
+                [x, y] => (x, y),
+                _ => bail!("{}: {} numbers where two are expected ([east, north])", ctx("terrain.origin"), o.len()),
+            };
+            Some(PngGeoref {
+                origin: o,
+                pixel_size: ps,
+                height_scale: t.height_scale.unwrap_or(1.0),
+                height_offset: t.height_offset.unwrap_or(0.0),
+            })
+        }
+        (None, None) => None,
+        _ => bail!("{}: give both `origin` and `pixel_size` (a PNG heightmap), or neither (a GeoTIFF)", ctx("terrain")),
+    };
+    let full = base.join(hm);
+    let dem = load_dem(&full, png).with_context(|| ctx("terrain.heightmap"))?;
+    let crs = match (crs, dem.epsg) {
+        (Some(c), Some(e)) => {
+            if crate::crs::epsg_code(c) != Some(e as u16) {
+                bail!(
+                    "{}: `{c}` but {} is in EPSG:{e}; reproject one of them (gdalwarp -t_srs {c})",
+                    ctx("crs"),
+                    hm.display()
+                );
+            }
+            Some(c.to_string())
+        }
+        (Some(c), None) => Some(c.to_string()),
+        (None, Some(e)) => Some(format!("EPSG:{e}")),
+        (None, None) => None,
+    };
+    let frame = SceneFrame::new(crs.as_deref(), dem.center()).with_context(|| ctx("crs"))?;
+    let report = crate::landscape::DemReport::of(&dem, &hm.display().to_string());
+    Ok((Terrain::from_heightfield(dem.heights, Vec2::ZERO), frame, Some(report)))
+}
+
+/// The camera path of `[camera]`: keys in scene coordinates or a GeoJSON LineString.
+fn camera_of(
+    c: &CameraSpec,
+    ctx: &dyn Fn(&str) -> String,
+    base: &Path,
+    frame: &SceneFrame,
+    terrain: &Terrain,
+) -> Result<CameraPath> {
+    let mut ground = Vec::new();
+    match (&c.keys, &c.path) {
+        (Some(keys), None) => {
+            for (k, key) in keys.iter().enumerate() {
+                let f = |i: usize| ctx(&format!("camera.keys[{k}][{i}]"));
+                let key = match key[..] {
+                    [a, b] => [a, b],
+                    _ => bail!(
+                        "{}: {} numbers where two are expected ([a, b])",
+                        ctx(&format!("camera.keys[{k}]")),
+                        key.len()
+                    ),
+                };
+                if !key[0].is_finite() {
+                    bail!("{}: {} is not a finite number", f(0), key[0]);
+                }
+                if !key[1].is_finite() {
+                    bail!("{}: {} is not a finite number", f(1), key[1]);
+                }
+                ground.push((ctx(&format!("camera.keys[{k}]")), (key[0], key[1])));
+            }
+        }
+        (None, Some(p)) => {
+            let what = ctx("camera.path");
+            let gj = crate::geojson_io::read_geojson(&base.join(p), frame).with_context(|| what.clone())?;
+            let line = gj.collection.features.iter().find_map(|f| match f.geometry.as_ref().map(|g| &g.value) {
+                Some(geojson::GeometryValue::LineString { coordinates }) => Some(coordinates),
+                _ => None,
+            });
+            let line = line.with_context(|| format!("{what}: no LineString feature"))?;
+            for (k, pos) in line.iter().enumerate() {
+                let at = gj.place(frame, pos).with_context(|| format!("{what}: position {k}"))?;
+                ground.push((format!("{what}: position {k}"), at));
+            }
+        }
+        _ => bail!("{}: give exactly one of `keys` and `path`", ctx("camera")),
+    }
+    if ground.is_empty() {
+        bail!("{}: at least one key is needed", ctx("camera.keys"));
+    }
+    let mut keys = Vec::new();
+    for (what, (e, n)) in ground {
+        let p = frame.to_world(e, n);
+        if !terrain.contains(p) {
+            bail!("{what}: ({e}, {n}) lies outside the terrain");
+        }
+        keys.push(p);
+    }
+    let eye_height = positive(c.eye_height.unwrap_or(1.7), &ctx("camera.eye_height"))?;
+    if eye_height > MAX_EYE_HEIGHT {
+        bail!("{}: {eye_height} m is over the limit of {MAX_EYE_HEIGHT} m", ctx("camera.eye_height"));
+    }
+    Ok(CameraPath { keys, closed: c.closed.unwrap_or(c.path.is_none()), eye_height, look_ahead: 0.02 })
 }
 
 #[cfg(test)]

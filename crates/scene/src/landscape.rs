@@ -1,0 +1,267 @@
+//! Plants from a landscape's data: inventory rows and vegetation areas placed on the terrain,
+//! and the report of what each source gave (for `sylva scene info`).
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+use sylva_population::{SpeciesId, Transform};
+
+use crate::areas::{fill, read_areas};
+use crate::dem::Dem;
+use crate::inventory::read_inventory;
+use crate::scene::{MAX_PLANTS, PLANT_SIZE, Scene};
+use crate::scene_file::{AreaSpec, InventorySpec};
+
+/// What the DEM is.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemReport {
+    /// The file as the scene names it.
+    pub file: String,
+    /// Samples west–east and north–south.
+    pub size: [u32; 2],
+    /// West, south, east, north (sample centres), scene CRS.
+    pub extent: [f64; 4],
+    /// Metres between samples (east, south).
+    pub spacing: [f64; 2],
+    /// Lowest and highest height.
+    pub heights: [f32; 2],
+    /// Nodata samples filled from their neighbours.
+    pub nodata_filled: usize,
+    /// The file's EPSG code.
+    pub epsg: Option<u32>,
+}
+
+impl DemReport {
+    pub(crate) fn of(dem: &Dem, file: &str) -> Self {
+        let r = dem.heights.range();
+        Self {
+            file: file.to_string(),
+            size: [dem.heights.cols(), dem.heights.rows()],
+            extent: dem.bounds(),
+            spacing: [dem.georef.spacing.0, dem.georef.spacing.1],
+            heights: [r.0, r.1],
+            nodata_filled: dem.nodata_filled,
+            epsg: dem.epsg,
+        }
+    }
+}
+
+/// What one inventory or area file gave.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SourceReport {
+    /// `inventory` or `area`.
+    pub kind: String,
+    /// The file as the scene names it.
+    pub file: String,
+    /// Plants placed per species.
+    pub species: BTreeMap<String, usize>,
+    /// Rows whose species has no entry, skipped (`unknown_species = "skip"`), per name.
+    pub unknown_skipped: BTreeMap<String, usize>,
+    /// Rows or samples outside the terrain, skipped.
+    pub outside_skipped: usize,
+    /// Per stand: name, plants asked for (density × area), placed, area in m².
+    pub stands: Vec<(String, usize, usize, f64)>,
+}
+
+impl SourceReport {
+    /// Plants placed.
+    pub fn plants(&self) -> usize {
+        self.species.values().sum()
+    }
+}
+
+/// What a scene file loaded.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SceneReport {
+    /// The DEM, if any.
+    pub dem: Option<DemReport>,
+    /// Plants scattered at random (`plants`).
+    pub scattered: usize,
+    /// Inventories and areas, in the scene file's order.
+    pub sources: Vec<SourceReport>,
+}
+
+/// Height of a species' model (its bounding box), metres.
+fn model_heights(scene: &Scene) -> Vec<f32> {
+    scene
+        .species
+        .iter()
+        .map(|s| {
+            let (lo, hi) = s
+                .model
+                .primitives
+                .iter()
+                .flat_map(|p| p.positions.iter())
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+            (hi - lo).max(1e-3)
+        })
+        .collect()
+}
+
+/// Checks a plant's scale against the size limits (bounding-sphere diameter × scale).
+fn check_scale(scene: &Scene, id: usize, scale: f32, height: f64) -> Result<()> {
+    let d = scene.species[id].model.bounding_sphere().diameter() * scale;
+    if !(d.is_finite() && (PLANT_SIZE.0..=PLANT_SIZE.1).contains(&d)) {
+        bail!(
+            "height {height} m makes a plant {d:.3} m across: plants must measure {}..{} m",
+            PLANT_SIZE.0,
+            PLANT_SIZE.1
+        );
+    }
+    Ok(())
+}
+
+/// Places an inventory's rows.
+pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Path) -> Result<SourceReport> {
+    let delimiter = match inv.delimiter.as_deref() {
+        None => b',',
+        Some("\\t") | Some("\t") | Some("tab") => b'\t',
+        Some(d) if d.len() == 1 && d.is_ascii() => d.as_bytes()[0],
+        Some(d) => bail!("delimiter `{d}`: one ASCII character (`,`, `;`, `\\t`)"),
+    };
+    let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
+    enum Unknown {
+        Error,
+        Skip,
+        As(usize),
+    }
+    let unknown = match inv.unknown_species.as_deref() {
+        None | Some("error") => Unknown::Error,
+        Some("skip") => Unknown::Skip,
+        Some(name) => Unknown::As(*by_name.get(name).with_context(|| {
+            format!("unknown_species = \"{name}\": no species has that name (\"error\", \"skip\" or a species name)")
+        })?),
+    };
+    let skip_outside = match inv.outside.as_deref() {
+        None | Some("error") => false,
+        Some("skip") => true,
+        Some(o) => bail!("outside = \"{o}\": \"error\" or \"skip\""),
+    };
+    let heights = model_heights(scene);
+    let mut report =
+        SourceReport { kind: "inventory".into(), file: inv.file.display().to_string(), ..Default::default() };
+    let mut missing: BTreeMap<String, usize> = BTreeMap::new();
+    let mut batch: Vec<(Transform, SpeciesId)> = Vec::new();
+    let terrain = scene.terrain.clone();
+    let frame = scene.frame.clone();
+    let already = scene.population.len();
+    read_inventory(&base.join(&inv.file), delimiter, &inv.columns, &frame, |row, _| {
+        let id = match by_name.get(row.species) {
+            Some(&i) => i,
+            None => match unknown {
+                Unknown::As(i) => i,
+                Unknown::Skip => {
+                    *report.unknown_skipped.entry(row.species.to_string()).or_default() += 1;
+                    return Ok(());
+                }
+                Unknown::Error => {
+                    *missing.entry(row.species.to_string()).or_default() += 1;
+                    return Ok(());
+                }
+            },
+        };
+        let p = frame.to_world(row.position.0, row.position.1);
+        if !terrain.contains(p) {
+            if skip_outside {
+                report.outside_skipped += 1;
+                return Ok(());
+            }
+            bail!(
+                "({}, {}) lies outside the terrain (outside = \"skip\" drops such rows)",
+                row.position.0,
+                row.position.1
+            );
+        }
+        if !(row.height > 0.0) {
+            bail!("height {}: must be positive", row.height);
+        }
+        let scale = (row.height / heights[id] as f64) as f32;
+        check_scale(scene, id, scale, row.height)?;
+        let y = match row.z {
+            Some(z) => z as f32,
+            None => terrain.height(p.x, p.y),
+        };
+        // Rotation: degrees clockwise from north, as maps give it; yaw turns counter-clockwise.
+        let yaw = -(row.rotation.unwrap_or(0.0).to_radians() as f32);
+        if already + batch.len() >= MAX_PLANTS {
+            bail!("more than {MAX_PLANTS} plants");
+        }
+        batch.push((Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale }, SpeciesId(id as u16)));
+        *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
+        Ok(())
+    })?;
+    if let Some((name, n)) = missing.iter().max_by_key(|(_, n)| **n) {
+        let others = if missing.len() > 1 { format!(" (and {} more names)", missing.len() - 1) } else { String::new() };
+        bail!(
+            "species `{name}` ({n} rows){others} has no [[species]] entry: add one with name = \"{name}\", or set unknown_species = \"skip\" or a species name"
+        );
+    }
+    scene.population.plant_batch(batch, &terrain)?;
+    Ok(report)
+}
+
+/// Fills an area file's stands.
+pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed: u64) -> Result<SourceReport> {
+    let frame = scene.frame.clone();
+    let stands = read_areas(&base.join(&area.file), &frame)?;
+    let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
+    let heights = model_heights(scene);
+    let terrain = scene.terrain.clone();
+    let mut report = SourceReport { kind: "area".into(), file: area.file.display().to_string(), ..Default::default() };
+    let mut batch: Vec<(Transform, SpeciesId)> = Vec::new();
+    let seed = area.seed.unwrap_or(seed);
+    for (k, stand) in stands.iter().enumerate() {
+        let mix: Vec<(usize, f64)> = stand
+            .mix
+            .iter()
+            .map(|(name, w)| {
+                by_name.get(name).map(|&i| (i, *w)).with_context(|| {
+                    format!(
+                        "stand `{}`: species `{name}` has no [[species]] entry (add one with name = \"{name}\")",
+                        stand.name
+                    )
+                })
+            })
+            .collect::<Result<_>>()?;
+        let left = MAX_PLANTS.saturating_sub(scene.population.len() + batch.len());
+        let stand_seed = seed ^ (k as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let points = fill(stand, stand_seed, left)?;
+        let mut rng = Pcg64Mcg::seed_from_u64(stand_seed ^ 0x5eed);
+        let mut placed = 0;
+        for (e, n) in points {
+            let mut pick = rng.random::<f64>();
+            let id = mix.iter().find(|(_, w)| {
+                let hit = pick < *w;
+                pick -= w;
+                hit
+            });
+            let id = id.map_or(mix[mix.len() - 1].0, |m| m.0);
+            let scale = match stand.height {
+                Some((lo, hi)) => (rng.random_range(lo..=hi) / heights[id] as f64) as f32,
+                None => {
+                    let (lo, hi) = scene.species[id].scale_range;
+                    if hi > lo { rng.random_range(lo..hi) } else { lo }
+                }
+            };
+            check_scale(scene, id, scale, scale as f64 * heights[id] as f64)
+                .with_context(|| format!("stand `{}`", stand.name))?;
+            let yaw = rng.random_range(0.0..std::f32::consts::TAU);
+            let p = frame.to_world(e, n);
+            if !terrain.contains(p) {
+                report.outside_skipped += 1;
+                continue;
+            }
+            let t = Transform { position: glam::Vec3::new(p.x, terrain.height(p.x, p.y), p.y), yaw, scale };
+            batch.push((t, SpeciesId(id as u16)));
+            *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
+            placed += 1;
+        }
+        report.stands.push((stand.name.clone(), stand.target(), placed, stand.area()));
+    }
+    scene.population.plant_batch(batch, &terrain)?;
+    Ok(report)
+}
