@@ -1,20 +1,24 @@
-//! `sylva scene dump` and `sylva cull`: the default scene's plants and a camera's visible set,
-//! as JSON, from the same generator `render` uses.
+//! `sylva scene info|dump` and `sylva cull`: a scene's plants and sources, and a camera's
+//! visible set, as text or JSON, from the same loaders `render` and `fly` use.
 
 use std::path::Path;
 
 use anyhow::{Result, bail};
 use glam::Vec3;
 use serde::Serialize;
-use sylva_population::{Camera, PlantIndex, SpeciesId, WorldSphere};
+use sylva_population::{Camera, PlantIndex, SpeciesId, Transform, WorldSphere};
 
 use crate::output::write_bytes;
-use sylva_scene::Scene;
+use sylva_scene::{LoadedScene, Scene};
 
 #[derive(Serialize)]
 struct PlantRow {
     id: u64,
     species: String,
+    /// Base of the plant: east, north, elevation in the scene's CRS.
+    position: [f64; 3],
+    /// Height, metres (the model's height times the plant's scale).
+    height: f32,
     center: [f32; 3],
     radius: f32,
 }
@@ -24,25 +28,103 @@ fn plant_id(e: hecs::Entity) -> u64 {
     e.id() as u64
 }
 
-/// Writes every plant of the default scene.
-pub fn scene_dump(plants: usize, seed: u64, json: &Path) -> Result<()> {
-    let scene = Scene::default_scene(plants, seed)?;
+fn load(file: Option<&Path>, plants: usize, seed: u64) -> Result<LoadedScene> {
+    match file {
+        Some(_) => LoadedScene::load(file, plants),
+        None => {
+            let mut l = LoadedScene::builtin(plants)?;
+            if seed != 1 {
+                l.scene = Scene::default_scene(plants, seed)?;
+            }
+            Ok(l)
+        }
+    }
+}
+
+/// Writes every plant of a scene (the built-in one with `plants` and `seed` unless `file`).
+pub fn scene_dump(file: Option<&Path>, plants: usize, seed: u64, json: &Path) -> Result<()> {
+    let loaded = load(file, plants, seed)?;
+    let scene = &loaded.scene;
+    let heights: Vec<f32> = scene
+        .species
+        .iter()
+        .map(|s| {
+            let ys = s.model.primitives.iter().flat_map(|p| p.positions.iter().map(|v| v[1]));
+            let (lo, hi) = ys.fold((f32::MAX, f32::MIN), |(lo, hi), y| (lo.min(y), hi.max(y)));
+            (hi - lo).max(0.0)
+        })
+        .collect();
     let mut rows: Vec<PlantRow> = scene
         .population
         .world
-        .query::<(hecs::Entity, &SpeciesId, &WorldSphere)>()
+        .query::<(hecs::Entity, &SpeciesId, &Transform, &WorldSphere)>()
         .iter()
-        .map(|(e, s, w)| PlantRow {
-            id: plant_id(e),
-            species: scene.species[s.0 as usize].name.clone(),
-            center: w.center.to_array(),
-            radius: w.radius,
+        .map(|(e, s, t, w)| {
+            let (east, north) = scene.frame.to_scene(t.position.x, t.position.z);
+            PlantRow {
+                id: plant_id(e),
+                species: scene.species[s.0 as usize].name.clone(),
+                position: [east, north, t.position.y as f64],
+                height: heights[s.0 as usize] * t.scale,
+                center: w.center.to_array(),
+                radius: w.radius,
+            }
         })
         .collect();
     rows.sort_by_key(|r| r.id);
-    let out = serde_json::json!({ "seed": seed, "terrain_size": scene.terrain.size, "plants": rows });
+    let out = serde_json::json!({
+        "seed": seed,
+        "crs": scene.frame.crs,
+        "origin": [scene.frame.origin.0, scene.frame.origin.1],
+        "terrain_size": scene.terrain.size,
+        "plants": rows,
+    });
     write_bytes(serde_json::to_string(&out)?.as_bytes(), json)?;
     eprintln!("wrote {} plants to {}", rows.len(), json.display());
+    Ok(())
+}
+
+/// Prints a scene's summary: CRS, DEM, plants per source and species, rows skipped.
+pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
+    let l = load(file, plants, 1)?;
+    let (s, r) = (&l.scene, &l.report);
+    println!("crs: {}", s.frame.crs.as_deref().unwrap_or("none (local metres)"));
+    println!("origin: {:.3} E, {:.3} N (world 0, 0)", s.frame.origin.0, s.frame.origin.1);
+    match &r.dem {
+        Some(d) => {
+            println!(
+                "dem: {} — {}×{} samples, {}×{} m apart; extent W {:.2} S {:.2} E {:.2} N {:.2}; heights {:.2}..{:.2} m; {} nodata filled{}",
+                d.file,
+                d.size[0],
+                d.size[1],
+                d.spacing[0],
+                d.spacing[1],
+                d.extent[0],
+                d.extent[1],
+                d.extent[2],
+                d.extent[3],
+                d.heights[0],
+                d.heights[1],
+                d.nodata_filled,
+                d.epsg.map_or(String::new(), |e| format!("; EPSG:{e}"))
+            );
+        }
+        None => println!("terrain: hills, {} m square, relief {} m", s.terrain.size, s.terrain.relief),
+    }
+    println!("plants: {} ({} scattered)", s.population.len(), r.scattered);
+    for src in &r.sources {
+        let species: Vec<String> = src.species.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!("  {} {}: {} plants — {}", src.kind, src.file, src.plants(), species.join(", "));
+        for (name, n) in &src.unknown_skipped {
+            println!("    skipped {n} rows of unknown species `{name}`");
+        }
+        if src.outside_skipped > 0 {
+            println!("    skipped {} outside the terrain", src.outside_skipped);
+        }
+        for (name, target, placed, area) in &src.stands {
+            println!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0);
+        }
+    }
     Ok(())
 }
 

@@ -14,7 +14,7 @@ use sylva_plants::lsystem::LSystem;
 use sylva_plants::mesh::{MeshParams, build_primitives};
 use sylva_plants::turtle::{OrganKind, TurtleParams, interpret};
 use sylva_population::{Camera, LodSettings};
-use sylva_scene::Scene;
+use sylva_scene::{LoadedScene, Scene};
 
 #[derive(Parser)]
 #[command(name = "sylva", version, about = "Real-time rendering of large plant populations with natural lighting")]
@@ -50,7 +50,7 @@ enum Command {
         #[command(subcommand)]
         command: BenchCommand,
     },
-    /// The default scene's plants.
+    /// A scene's plants and sources: `info` and `dump`.
     Scene {
         #[command(subcommand)]
         command: SceneCommand,
@@ -113,16 +113,21 @@ struct RenderArgs {
     /// Frame height in pixels.
     #[arg(long, default_value_t = 540)]
     height: u32,
-    /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`.
-    #[arg(long, default_value = "200,28", value_parser = sylva::parse_pair_arg, allow_hyphen_values = true)]
-    sun: (f32, f32),
+    /// Scene file (TOML, see data/scenes/); default: the built-in scene with --plants plants.
+    #[arg(long, conflicts_with = "single")]
+    scene: Option<PathBuf>,
+    /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`
+    /// (default: the scene file's sun, else 200,28).
+    #[arg(long, value_parser = sylva::parse_pair_arg, allow_hyphen_values = true)]
+    sun: Option<(f32, f32)>,
     /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
     effects: String,
     /// Override every species' luminance falloff: linear, quadratic or sqrt.
     #[arg(long)]
     luminance: Option<String>,
-    /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge).
+    /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge); with --scene,
+    /// east,north,elevation in the scene's CRS (default: the start of its walk).
     #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
     eye: Option<Vec3>,
     /// Point looked at X,Y,Z.
@@ -178,8 +183,20 @@ struct LsystemArgs {
 
 #[derive(Subcommand)]
 enum SceneCommand {
-    /// Write every plant's id, species, sphere centre and radius.
+    /// Print what a scene holds: CRS, DEM, plants per source and species, rows skipped.
+    Info {
+        /// Scene file (default: the built-in scene).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Plants of the built-in scene (ignored with --scene).
+        #[arg(long, default_value_t = 2000)]
+        plants: usize,
+    },
+    /// Write every plant's id, species, position (scene CRS, f64), height, sphere centre and radius.
     Dump {
+        /// Scene file (default: the built-in scene).
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Plants.
         #[arg(long, default_value_t = 2000)]
         plants: usize,
@@ -262,8 +279,11 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Scene { command: SceneCommand::Dump { plants, seed, json } } => {
-            sylva::inspect::scene_dump(plants, seed, &json)
+        Command::Scene { command: SceneCommand::Dump { scene, plants, seed, json } } => {
+            sylva::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
+        }
+        Command::Scene { command: SceneCommand::Info { scene, plants } } => {
+            sylva::inspect::scene_info(scene.as_deref(), plants)
         }
         Command::Cull { plants, seed, eye, target, fov, aspect, near, far, json } => {
             let c = sylva::inspect::CullCamera { eye, target, fov, aspect, near, far };
@@ -310,29 +330,50 @@ fn render(a: RenderArgs) -> Result<()> {
                 .with_context(|| format!("--exposure `{e}`: expected auto or a positive number"))?,
         ),
     };
-    sylva::check_sun(a.sun, "--sun")?;
+    if let Some(sun) = a.sun {
+        sylva::check_sun(sun, "--sun")?;
+    }
     if !a.hdr.on() && a.exposure != "auto" {
         bail!("--exposure {}: applies to the HDR path only; drop it or use --hdr on", a.exposure);
     }
-    let scene = match &a.single {
-        Some(name) => Scene::single(name)?,
-        None => Scene::default_scene(a.plants, a.seed)?,
+    let aspect = a.width as f32 / a.height as f32;
+    let (scene, walk, scene_sun) = match (&a.single, &a.scene) {
+        (Some(name), _) => (Scene::single(name)?, None, None),
+        (None, Some(file)) => {
+            let l = LoadedScene::load(Some(file), 0)?;
+            (l.scene, Some(l.path), Some(l.sun))
+        }
+        (None, None) => (Scene::default_scene(a.plants, a.seed)?, None, None),
     };
-    let (default_eye, default_target) = if a.single.is_some() {
-        scene.framing(20.0, 2.6)
-    } else {
-        (scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7), scene.eye_at(0.0, 0.0, 4.0))
+    let (default_eye, default_target, far) = match &walk {
+        Some(path) => {
+            let c = path.camera(&scene.terrain, 0.0, a.fov, aspect);
+            (c.eye, c.target, c.far)
+        }
+        None if a.single.is_some() => {
+            let (e, t) = scene.framing(20.0, 2.6);
+            (e, t, 600.0)
+        }
+        None => (scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7), scene.eye_at(0.0, 0.0, 4.0), 600.0),
     };
-    let eye = a.eye.unwrap_or(default_eye);
-    let target = a.target.unwrap_or(default_target);
+    // With a scene file, --eye/--target are east, north, elevation in its CRS.
+    let place = |v: Vec3| match &walk {
+        Some(_) => {
+            let w = scene.frame.to_world(v.x as f64, v.y as f64);
+            Vec3::new(w.x, v.z, w.y)
+        }
+        None => v,
+    };
+    let eye = a.eye.map(place).unwrap_or(default_eye);
+    let target = a.target.map(place).unwrap_or(default_target);
+    let sun = a.sun.or(scene_sun).unwrap_or((200.0, 28.0));
     if (target - eye).length_squared() == 0.0 {
         bail!("--target must differ from --eye");
     }
     let gpu = Gpu::headless()?;
     eprintln!("adapter: {}", gpu.describe());
-    let camera =
-        Camera { eye, target, fov_y_deg: a.fov, aspect: a.width as f32 / a.height as f32, near: 0.1, far: 600.0 };
-    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(a.sun.0, a.sun.1));
+    let camera = Camera { eye, target, fov_y_deg: a.fov, aspect, near: 0.1, far };
+    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
     settings.effects = effects;
     settings.falloff_override = falloff;
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };

@@ -156,7 +156,8 @@ impl FrameSettings {
             ambient: Vec3::new(0.28, 0.32, 0.38),
             sky_zenith: Vec3::new(0.13, 0.30, 0.62),
             sky_horizon: Vec3::new(0.62, 0.72, 0.82),
-            fog_density: 0.0015,
+            // Haze of a walkable scene (600 m view); thinner where the view reaches farther.
+            fog_density: 0.0015 * (600.0 / camera.far).min(1.0),
             effects: Effects::ALL,
             falloff_override: None,
             shift: 1.0,

@@ -73,7 +73,9 @@ impl CameraPath {
         let eye = Vec3::new(p.x, terrain.height(p.x, p.y) + self.eye_height, p.y);
         let tp = p + dir * 10.0;
         let target = Vec3::new(tp.x, terrain.height(p.x, p.y) + self.eye_height * 0.9, tp.y);
-        Camera { eye, target, fov_y_deg, aspect, near: 0.1, far: 600.0 }
+        // Far enough to see across a large DEM, never nearer than the built-in scene's 600 m.
+        let far = (terrain.size * 1.5).clamp(600.0, 20_000.0);
+        Camera { eye, target, fov_y_deg, aspect, near: 0.1, far }
     }
 }
 

@@ -187,20 +187,26 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
         Err(e) if e.to_string().contains("lzw end code") => tiled_lzw(bytes, w, h).context("TIFF image data")?,
         other => other.context("TIFF image data")?,
     };
-    let raw: Vec<f64> = match image {
-        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::U32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
-        DecodingResult::F64(v) => v,
-        _ => bail!("sample format not supported (u8, u16, i16, u32, i32, f32, f64 are)"),
-    };
-    ensure!(raw.len() as u64 == w as u64 * h as u64, "{} samples for {w}×{h}", raw.len());
     let missing = |v: f64| !v.is_finite() || nodata.is_some_and(|n| v == n || (n.is_nan() && v.is_nan()));
-    let mut valid: Vec<bool> = raw.iter().map(|&v| !missing(v)).collect();
-    let mut heights: Vec<f32> = raw.iter().map(|&v| if missing(v) { 0.0 } else { v as f32 }).collect();
+    // Straight to f32 heights and a validity mask: no f64 copy of a large DEM.
+    let mut valid = Vec::new();
+    let mut heights = Vec::new();
+    let mut take = |v: f64| {
+        let ok = !missing(v);
+        valid.push(ok);
+        heights.push(if ok { v as f32 } else { 0.0 });
+    };
+    match image {
+        DecodingResult::U8(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::U16(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::I16(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::U32(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::I32(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::F32(v) => v.into_iter().for_each(|x| take(x.into())),
+        DecodingResult::F64(v) => v.into_iter().for_each(take),
+        _ => bail!("sample format not supported (u8, u16, i16, u32, i32, f32, f64 are)"),
+    }
+    ensure!(heights.len() as u64 == w as u64 * h as u64, "{} samples for {w}×{h}", heights.len());
     let nodata_filled = fill_nodata(&mut heights, &mut valid, w as usize, h as usize)?;
     let hf = Heightfield::new(w, h, Vec2::new(sx as f32, sy as f32), heights)?;
     Ok(Dem { heights: hf, georef, epsg, nodata_filled })

@@ -102,9 +102,14 @@ fn model_heights(scene: &Scene) -> Vec<f32> {
         .collect()
 }
 
+/// Bounding-sphere diameter of each species' model, metres.
+fn diameters(scene: &Scene) -> Vec<f32> {
+    scene.species.iter().map(|s| s.model.bounding_sphere().diameter()).collect()
+}
+
 /// Checks a plant's scale against the size limits (bounding-sphere diameter × scale).
-fn check_scale(scene: &Scene, id: usize, scale: f32, height: f64) -> Result<()> {
-    let d = scene.species[id].model.bounding_sphere().diameter() * scale;
+fn check_scale(diameter: f32, scale: f32, height: f64) -> Result<()> {
+    let d = diameter * scale;
     if !(d.is_finite() && (PLANT_SIZE.0..=PLANT_SIZE.1).contains(&d)) {
         bail!(
             "height {height} m makes a plant {d:.3} m across: plants must measure {}..{} m",
@@ -142,6 +147,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
         Some(o) => bail!("outside = \"{o}\": \"error\" or \"skip\""),
     };
     let heights = model_heights(scene);
+    let diameters = diameters(scene);
     let mut report =
         SourceReport { kind: "inventory".into(), file: inv.file.display().to_string(), ..Default::default() };
     let mut missing: BTreeMap<String, usize> = BTreeMap::new();
@@ -180,7 +186,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
             bail!("height {}: must be positive", row.height);
         }
         let scale = (row.height / heights[id] as f64) as f32;
-        check_scale(scene, id, scale, row.height)?;
+        check_scale(diameters[id], scale, row.height)?;
         let y = match row.z {
             Some(z) => z as f32,
             None => terrain.height(p.x, p.y),
@@ -210,6 +216,7 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed:
     let stands = read_areas(&base.join(&area.file), &frame)?;
     let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
     let heights = model_heights(scene);
+    let diameters = diameters(scene);
     let terrain = scene.terrain.clone();
     let mut report = SourceReport { kind: "area".into(), file: area.file.display().to_string(), ..Default::default() };
     let mut batch: Vec<(Transform, SpeciesId)> = Vec::new();
@@ -247,7 +254,7 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed:
                     if hi > lo { rng.random_range(lo..hi) } else { lo }
                 }
             };
-            check_scale(scene, id, scale, scale as f64 * heights[id] as f64)
+            check_scale(diameters[id], scale, scale as f64 * heights[id] as f64)
                 .with_context(|| format!("stand `{}`", stand.name))?;
             let yaw = rng.random_range(0.0..std::f32::consts::TAU);
             let p = frame.to_world(e, n);
