@@ -29,13 +29,16 @@ pub struct TileId {
     pub z: u32,
 }
 
+/// One level of the quadtree: its grid size (x, z) and each tile's (min, max) height.
+type Level = (u32, u32, Vec<(f32, f32)>);
+
 /// The quadtree over a terrain's heightfield.
 #[derive(Debug, Clone)]
 pub struct TerrainTiles {
     hf: Arc<Heightfield>,
     center: Vec2,
     /// Per level (finest first): grid size and each tile's (min, max) height.
-    levels: Vec<(u32, u32, Vec<(f32, f32)>)>,
+    levels: Vec<Level>,
     /// A tile is split while the eye is nearer than this many times its side.
     pub detail: f32,
 }
@@ -59,7 +62,7 @@ impl TerrainTiles {
                 }
                 r
             } else {
-                let (px, pz, prev): &(u32, u32, Vec<(f32, f32)>) = levels.last().expect("level 0 exists");
+                let (px, pz, prev): &Level = levels.last().expect("level 0 exists");
                 let mut r = Vec::with_capacity((nx * nz) as usize);
                 for z in 0..nz {
                     for x in 0..nx {
@@ -219,13 +222,15 @@ impl TerrainTiles {
         let skirt = SIDE * SIDE;
         // (edge vertex of step k, whether the quad (e_k, e_k+1, s_k+1, s_k) faces outward when
         // wound e_k → s_k → e_k+1).
-        let edges: [(Box<dyn Fn(u32) -> u32>, bool); 4] = [
-            (Box::new(move |k| grid(k, 0)), true),           // north (−z), running east
-            (Box::new(move |k| grid(TILE_QUADS, k)), true),  // east (+x), running south
-            (Box::new(move |k| grid(k, TILE_QUADS)), false), // south (+z), running east
-            (Box::new(move |k| grid(0, k)), false),          // west (−x), running south
-        ];
-        for (e, (edge, forward)) in edges.iter().enumerate() {
+        // North (−z) and south (+z) edges run east, east (+x) and west (−x) edges run south.
+        let edge_vertex = |e: usize, k: u32| match e {
+            0 => grid(k, 0),
+            1 => grid(TILE_QUADS, k),
+            2 => grid(k, TILE_QUADS),
+            _ => grid(0, k),
+        };
+        for (e, forward) in [true, true, false, false].iter().enumerate() {
+            let edge = |k: u32| edge_vertex(e, k);
             let s = |k: u32| skirt + e as u32 * SIDE + k;
             for k in 0..TILE_QUADS {
                 let (e0, e1, s0, s1) = (edge(k), edge(k + 1), s(k), s(k + 1));

@@ -182,7 +182,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
                 row.position.1
             );
         }
-        if !(row.height > 0.0) {
+        if row.height <= 0.0 {
             bail!("height {}: must be positive", row.height);
         }
         let scale = (row.height / heights[id] as f64) as f32;
