@@ -26,7 +26,7 @@ fn grove() -> Result<Scene> {
     for i in 0..400 {
         let (x, z) = ((i % 20) as f32 * 5.0 - 47.5, (i / 20) as f32 * 5.0 - 47.5);
         let position = Vec3::new(x, scene.terrain.height(x, z), z);
-        let t = Transform { position, yaw: i as f32 * 2.4, scale: 0.8 + (i % 5) as f32 * 0.1 };
+        let t = Transform { position, yaw: i as f32 * 2.4, scale: 0.8 + (i % 5) as f32 * 0.1, widen: 1.0 };
         scene.population.plant(SpeciesId(0), t)?;
     }
     Ok(scene)

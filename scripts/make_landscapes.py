@@ -146,7 +146,7 @@ def test_data():
             height = round(rng.uniform(4, 22) if k % 3 != 2 else rng.uniform(1.5, 4), 1)
             crown = round(height * 0.5, 1)
             f.write(f"{k + 1};{te};{tn};{sp};{height};{crown};gepflanzt 19{50 + k}\n")
-            trees.append({"east": te, "north": tn, "species": sp, "height": height,
+            trees.append({"east": te, "north": tn, "species": sp, "height": height, "crown": crown,
                           "z_i16": bilinear(arr, first, [pixel, pixel], te, tn)})
     expected["trees"] = trees
     # The same trees as GeoJSON points in WGS84 (RFC 7946), with English property names.

@@ -92,6 +92,14 @@ fn instance_matrix(i: Instance) -> mat4x4<f32> {
     return mat4x4<f32>(i.m0, i.m1, i.m2, i.m3);
 }
 
+// A model normal in world space, unnormalised. For m = T·R·S the inverse transpose is
+// m·S⁻²; a uniform S needs none of that (and skips it, so those frames stay bit for bit).
+fn normal_to_world(m: mat4x4<f32>, n: vec3<f32>) -> vec3<f32> {
+    let s2 = vec3<f32>(dot(m[0].xyz, m[0].xyz), dot(m[1].xyz, m[1].xyz), dot(m[2].xyz, m[2].xyz));
+    let uniform_scale = all(abs(s2 - vec3<f32>(s2.x)) <= vec3<f32>(1e-5 * s2.x));
+    return (m * vec4<f32>(select(n / s2, n, uniform_scale), 0.0)).xyz;
+}
+
 // The model's parameters for a material under this frame's light (reads the pass's `frame`
 // uniform, which every pass including this module declares). With EFFECT_SKY_SH the ambient
 // is the sky's SH irradiance for the aligned normal `n` (crown tops facing the sky get more

@@ -112,7 +112,7 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
-    var n = safe_unit((m * vec4<f32>(p.normal, 0.0)).xyz);
+    var n = safe_unit(normal_to_world(m, p.normal));
     let to_eye = -center;
     // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
     if (inst.two_sided != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }

@@ -15,7 +15,7 @@ struct VsOut {
 fn vs_main(v: Vertex, inst: Instance) -> VsOut {
     let m = instance_matrix(inst);
     let wp = m * vec4<f32>(v.position, 1.0);
-    let n = safe_unit((m * vec4<f32>(v.normal, 0.0)).xyz);
+    let n = safe_unit(normal_to_world(m, v.normal));
     let l = frame.to_sun;
     var out: VsOut;
     out.clip = frame.view_proj * wp;

@@ -9,7 +9,7 @@ use serde::Serialize;
 use sylva_population::{CameraPath, CullMode, FrameDraws, Lod, LodSettings, PlantIndex, Population, Representation};
 
 use crate::output::write_bytes;
-use sylva_scene::Scene;
+use sylva_scene::{LoadedScene, Scene};
 
 /// Arguments of `sylva bench cull`.
 #[derive(clap::Args, Debug)]
@@ -26,6 +26,10 @@ pub struct CullArgs {
     /// Report file.
     #[arg(long, default_value = "bench_cull.json")]
     pub json: PathBuf,
+    /// A scene file (an inventory scene, say) walked along its own path instead of the
+    /// built-in scene at each `--plants` count.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -70,26 +74,29 @@ fn rss_bytes() -> Option<u64> {
     Some(pages * 4096)
 }
 
-fn run_one(plants: usize, frames: usize, height: u32) -> Result<RunReport> {
-    let mut scene = Scene::default_scene(plants, 1)?;
-    // Memory of the population alone: build a second one and measure the resident growth.
+/// Memory of a population alone: a second one is scattered and the resident growth measured.
+fn population_bytes(scene: &Scene, plants: usize) -> Result<f64> {
     let before = rss_bytes();
     let mut probe = Population::new(scene.population.species.clone());
     probe.scatter(&scene.terrain, plants, 4.0, 2)?;
     let after = rss_bytes();
     drop(probe);
-    let population_bytes = match (before, after) {
+    Ok(match (before, after) {
         (Some(b), Some(a)) if plants > 0 => a.saturating_sub(b) as f64 / plants as f64,
         _ => f64::NAN,
-    };
+    })
+}
+
+fn run_one(mut scene: Scene, path: &CameraPath, cell_size: f32, frames: usize, height: u32) -> Result<RunReport> {
+    let plants = scene.population.len();
+    let population_bytes = population_bytes(&scene, plants)?;
     let t = Instant::now();
     let mut index = PlantIndex::build(&scene.population);
     let bvh_build_ms = t.elapsed().as_secs_f64() * 1e3;
     let settings = LodSettings { viewport_height: height as f32, ..Default::default() };
     let slots = index.len() as u32;
-    let mut ours = Lod::new(scene.lod_species(), settings, &index, slots, 32.0);
-    let mut brute = Lod::new(scene.lod_species(), settings, &index, slots, 32.0);
-    let path = CameraPath::default_walk(&scene.terrain);
+    let mut ours = Lod::new(scene.lod_species(), settings, &index, slots, cell_size);
+    let mut brute = Lod::new(scene.lod_species(), settings, &index, slots, cell_size);
     let (mut a, mut b) = (FrameDraws::default(), FrameDraws::default());
     let mut rows = Vec::new();
     for f in 0..frames + 3 {
@@ -123,12 +130,14 @@ fn run_one(plants: usize, frames: usize, height: u32) -> Result<RunReport> {
     let t = Instant::now();
     let mut planted = Vec::with_capacity(edits);
     for i in 0..edits {
-        let x = (i as f32 * 7.31).sin() * scene.terrain.size * 0.45;
-        let z = (i as f32 * 3.17).cos() * scene.terrain.size * 0.45;
+        let half = scene.terrain.half_extent() * 0.9;
+        let x = scene.terrain.center.x + (i as f32 * 7.31).sin() * half.x;
+        let z = scene.terrain.center.y + (i as f32 * 3.17).cos() * half.y;
         let tr = sylva_population::Transform {
             position: glam::Vec3::new(x, scene.terrain.height(x, z), z),
             yaw: 0.0,
             scale: 1.0,
+            widen: 1.0,
         };
         planted.push(index.plant(&mut scene.population, info, tr)?);
     }
@@ -167,8 +176,14 @@ pub fn cull(a: &CullArgs) -> Result<()> {
         sylva_scene::check_plants(n, "--plants")?;
     }
     let mut runs = Vec::new();
-    for &n in &a.plants {
-        let r = run_one(n, a.frames, a.height)?;
+    let count = if a.scene.is_some() { 1 } else { a.plants.len() };
+    for k in 0..count {
+        // One scene at a time, so the largest alone is resident while it is measured.
+        let l = match &a.scene {
+            Some(f) => LoadedScene::load(Some(f), 0)?,
+            None => LoadedScene::builtin(a.plants[k])?,
+        };
+        let r = run_one(l.scene, &l.path, l.cell_size, a.frames, a.height)?;
         println!(
             "{:>9} plants: ours {:.3} ms, brute {:.3} ms, speedup {:.1}, visible {}, build {:.0} ms, insert {:.1} µs, remove {:.1} µs, population {:.1} B/plant, index {:.1} B/plant",
             r.plants,

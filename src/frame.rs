@@ -154,7 +154,7 @@ pub fn cell_points(scene: &Scene, frames: &Frames, cell: u32) -> (Vec3, Vec<GpuP
         if n == 0 {
             continue;
         }
-        let size = sets.organ_point_size * (sets.organ_points.len() as f32 / n as f32).sqrt() * t.scale;
+        let size = sets.organ_point_size * (sets.organ_points.len() as f32 / n as f32).sqrt() * t.mean_scale();
         let m = t.matrix_relative(origin);
         for p in &sets.organ_points[..n] {
             let mut g = GpuPoint::from_sample(p, size);

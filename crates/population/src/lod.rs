@@ -359,7 +359,7 @@ impl Lod {
             let dist = w.center.distance(camera.eye);
             let px = screen_radius(w.radius, dist, px_per_rad);
             let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.scale, dist, px_per_rad), prev);
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), prev);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
             let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);
             out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
@@ -448,7 +448,7 @@ impl Lod {
             let dist = w.center.distance(eye);
             let px = screen_radius(w.radius, dist, px_per_rad);
             let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.scale, dist, px_per_rad), prev);
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), prev);
             if let Some(p) = self.prev.get_mut(slot as usize) {
                 *p = rep as u8;
             }

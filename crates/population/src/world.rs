@@ -23,19 +23,29 @@ pub struct Transform {
     pub position: Vec3,
     /// Rotation about +Y in radians.
     pub yaw: f32,
-    /// Uniform scale.
+    /// Scale (the height's, for a widened plant).
     pub scale: f32,
+    /// Horizontal scale relative to `scale`: a crown wider (> 1) or narrower (< 1) than the
+    /// model's at this height; 1 for the model's own proportions.
+    pub widen: f32,
 }
 
 impl Transform {
+    /// Scale along x, y, z of the model.
+    pub fn axes(&self) -> Vec3 {
+        let h = self.scale * self.widen;
+        Vec3::new(h, self.scale, h)
+    }
+
+    /// One scale standing for all three axes (their geometric mean), for sizes on screen.
+    pub fn mean_scale(&self) -> f32 {
+        self.scale * self.widen.powf(2.0 / 3.0)
+    }
+
     /// Model matrix with the translation taken relative to `origin` (the camera, so that
     /// far coordinates keep their precision on the GPU).
     pub fn matrix_relative(&self, origin: Vec3) -> Mat4 {
-        Mat4::from_scale_rotation_translation(
-            Vec3::splat(self.scale),
-            Quat::from_rotation_y(self.yaw),
-            self.position - origin,
-        )
+        Mat4::from_scale_rotation_translation(self.axes(), Quat::from_rotation_y(self.yaw), self.position - origin)
     }
 }
 
@@ -70,8 +80,8 @@ pub struct SpeciesInfo {
 impl SpeciesInfo {
     /// The world sphere of this species under a transform.
     pub fn world_sphere(&self, t: &Transform) -> WorldSphere {
-        let c = Quat::from_rotation_y(t.yaw) * (self.sphere_center * t.scale) + t.position;
-        WorldSphere { center: c, radius: self.sphere_radius * t.scale }
+        let c = Quat::from_rotation_y(t.yaw) * (self.sphere_center * t.axes()) + t.position;
+        WorldSphere { center: c, radius: self.sphere_radius * t.scale * t.widen.max(1.0) }
     }
 }
 
@@ -147,6 +157,7 @@ impl Population {
                 position: Vec3::new(p.x, terrain.height(p.x, p.y), p.y),
                 yaw: rng.random_range(0.0..std::f32::consts::TAU),
                 scale,
+                widen: 1.0,
             };
             batch.push((t, SpeciesId(sid as u16), info.world_sphere(&t)));
         }
@@ -161,7 +172,13 @@ impl Population {
             .species
             .get(id.0 as usize)
             .ok_or_else(|| PopulationError::Invalid(format!("species {} does not exist", id.0)))?;
-        if !(t.position.is_finite() && t.yaw.is_finite() && t.scale.is_finite() && t.scale > 0.0) {
+        if !(t.position.is_finite()
+            && t.yaw.is_finite()
+            && t.scale.is_finite()
+            && t.scale > 0.0
+            && t.widen.is_finite()
+            && t.widen > 0.0)
+        {
             return Err(PopulationError::Invalid("plant transform must be finite with a positive scale".into()));
         }
         let w = info.world_sphere(&t);

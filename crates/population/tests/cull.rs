@@ -15,7 +15,11 @@ fn pop_of(spheres: &[(Vec3, f32)]) -> Population {
     };
     let mut p = Population::new(vec![info]);
     p.world.spawn_batch(spheres.iter().map(|&(c, r)| {
-        (Transform { position: c, yaw: 0.0, scale: r.max(1e-6) }, SpeciesId(0), WorldSphere { center: c, radius: r })
+        (
+            Transform { position: c, yaw: 0.0, scale: r.max(1e-6), widen: 1.0 },
+            SpeciesId(0),
+            WorldSphere { center: c, radius: r },
+        )
     }));
     p
 }
@@ -159,7 +163,11 @@ fn planting_and_felling_keep_the_index_exact() {
     for round in 0..20 {
         for _ in 0..50 {
             let p = Vec3::new(rng.random_range(-200.0..200.0), 0.0, rng.random_range(-200.0..200.0));
-            planted.push(index.plant(&mut pop, SpeciesId(0), Transform { position: p, yaw: 0.0, scale: 1.0 }).unwrap());
+            planted.push(
+                index
+                    .plant(&mut pop, SpeciesId(0), Transform { position: p, yaw: 0.0, scale: 1.0, widen: 1.0 })
+                    .unwrap(),
+            );
         }
         for _ in 0..40 {
             let i = rng.random_range(0..planted.len());
@@ -170,5 +178,9 @@ fn planting_and_felling_keep_the_index_exact() {
         assert_eq!(index.len(), pop.len());
         check(&index, &c, &format!("edit round {round}"));
     }
-    assert!(index.plant(&mut pop, SpeciesId(7), Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 }).is_err());
+    assert!(
+        index
+            .plant(&mut pop, SpeciesId(7), Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0, widen: 1.0 })
+            .is_err()
+    );
 }

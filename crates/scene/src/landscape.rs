@@ -102,6 +102,28 @@ fn model_heights(scene: &Scene) -> Vec<f32> {
         .collect()
 }
 
+/// Crown width of each species' model (the wider of its x and z extents), metres.
+fn model_widths(scene: &Scene) -> Vec<f32> {
+    scene
+        .species
+        .iter()
+        .map(|s| {
+            let (lo, hi) = s
+                .model
+                .primitives
+                .iter()
+                .flat_map(|p| p.positions.iter())
+                .fold(([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]), |(lo, hi), p| {
+                    ([lo[0].min(p[0]), lo[1].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[2])])
+                });
+            (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-3)
+        })
+        .collect()
+}
+
+/// Most a crown may be widened or narrowed against the model's proportions.
+const MAX_WIDEN: f64 = 4.0;
+
 /// Bounding-sphere diameter of each species' model, metres.
 fn diameters(scene: &Scene) -> Vec<f32> {
     scene.species.iter().map(|s| s.model.bounding_sphere().diameter()).collect()
@@ -147,6 +169,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
         Some(o) => bail!("outside = \"{o}\": \"error\" or \"skip\""),
     };
     let heights = model_heights(scene);
+    let widths = model_widths(scene);
     let diameters = diameters(scene);
     let mut report =
         SourceReport { kind: "inventory".into(), file: inv.file.display().to_string(), ..Default::default() };
@@ -186,7 +209,21 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
             bail!("height {}: must be positive", row.height);
         }
         let scale = (row.height / heights[id] as f64) as f32;
-        check_scale(diameters[id], scale, row.height)?;
+        // A crown diameter widens (or narrows) the model about its axis at that height.
+        let widen = match row.crown {
+            Some(c) => {
+                let w = c / (widths[id] as f64 * scale as f64);
+                if !(c > 0.0 && (1.0 / MAX_WIDEN..=MAX_WIDEN).contains(&w)) {
+                    bail!(
+                        "crown {c} m for height {} m: {w:.2}× the model's proportions (at most {MAX_WIDEN}× either way)",
+                        row.height
+                    );
+                }
+                w as f32
+            }
+            None => 1.0,
+        };
+        check_scale(diameters[id], scale * widen.max(1.0), row.height)?;
         let y = match row.z {
             Some(z) => z as f32,
             None => terrain.height(p.x, p.y),
@@ -196,7 +233,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
         if already + batch.len() >= MAX_PLANTS {
             bail!("more than {MAX_PLANTS} plants");
         }
-        batch.push((Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale }, SpeciesId(id as u16)));
+        batch.push((Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen }, SpeciesId(id as u16)));
         *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
         Ok(())
     })?;
@@ -262,7 +299,7 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed:
                 report.outside_skipped += 1;
                 continue;
             }
-            let t = Transform { position: glam::Vec3::new(p.x, terrain.height(p.x, p.y), p.y), yaw, scale };
+            let t = Transform { position: glam::Vec3::new(p.x, terrain.height(p.x, p.y), p.y), yaw, scale, widen: 1.0 };
             batch.push((t, SpeciesId(id as u16)));
             *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
             placed += 1;

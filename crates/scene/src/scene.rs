@@ -152,7 +152,7 @@ impl Scene {
         let terrain = Terrain::hills(60.0, 0.0, 1, glam::Vec2::ZERO);
         let sp = vec![SceneSpecies { name: name.into(), model, optics, weight: 1.0, scale_range: (1.0, 1.0) }];
         let mut scene = Scene::build(terrain, sp, 0, 1)?;
-        let t = sylva_population::Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0 };
+        let t = sylva_population::Transform { position: Vec3::ZERO, yaw: 0.0, scale: 1.0, widen: 1.0 };
         scene.population.plant(sylva_population::SpeciesId(0), t)?;
         Ok(scene)
     }

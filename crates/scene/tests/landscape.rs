@@ -82,6 +82,14 @@ fn csv_inventory_stands_on_the_dem_with_its_heights() {
         assert_eq!(s.scene.species[id.0 as usize].name, t["species"].as_str().unwrap());
         let h = tr.scale * model_height(&s, id);
         assert!((h as f64 - t["height"].as_f64().unwrap()).abs() < 1e-3, "height {h}");
+        // The crown diameter widens the model about its axis: its wider extent is `crown`.
+        let m = &s.scene.species[id.0 as usize].model;
+        let xs = m.primitives.iter().flat_map(|p| p.positions.iter());
+        let (lo, hi) = xs.fold(([f32::MAX; 2], [f32::MIN; 2]), |(lo, hi), p| {
+            ([lo[0].min(p[0]), lo[1].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[2])])
+        });
+        let width = (hi[0] - lo[0]).max(hi[1] - lo[1]) * tr.scale * tr.widen;
+        assert!((width as f64 - t["crown"].as_f64().unwrap()).abs() < 1e-3, "crown {width}");
     }
     let src = &s.report.sources[0];
     assert_eq!(src.plants(), 40);
