@@ -39,12 +39,13 @@ fn font_ready() -> bool {
     })
 }
 
-/// Draws the series into a `width` × `height` PNG at `path` (written atomically).
+/// Draws the series into a `width` × `height` PNG at `path`, drawn in memory and written by
+/// the one output writer (atomic for regular files, nothing left behind on errors).
 pub fn plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], size: (u32, u32)) -> Result<()> {
     let text = font_ready();
-    let tmp = path.with_extension("plot.png");
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let pts = series.iter().flat_map(|s| s.points.iter());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
@@ -104,6 +105,9 @@ pub fn plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Se
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+    let img = image::RgbImage::from_raw(size.0, size.1, pixels).ok_or_else(|| anyhow!("plot: buffer size"))?;
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|e| anyhow!("{}: encoding the plot: {e}", path.display()))?;
+    crate::output::write_bytes(&bytes, path)
 }

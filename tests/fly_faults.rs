@@ -122,3 +122,58 @@ fn a_failed_run_leaves_the_earlier_one_and_a_shorter_one_removes_its_extra_frame
     assert_eq!(std::fs::read_dir(dir.join("frames")).map_or(0, |d| d.count()), 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every file under `dir`, recursively.
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() { out.extend(files(&p)) } else { out.push(p) }
+    }
+    out
+}
+
+/// A full disk, made with a file-size limit (`ulimit -f`, SIGXFSZ ignored: writes fail with
+/// EFBIG on the same paths ENOSPC takes), at several sizes so that different files hit it:
+/// the run exits 2 with one line naming the file; no temporary or partial file is left;
+/// every JSON file there parses and every PNG decodes.
+#[test]
+fn a_full_disk_fails_clearly_and_leaves_no_partial_files() {
+    let mut failures = 0;
+    for blocks in [4, 24, 60, 100, 400] {
+        let dir = out(&format!("full-{blocks}"));
+        let cmd = fly(&dir, "30");
+        let args: Vec<String> = cmd.get_args().map(|a| format!("'{}'", a.to_string_lossy())).collect();
+        let script =
+            format!("ulimit -f {blocks}; trap '' XFSZ; exec '{}' {}", env!("CARGO_BIN_EXE_sylva"), args.join(" "));
+        let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        if !o.status.success() {
+            failures += 1;
+            assert_eq!(o.status.code(), Some(2), "{blocks} blocks: {err}");
+            let last = err.lines().last().unwrap_or("");
+            assert!(
+                last.contains(&dir.display().to_string()) && last.contains("too large"),
+                "{blocks} blocks: `{last}`"
+            );
+        }
+        for f in files(&dir) {
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            let known = ["frame_times.csv", "frame_times.png", "report.json", "run.json", "trace.json"]
+                .contains(&name.as_str())
+                || (f.parent().is_some_and(|p| p.ends_with("frames")) && name.len() == 8 && name.ends_with(".png"));
+            assert!(known, "{blocks} blocks: left {}", f.display());
+            match f.extension().and_then(|e| e.to_str()) {
+                Some("json") => {
+                    json(&f);
+                }
+                Some("png") => {
+                    image::open(&f).unwrap_or_else(|e| panic!("{blocks} blocks: {}: {e}", f.display()));
+                }
+                _ => {}
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(failures >= 3, "only {failures} of 5 limits were hit");
+}
