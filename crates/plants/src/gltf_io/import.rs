@@ -11,13 +11,25 @@ use gltf::mesh::Mode;
 use image::RgbaImage;
 
 use super::checks::{check_accessor, check_refs, check_semantics, check_views};
+use super::extensions::{UvTransform, check_extensions};
 use super::resolve::{Resolver, split_glb};
 use super::{LoadLimits, PART_PREFIX};
+use super::{LoadReport, MaterialReport, PartMap};
 use crate::PlantError;
 use crate::model::{Material, PartKind, PlantModel, Primitive};
 
 /// Loads a `.gltf` or `.glb` file; external files must lie inside its folder.
 pub fn load_gltf(path: &Path, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
+    load_gltf_with(path, limits, &PartMap::new()).map(|(m, _)| m)
+}
+
+/// Loads a `.gltf` or `.glb` file with materials mapped to parts by name, and reports what
+/// was read: extensions, each material's part and why, what was ignored.
+pub fn load_gltf_with(
+    path: &Path,
+    limits: &LoadLimits,
+    parts: &PartMap,
+) -> Result<(PlantModel, LoadReport), PlantError> {
     let file = path.display().to_string();
     let io = |source| PlantError::Io { file: file.clone(), source };
     let bytes = crate::files::read_limited(path, limits.max_file_bytes).map_err(io)?;
@@ -25,16 +37,22 @@ pub fn load_gltf(path: &Path, limits: &LoadLimits) -> Result<PlantModel, PlantEr
     let base =
         base.map(|b| b.canonicalize().map_err(|source| PlantError::Io { file: file.clone(), source })).transpose()?;
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    load_inner(&bytes, Resolver { base, limits: *limits }, &name).map_err(|why| PlantError::Gltf { file, why })
+    load_inner(&bytes, Resolver { base, limits: *limits }, &name, parts).map_err(|why| PlantError::Gltf { file, why })
 }
 
 /// Loads a model from bytes in memory; only embedded data (GLB blob, `data:` URIs) resolves.
 pub fn load_gltf_slice(bytes: &[u8], name: &str, limits: &LoadLimits) -> Result<PlantModel, PlantError> {
-    load_inner(bytes, Resolver { base: None, limits: *limits }, name)
+    load_inner(bytes, Resolver { base: None, limits: *limits }, name, &PartMap::new())
+        .map(|(m, _)| m)
         .map_err(|why| PlantError::Gltf { file: name.to_owned(), why })
 }
 
-fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel, String> {
+fn load_inner(
+    bytes: &[u8],
+    resolver: Resolver,
+    name: &str,
+    parts: &PartMap,
+) -> Result<(PlantModel, LoadReport), String> {
     let (json, blob) = if bytes.starts_with(b"glTF") {
         let chunks = split_glb(bytes)?;
         (chunks.json, chunks.bin)
@@ -44,18 +62,33 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
     let raw: serde_json::Value = serde_json::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    let extensions = check_extensions(&raw)?;
     check_semantics(&raw)?;
     check_refs(&root)?;
     let doc = gltf::Document::from_json_without_validation(root);
     let buffers = load_buffers(&doc, blob, &resolver)?;
     check_views(&doc, &buffers)?;
+    let mut notes = Vec::new();
+    for (what, n) in [
+        ("camera", raw["cameras"].as_array().map_or(0, Vec::len)),
+        ("skin", raw["skins"].as_array().map_or(0, Vec::len)),
+        ("animation", raw["animations"].as_array().map_or(0, Vec::len)),
+    ] {
+        if n > 0 {
+            notes.push(format!("{n} {what}{} ignored", if n == 1 { "" } else { "s" }));
+        }
+    }
     let mut loader = Loader {
         doc: &doc,
+        raw: &raw,
         buffers: &buffers,
         resolver: &resolver,
+        quantized: extensions.uses("KHR_mesh_quantization"),
+        parts,
         images: HashMap::new(),
         materials: Vec::new(),
         material_map: HashMap::new(),
+        report: Vec::new(),
     };
     let mut primitives = Vec::new();
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
@@ -109,7 +142,8 @@ fn load_inner(bytes: &[u8], resolver: Resolver, name: &str) -> Result<PlantModel
     if primitives.is_empty() {
         return Err("no triangle primitives with positions".into());
     }
-    Ok(PlantModel { name: name.to_owned(), primitives, materials: loader.materials })
+    let report = LoadReport { extensions, materials: loader.report, notes };
+    Ok((PlantModel { name: name.to_owned(), primitives, materials: loader.materials }, report))
 }
 
 fn load_buffers(doc: &gltf::Document, blob: Option<&[u8]>, resolver: &Resolver) -> Result<Vec<Vec<u8>>, String> {
@@ -140,11 +174,46 @@ fn read_or_zeros<T: Copy>(acc: &gltf::Accessor, read: Option<impl Iterator<Item 
 
 struct Loader<'a> {
     doc: &'a gltf::Document,
+    raw: &'a serde_json::Value,
     buffers: &'a [Vec<u8>],
     resolver: &'a Resolver,
+    /// KHR_mesh_quantization: integer positions, normals and UVs are allowed.
+    quantized: bool,
+    parts: &'a PartMap,
     images: HashMap<usize, Arc<RgbaImage>>,
     materials: Vec<Material>,
     material_map: HashMap<Option<usize>, (usize, PartKind)>,
+    report: Vec<MaterialReport>,
+}
+
+/// Reads float vectors from an accessor [`check_accessor`] accepted: f32, or normalised and
+/// plain integers (KHR_mesh_quantization); zeros when it has no view.
+fn read_floats<const N: usize>(acc: &gltf::Accessor, buffers: &[Vec<u8>]) -> Vec<[f32; N]> {
+    let Some(view) = acc.view() else { return vec![[0.0; N]; acc.count()] };
+    let buf = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+    let (ty, norm) = (acc.data_type(), acc.normalized());
+    let comp = ty.size();
+    let stride = view.stride().unwrap_or(acc.size());
+    let value = |b: &[u8]| -> f32 {
+        match ty {
+            DataType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            DataType::I8 if norm => (b[0] as i8 as f32 / 127.0).max(-1.0),
+            DataType::I8 => b[0] as i8 as f32,
+            DataType::U8 if norm => b[0] as f32 / 255.0,
+            DataType::U8 => b[0] as f32,
+            DataType::I16 if norm => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
+            DataType::I16 => i16::from_le_bytes([b[0], b[1]]) as f32,
+            DataType::U16 if norm => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
+            DataType::U16 => u16::from_le_bytes([b[0], b[1]]) as f32,
+            DataType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+        }
+    };
+    (0..acc.count())
+        .map(|i| {
+            let base = acc.offset() + i * stride;
+            std::array::from_fn(|k| value(&buf[base + k * comp..base + (k + 1) * comp]))
+        })
+        .collect()
 }
 
 impl Loader<'_> {
@@ -154,27 +223,49 @@ impl Loader<'_> {
         }
         let what = format!("mesh {mesh} primitive {}", prim.index());
         let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| format!("{what} has no POSITION"))?;
-        check_accessor(&pos_acc, "POSITION", &[DataType::F32], Dimensions::Vec3)?;
+        // KHR_mesh_quantization allows integer positions, normals and UVs.
+        let (pos_types, normal_types, uv_types): (&[DataType], &[DataType], &[DataType]) = if self.quantized {
+            use DataType::*;
+            (&[F32, I8, U8, I16, U16], &[F32, I8, I16], &[F32, I8, U8, I16, U16])
+        } else {
+            (&[DataType::F32], &[DataType::F32], &[DataType::F32, DataType::U8, DataType::U16])
+        };
+        check_accessor(&pos_acc, "POSITION", pos_types, Dimensions::Vec3)?;
         let normal_acc = prim.get(&gltf::Semantic::Normals);
         if let Some(a) = &normal_acc {
-            check_accessor(a, "NORMAL", &[DataType::F32], Dimensions::Vec3)?;
+            check_accessor(a, "NORMAL", normal_types, Dimensions::Vec3)?;
+            if a.data_type() != DataType::F32 && !a.normalized() {
+                return Err(format!("{what}: integer NORMAL accessor {} must be normalized", a.index()));
+            }
         }
         let uv_acc = prim.get(&gltf::Semantic::TexCoords(0));
         if let Some(a) = &uv_acc {
-            check_accessor(a, "TEXCOORD_0", &[DataType::F32, DataType::U8, DataType::U16], Dimensions::Vec2)?;
+            check_accessor(a, "TEXCOORD_0", uv_types, Dimensions::Vec2)?;
+            if !self.quantized && a.data_type() != DataType::F32 && !a.normalized() {
+                return Err(format!(
+                    "{what}: integer TEXCOORD_0 must be normalized (or the file use KHR_mesh_quantization)"
+                ));
+            }
         }
         if let Some(a) = prim.indices() {
             check_accessor(&a, "indices", &[DataType::U8, DataType::U16, DataType::U32], Dimensions::Scalar)?;
         }
         let material = prim.material();
-        let uv_set = material.pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
+        let transform = match material.index() {
+            Some(m) => UvTransform::of(&self.raw["materials"][m]["pbrMetallicRoughness"]["baseColorTexture"])
+                .map_err(|e| format!("material {m}: {e}"))?,
+            None => None,
+        };
+        let uv_set = transform
+            .and_then(|t| t.tex_coord)
+            .unwrap_or_else(|| material.pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord()));
         let uv_acc = if uv_set == 0 {
             uv_acc
         } else {
             let a = prim.get(&gltf::Semantic::TexCoords(uv_set)).ok_or_else(|| {
                 format!("{what}: the base colour texture uses TEXCOORD_{uv_set}, which the primitive lacks")
             })?;
-            check_accessor(&a, "TEXCOORD", &[DataType::F32, DataType::U8, DataType::U16], Dimensions::Vec2)?;
+            check_accessor(&a, "TEXCOORD", uv_types, Dimensions::Vec2)?;
             Some(a)
         };
         for (name, a) in [("NORMAL", &normal_acc), ("TEXCOORD", &uv_acc)] {
@@ -185,7 +276,7 @@ impl Loader<'_> {
             }
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
-        let positions = read_or_zeros(&pos_acc, reader.read_positions(), [0.0f32; 3]);
+        let positions: Vec<[f32; 3]> = read_floats(&pos_acc, self.buffers);
         if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(format!("{what}: POSITION {i} is not finite (rejected)"));
         }
@@ -208,15 +299,17 @@ impl Loader<'_> {
             }
         }
         let indices: Vec<u32> = indices[..indices.len() / 3 * 3].to_vec();
-        let mut normals = match &normal_acc {
-            Some(acc) => read_or_zeros(acc, reader.read_normals(), [0.0f32; 3]),
+        let mut normals: Vec<[f32; 3]> = match &normal_acc {
+            Some(acc) => read_floats(acc, self.buffers),
             None => Vec::new(),
         };
         // Normals must be unit length (the spec's rule); non-finite or non-unit ones are
-        // rejected, not repaired: they point at a broken exporter.
+        // rejected, not repaired: they point at a broken exporter. Quantized ones are unit
+        // to within their precision (1/127 for bytes).
+        let tolerance = if normal_acc.as_ref().is_some_and(|a| a.data_type() != DataType::F32) { 0.02 } else { 1e-3 };
         if let Some(i) = normals.iter().position(|v| {
             let l = Vec3::from(*v).length();
-            !l.is_finite() || (l - 1.0).abs() > 1e-3
+            !l.is_finite() || (l - 1.0).abs() > tolerance
         }) && normal_acc.as_ref().is_some_and(|a| a.view().is_some())
         {
             return Err(format!("{what}: NORMAL {i} is not a finite unit vector (rejected)"));
@@ -224,10 +317,13 @@ impl Loader<'_> {
         if normals.len() != n {
             normals = vertex_normals(&positions, &indices);
         }
-        let mut uvs = match &uv_acc {
-            Some(acc) => read_or_zeros(acc, reader.read_tex_coords(uv_set).map(|r| r.into_f32()), [0.0f32; 2]),
+        let mut uvs: Vec<[f32; 2]> = match &uv_acc {
+            Some(acc) => read_floats(acc, self.buffers),
             None => Vec::new(),
         };
+        if let Some(t) = transform {
+            uvs.iter_mut().for_each(|uv| *uv = t.apply(*uv));
+        }
         if uvs.len() != n || uvs.iter().any(|uv| !uv.iter().all(|c| c.is_finite())) {
             uvs = vec![[0.0, 0.0]; n];
         }
@@ -261,20 +357,36 @@ impl Loader<'_> {
         let json = self.doc.as_json();
         let source = pbr
             .base_color_texture()
-            .map(|t| json.textures[t.texture().index()].source.value())
+            .map(|t| {
+                let t = t.texture().index();
+                // EXT_texture_webp names its WebP image in the texture's extension object.
+                let webp = self.raw["textures"][t]["extensions"]["EXT_texture_webp"]["source"].as_u64();
+                webp.map_or(json.textures[t].source.value(), |w| w as usize)
+            })
             .filter(|&s| s < json.images.len());
         let image = match source {
             Some(i) => self.image(i)?,
             None => Arc::new(RgbaImage::from_pixel(1, 1, image::Rgba([255; 4]))),
         };
         let image = if factor.iter().all(|&f| f == 1.0) { image } else { Arc::new(tint(&image, factor)) };
-        let cutoff = match mat.alpha_mode() {
-            gltf::material::AlphaMode::Opaque => None,
-            gltf::material::AlphaMode::Mask => Some(mat.alpha_cutoff().unwrap_or(0.5)),
-            gltf::material::AlphaMode::Blend => Some(0.5),
+        // BLEND (leaf and grass cards, mostly) is drawn as the masked foliage it is.
+        let (cutoff, mode) = match mat.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => (None, "OPAQUE"),
+            gltf::material::AlphaMode::Mask => (Some(mat.alpha_cutoff().unwrap_or(0.5)), "MASK"),
+            gltf::material::AlphaMode::Blend => (Some(mat.alpha_cutoff().unwrap_or(0.5)), "BLEND"),
         };
         let name = mat.name().unwrap_or("").to_owned();
-        let part = part_of(&name, cutoff.is_some(), mat.double_sided());
+        let (part, why) = match self.parts.get(&name) {
+            Some(&k) => (k, format!("mapped by the scene (`{name}` = \"{}\")", k.tag())),
+            None => part_of(&name, cutoff.is_some(), mat.double_sided()),
+        };
+        self.report.push(MaterialReport {
+            name: name.clone(),
+            part,
+            why,
+            alpha_mode: mode.to_string(),
+            double_sided: mat.double_sided(),
+        });
         self.materials.push(Material {
             name,
             base_color: image,
@@ -314,22 +426,24 @@ impl Loader<'_> {
     }
 }
 
-/// Part of a material: our own `sylva:` tag, else a guess from the name and alpha mode.
-fn part_of(name: &str, masked: bool, double_sided: bool) -> PartKind {
+/// Part of a material and why: our own `sylva:` tag, else a guess from the name and alpha
+/// mode.
+fn part_of(name: &str, masked: bool, double_sided: bool) -> (PartKind, String) {
     if let Some(tag) = name.strip_prefix(PART_PREFIX)
         && let Some(k) = PartKind::ALL.into_iter().find(|k| k.tag() == tag)
     {
-        return k;
+        return (k, format!("tagged `{name}`"));
     }
     let lower = name.to_ascii_lowercase();
-    if ["petal", "flower", "blossom", "bloom"].iter().any(|w| lower.contains(w)) {
-        PartKind::Petal
-    } else if ["leaf", "leaves", "foliage", "needle", "frond"].iter().any(|w| lower.contains(w))
-        || (masked && double_sided)
-    {
-        PartKind::Leaf
+    let word = |words: &[&'static str]| words.iter().find(|w| lower.contains(*w)).copied();
+    if let Some(w) = word(&["petal", "flower", "blossom", "bloom"]) {
+        (PartKind::Petal, format!("name contains `{w}`"))
+    } else if let Some(w) = word(&["leaf", "leaves", "foliage", "needle", "frond"]) {
+        (PartKind::Leaf, format!("name contains `{w}`"))
+    } else if masked && double_sided {
+        (PartKind::Leaf, "alpha-masked and double-sided (a card)".into())
     } else {
-        PartKind::Stem
+        (PartKind::Stem, "no leaf or petal word in the name, not a double-sided masked card".into())
     }
 }
 

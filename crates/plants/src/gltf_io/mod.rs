@@ -4,11 +4,44 @@
 
 mod checks;
 mod export;
+mod extensions;
 mod import;
 pub mod resolve;
 
 pub use export::{PART_PREFIX, to_glb, write_glb};
-pub use import::{load_gltf, load_gltf_slice};
+pub use extensions::{Extensions, IGNORED, SUPPORTED};
+pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
+
+use crate::model::PartKind;
+
+/// Materials given a part by name (a scene's `[species.parts]`), overriding the guess.
+pub type PartMap = std::collections::HashMap<String, PartKind>;
+
+/// What a load read: the file's extensions, each material's part and why, what was ignored.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct LoadReport {
+    /// Used, required and ignored extensions.
+    pub extensions: Extensions,
+    /// Per material, in the order first used.
+    pub materials: Vec<MaterialReport>,
+    /// Parts of the file that were skipped (cameras, skins, animations).
+    pub notes: Vec<String>,
+}
+
+/// One material's part.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MaterialReport {
+    /// The material's name.
+    pub name: String,
+    /// The part it was given.
+    pub part: PartKind,
+    /// Why: a tag, its name, its alpha mode, or the scene's mapping.
+    pub why: String,
+    /// `OPAQUE`, `MASK` or `BLEND`.
+    pub alpha_mode: String,
+    /// Whether it is double-sided.
+    pub double_sided: bool,
+}
 
 /// Bounds on what a model file may make us read or allocate.
 #[derive(Debug, Clone, Copy, PartialEq)]
