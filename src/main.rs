@@ -91,6 +91,9 @@ enum Command {
     CheckModel {
         /// The `.gltf` or `.glb` file.
         file: PathBuf,
+        /// Give a material a part, as a scene's `[species.parts]` would: `--part Blatt=leaf`.
+        #[arg(long = "part", value_name = "MATERIAL=KIND")]
+        parts: Vec<String>,
     },
     /// Built-in species: regenerate the shipped models and textures.
     Species {
@@ -268,7 +271,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fly(a) => sylva::fly::fly(&a),
-        Command::CheckModel { file } => check_model(&file),
+        Command::CheckModel { file, parts } => check_model(&file, &parts),
         Command::Reference(a) => sylva::reference_cmd::reference(&a),
         Command::View(a) => sylva::view::view(a),
         Command::Render(a) => render(a),
@@ -421,8 +424,24 @@ fn lsystem(a: LsystemArgs) -> Result<()> {
     Ok(())
 }
 
-fn check_model(file: &std::path::Path) -> Result<()> {
-    let m = sylva_plants::gltf_io::load_gltf(file, &sylva_plants::gltf_io::LoadLimits::default())?;
+fn check_model(file: &std::path::Path, parts: &[String]) -> Result<()> {
+    let mut map = sylva_plants::gltf_io::PartMap::new();
+    for p in parts {
+        let (mat, kind) = p.rsplit_once('=').with_context(|| format!("--part `{p}`: expected MATERIAL=KIND"))?;
+        let k = sylva_plants::PartKind::ALL
+            .into_iter()
+            .find(|k| k.tag() == kind)
+            .with_context(|| format!("--part `{p}`: `{kind}` is not stem, leaf or petal"))?;
+        map.insert(mat.to_string(), k);
+    }
+    let limits = sylva_plants::gltf_io::LoadLimits::default();
+    let (m, report) = sylva_plants::gltf_io::load_gltf_with(file, &limits, &map)?;
+    for name in map.keys() {
+        if !report.materials.iter().any(|r| &r.name == name) {
+            let have: Vec<&str> = report.materials.iter().map(|r| r.name.as_str()).collect();
+            bail!("--part: no material `{name}` in {} (materials: {})", file.display(), have.join(", "));
+        }
+    }
     sylva_scene::check_plant_size(&m, (1.0, 1.0)).with_context(|| file.display().to_string())?;
     let c = m.triangle_counts();
     let b = m.bounding_sphere();
@@ -442,6 +461,16 @@ fn check_model(file: &std::path::Path) -> Result<()> {
         m.materials.len(),
         tex.join(", ")
     );
+    for r in &report.materials {
+        let sides = if r.double_sided { "double-sided" } else { "one-sided" };
+        println!("  material `{}`: {} ({}; {}, {sides})", r.name, r.part.tag(), r.why, r.alpha_mode);
+    }
+    let e = &report.extensions;
+    let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
+    println!("  extensions used: {}; required: {}; ignored: {}", list(&e.used), list(&e.required), list(&e.ignored));
+    for n in &report.notes {
+        println!("  note: {n}");
+    }
     Ok(())
 }
 

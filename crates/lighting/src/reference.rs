@@ -252,6 +252,7 @@ mod tests {
                 base_color: img,
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
+                transmission: None,
             }],
         }
     }

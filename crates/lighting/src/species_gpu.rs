@@ -215,7 +215,8 @@ impl SpeciesGpu {
             let mat = model.materials.get(p.material).ok_or_else(|| {
                 LightingError::Invalid(format!("{}: primitive {pi} uses missing material {}", model.name, p.material))
             })?;
-            let uniform = MaterialUniform::plant(&optics, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided);
+            let o = Optics { transmission: mat.transmission.unwrap_or(optics.transmission), ..optics };
+            let uniform = MaterialUniform::plant(&o, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided);
             let mesh = MeshData { positions: &p.positions, normals: &p.normals, uvs: &p.uvs, indices: &p.indices };
             let label = format!("species {index} part {pi}");
             let texture = (&*mat.base_color, &samplers.organ);

@@ -43,6 +43,8 @@ pub struct Material {
     pub alpha_cutoff: Option<f32>,
     /// Whether both sides are visible.
     pub double_sided: bool,
+    /// Translucency of this material, overriding the species' (a scene's per-part setting).
+    pub transmission: Option<f32>,
 }
 
 /// One triangle list with one material.

@@ -214,12 +214,19 @@ impl SpeciesRecipe {
             LeafTexture::Needles => texture::needles(seed + 1),
         };
         let mut materials = vec![
-            Material { name: "stem".into(), base_color: Arc::new(stem_tex), alpha_cutoff: None, double_sided: false },
+            Material {
+                name: "stem".into(),
+                base_color: Arc::new(stem_tex),
+                alpha_cutoff: None,
+                double_sided: false,
+                transmission: None,
+            },
             Material {
                 name: "leaf".into(),
                 base_color: Arc::new(leaf_tex),
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
+                transmission: None,
             },
         ];
         if let Some(p) = self.petal {
@@ -228,6 +235,7 @@ impl SpeciesRecipe {
                 base_color: Arc::new(texture::petal(seed + 2, p)),
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
+                transmission: None,
             });
         }
         let primitives = build_primitives(&skeleton, &self.mesh, [0, 1, 2]);

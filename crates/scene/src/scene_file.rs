@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use glam::Vec2;
 use serde::Deserialize;
-use sylva_plants::gltf_io::{LoadLimits, load_gltf};
+use std::collections::HashMap;
+
+use sylva_plants::PartKind;
+use sylva_plants::gltf_io::{LoadLimits, PartMap, load_gltf_with};
 use sylva_plants::{Falloff, Optics};
 use sylva_population::{CameraPath, Terrain};
 
@@ -91,6 +94,15 @@ struct SpeciesSpec {
     scale: Option<Vec<f32>>,
     falloff: Option<Falloff>,
     translucency: Option<f32>,
+    /// Materials given a part by name (`"Blatt" = "leaf"`), for models whose names say nothing.
+    #[serde(default)]
+    parts: HashMap<String, String>,
+    /// Translucency per part (`leaf = 0.4`), overriding `translucency` for that part.
+    #[serde(default)]
+    part_translucency: HashMap<String, f32>,
+    /// Where the model is planted from: `origin` (its own origin, the default) or `base`
+    /// (the centre of its bounding box's lowest face).
+    anchor: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -188,6 +200,18 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
     parse_scene(&text, &name, path.parent().unwrap_or(Path::new(".")))
 }
 
+/// A part by its name (`stem`, `leaf`, `petal`).
+fn part_kind(name: &str) -> Result<PartKind> {
+    PartKind::ALL
+        .into_iter()
+        .find(|k| k.tag() == name)
+        .with_context(|| format!("`{name}`: a part is stem, leaf or petal"))
+}
+
+fn part_map(parts: &HashMap<String, String>, what: &str) -> Result<PartMap> {
+    parts.iter().map(|(m, k)| Ok((m.clone(), part_kind(k).with_context(|| format!("{what}.{m}"))?))).collect()
+}
+
 /// Validates scene-file text; `name` labels errors and `base` is the folder relative paths
 /// start from.
 pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
@@ -237,17 +261,44 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
         }
         let (model, mut optics, label) = match (&s.builtin, &s.model) {
             (Some(b), None) => {
+                if !s.parts.is_empty() || s.anchor.is_some() {
+                    bail!(
+                        "{}: `parts` and `anchor` apply to model files; built-in species have their own",
+                        f("builtin")
+                    );
+                }
                 let (m, o) = load_builtin(b).with_context(|| f("builtin"))?;
                 (m, o, b.clone())
             }
             (None, Some(p)) => {
                 let full = base.join(p);
-                let mut m = load_gltf(&full, &LoadLimits::default()).with_context(|| f("model"))?;
+                let map = part_map(&s.parts, &f("parts"))?;
+                let (mut m, report) =
+                    load_gltf_with(&full, &LoadLimits::default(), &map).with_context(|| f("model"))?;
+                for name in map.keys() {
+                    if !report.materials.iter().any(|r| &r.name == name) {
+                        let have: Vec<&str> = report.materials.iter().map(|r| r.name.as_str()).collect();
+                        bail!(
+                            "{}: no material `{name}` in {} (materials: {})",
+                            f("parts"),
+                            p.display(),
+                            have.join(", ")
+                        );
+                    }
+                }
                 // Exported far from its own origin (survey coordinates): placed by its base,
                 // so that it stands where it is planted and costs what a centred model costs.
                 let c = m.bounding_sphere().center;
-                if c.iter().any(|v| v.abs() > PLANT_SIZE.1) {
-                    m.place_at_base();
+                let far = c.iter().any(|v| v.abs() > PLANT_SIZE.1);
+                match s.anchor.as_deref() {
+                    Some("base") => {
+                        m.place_at_base();
+                    }
+                    None | Some("origin") if far => {
+                        m.place_at_base();
+                    }
+                    None | Some("origin") => {}
+                    Some(a) => bail!("{}: `{a}`: \"origin\" or \"base\"", f("anchor")),
                 }
                 let label = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                 (m, Optics::default(), label)
@@ -270,6 +321,21 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
                 bail!("{}: {t} must lie in 0..1", f("translucency"));
             }
             optics.transmission = t;
+        }
+        let mut model = model;
+        for (part, t) in &s.part_translucency {
+            let kind = part_kind(part).with_context(|| f("part_translucency"))?;
+            let t = finite(*t, &f(&format!("part_translucency.{part}")))?;
+            if !(0.0..=1.0).contains(&t) {
+                bail!("{}: {t} must lie in 0..1", f(&format!("part_translucency.{part}")));
+            }
+            let mats: Vec<usize> =
+                model.primitives.iter().filter(|p| p.part == Some(kind)).map(|p| p.material).collect();
+            for m in mats {
+                if let Some(mat) = model.materials.get_mut(m) {
+                    mat.transmission = Some(t);
+                }
+            }
         }
         crate::scene::check_plant_size(&model, (lo, hi)).with_context(|| f("scale"))?;
         species.push(SceneSpecies { name: label, model, optics, weight: density, scale_range: (lo, hi) });

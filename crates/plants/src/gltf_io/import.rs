@@ -377,7 +377,7 @@ impl Loader<'_> {
         };
         let name = mat.name().unwrap_or("").to_owned();
         let (part, why) = match self.parts.get(&name) {
-            Some(&k) => (k, format!("mapped by the scene (`{name}` = \"{}\")", k.tag())),
+            Some(&k) => (k, format!("mapped: `{name}` = \"{}\"", k.tag())),
             None => part_of(&name, cutoff.is_some(), mat.double_sided()),
         };
         self.report.push(MaterialReport {
@@ -392,6 +392,7 @@ impl Loader<'_> {
             base_color: image,
             alpha_cutoff: cutoff,
             double_sided: mat.double_sided(),
+            transmission: None,
         });
         let hit = (self.materials.len() - 1, part);
         self.material_map.insert(mat.index(), hit);
