@@ -7,7 +7,7 @@ meshopt and Draco variants with gltf-transform and checks every file with the Kh
 validator. CI does not need Blender: the results are committed.
 
 - flower.glb: a node hierarchy (a rotated, scaled parent empty; stem, leaves and petals as
-  children with their own TRS), a leaf material named in German ("Blatt", opaque and
+  children with their own TRS, placed in their parent's frame), a leaf material named in German ("Blatt", opaque and
   double-sided, which no name rule recognises), petals named "blue", a camera and a light.
 - card.glb: a grass card with an alpha-BLENDed texture (as foliage exporters write them),
   its UVs through a Mapping node (exported as KHR_texture_transform).
@@ -85,7 +85,7 @@ def flower():
     stem.data.materials.append(stem_mat)
     stem.parent = root
     for k in range(3):
-        bpy.ops.mesh.primitive_plane_add(size=0.12, location=(0.05, 0, 0.1 + 0.1 * k))
+        bpy.ops.mesh.primitive_plane_add(size=0.12, location=(0.05, 0, -0.15 + 0.1 * k))
         leaf = bpy.context.object
         leaf.name = f"Blatt.{k}"
         leaf.rotation_euler = (math.radians(60), 0, math.radians(120 * k))
@@ -93,7 +93,7 @@ def flower():
         leaf.data.materials.append(leaf_mat)
         leaf.parent = stem
     for k in range(5):
-        bpy.ops.mesh.primitive_plane_add(size=0.05, location=(0.025 * math.cos(k * 1.2566), 0.025 * math.sin(k * 1.2566), 0.5))
+        bpy.ops.mesh.primitive_plane_add(size=0.05, location=(0.025 * math.cos(k * 1.2566), 0.025 * math.sin(k * 1.2566), 0.25))
         p = bpy.context.object
         p.name = f"Bluete.{k}"
         p.rotation_euler = (math.radians(20), 0, k * 1.2566)

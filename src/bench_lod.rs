@@ -109,7 +109,7 @@ fn views(scene: &Scene, aspect: f32) -> Vec<(String, Camera)> {
 }
 
 /// Mean FLIP error of `b` against the reference `a` (sRGB, default viewing distance).
-pub(crate) fn flip_mean(a: &RgbaImage, b: &RgbaImage) -> f64 {
+pub fn flip_mean(a: &RgbaImage, b: &RgbaImage) -> f64 {
     let rgb = |i: &RgbaImage| i.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect::<Vec<u8>>();
     let (w, h) = a.dimensions();
     let r = nv_flip::FlipImageRgb8::with_data(w, h, &rgb(a));

@@ -253,6 +253,7 @@ mod tests {
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
                 transmission: None,
+                repeat: false,
             }],
         }
     }

@@ -219,7 +219,7 @@ impl SpeciesGpu {
             let uniform = MaterialUniform::plant(&o, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided);
             let mesh = MeshData { positions: &p.positions, normals: &p.normals, uvs: &p.uvs, indices: &p.indices };
             let label = format!("species {index} part {pi}");
-            let texture = (&*mat.base_color, &samplers.organ);
+            let texture = (&*mat.base_color, if mat.repeat { &samplers.repeat } else { &samplers.organ });
             parts.push(Part::new(gpu, layouts, mesh, texture, uniform, mat.alpha_cutoff.is_some(), &label));
         }
         let triangles = parts.iter().map(Part::triangles).sum();

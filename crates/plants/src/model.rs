@@ -45,6 +45,8 @@ pub struct Material {
     pub double_sided: bool,
     /// Translucency of this material, overriding the species' (a scene's per-part setting).
     pub transmission: Option<f32>,
+    /// The texture repeats (its UVs leave 0..1 and its sampler wraps); else it is clamped.
+    pub repeat: bool,
 }
 
 /// One triangle list with one material.

@@ -220,6 +220,7 @@ impl SpeciesRecipe {
                 alpha_cutoff: None,
                 double_sided: false,
                 transmission: None,
+                repeat: false,
             },
             Material {
                 name: "leaf".into(),
@@ -227,6 +228,7 @@ impl SpeciesRecipe {
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
                 transmission: None,
+                repeat: false,
             },
         ];
         if let Some(p) = self.petal {
@@ -236,6 +238,7 @@ impl SpeciesRecipe {
                 alpha_cutoff: Some(0.5),
                 double_sided: true,
                 transmission: None,
+                repeat: false,
             });
         }
         let primitives = build_primitives(&skeleton, &self.mesh, [0, 1, 2]);

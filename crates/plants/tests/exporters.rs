@@ -99,6 +99,9 @@ fn blend_cards_are_masked_and_texture_transforms_applied() {
     let plain = m.primitives.iter().find(|p| m.materials[p.material].name == "grass card").unwrap();
     let tiled = m.primitives.iter().find(|p| m.materials[p.material].name == "grass card tiled").unwrap();
     let (a, b) = (uv_range(plain), uv_range(tiled));
+    // Tiled past 0..1 under glTF's default REPEAT sampler: the texture repeats; the plain card's
+    // stays clamped (no bleeding across its edges).
+    assert!(m.materials[tiled.material].repeat && !m.materials[plain.material].repeat);
     for k in 0..2 {
         let offset = [0.25, -1.5][k];
         assert!(

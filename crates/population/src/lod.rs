@@ -309,7 +309,13 @@ impl Lod {
         let area = std::f32::consts::PI * px * px;
         let want = (area * self.settings.points_per_px2 * self.settings.quality).max(4.0);
         let organ = (want.min(s.organ_points as f32)).ceil() as u32;
-        let frac = organ as f32 / s.organ_points.max(1) as f32;
+        // A plant without leaves or petals (a bare tree, a cactus) thins its stem points instead.
+        let leafless = s.organ_points == 0;
+        let frac = if leafless {
+            want.min(s.stem_points as f32).ceil() / s.stem_points.max(1) as f32
+        } else {
+            organ as f32 / s.organ_points.max(1) as f32
+        };
         let stem = match rep {
             Representation::Points => ((s.stem_points as f32 * frac).ceil() as u32).min(s.stem_points),
             _ => 0,
@@ -322,7 +328,11 @@ impl Lod {
             }
             _ => 0,
         };
-        let scale = (s.organ_points.max(1) as f32 / organ.max(1) as f32).sqrt();
+        let scale = if leafless {
+            (s.stem_points.max(1) as f32 / stem.max(1) as f32).sqrt()
+        } else {
+            (s.organ_points.max(1) as f32 / organ.max(1) as f32).sqrt()
+        };
         (PrefixCounts { organ_points: organ, stem_points: stem, lines }, scale)
     }
 

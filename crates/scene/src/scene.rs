@@ -128,7 +128,8 @@ impl Scene {
                     s.organ_points.len() as u32,
                     s.stem_points.len() as u32,
                     s.lines.len() as u32,
-                    s.organ_point_size,
+                    // Leafless models are sized by their stem points.
+                    if s.organ_points.is_empty() { s.stem_point_size } else { s.organ_point_size },
                 )
             })
             .collect()

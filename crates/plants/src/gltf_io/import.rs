@@ -327,10 +327,19 @@ impl Loader<'_> {
         if uvs.len() != n || uvs.iter().any(|uv| !uv.iter().all(|c| c.is_finite())) {
             uvs = vec![[0.0, 0.0]; n];
         }
+        // A texture whose UVs leave 0..1 under a wrapping sampler repeats (tiled cards).
+        let wraps = material.pbr_metallic_roughness().base_color_texture().is_some_and(|t| {
+            let s = t.texture().sampler();
+            s.wrap_s() != gltf::texture::WrappingMode::ClampToEdge
+                || s.wrap_t() != gltf::texture::WrappingMode::ClampToEdge
+        });
+        let outside = uvs.iter().any(|uv| uv.iter().any(|c| !(-1e-4..=1.0001).contains(c)));
+        let repeat = wraps && outside;
         // Into model space; a mirroring transform flips the winding back.
         if m == Mat4::IDENTITY {
             let normals = normals.iter().map(|v| repair_normal(Vec3::from(*v))).collect();
             let (material, part) = self.material(material)?;
+            self.materials[material].repeat |= repeat;
             return Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }));
         }
         let nm = Mat3::from_mat4(m).inverse().transpose();
@@ -344,6 +353,7 @@ impl Loader<'_> {
             }
         }
         let (material, part) = self.material(material)?;
+        self.materials[material].repeat |= repeat;
         Ok(Some(Primitive { part: Some(part), material, positions, normals, uvs, indices }))
     }
 
@@ -393,6 +403,7 @@ impl Loader<'_> {
             alpha_cutoff: cutoff,
             double_sided: mat.double_sided(),
             transmission: None,
+            repeat: false,
         });
         let hit = (self.materials.len() - 1, part);
         self.material_map.insert(mat.index(), hit);
