@@ -142,6 +142,7 @@ fn load_inner(
     if primitives.is_empty() {
         return Err("no triangle primitives with positions".into());
     }
+    let primitives = merge_by_material(primitives);
     let report = LoadReport { extensions, materials: loader.report, notes };
     Ok((PlantModel { name: name.to_owned(), primitives, materials: loader.materials }, report))
 }
@@ -477,6 +478,25 @@ fn tint(img: &RgbaImage, f: [f32; 4]) -> RgbaImage {
     for p in out.pixels_mut() {
         for (c, f) in p.0.iter_mut().zip(f) {
             *c = (*c as f32 * f.clamp(0.0, 1.0)).round() as u8;
+        }
+    }
+    out
+}
+
+/// Joins the primitives of each (material, part) into one, in order of first appearance: a
+/// model exported as many meshes draws in as few calls as it has materials.
+fn merge_by_material(prims: Vec<Primitive>) -> Vec<Primitive> {
+    let mut out: Vec<Primitive> = Vec::new();
+    for p in prims {
+        match out.iter_mut().find(|o| o.material == p.material && o.part == p.part) {
+            Some(o) => {
+                let base = o.positions.len() as u32;
+                o.positions.extend_from_slice(&p.positions);
+                o.normals.extend_from_slice(&p.normals);
+                o.uvs.extend_from_slice(&p.uvs);
+                o.indices.extend(p.indices.iter().map(|i| i + base));
+            }
+            None => out.push(p),
         }
     }
     out
