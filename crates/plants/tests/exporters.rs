@@ -19,10 +19,8 @@ fn load(name: &str) -> PlantModel {
 fn bounds(m: &PlantModel) -> ([f32; 3], [f32; 3]) {
     let mut b = ([f32::MAX; 3], [f32::MIN; 3]);
     for p in m.primitives.iter().flat_map(|p| p.positions.iter()) {
-        for k in 0..3 {
-            b.0[k] = b.0[k].min(p[k]);
-            b.1[k] = b.1[k].max(p[k]);
-        }
+        b.0 = std::array::from_fn(|k| b.0[k].min(p[k]));
+        b.1 = std::array::from_fn(|k| b.1[k].max(p[k]));
     }
     b
 }
@@ -91,10 +89,8 @@ fn blend_cards_are_masked_and_texture_transforms_applied() {
     let uv_range = |p: &sylva_plants::Primitive| {
         let (mut lo, mut hi) = ([f32::MAX; 2], [f32::MIN; 2]);
         for uv in &p.uvs {
-            for k in 0..2 {
-                lo[k] = lo[k].min(uv[k]);
-                hi[k] = hi[k].max(uv[k]);
-            }
+            lo = std::array::from_fn(|k| lo[k].min(uv[k]));
+            hi = std::array::from_fn(|k| hi[k].max(uv[k]));
         }
         (lo, hi)
     };
