@@ -41,6 +41,20 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     return lit(in, front, tex);
 }
 
+// MSAA with alpha-to-coverage: the outline's alpha, sharpened to about one pixel's width
+// (Golus, "Anti-aliased alpha test"), chooses the samples covered instead of a hard discard.
+@fragment
+fn fs_main_a2c(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let tex = textureSample(base_texture, base_sampler, in.uv);
+    let edge = max(fwidth(tex.a), 1e-4);
+    var a = 1.0;
+    if (material.alpha_cutoff > 0.0) {
+        a = clamp((tex.a - material.alpha_cutoff) / edge + 0.5, 0.0, 1.0);
+    }
+    if (a <= 0.0) { discard; }
+    return vec4<f32>(lit(in, front, tex).rgb, a);
+}
+
 // After a depth pre-pass: only the nearest fragment passes the Equal depth test, so there is
 // nothing to discard (and without discard the rasteriser tests depth before shading).
 @fragment

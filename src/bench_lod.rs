@@ -74,7 +74,7 @@ struct Setting {
 }
 
 /// The views: near and middle of the walk, a far overview, and a dense stand.
-fn views(scene: &Scene, aspect: f32) -> Vec<(String, Camera)> {
+pub(crate) fn views(scene: &Scene, aspect: f32) -> Vec<(String, Camera)> {
     let path = CameraPath::default_walk(&scene.terrain);
     let mut out = vec![
         ("near".to_string(), path.camera(&scene.terrain, 0.0, 60.0, aspect)),
@@ -129,19 +129,19 @@ fn rmse(a: &RgbaImage, b: &RgbaImage) -> f64 {
     (s / (a.width() * a.height() * 3).max(1) as f64).sqrt()
 }
 
-fn mean_abs(a: &RgbaImage, b: &RgbaImage) -> f64 {
+pub(crate) fn mean_abs(a: &RgbaImage, b: &RgbaImage) -> f64 {
     let s: u64 =
         a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as u64).sum::<u64>()).sum();
     s as f64 / (a.width() * a.height() * 3).max(1) as f64
 }
 
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
 /// Median wall time of `n` frames (submit + device wait), then one read back.
-fn measure(
+pub(crate) fn measure(
     gpu: &Gpu,
     frames: &mut Frames,
     scene: &Scene,
@@ -176,7 +176,7 @@ fn side_by_side(a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
 }
 
 /// Box-filters an sRGB image by `k` a side, averaging linear light.
-fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
+pub(crate) fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
     let lin = |c: u8| {
         let c = c as f64 / 255.0;
         if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }

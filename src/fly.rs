@@ -56,6 +56,9 @@ pub struct FlyArgs {
     /// Reuse the sun's shadow map while the view slice stays inside it (see `bench frame`).
     #[arg(long)]
     pub shadow_cache: bool,
+    /// Anti-aliasing: none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
+    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
+    pub aa: crate::Aa,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -200,7 +203,8 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .lod(lod)
         .hdr(a.hdr.on())
         .cell_size(loaded.cell_size)
-        .shadow_cache(a.shadow_cache);
+        .shadow_cache(a.shadow_cache)
+        .msaa(a.aa.samples());
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;

@@ -66,6 +66,12 @@ impl FramesConfig {
         self
     }
 
+    /// The same with `samples` per pixel (1: no MSAA; masked foliage uses alpha-to-coverage).
+    pub fn msaa(mut self, samples: u32) -> Self {
+        self.renderer.msaa = samples;
+        self
+    }
+
     /// The same with a depth pre-pass of the view's polygons or not.
     pub fn depth_prepass(mut self, on: bool) -> Self {
         self.renderer.depth_prepass = on;

@@ -2,6 +2,7 @@
 //! crates that do the work.
 
 pub mod bench;
+pub mod bench_aa;
 pub mod bench_cull;
 pub mod bench_frame;
 pub mod bench_lod;
@@ -29,6 +30,32 @@ impl Switch {
     /// Whether it is on.
     pub fn on(self) -> bool {
         self == Switch::On
+    }
+}
+
+/// Anti-aliasing of the frame, for `--aa`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Aa {
+    /// One sample per pixel, alpha test by discard.
+    None,
+    /// 2× MSAA with alpha-to-coverage.
+    Msaa2,
+    /// 4× MSAA with alpha-to-coverage.
+    Msaa4,
+    /// 8× MSAA with alpha-to-coverage.
+    Msaa8,
+}
+
+impl Aa {
+    /// Samples per pixel.
+    pub fn samples(self) -> u32 {
+        match self {
+            Aa::None => 1,
+            Aa::Msaa2 => 2,
+            Aa::Msaa4 => 4,
+            Aa::Msaa8 => 8,
+        }
     }
 }
 

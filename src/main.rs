@@ -151,6 +151,9 @@ struct RenderArgs {
     /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
     #[arg(long, default_value = "auto")]
     exposure: String,
+    /// Anti-aliasing: none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
+    #[arg(long, value_enum, default_value_t = sylva::Aa::None)]
+    aa: sylva::Aa,
     /// Render one plant of this built-in species, framed, instead of the scene.
     #[arg(long)]
     single: Option<String>,
@@ -220,6 +223,8 @@ enum BenchCommand {
     Cull(sylva::bench_cull::CullArgs),
     /// Level of detail: frame time against image error (FLIP, RMSE) over quality settings.
     Lod(sylva::bench_lod::LodArgs),
+    /// Anti-aliasing methods against a 16-samples-a-pixel truth: frame time, FLIP, shimmer.
+    Aa(sylva::bench_aa::AaArgs),
     /// Frame cost along the walk: the baseline against each speed-up and all together.
     Frame(sylva::bench_frame::FrameArgs),
 }
@@ -296,6 +301,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Effects(a) => sylva::bench::effects(&a),
             BenchCommand::Cull(a) => sylva::bench_cull::cull(&a),
             BenchCommand::Lod(a) => sylva::bench_lod::lod(&a),
+            BenchCommand::Aa(a) => sylva::bench_aa::aa(&a),
             BenchCommand::Frame(a) => sylva::bench_frame::frame(&a),
         },
         Command::Species { command } => match command {
@@ -381,7 +387,8 @@ fn render(a: RenderArgs) -> Result<()> {
     settings.falloff_override = falloff;
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
     settings.exposure = exposure;
-    let mut frames = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()))?;
+    let mut frames =
+        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).msaa(a.aa.samples()))?;
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
     eprintln!(

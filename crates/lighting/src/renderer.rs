@@ -98,12 +98,37 @@ struct ShadowCache {
 /// before the map is drawn again.
 const CACHE_SCALE: f32 = 1.125;
 
+/// The MSAA sample count of a config, if the adapter supports it for the frame's formats.
+fn check_msaa(gpu: &Gpu, config: &RendererConfig) -> Result<u32, LightingError> {
+    let n = config.msaa.max(1);
+    if n == 1 {
+        return Ok(1);
+    }
+    let lit = if config.hdr { crate::targets::HDR_FORMAT } else { COLOR_FORMAT };
+    let ok = |n: u32| {
+        [lit, crate::targets::DEPTH_FORMAT]
+            .iter()
+            .all(|f| gpu.adapter.get_texture_format_features(*f).flags.sample_count_supported(n))
+    };
+    if !ok(n) {
+        let have: Vec<String> = [2, 4, 8, 16].into_iter().filter(|&k| ok(k)).map(|k| format!("msaa{k}")).collect();
+        return Err(LightingError::Invalid(format!(
+            "msaa{n} is not supported by {} for these targets (supported: none{}{})",
+            gpu.info.name,
+            if have.is_empty() { "" } else { ", " },
+            have.join(", ")
+        )));
+    }
+    Ok(n)
+}
+
 impl Renderer {
     /// Uploads the scene's species, terrain and ground texture and creates the targets and
     /// passes of `config`.
     pub fn new(gpu: &Gpu, scene: &SceneAssets, config: &RendererConfig) -> Result<Self, LightingError> {
         let (device, queue) = (&gpu.device, &gpu.queue);
-        let targets = FrameTargets::new(device, config.width, config.height, config.hdr)?;
+        let samples = check_msaa(gpu, config)?;
+        let targets = FrameTargets::new(device, config.width, config.height, config.hdr, samples)?;
         let layouts = BindLayouts::new(device);
         let samplers = Samplers::new(device);
         let map_size = if config.shadow_cache {
@@ -125,10 +150,10 @@ impl Renderer {
             terrain,
             instances: InstanceChunks::new(device, "instances"),
             shadow,
-            sky: SkyPass::new(device, &layouts, lit),
-            lighting: LightingPass::new(device, &layouts, lit, config.depth_prepass),
-            prepass: config.depth_prepass.then(|| PrepassPass::new(device, &layouts)),
-            points: PointsPass::new(device, &layouts, lit, &sets, config.indexed_quads),
+            sky: SkyPass::new(device, &layouts, lit, samples),
+            lighting: LightingPass::new(device, &layouts, lit, config.depth_prepass, samples),
+            prepass: config.depth_prepass.then(|| PrepassPass::new(device, &layouts, samples)),
+            points: PointsPass::new(device, &layouts, lit, &sets, config.indexed_quads, samples),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
             blit: None,
             timer: PassTimer::new(gpu),
@@ -351,7 +376,8 @@ impl Renderer {
 
     /// Recreates the frame targets at a new size (a window was resized).
     pub fn resize(&mut self, gpu: &Gpu, width: u32, height: u32) -> Result<(), LightingError> {
-        self.targets = FrameTargets::new(&gpu.device, width, height, self.tonemap.is_some())?;
+        let samples = self.targets.samples();
+        self.targets = FrameTargets::new(&gpu.device, width, height, self.tonemap.is_some(), samples)?;
         if let Some(t) = &mut self.tonemap {
             t.resize(&gpu.device, &self.targets);
         }

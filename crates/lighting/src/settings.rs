@@ -62,6 +62,9 @@ pub struct RendererConfig {
     /// LOD quads as 4 indexed vertices, each corner shaded once (`false`: 6 unindexed
     /// vertices, as before; for comparisons).
     pub indexed_quads: bool,
+    /// Samples per pixel of the lighting pass (1: no MSAA); masked leaves and petals use
+    /// alpha-to-coverage. The shadow map keeps one sample.
+    pub msaa: u32,
 }
 
 impl RendererConfig {
@@ -75,6 +78,7 @@ impl RendererConfig {
             shadow_cache: false,
             depth_prepass: false,
             indexed_quads: true,
+            msaa: 1,
         }
     }
 }

@@ -19,6 +19,10 @@ pub(crate) struct FrameTargets {
     pub(crate) depth_view: wgpu::TextureView,
     /// The HDR texture and its view (HDR path only).
     pub(crate) hdr: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// With MSAA: the multisampled colour (in the lit format) and depth the lighting pass
+    /// draws into, resolved into [`FrameTargets::lit_view`].
+    ms: Option<(wgpu::TextureView, wgpu::TextureView)>,
+    samples: u32,
 }
 
 fn texture(
@@ -28,11 +32,22 @@ fn texture(
     format: wgpu::TextureFormat,
     usage: wgpu::TextureUsages,
 ) -> (wgpu::Texture, wgpu::TextureView) {
+    texture_ms(device, label, (width, height), format, usage, 1)
+}
+
+fn texture_ms(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    samples: u32,
+) -> (wgpu::Texture, wgpu::TextureView) {
     let t = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
-        sample_count: 1,
+        sample_count: samples,
         dimension: wgpu::TextureDimension::D2,
         format,
         usage,
@@ -52,8 +67,15 @@ pub(crate) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Resu
 }
 
 impl FrameTargets {
-    /// Targets of `width` × `height` (checked against the adapter's limits).
-    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32, hdr: bool) -> Result<Self, LightingError> {
+    /// Targets of `width` × `height` (checked against the adapter's limits), the lighting
+    /// pass's with `samples` per pixel.
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        hdr: bool,
+        samples: u32,
+    ) -> Result<Self, LightingError> {
         check_size(device, width, height)?;
         use wgpu::TextureUsages as U;
         let size = (width, height);
@@ -63,7 +85,33 @@ impl FrameTargets {
         let hdr = hdr.then(|| {
             texture(device, "hdr frame", size, HDR_FORMAT, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC)
         });
-        Ok(Self { color, color_view, depth_view, hdr })
+        let lit = if hdr.is_some() { HDR_FORMAT } else { COLOR_FORMAT };
+        let ms = (samples > 1).then(|| {
+            let (_, c) = texture_ms(device, "colour (multisampled)", size, lit, U::RENDER_ATTACHMENT, samples);
+            let (_, d) = texture_ms(device, "depth (multisampled)", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT, samples);
+            (c, d)
+        });
+        Ok(Self { color, color_view, depth_view, hdr, ms, samples: samples.max(1) })
+    }
+
+    /// Samples per pixel of the lighting pass.
+    pub(crate) fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The colour attachment of the lighting pass (multisampled with MSAA).
+    pub(crate) fn pass_color_view(&self) -> &wgpu::TextureView {
+        self.ms.as_ref().map_or(self.lit_view(), |(c, _)| c)
+    }
+
+    /// Where the lighting pass resolves to (MSAA only).
+    pub(crate) fn resolve_view(&self) -> Option<&wgpu::TextureView> {
+        self.ms.as_ref().map(|_| self.lit_view())
+    }
+
+    /// The depth attachment of the lighting pass and the pre-pass.
+    pub(crate) fn pass_depth_view(&self) -> &wgpu::TextureView {
+        self.ms.as_ref().map_or(&self.depth_view, |(_, d)| d)
     }
 
     /// Width and height.

@@ -26,13 +26,21 @@ impl LightingPass {
         layouts: &BindLayouts,
         target: wgpu::TextureFormat,
         prepassed: bool,
+        samples: u32,
     ) -> Self {
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));
         let targets = [Some(target.into())];
+        // Alpha-to-coverage writes the outline's alpha as coverage; the target keeps the
+        // clear's opaque alpha.
+        let a2c_targets =
+            [Some(wgpu::ColorTargetState { format: target, blend: None, write_mask: wgpu::ColorWrites::COLOR })];
+        let a2c = samples > 1 && !prepassed;
         let pipeline = |cull: Option<wgpu::Face>, label: &str| {
             let (depth, fragment) = if prepassed {
                 (depth_state(false, wgpu::CompareFunction::Equal, Default::default()), "fs_main_prepassed")
+            } else if a2c {
+                (depth_state(true, wgpu::CompareFunction::Less, Default::default()), "fs_main_a2c")
             } else {
                 (depth_state(true, wgpu::CompareFunction::Less, Default::default()), "fs_main")
             };
@@ -43,7 +51,8 @@ impl LightingPass {
                 vertex: "vs_main",
                 cull,
                 depth,
-                fragment: Some((fragment, &targets)),
+                fragment: Some((fragment, if a2c { &a2c_targets } else { &targets })),
+                multisample: super::multisample(samples, a2c),
             };
             polygon_pipeline(device, p)
         };
@@ -71,13 +80,13 @@ impl LightingPass {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lighting"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: targets.lit_view(),
+                view: targets.pass_color_view(),
                 depth_slice: None,
-                resolve_target: None,
+                resolve_target: targets.resolve_view(),
                 ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
+                view: targets.pass_depth_view(),
                 depth_ops: Some(wgpu::Operations {
                     load: if self.prepassed { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(1.0) },
                     store: wgpu::StoreOp::Store,

@@ -32,6 +32,13 @@ pub(crate) struct PolygonPipeline<'a> {
     pub(crate) depth: wgpu::DepthStencilState,
     /// Fragment entry point and colour targets (`None`: depth only).
     pub(crate) fragment: Option<(&'a str, &'a [Option<wgpu::ColorTargetState>])>,
+    /// Samples per pixel, and alpha-to-coverage.
+    pub(crate) multisample: wgpu::MultisampleState,
+}
+
+/// Multisampling with `samples` per pixel (1: none), alpha-to-coverage where asked.
+pub(crate) fn multisample(samples: u32, alpha_to_coverage: bool) -> wgpu::MultisampleState {
+    wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: alpha_to_coverage && samples > 1 }
 }
 
 /// A pipeline over meshes with instances (counter-clockwise front faces).
@@ -48,7 +55,7 @@ pub(crate) fn polygon_pipeline(device: &wgpu::Device, p: PolygonPipeline) -> wgp
         },
         primitive: wgpu::PrimitiveState { cull_mode: p.cull, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
         depth_stencil: Some(p.depth),
-        multisample: Default::default(),
+        multisample: p.multisample,
         fragment: p.fragment.map(|(entry, targets)| wgpu::FragmentState {
             module: p.module,
             entry_point: Some(entry),

@@ -15,7 +15,7 @@ pub(crate) struct PrepassPass {
 }
 
 impl PrepassPass {
-    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, samples: u32) -> Self {
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "depth pre-pass", true, Some(&layouts.material));
         let pipeline = |cull: Option<wgpu::Face>, masked: bool| {
@@ -28,6 +28,7 @@ impl PrepassPass {
                 cull,
                 depth: depth_state(true, wgpu::CompareFunction::Less, Default::default()),
                 fragment: masked.then_some(("fs_depth_masked", &[][..])),
+                multisample: super::multisample(samples, false),
             };
             polygon_pipeline(device, p)
         };
@@ -47,7 +48,7 @@ impl PrepassPass {
         geometry: &Geometry,
         stats: &mut FrameStats,
     ) {
-        let mut pass = begin_depth_pass(enc, "depth pre-pass", &targets.depth_view, None);
+        let mut pass = begin_depth_pass(enc, "depth pre-pass", targets.pass_depth_view(), None);
         pass.set_bind_group(0, &frame.scene, &[]);
         for (part, run) in geometry.view_draws() {
             let set = if part.two_sided { &self.two_sided } else { &self.one_sided };

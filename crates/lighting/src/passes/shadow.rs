@@ -44,6 +44,7 @@ impl ShadowPass {
                 cull: None,
                 depth: depth_state(true, wgpu::CompareFunction::Less, SHADOW_BIAS),
                 fragment: masked.then_some(("fs_shadow_masked", &[][..])),
+                multisample: Default::default(),
             };
             polygon_pipeline(device, p)
         };

@@ -12,7 +12,7 @@ pub(crate) struct SkyPass {
 }
 
 impl SkyPass {
-    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat, samples: u32) -> Self {
         let module = shaders::SKY.module(device);
         let layout = layouts.pipeline(device, "sky", false, None);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -26,7 +26,7 @@ impl SkyPass {
             },
             primitive: Default::default(),
             depth_stencil: Some(depth_state(false, wgpu::CompareFunction::Always, Default::default())),
-            multisample: Default::default(),
+            multisample: super::multisample(samples, false),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_sky"),

@@ -64,6 +64,7 @@ impl PointsPass {
         target: wgpu::TextureFormat,
         sets: &[(Option<&LodSets>, Optics)],
         indexed: bool,
+        samples: u32,
     ) -> Self {
         let module = shaders::POINTS.module(device);
         let scene_layout = layouts.pipeline(device, "lod", true, Some(&layouts.lod_set));
@@ -89,7 +90,8 @@ impl PointsPass {
                     wgpu::CompareFunction::Less,
                     if shadow { SHADOW_BIAS } else { Default::default() },
                 )),
-                multisample: Default::default(),
+                // The shadow map has one sample; the frame `samples`.
+                multisample: super::multisample(if shadow { 1 } else { samples }, false),
                 fragment: (!shadow).then(|| wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fs_lod"),

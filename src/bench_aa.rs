@@ -1,0 +1,174 @@
+//! `sylva bench aa`: each anti-aliasing method the adapter offers against a truth of 16
+//! samples a pixel (4×4 supersampled, box filtered in linear light), on the four views of
+//! `bench lod`: frame time, mean FLIP, and shimmer along a slow walk (the frame-to-frame
+//! change beyond the truth's, which is the motion itself). Full polygons throughout, so that
+//! only the anti-aliasing differs from the truth.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, ensure};
+use glam::Vec3;
+use image::RgbaImage;
+use serde::Serialize;
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, LodSettings};
+use sylva_scene::Scene;
+
+use crate::Aa;
+use crate::bench_lod::{box_down, flip_mean, mean_abs, measure, views};
+use crate::frame::{Frames, FramesConfig, render_frame};
+use crate::output::write_bytes;
+
+/// Arguments of `sylva bench aa`.
+#[derive(clap::Args, Debug)]
+pub struct AaArgs {
+    /// Plants in the built-in scene.
+    #[arg(long, default_value_t = 2000)]
+    pub plants: usize,
+    /// Frame width.
+    #[arg(long, default_value_t = 480)]
+    pub width: u32,
+    /// Frame height.
+    #[arg(long, default_value_t = 270)]
+    pub height: u32,
+    /// Timed frames per view and method (median).
+    #[arg(long, default_value_t = 3)]
+    pub frames: usize,
+    /// Frames of the slow walk for shimmer (5 cm apart).
+    #[arg(long, default_value_t = 12)]
+    pub walk: usize,
+    /// Report file.
+    #[arg(long, default_value = "bench_aa.json")]
+    pub json: PathBuf,
+}
+
+#[derive(Serialize)]
+struct MethodRow {
+    aa: Aa,
+    samples: u32,
+    /// Median frame time per view, ms.
+    frame_ms: Vec<f64>,
+    /// Mean FLIP against the truth per view.
+    flip: Vec<f64>,
+    mean_frame_ms: f64,
+    mean_flip: f64,
+    /// Mean absolute frame-to-frame change along the walk (0–255 per channel).
+    walk_change: f64,
+    /// `walk_change` less the truth's: flicker.
+    shimmer: f64,
+    time_vs_none: f64,
+    flip_vs_none: f64,
+    shimmer_vs_none: f64,
+}
+
+const SUPERSAMPLE: u32 = 4;
+const STEP_M: f32 = 0.05;
+
+fn walk(start: &Camera, n: usize) -> Vec<Camera> {
+    let dir = (start.target - start.eye).normalize_or(Vec3::NEG_Z) * Vec3::new(1.0, 0.0, 1.0);
+    (0..n)
+        .map(|i| Camera {
+            eye: start.eye + dir * STEP_M * i as f32,
+            target: start.target + dir * STEP_M * i as f32,
+            ..*start
+        })
+        .collect()
+}
+
+fn walk_change(frames: &[RgbaImage]) -> f64 {
+    let d: f64 = frames.windows(2).map(|w| mean_abs(&w[0], &w[1])).sum();
+    d / (frames.len().saturating_sub(1)).max(1) as f64
+}
+
+/// Runs `sylva bench aa`.
+pub fn aa(a: &AaArgs) -> Result<()> {
+    ensure!(a.frames > 0 && a.walk >= 2, "--frames must be ≥ 1 and --walk ≥ 2");
+    let scene = Scene::default_scene(a.plants, 1)?;
+    let gpu = Gpu::headless()?;
+    let sun = FrameSettings::sun_direction(200.0, 32.0);
+    let aspect = a.width as f32 / a.height as f32;
+    let views = views(&scene, aspect);
+    let path = walk(&views[0].1, a.walk);
+    let settings = |cam: &Camera| FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(*cam, sun) };
+    let full = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
+
+    // The truth: full polygons at 4× the size a side, box filtered.
+    let (tw, th) = (a.width * SUPERSAMPLE, a.height * SUPERSAMPLE);
+    let mut truth_frames = Frames::new(&gpu, &scene, &FramesConfig::new(tw, th).lod(full(th)))?;
+    let t0 = Instant::now();
+    let mut truths = Vec::new();
+    for (_, cam) in &views {
+        truths.push(box_down(&render_frame(&gpu, &mut truth_frames, &scene, &settings(cam))?.0, SUPERSAMPLE));
+    }
+    let mut truth_walk = Vec::new();
+    for cam in &path {
+        truth_walk.push(box_down(&render_frame(&gpu, &mut truth_frames, &scene, &settings(cam))?.0, SUPERSAMPLE));
+    }
+    drop(truth_frames);
+    let truth_change = walk_change(&truth_walk);
+    eprintln!(
+        "truth: {} views and {} walk frames at {tw}×{th} in {:.0} s",
+        views.len(),
+        path.len(),
+        t0.elapsed().as_secs_f64()
+    );
+
+    let mut rows: Vec<MethodRow> = Vec::new();
+    for aa in [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8] {
+        let config = FramesConfig::new(a.width, a.height).lod(full(a.height)).msaa(aa.samples());
+        let mut frames = match Frames::new(&gpu, &scene, &config) {
+            Ok(f) => f,
+            Err(e) if aa != Aa::None => {
+                eprintln!("{aa:?}: skipped ({e:#})");
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let (mut frame_ms, mut flip) = (Vec::new(), Vec::new());
+        for (k, (_, cam)) in views.iter().enumerate() {
+            let (ms, img, _) = measure(&gpu, &mut frames, &scene, &settings(cam), a.frames)?;
+            frame_ms.push(ms);
+            flip.push(flip_mean(&truths[k], &img));
+        }
+        let mut walked = Vec::new();
+        for cam in &path {
+            walked.push(render_frame(&gpu, &mut frames, &scene, &settings(cam))?.0);
+        }
+        let change = walk_change(&walked);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let (mean_frame_ms, mean_flip) = (mean(&frame_ms), mean(&flip));
+        let shimmer = change - truth_change;
+        let base = rows.first();
+        let ratio = |x: f64, b: Option<f64>| b.map_or(1.0, |b| x / b);
+        let row = MethodRow {
+            aa,
+            samples: aa.samples(),
+            time_vs_none: ratio(mean_frame_ms, base.map(|b| b.mean_frame_ms)),
+            flip_vs_none: ratio(mean_flip, base.map(|b| b.mean_flip)),
+            shimmer_vs_none: ratio(shimmer, base.map(|b| b.shimmer)),
+            frame_ms,
+            flip,
+            mean_frame_ms,
+            mean_flip,
+            walk_change: change,
+            shimmer,
+        };
+        eprintln!(
+            "{aa:?}: {:.0} ms (×{:.2}), FLIP {:.4} (×{:.2}), shimmer {:.3} (×{:.2})",
+            row.mean_frame_ms, row.time_vs_none, row.mean_flip, row.flip_vs_none, row.shimmer, row.shimmer_vs_none
+        );
+        rows.push(row);
+    }
+    let report = serde_json::json!({
+        "adapter": gpu.describe(),
+        "plants": a.plants,
+        "size": [a.width, a.height],
+        "truth": format!("{SUPERSAMPLE}×{SUPERSAMPLE} supersampled full polygons, box filtered in linear light"),
+        "views": views.iter().map(|v| v.0.clone()).collect::<Vec<_>>(),
+        "walk": { "frames": path.len(), "step_m": STEP_M, "truth_change": truth_change },
+        "methods": rows,
+    });
+    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
+    Ok(())
+}
