@@ -59,6 +59,12 @@ pub struct FlyArgs {
     /// Anti-aliasing: none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
     #[arg(long, value_enum, default_value_t = crate::Aa::None)]
     pub aa: crate::Aa,
+    /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
+    #[arg(long)]
+    pub video: Option<PathBuf>,
+    /// Frames per second of the video.
+    #[arg(long, default_value_t = 30)]
+    pub fps: u32,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -196,6 +202,9 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
+    if let Some(v) = &a.video {
+        crate::video::check(v, a.width, a.height, a.fps)?;
+    }
     let loaded = LoadedScene::load(a.scene.as_deref(), a.plants)?;
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
@@ -212,10 +221,17 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     let trace = SharedBuf::default();
     let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().writer(trace.clone()).include_args(true).build();
     let subscriber = tracing_subscriber::registry().with(chrome);
+    let mut video = a.video.as_deref().map(|v| crate::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
     let walk = Walk { a, loaded: &loaded, gpu: &gpu, effects, signals: &signals };
-    let result = tracing::subscriber::with_default(subscriber, || walk.run(&mut frames, &mut files));
+    let result = tracing::subscriber::with_default(subscriber, || walk.run(&mut frames, &mut files, video.as_mut()));
     drop(guard);
     let (rows, interrupted) = result?;
+    // The frames rendered (all, or up to an interrupt) make a complete video.
+    if let Some(v) = video.take() {
+        let n = v.frames();
+        let path = v.finish()?;
+        eprintln!("wrote {} ({n} frames at {} fps)", path.display(), a.fps);
+    }
     files.append_csv(&csv_summary(&rows))?;
     write_report(a, &gpu, &rows, frames.renderer.has_timestamps(), &mut files)?;
     write_plot(a, &rows, frames.renderer.has_timestamps(), &mut files)?;
@@ -239,7 +255,12 @@ struct Walk<'a> {
 
 impl Walk<'_> {
     /// Renders the frames; returns their rows and the signal that stopped the walk, if any.
-    fn run(&self, frames: &mut Frames, files: &mut FlyFiles) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
+    fn run(
+        &self,
+        frames: &mut Frames,
+        files: &mut FlyFiles,
+        mut video: Option<&mut crate::video::Video>,
+    ) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
         let (a, gpu, scene, path, sun) = (self.a, self.gpu, &self.loaded.scene, &self.loaded.path, self.loaded.sun);
         let effects = self.effects;
         let bar = indicatif::ProgressBar::new(a.frames as u64);
@@ -274,11 +295,16 @@ impl Walk<'_> {
             let total_ms = t0.elapsed().as_secs_f64() * 1e3;
             let passes = frames.renderer.pass_times(gpu)?;
             let tr = Instant::now();
-            if !a.no_frames {
+            if !a.no_frames || video.is_some() {
                 let _r = tracing::info_span!("readback+png").entered();
                 let img = frames.renderer.read_frame(gpu)?;
-                write_png(&img, &files.path("frames").join(format!("{i:04}.png")))?;
-                files.frame_written();
+                if !a.no_frames {
+                    write_png(&img, &files.path("frames").join(format!("{i:04}.png")))?;
+                    files.frame_written();
+                }
+                if let Some(v) = video.as_mut() {
+                    v.push(&img)?;
+                }
             }
             rows.push(FrameRow {
                 frame: i,
@@ -306,7 +332,8 @@ impl Walk<'_> {
             if rows.len() % REPORT_EVERY == 0 {
                 write_report(a, gpu, &rows, frames.renderer.has_timestamps(), files)?;
             }
-            bar.set_message(format!("{total_ms:.0} ms/frame"));
+            let encoding = video.as_ref().map_or(String::new(), |v| format!(", encoding {} frames", v.frames()));
+            bar.set_message(format!("{total_ms:.0} ms/frame{encoding}"));
             bar.inc(1);
         }
         bar.finish_and_clear();

@@ -15,6 +15,7 @@ pub mod optics_store;
 pub mod output;
 pub mod plot;
 pub mod reference_cmd;
+pub mod video;
 pub mod view;
 
 /// On or off, for command-line switches such as `--hdr on|off`.

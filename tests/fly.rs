@@ -18,6 +18,9 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         no_frames: false,
         hdr: sylva::Switch::On,
         shadow_cache: false,
+        aa: sylva::Aa::None,
+        video: None,
+        fps: 30,
     }
 }
 
