@@ -129,7 +129,7 @@ fn rmse(a: &RgbaImage, b: &RgbaImage) -> f64 {
     (s / (a.width() * a.height() * 3).max(1) as f64).sqrt()
 }
 
-pub(crate) fn mean_abs(a: &RgbaImage, b: &RgbaImage) -> f64 {
+pub fn mean_abs(a: &RgbaImage, b: &RgbaImage) -> f64 {
     let s: u64 =
         a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|k| p.0[k].abs_diff(q.0[k]) as u64).sum::<u64>()).sum();
     s as f64 / (a.width() * a.height() * 3).max(1) as f64
@@ -176,7 +176,7 @@ fn side_by_side(a: &RgbaImage, b: &RgbaImage) -> RgbaImage {
 }
 
 /// Box-filters an sRGB image by `k` a side, averaging linear light.
-pub(crate) fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
+pub fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
     let lin = |c: u8| {
         let c = c as f64 / 255.0;
         if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }

@@ -1,0 +1,67 @@
+//! MSAA with alpha-to-coverage on whatever adapter the machine has (lavapipe offers 4×): the
+//! frame stays opaque, and along a slow walk (5 cm a frame) it changes less from frame to
+//! frame than the aliased one: less shimmer.
+
+use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, LodSettings};
+use sylva_scene::Scene;
+
+const W: u32 = 200;
+const H: u32 = 112;
+
+fn frame(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32) -> anyhow::Result<image::RgbaImage> {
+    Ok(walk(gpu, scene, w, h, samples, 1)?.remove(0))
+}
+
+fn walk(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32, n: usize) -> anyhow::Result<Vec<image::RgbaImage>> {
+    let lod = LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
+    let mut f = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod).msaa(samples))?;
+    let mut out = Vec::new();
+    for i in 0..n {
+        let step = glam::Vec3::new(0.0, 0.0, -0.05 * i as f32);
+        let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 20.0, 1.7) + step;
+        let target = scene.eye_at(0.0, 0.0, 4.0) + step;
+        let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: w as f32 / h as f32, near: 0.1, far: 600.0 };
+        let s = FrameSettings {
+            exposure: Some(0.8),
+            ..FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 30.0))
+        };
+        out.push(render_frame(gpu, &mut f, scene, &s)?.0);
+    }
+    Ok(out)
+}
+
+fn change(frames: &[image::RgbaImage]) -> f64 {
+    let d: f64 = frames.windows(2).map(|w| sylva::bench_lod::mean_abs(&w[0], &w[1])).sum();
+    d / (frames.len() - 1) as f64
+}
+
+#[test]
+fn msaa_is_opaque_and_shimmers_less() {
+    let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
+    let scene = Scene::default_scene(1500, 1).unwrap();
+    let msaa = match frame(&gpu, &scene, W, H, 4) {
+        Ok(f) => f,
+        Err(e) => {
+            // Refused with the supported counts named, never a panic.
+            let e = format!("{e:#}");
+            assert!(e.contains("msaa4") && e.contains("supported"), "{e}");
+            eprintln!("skipped: {e}");
+            return;
+        }
+    };
+    let none = frame(&gpu, &scene, W, H, 1).unwrap();
+    assert!(msaa.pixels().all(|p| p.0[3] == 255), "alpha-to-coverage leaked into the frame's alpha");
+    assert_ne!(msaa, none);
+    // Shimmer: the frame-to-frame change beyond a 4×4 supersampled truth's (the motion).
+    let truth: Vec<_> =
+        walk(&gpu, &scene, W * 4, H * 4, 1, 6).unwrap().iter().map(|f| sylva::bench_lod::box_down(f, 4)).collect();
+    let ct = change(&truth);
+    let (cn, cm) = (change(&walk(&gpu, &scene, W, H, 1, 6).unwrap()), change(&walk(&gpu, &scene, W, H, 4, 6).unwrap()));
+    eprintln!("frame-to-frame change along the walk: truth {ct:.3}, none {cn:.3}, msaa4 {cm:.3}");
+    assert!(cm - ct < (cn - ct) * 0.9, "shimmer: msaa4 {:.3} against none {:.3}", cm - ct, cn - ct);
+    // Too many samples for any adapter: a clear error.
+    let e = format!("{:#}", frame(&gpu, &scene, 64, 36, 64).err().unwrap());
+    assert!(e.contains("msaa64") && e.contains("supported"), "{e}");
+}
