@@ -1,7 +1,7 @@
 //! `sylva view`: an interactive window (winit + wgpu surface). Mouse-look with the left button
 //! held, WASD to fly (Space/Shift up/down, Ctrl faster), arrow keys move the sun, 1–9 toggle
-//! the effects (in `Effects::NAMES` order), +/− change the LOD quality, L toggles LOD, P
-//! walks the scene's camera path, Esc quits. A scene file's sun, camera path and cell size
+//! the effects (in `Effects::NAMES` order), +/− change the LOD quality, L toggles LOD, M cycles
+//! the anti-aliasing, P walks the scene's camera path, Esc quits. A scene file's sun, camera path and cell size
 //! are used. Frame time and counts are shown in the title bar. Resizes, minimising and lost
 //! or outdated surfaces are handled.
 
@@ -34,6 +34,9 @@ pub struct ViewArgs {
     /// Close after this many frames (for smoke tests); 0 runs until closed.
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
+    /// Anti-aliasing to start with (M cycles through what the adapter offers).
+    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
+    pub aa: crate::Aa,
 }
 
 struct Gfx {
@@ -63,6 +66,7 @@ struct App {
     last: Instant,
     drawn: u64,
     ms: f64,
+    aa: crate::Aa,
 }
 
 /// Walking speed along the camera path (m/s).
@@ -106,7 +110,7 @@ impl App {
             view_formats: vec![],
         };
         surface.configure(&gpu.device, &config);
-        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size);
+        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size).msaa(self.aa.samples());
         let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
         Ok(Gfx { window, surface, config, gpu, frames })
     }
@@ -183,13 +187,14 @@ impl App {
         g.gpu.wait()?;
         self.ms = self.ms * 0.8 + t.elapsed().as_secs_f64() * 1e3 * 0.2;
         g.window.set_title(&format!(
-            "sylva — {:.0} ms — {} plants, {} k triangles, {} k points, {} draws — quality {quality:.2}{} — sun {:.0}°/{:.0}°{}",
+            "sylva — {:.0} ms — {} plants, {} k triangles, {} k points, {} draws — quality {quality:.2}{} — AA {:?} — sun {:.0}°/{:.0}°{}",
             self.ms,
             stats.instances,
             stats.triangles / 1000,
             stats.points / 1000,
             stats.draw_calls,
             if lod { "" } else { " (LOD off)" },
+            self.aa,
             sun.0,
             sun.1,
             off_effects(effects)
@@ -224,8 +229,29 @@ impl App {
             KeyCode::Equal | KeyCode::NumpadAdd => self.quality = (self.quality * 1.25).min(8.0),
             KeyCode::Minus | KeyCode::NumpadSubtract => self.quality = (self.quality / 1.25).max(0.1),
             KeyCode::KeyL => self.lod = !self.lod,
+            KeyCode::KeyM => self.cycle_aa(),
             KeyCode::KeyP => self.walking = if self.walking.is_some() { None } else { Some(0.0) },
             _ => {}
+        }
+    }
+}
+
+impl App {
+    /// Switches to the next anti-aliasing the adapter offers (the frames are set up again).
+    fn cycle_aa(&mut self) {
+        use crate::Aa;
+        let order = [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8];
+        let Some(g) = self.gfx.as_mut() else { return };
+        let at = order.iter().position(|a| *a == self.aa).unwrap_or(0);
+        for k in 1..=order.len() {
+            let next = order[(at + k) % order.len()];
+            let fc =
+                FramesConfig::new(g.config.width, g.config.height).cell_size(self.scene.cell_size).msaa(next.samples());
+            if let Ok(f) = Frames::new(&g.gpu, &self.scene.scene, &fc) {
+                g.frames = f;
+                self.aa = next;
+                return;
+            }
         }
     }
 }
@@ -312,6 +338,7 @@ pub fn view(args: ViewArgs) -> Result<()> {
     let scene = LoadedScene::load(args.scene.as_deref(), args.plants)?;
     let start = scene.path.camera(&scene.scene.terrain, 0.0, 60.0, 1.0);
     let sun = scene.sun;
+    let args_aa = args.aa;
     let event_loop = EventLoop::new()
         .map_err(|e| anyhow!("no window system ({e}); `sylva view` needs a display, `sylva fly` runs headless"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
@@ -333,6 +360,7 @@ pub fn view(args: ViewArgs) -> Result<()> {
         last: Instant::now(),
         drawn: 0,
         ms: 0.0,
+        aa: args_aa,
     };
     app.look(start.eye, start.forward());
     event_loop.run_app(&mut app).map_err(|e| anyhow!("event loop: {e}"))?;
