@@ -111,6 +111,22 @@ pub(super) fn check_refs(root: &gltf::json::Root) -> Result<(), String> {
             return Err(oob(format!("material {i} baseColorTexture"), t.index.value(), nt));
         }
     }
+    // gltf's Texture::sampler and Sampler::wrap_* unwrap these.
+    let ns = root.samplers.len();
+    for (i, t) in root.textures.iter().enumerate() {
+        if let Some(s) = t.sampler.filter(|s| s.value() >= ns) {
+            return Err(oob(format!("texture {i} sampler"), s.value(), ns));
+        }
+    }
+    for (i, s) in root.samplers.iter().enumerate() {
+        let valid = matches!(s.wrap_s, Checked::Valid(_))
+            && matches!(s.wrap_t, Checked::Valid(_))
+            && s.mag_filter.as_ref().is_none_or(|f| matches!(f, Checked::Valid(_)))
+            && s.min_filter.as_ref().is_none_or(|f| matches!(f, Checked::Valid(_)));
+        if !valid {
+            return Err(format!("sampler {i} has an invalid filter or wrap mode"));
+        }
+    }
     for (i, img) in root.images.iter().enumerate() {
         if let Some(v) = img.buffer_view.filter(|v| v.value() >= nv) {
             return Err(oob(format!("image {i} bufferView"), v.value(), nv));
