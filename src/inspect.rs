@@ -121,6 +121,15 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
         if src.outside_skipped > 0 {
             println!("    skipped {} outside the terrain", src.outside_skipped);
         }
+        if src.in_corridor > 0 && src.kind == "inventory" {
+            let c = s.corridor.as_ref().map_or(0.0, |c| c.clearance());
+            println!(
+                "    warning: {} trunks stand within {c} m of the camera path (the walk may pass through them)",
+                src.in_corridor
+            );
+        } else if src.in_corridor > 0 {
+            println!("    kept {} samples out of the camera path's corridor", src.in_corridor);
+        }
         for (name, target, placed, area) in &src.stands {
             println!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0);
         }

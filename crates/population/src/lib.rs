@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 
 mod camera;
+mod corridor;
 mod cull;
 mod draws;
 mod heightfield;
@@ -13,6 +14,7 @@ mod terrain_tiles;
 mod world;
 
 pub use camera::{Camera, Frustum, right_up, up_hint};
+pub use corridor::Corridor;
 pub use cull::PlantIndex;
 pub use draws::{
     CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible, farthest_extent,

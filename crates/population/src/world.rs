@@ -127,6 +127,19 @@ impl Population {
     /// Scatters `count` plants uniformly over the terrain (`margin` metres in from its edge),
     /// picking species by weight, with random yaw and scale; deterministic for a seed.
     pub fn scatter(&mut self, terrain: &Terrain, count: usize, margin: f32, seed: u64) -> Result<(), PopulationError> {
+        self.scatter_clear(terrain, count, margin, seed, None)
+    }
+
+    /// [`Population::scatter`] keeping trunks out of `corridor` (positions inside it are drawn
+    /// again, at most 64 times, so that a corridor covering the terrain cannot hang).
+    pub fn scatter_clear(
+        &mut self,
+        terrain: &Terrain,
+        count: usize,
+        margin: f32,
+        seed: u64,
+        corridor: Option<&crate::corridor::Corridor>,
+    ) -> Result<(), PopulationError> {
         let total: f32 = self.species.iter().map(|s| s.weight.max(0.0)).sum();
         if self.species.is_empty() || !(total > 0.0 && total.is_finite()) {
             return Err(PopulationError::Invalid("species weights must be positive and finite".into()));
@@ -149,7 +162,17 @@ impl Population {
                 }
                 pick -= s.weight.max(0.0);
             }
-            let p = terrain.center + Vec2::new(rng.random_range(-half.x..=half.x), rng.random_range(-half.y..=half.y));
+            let mut p =
+                terrain.center + Vec2::new(rng.random_range(-half.x..=half.x), rng.random_range(-half.y..=half.y));
+            if let Some(c) = corridor {
+                for _ in 0..64 {
+                    if !c.contains(p) {
+                        break;
+                    }
+                    p = terrain.center
+                        + Vec2::new(rng.random_range(-half.x..=half.x), rng.random_range(-half.y..=half.y));
+                }
+            }
             let info = &self.species[sid];
             let (lo, hi) = info.scale_range;
             let scale = if hi > lo { rng.random_range(lo..hi) } else { lo };

@@ -63,6 +63,9 @@ pub struct SourceReport {
     pub unknown_skipped: BTreeMap<String, usize>,
     /// Rows or samples outside the terrain, skipped.
     pub outside_skipped: usize,
+    /// Inventory trunks standing in the camera path's corridor (kept, warned about); area
+    /// samples there (skipped).
+    pub in_corridor: usize,
     /// Per stand: name, plants asked for (density × area), placed, area in m².
     pub stands: Vec<(String, usize, usize, f64)>,
 }
@@ -233,6 +236,9 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
         if already + batch.len() >= MAX_PLANTS {
             bail!("more than {MAX_PLANTS} plants");
         }
+        if scene.corridor.as_ref().is_some_and(|c| c.contains(p)) {
+            report.in_corridor += 1;
+        }
         batch.push((Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen }, SpeciesId(id as u16)));
         *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
         Ok(())
@@ -297,6 +303,10 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed:
             let p = frame.to_world(e, n);
             if !terrain.contains(p) {
                 report.outside_skipped += 1;
+                continue;
+            }
+            if scene.corridor.as_ref().is_some_and(|c| c.contains(p)) {
+                report.in_corridor += 1;
                 continue;
             }
             let t = Transform { position: glam::Vec3::new(p.x, terrain.height(p.x, p.y), p.y), yaw, scale, widen: 1.0 };

@@ -7,7 +7,7 @@ use sylva_plants::gltf_io::{LoadLimits, load_gltf};
 use sylva_plants::lod_sets::{LodSets, build_lod_sets};
 use sylva_plants::species::recipe;
 use sylva_plants::{Optics, PlantModel};
-use sylva_population::{LodSpecies, Population, SpeciesInfo, Terrain};
+use sylva_population::{CameraPath, Corridor, LodSpecies, Population, SpeciesInfo, Terrain};
 
 use crate::crs::SceneFrame;
 
@@ -85,7 +85,12 @@ pub struct Scene {
     pub lod_sets: Vec<LodSets>,
     /// Scene coordinates (CRS and origin) of the world frame.
     pub frame: SceneFrame,
+    /// The plant-free corridor along the camera path, if any.
+    pub corridor: Option<Corridor>,
 }
+
+/// Metres either side of the default walk kept free of trunks.
+pub const DEFAULT_CLEARANCE: f32 = 2.5;
 
 /// The default mix: (species, share, scale range).
 pub const DEFAULT_MIX: [(&str, f32, (f32, f32)); 6] = [
@@ -135,16 +140,19 @@ impl Scene {
             .collect()
     }
 
-    /// The default scene: a hilly 240 m square with the default species mix.
+    /// The default scene: a hilly 240 m square with the default species mix, its walk kept
+    /// clear of trunks.
     pub fn default_scene(plants: usize, seed: u64) -> Result<Scene> {
         check_plants(plants, "--plants")?;
         let terrain = Terrain::hills(default_terrain_size(plants), 6.0, seed as u32, glam::Vec2::ZERO);
+        // The default walk passes between the plants, not through trunks.
+        let corridor = Corridor::new(&CameraPath::default_walk(&terrain), DEFAULT_CLEARANCE);
         let mut species = Vec::new();
         for (name, weight, scale_range) in DEFAULT_MIX {
             let (model, optics) = load_builtin(name)?;
             species.push(SceneSpecies { name: name.into(), model, optics, weight, scale_range });
         }
-        Scene::build(terrain, species, plants, seed)
+        Scene::build_clear(terrain, species, plants, seed, Some(corridor))
     }
 
     /// One plant of a built-in species at the origin, on a small flat-ish terrain.
@@ -169,6 +177,17 @@ impl Scene {
 
     /// Scatters `plants` plants of `species` over `terrain`.
     pub fn build(terrain: Terrain, species: Vec<SceneSpecies>, plants: usize, seed: u64) -> Result<Scene> {
+        Scene::build_clear(terrain, species, plants, seed, None)
+    }
+
+    /// [`Scene::build`] keeping trunks out of a corridor along the camera path.
+    pub fn build_clear(
+        terrain: Terrain,
+        species: Vec<SceneSpecies>,
+        plants: usize,
+        seed: u64,
+        corridor: Option<Corridor>,
+    ) -> Result<Scene> {
         check_plants(plants, "plants")?;
         let infos = species
             .iter()
@@ -184,11 +203,11 @@ impl Scene {
             })
             .collect();
         let mut population = Population::new(infos);
-        population.scatter(&terrain, plants, 4.0, seed)?;
+        population.scatter_clear(&terrain, plants, 4.0, seed, corridor.as_ref())?;
         let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
         let lod_sets = species.iter().map(|s| build_lod_sets(&s.model, name_seed(&s.name))).collect();
         let frame = SceneFrame::new(None, (0.0, 0.0))?;
-        Ok(Scene { terrain, ground, species, population, lod_sets, frame })
+        Ok(Scene { terrain, ground, species, population, lod_sets, frame, corridor })
     }
 
     /// Height of the ground plus `eye_height` at (x, z).

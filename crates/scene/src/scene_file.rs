@@ -114,6 +114,8 @@ struct CameraSpec {
     /// …or a GeoJSON LineString.
     path: Option<PathBuf>,
     closed: Option<bool>,
+    /// Metres either side of the walk kept free of scattered and area plants (0: none).
+    clearance: Option<f32>,
 }
 
 /// `[[inventory]]`: a CSV or GeoJSON file of plants.
@@ -344,7 +346,13 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
         Some(c) => camera_of(c, &ctx, base, &frame, &terrain)?,
         None => CameraPath::default_walk(&terrain),
     };
-    let mut scene = Scene::build(terrain, species, plants, seed)?;
+    let clearance = file.camera.as_ref().and_then(|c| c.clearance).unwrap_or(crate::scene::DEFAULT_CLEARANCE);
+    let clearance = finite(clearance, &ctx("camera.clearance"))?;
+    if !(0.0..=50.0).contains(&clearance) {
+        bail!("{}: {clearance} m must lie in 0..50", ctx("camera.clearance"));
+    }
+    let corridor = (clearance > 0.0).then(|| sylva_population::Corridor::new(&path, clearance));
+    let mut scene = Scene::build_clear(terrain, species, plants, seed, corridor)?;
     scene.frame = frame;
     let mut report = SceneReport { dem: dem_report, scattered: plants, ..Default::default() };
     for (k, inv) in file.inventory.iter().enumerate() {
