@@ -164,10 +164,13 @@ fn bad_rows_unknown_species_and_outside_rows_are_named() {
 /// of the hole, spacing kept, species shares near the mix.
 #[test]
 fn stands_fill_their_polygons() {
+    // No corridor along the walk here (clearance 0): the counts are density × area.
     let body = r#"
 seed = 4
 [terrain]
 heightmap = "dem_f32_deflate_tiled.tif"
+[camera]
+clearance = 0.0
 [[area]]
 file = "stands.geojson"
 "#;
@@ -216,6 +219,15 @@ file = "stands.geojson"
     };
     assert_eq!(spheres(&s), spheres(&again));
     assert_ne!(spheres(&s), spheres(&scene(&body.replace("seed = 4", "seed = 5")).unwrap()));
+    // With the default corridor, no stand plant stands within 2.5 m of the walk.
+    let walked = scene(&body.replace("clearance = 0.0", "clearance = 2.5")).unwrap();
+    assert!(walked.report.sources[0].in_corridor > 0);
+    let samples: Vec<glam::Vec2> = (0..4000).map(|i| walked.path.ground(i as f32 / 4000.0)).collect();
+    for (t, _) in plants(&walked) {
+        let p = glam::Vec2::new(t.position.x, t.position.z);
+        let d = samples.iter().map(|q| (*q - p).length()).fold(f32::MAX, f32::min);
+        assert!(d >= 2.45, "a stand plant {d} m from the walk");
+    }
 }
 
 /// A scene at survey coordinates (easting 512,000) and the same scene at the origin give the
