@@ -478,7 +478,17 @@ fn camera_of(
                 ground.push((format!("{what}: position {k}"), at));
             }
         }
-        _ => bail!("{}: give exactly one of `keys` and `path`", ctx("camera")),
+        (None, None) => {
+            // The default walk, with this section's eye height and clearance.
+            let walk = CameraPath::default_walk(terrain);
+            ground.extend(
+                walk.keys
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| (ctx(&format!("camera (default walk, key {k})")), frame.to_scene(p.x, p.y))),
+            );
+        }
+        _ => bail!("{}: give one of `keys` and `path`, not both", ctx("camera")),
     }
     if ground.is_empty() {
         bail!("{}: at least one key is needed", ctx("camera.keys"));
@@ -495,7 +505,8 @@ fn camera_of(
     if eye_height > MAX_EYE_HEIGHT {
         bail!("{}: {eye_height} m is over the limit of {MAX_EYE_HEIGHT} m", ctx("camera.eye_height"));
     }
-    Ok(CameraPath { keys, closed: c.closed.unwrap_or(c.path.is_none()), eye_height, look_ahead: 0.02 })
+    let closed = c.closed.unwrap_or(c.path.is_none());
+    Ok(CameraPath { keys, closed, eye_height, look_ahead: 0.02 })
 }
 
 #[cfg(test)]
