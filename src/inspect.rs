@@ -45,15 +45,8 @@ fn load(file: Option<&Path>, plants: usize, seed: u64) -> Result<LoadedScene> {
 pub fn scene_dump(file: Option<&Path>, plants: usize, seed: u64, json: &Path) -> Result<()> {
     let loaded = load(file, plants, seed)?;
     let scene = &loaded.scene;
-    let heights: Vec<f32> = scene
-        .species
-        .iter()
-        .map(|s| {
-            let ys = s.model.primitives.iter().flat_map(|p| p.positions.iter().map(|v| v[1]));
-            let (lo, hi) = ys.fold((f32::MAX, f32::MIN), |(lo, hi), y| (lo.min(y), hi.max(y)));
-            (hi - lo).max(0.0)
-        })
-        .collect();
+    let heights: Vec<f32> =
+        scene.species.iter().map(|s| s.model.bounds().map_or(0.0, |(lo, hi)| hi[1] - lo[1])).collect();
     let mut rows: Vec<PlantRow> = scene
         .population
         .world

@@ -5,10 +5,9 @@
 use std::io::Read;
 use std::path::Path;
 
-/// Reads a regular file of at most `limit` bytes.
-pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    use std::io::{Error, ErrorKind};
-    let not_regular = || Error::new(ErrorKind::InvalidInput, "not a regular file");
+/// Opens a regular file, refusing anything else.
+fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    let not_regular = || std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file");
     // Checked before opening: opening a FIFO would block until a writer appears.
     if !std::fs::metadata(path)?.is_file() {
         return Err(not_regular());
@@ -18,6 +17,13 @@ pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     if !file.metadata()?.is_file() {
         return Err(not_regular());
     }
+    Ok(file)
+}
+
+/// Reads a regular file of at most `limit` bytes.
+pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind};
+    let file = open_regular(path)?;
     let mut bytes = Vec::new();
     file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
@@ -28,16 +34,7 @@ pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
 
 /// Opens a regular file for streaming reads that fail once more than `limit` bytes are read.
 pub fn open_limited(path: &Path, limit: u64) -> std::io::Result<LimitedReader<std::fs::File>> {
-    use std::io::{Error, ErrorKind};
-    let not_regular = || Error::new(ErrorKind::InvalidInput, "not a regular file");
-    if !std::fs::metadata(path)?.is_file() {
-        return Err(not_regular());
-    }
-    let file = std::fs::File::open(path)?;
-    if !file.metadata()?.is_file() {
-        return Err(not_regular());
-    }
-    Ok(LimitedReader { inner: file, left: limit })
+    Ok(LimitedReader { inner: open_regular(path)?, left: limit })
 }
 
 /// A reader that fails with `FileTooLarge` past its limit (see [`open_limited`]).

@@ -179,6 +179,15 @@ impl PlantModel {
         self.primitives.iter().map(Primitive::triangles).sum()
     }
 
+    /// Its axis-aligned bounding box (lowest, highest corner); `None` without vertices.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        let mut ps = self.primitives.iter().flat_map(|p| p.positions.iter());
+        let first = *ps.next()?;
+        Some(ps.fold((first, first), |(lo, hi), p| {
+            (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))
+        }))
+    }
+
     /// Moves the model so that the base of its bounding box (the centre of its lowest face)
     /// lies at the origin; returns the offset removed. Models exported at survey coordinates
     /// then stand where they are planted, in small f32 coordinates.

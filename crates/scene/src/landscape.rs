@@ -88,40 +88,16 @@ pub struct SceneReport {
     pub sources: Vec<SourceReport>,
 }
 
-/// Height of a species' model (its bounding box), metres.
+/// Height of each species' model (its bounding box), metres.
 fn model_heights(scene: &Scene) -> Vec<f32> {
-    scene
-        .species
-        .iter()
-        .map(|s| {
-            let (lo, hi) = s
-                .model
-                .primitives
-                .iter()
-                .flat_map(|p| p.positions.iter())
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
-            (hi - lo).max(1e-3)
-        })
-        .collect()
+    let h = |b: ([f32; 3], [f32; 3])| b.1[1] - b.0[1];
+    scene.species.iter().map(|s| s.model.bounds().map_or(0.0, h).max(1e-3)).collect()
 }
 
 /// Crown width of each species' model (the wider of its x and z extents), metres.
 fn model_widths(scene: &Scene) -> Vec<f32> {
-    scene
-        .species
-        .iter()
-        .map(|s| {
-            let (lo, hi) = s
-                .model
-                .primitives
-                .iter()
-                .flat_map(|p| p.positions.iter())
-                .fold(([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]), |(lo, hi), p| {
-                    ([lo[0].min(p[0]), lo[1].min(p[2])], [hi[0].max(p[0]), hi[1].max(p[2])])
-                });
-            (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-3)
-        })
-        .collect()
+    let w = |b: ([f32; 3], [f32; 3])| (b.1[0] - b.0[0]).max(b.1[2] - b.0[2]);
+    scene.species.iter().map(|s| s.model.bounds().map_or(0.0, w).max(1e-3)).collect()
 }
 
 /// Most a crown may be widened or narrowed against the model's proportions.
