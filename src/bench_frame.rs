@@ -40,6 +40,9 @@ pub struct FrameArgs {
     /// Report file; the plot goes beside it.
     #[arg(long, default_value = "bench_frame.json")]
     pub json: PathBuf,
+    /// Anti-aliasing of every row (see `bench aa` for the methods compared).
+    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
+    pub aa: crate::Aa,
 }
 
 /// One configuration of the frame's speed-ups.
@@ -103,7 +106,8 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
                 .cell_size(loaded.cell_size)
                 .shadow_cache(p.shadow_cache)
                 .depth_prepass(p.depth_prepass)
-                .indexed_quads(p.indexed_quads);
+                .indexed_quads(p.indexed_quads)
+                .msaa(a.aa.samples());
             Frames::new(&gpu, &loaded.scene, &c)
         })
         .collect::<Result<_>>()?;

@@ -61,7 +61,11 @@ fn the_node_hierarchy_places_every_mesh() {
     assert_eq!(m.triangle_counts().total(), 44);
     // Nine meshes with three materials become three primitives.
     assert_eq!(m.primitives.len(), 3);
-    assert!(report.notes.iter().any(|n| n.contains("camera")), "{:?}", report.notes);
+    assert!(
+        report.notes.iter().any(|n| n.contains("camera")) && report.notes.iter().any(|n| n.contains("1 light")),
+        "{:?}",
+        report.notes
+    );
     assert_eq!(report.extensions.ignored, vec!["KHR_lights_punctual".to_string()]);
 }
 

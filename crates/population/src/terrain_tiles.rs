@@ -309,6 +309,35 @@ mod tests {
         assert!(edge.positions.iter().all(|p| p[0] <= half.x + 1e-3 && p[2] <= half.y + 1e-3));
     }
 
+    /// Texture coordinates stay small and continuous within every tile (no jump between
+    /// neighbouring vertices beyond one grid step) and follow the world's 8 m repeat, also at
+    /// survey-sized offsets of the terrain's centre.
+    #[test]
+    fn tile_uvs_are_small_continuous_and_world_aligned() {
+        for center in [Vec2::ZERO, Vec2::new(512_150.5, -5_400_149.5)] {
+            let mut t = terrain(300, 200);
+            t.center = center;
+            let tiles = TerrainTiles::new(&t).unwrap();
+            for id in [TileId { level: 0, x: 2, z: 1 }, TileId { level: 2, x: 0, z: 0 }] {
+                let m = tiles.mesh(id);
+                let step = (2.0 * (1 << id.level) as f32) / UV_METRES * 1.01;
+                for tri in m.indices.chunks(3).take((TILE_QUADS * TILE_QUADS * 2) as usize) {
+                    for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[0], tri[2])] {
+                        let (ua, ub) = (m.uvs[a as usize], m.uvs[b as usize]);
+                        assert!((ua[0] - ub[0]).abs() <= step && (ua[1] - ub[1]).abs() <= step, "{ua:?} {ub:?}");
+                    }
+                }
+                // Small: the tile's own extent in repeats plus a phase below one.
+                let bound = tiles.side(id.level) / UV_METRES + 1.0;
+                assert!(m.uvs.iter().all(|uv| uv[0].abs() <= bound && uv[1].abs() <= bound), "beyond {bound}");
+                // World-aligned: u's fraction is that of world x / 8 m.
+                let (p, uv) = (m.positions[0], m.uvs[0]);
+                let world_u = (p[0] as f64 + center.x as f64) / UV_METRES as f64;
+                assert!(((uv[0] as f64 - world_u).rem_euclid(1.0) + 1e-3) % 1.0 < 2e-3, "{uv:?} vs {world_u}");
+            }
+        }
+    }
+
     /// From the ground, near tiles are fine and far ones coarse; every selected tile is
     /// visible; the limit is kept.
     #[test]

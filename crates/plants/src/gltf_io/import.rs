@@ -73,6 +73,7 @@ fn load_inner(
         ("camera", raw["cameras"].as_array().map_or(0, Vec::len)),
         ("skin", raw["skins"].as_array().map_or(0, Vec::len)),
         ("animation", raw["animations"].as_array().map_or(0, Vec::len)),
+        ("light", raw["extensions"]["KHR_lights_punctual"]["lights"].as_array().map_or(0, Vec::len)),
     ] {
         if n > 0 {
             notes.push(format!("{n} {what}{} ignored", if n == 1 { "" } else { "s" }));
