@@ -73,8 +73,9 @@ impl CameraPath {
         let eye = Vec3::new(p.x, terrain.height(p.x, p.y) + self.eye_height, p.y);
         let tp = p + dir * 10.0;
         let target = Vec3::new(tp.x, terrain.height(p.x, p.y) + self.eye_height * 0.9, tp.y);
-        // Far enough to see across a large DEM, never nearer than the built-in scene's 600 m.
-        let far = (terrain.size * 1.5).clamp(600.0, 20_000.0);
+        // A DEM's view reaches across it; procedural hills keep a walker's 600 m at any size
+        // (a 5 km built-in forest would otherwise draw every plant in it).
+        let far = if terrain.heightfield.is_some() { (terrain.size * 1.5).clamp(600.0, 20_000.0) } else { 600.0 };
         Camera { eye, target, fov_y_deg, aspect, near: 0.1, far }
     }
 }
