@@ -30,8 +30,10 @@ struct Frame {
     // Camera right, and the angle of one pixel (radians).
     cam_right: vec3<f32>,
     pixel_angle: f32,
+    // Camera up, and the mip bias of the plants' and ground's textures (negative with
+    // TAA, whose jittered frames average what a finer mip shows).
     cam_up: vec3<f32>,
-    _pad1: f32,
+    mip_bias: f32,
     // The sun's right and up, for quads in the shadow pass.
     light_right: vec3<f32>,
     _pad2: f32,

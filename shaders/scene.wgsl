@@ -36,7 +36,7 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
 
 @fragment
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let tex = textureSample(base_texture, base_sampler, in.uv);
+    let tex = textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias);
     if (tex.a < material.alpha_cutoff) { discard; }
     return lit(in, front, tex);
 }
@@ -45,7 +45,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
 // (Golus, "Anti-aliased alpha test"), chooses the samples covered instead of a hard discard.
 @fragment
 fn fs_main_a2c(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let tex = textureSample(base_texture, base_sampler, in.uv);
+    let tex = textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias);
     let edge = max(fwidth(tex.a), 1e-4);
     var a = 1.0;
     if (material.alpha_cutoff > 0.0) {
@@ -59,13 +59,13 @@ fn fs_main_a2c(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) ve
 // nothing to discard (and without discard the rasteriser tests depth before shading).
 @fragment
 fn fs_main_prepassed(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    return lit(in, front, textureSample(base_texture, base_sampler, in.uv));
+    return lit(in, front, textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias));
 }
 
 // Depth pre-pass of alpha-masked parts: the same outline test as fs_main.
 @fragment
 fn fs_depth_masked(in: VsOut) {
-    let a = textureSample(base_texture, base_sampler, in.uv).a;
+    let a = textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias).a;
     if (a < material.alpha_cutoff) { discard; }
 }
 

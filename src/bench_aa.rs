@@ -17,8 +17,9 @@ use sylva_scene::Scene;
 
 use crate::Aa;
 use crate::bench_lod::{box_down, flip_mean, mean_abs, measure, views};
-use crate::frame::{Frames, FramesConfig, render_frame};
-use crate::output::write_bytes;
+use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::output::{write_bytes, write_png};
+use crate::plot::{Series, plot};
 
 /// Arguments of `sylva bench aa`.
 #[derive(clap::Args, Debug)]
@@ -38,9 +39,16 @@ pub struct AaArgs {
     /// Frames of the slow walk for shimmer (5 cm apart).
     #[arg(long, default_value_t = 12)]
     pub walk: usize,
+    /// Step of the walk in metres (5 cm: a walker filmed at 30 fps; the default
+    /// fly-through's 120 frames step about 3 m).
+    #[arg(long, default_value_t = 0.05)]
+    pub step: f32,
     /// Report file.
     #[arg(long, default_value = "bench_aa.json")]
     pub json: PathBuf,
+    /// Also write each view's truth and each method's frame as PNGs into this folder.
+    #[arg(long)]
+    pub images: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -55,22 +63,24 @@ struct MethodRow {
     mean_flip: f64,
     /// Mean absolute frame-to-frame change along the walk (0–255 per channel).
     walk_change: f64,
-    /// `walk_change` less the truth's: flicker.
+    /// `walk_change` less the truth's: flicker (negative: the method changes less than the
+    /// truth from frame to frame, i.e. it smooths or lags the motion itself).
     shimmer: f64,
+    /// Mean FLIP of the walk's frames against the truth's frames: what motion costs (blur,
+    /// lag, ghosts), which `shimmer` alone does not show.
+    walk_flip: f64,
     time_vs_none: f64,
     flip_vs_none: f64,
     shimmer_vs_none: f64,
 }
 
 const SUPERSAMPLE: u32 = 4;
-const STEP_M: f32 = 0.05;
-
-fn walk(start: &Camera, n: usize) -> Vec<Camera> {
+fn walk(start: &Camera, n: usize, step: f32) -> Vec<Camera> {
     let dir = (start.target - start.eye).normalize_or(Vec3::NEG_Z) * Vec3::new(1.0, 0.0, 1.0);
     (0..n)
         .map(|i| Camera {
-            eye: start.eye + dir * STEP_M * i as f32,
-            target: start.target + dir * STEP_M * i as f32,
+            eye: start.eye + dir * step * i as f32,
+            target: start.target + dir * step * i as f32,
             ..*start
         })
         .collect()
@@ -84,12 +94,13 @@ fn walk_change(frames: &[RgbaImage]) -> f64 {
 /// Runs `sylva bench aa`.
 pub fn aa(a: &AaArgs) -> Result<()> {
     ensure!(a.frames > 0 && a.walk >= 2, "--frames must be ≥ 1 and --walk ≥ 2");
+    ensure!(a.step.is_finite() && a.step > 0.0 && a.step <= 100.0, "--step {}: must be in (0, 100] metres", a.step);
     let scene = Scene::default_scene(a.plants, 1)?;
     let gpu = Gpu::headless()?;
     let sun = FrameSettings::sun_direction(200.0, 32.0);
     let aspect = a.width as f32 / a.height as f32;
     let views = views(&scene, aspect);
-    let path = walk(&views[0].1, a.walk);
+    let path = walk(&views[0].1, a.walk, a.step);
     let settings = |cam: &Camera| FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(*cam, sun) };
     let full = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
 
@@ -98,8 +109,11 @@ pub fn aa(a: &AaArgs) -> Result<()> {
     let mut truth_frames = Frames::new(&gpu, &scene, &FramesConfig::new(tw, th).lod(full(th)))?;
     let t0 = Instant::now();
     let mut truths = Vec::new();
-    for (_, cam) in &views {
+    for (name, cam) in &views {
         truths.push(box_down(&render_frame(&gpu, &mut truth_frames, &scene, &settings(cam))?.0, SUPERSAMPLE));
+        if let (Some(dir), Some(t)) = (&a.images, truths.last()) {
+            write_png(t, &dir.join(format!("{name}_truth.png")))?;
+        }
     }
     let mut truth_walk = Vec::new();
     for cam in &path {
@@ -115,8 +129,8 @@ pub fn aa(a: &AaArgs) -> Result<()> {
     );
 
     let mut rows: Vec<MethodRow> = Vec::new();
-    for aa in [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8] {
-        let config = FramesConfig::new(a.width, a.height).lod(full(a.height)).msaa(aa.samples());
+    for aa in [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8, Aa::Taa] {
+        let config = FramesConfig::new(a.width, a.height).lod(full(a.height)).aa(aa);
         let mut frames = match Frames::new(&gpu, &scene, &config) {
             Ok(f) => f,
             Err(e) if aa != Aa::None => {
@@ -126,16 +140,32 @@ pub fn aa(a: &AaArgs) -> Result<()> {
             Err(e) => return Err(e),
         };
         let (mut frame_ms, mut flip) = (Vec::new(), Vec::new());
+        // A temporal method starts each view and the walk from a history built over a jitter
+        // cycle at its first camera, as it has in a fly-through; the timed frames blend too.
+        let settle = |frames: &mut Frames, cam: &Camera| -> Result<()> {
+            frames.renderer.reset_history();
+            for _ in 1..aa.still_frames() {
+                draw_frame(&gpu, frames, &scene, &settings(cam))?;
+            }
+            Ok(())
+        };
         for (k, (_, cam)) in views.iter().enumerate() {
+            settle(&mut frames, cam)?;
             let (ms, img, _) = measure(&gpu, &mut frames, &scene, &settings(cam), a.frames)?;
             frame_ms.push(ms);
             flip.push(flip_mean(&truths[k], &img));
+            if let Some(dir) = &a.images {
+                let method = serde_json::to_value(aa)?;
+                write_png(&img, &dir.join(format!("{}_{}.png", views[k].0, method.as_str().unwrap_or("aa"))))?;
+            }
         }
         let mut walked = Vec::new();
+        settle(&mut frames, &path[0])?;
         for cam in &path {
             walked.push(render_frame(&gpu, &mut frames, &scene, &settings(cam))?.0);
         }
         let change = walk_change(&walked);
+        let walk_flip = walked.iter().zip(&truth_walk).map(|(w, t)| flip_mean(t, w)).sum::<f64>() / walked.len() as f64;
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
         let (mean_frame_ms, mean_flip) = (mean(&frame_ms), mean(&flip));
         let shimmer = change - truth_change;
@@ -153,10 +183,17 @@ pub fn aa(a: &AaArgs) -> Result<()> {
             mean_flip,
             walk_change: change,
             shimmer,
+            walk_flip,
         };
         eprintln!(
-            "{aa:?}: {:.0} ms (×{:.2}), FLIP {:.4} (×{:.2}), shimmer {:.3} (×{:.2})",
-            row.mean_frame_ms, row.time_vs_none, row.mean_flip, row.flip_vs_none, row.shimmer, row.shimmer_vs_none
+            "{aa:?}: {:.0} ms (×{:.2}), FLIP {:.4} (×{:.2}), shimmer {:.3} (×{:.2}), walk FLIP {:.4}",
+            row.mean_frame_ms,
+            row.time_vs_none,
+            row.mean_flip,
+            row.flip_vs_none,
+            row.shimmer,
+            row.shimmer_vs_none,
+            row.walk_flip
         );
         rows.push(row);
     }
@@ -166,9 +203,32 @@ pub fn aa(a: &AaArgs) -> Result<()> {
         "size": [a.width, a.height],
         "truth": format!("{SUPERSAMPLE}×{SUPERSAMPLE} supersampled full polygons, box filtered in linear light"),
         "views": views.iter().map(|v| v.0.clone()).collect::<Vec<_>>(),
-        "walk": { "frames": path.len(), "step_m": STEP_M, "truth_change": truth_change },
+        "walk": { "frames": path.len(), "step_m": a.step, "truth_change": truth_change },
         "methods": rows,
     });
     write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
+    // Error against time, a marker per method: still views and walk.
+    let series: Vec<Series> = rows
+        .iter()
+        .flat_map(|r| {
+            let name = serde_json::to_value(r.aa).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+            [
+                Series {
+                    name: format!("{name}: still views"),
+                    points: vec![(r.mean_frame_ms, r.mean_flip)],
+                    markers: true,
+                },
+                Series { name: format!("{name}: walk"), points: vec![(r.mean_frame_ms, r.walk_flip)], markers: true },
+            ]
+        })
+        .collect();
+    plot(
+        &a.json.with_extension("png"),
+        &format!("Anti-aliasing: FLIP against 16 samples a pixel ({}×{}, {} plants)", a.width, a.height, a.plants),
+        "milliseconds a frame",
+        "mean FLIP",
+        &series,
+        (1000, 600),
+    )?;
     Ok(())
 }

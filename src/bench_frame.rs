@@ -107,7 +107,7 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
                 .shadow_cache(p.shadow_cache)
                 .depth_prepass(p.depth_prepass)
                 .indexed_quads(p.indexed_quads)
-                .msaa(a.aa.samples());
+                .aa(a.aa);
             Frames::new(&gpu, &loaded.scene, &c)
         })
         .collect::<Result<_>>()?;

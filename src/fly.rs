@@ -56,8 +56,8 @@ pub struct FlyArgs {
     /// Reuse the sun's shadow map while the view slice stays inside it (see `bench frame`).
     #[arg(long)]
     pub shadow_cache: bool,
-    /// Anti-aliasing: none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
-    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
+    /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
+    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
     /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
     #[arg(long)]
@@ -213,7 +213,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .hdr(a.hdr.on())
         .cell_size(loaded.cell_size)
         .shadow_cache(a.shadow_cache)
-        .msaa(a.aa.samples());
+        .aa(a.aa);
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
@@ -275,6 +275,13 @@ impl Walk<'_> {
         let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
         let mut rows = Vec::new();
         let mut interrupted = None;
+        // TAA: the first frame gets a history like every later one (not timed or written).
+        for _ in 1..a.aa.still_frames() {
+            let cam = path.camera(&scene.terrain, 0.0, 60.0, aspect);
+            let mut s = FrameSettings::daylight(cam, to_sun);
+            s.effects = effects;
+            draw_frame_timed(gpu, frames, scene, &s)?;
+        }
         for i in 0..a.frames {
             if let Some(sig) = self.signals.caught() {
                 interrupted = Some(Interrupted { done: rows.len(), requested: a.frames, ..sig });

@@ -72,6 +72,13 @@ impl FramesConfig {
         self
     }
 
+    /// The same with this anti-aliasing (MSAA samples, or TAA).
+    pub fn aa(mut self, aa: crate::Aa) -> Self {
+        self.renderer.msaa = aa.samples();
+        self.renderer.taa = aa.temporal();
+        self
+    }
+
     /// The same with a depth pre-pass of the view's polygons or not.
     pub fn depth_prepass(mut self, on: bool) -> Self {
         self.renderer.depth_prepass = on;

@@ -34,6 +34,9 @@ impl Switch {
     }
 }
 
+/// Frames a TAA still is drawn over: a jitter cycle, so that every offset contributes.
+pub const TAA_STILL_FRAMES: usize = 16;
+
 /// Anti-aliasing of the frame, for `--aa`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -46,6 +49,9 @@ pub enum Aa {
     Msaa4,
     /// 8× MSAA with alpha-to-coverage.
     Msaa8,
+    /// Temporal: a jittered projection, the history reprojected by depth and clamped to
+    /// the neighbourhood. A still converges over 16 frames.
+    Taa,
 }
 
 impl Aa {
@@ -56,7 +62,18 @@ impl Aa {
             Aa::Msaa2 => 2,
             Aa::Msaa4 => 4,
             Aa::Msaa8 => 8,
+            Aa::Taa => 1,
         }
+    }
+
+    /// Whether it is temporal.
+    pub fn temporal(self) -> bool {
+        self == Aa::Taa
+    }
+
+    /// Frames a still is accumulated over (one for a method without history).
+    pub fn still_frames(self) -> usize {
+        if self.temporal() { TAA_STILL_FRAMES } else { 1 }
     }
 }
 

@@ -151,8 +151,9 @@ struct RenderArgs {
     /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
     #[arg(long, default_value = "auto")]
     exposure: String,
-    /// Anti-aliasing: none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
-    #[arg(long, value_enum, default_value_t = sylva::Aa::None)]
+    /// Anti-aliasing: TAA (a still is accumulated over 16 jittered frames), none, or MSAA with
+    /// alpha-to-coverage for leaves (see `bench aa`).
+    #[arg(long, value_enum, default_value_t = sylva::Aa::Taa)]
     aa: sylva::Aa,
     /// Render one plant of this built-in species, framed, instead of the scene.
     #[arg(long)]
@@ -388,7 +389,11 @@ fn render(a: RenderArgs) -> Result<()> {
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
     settings.exposure = exposure;
     let mut frames =
-        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).msaa(a.aa.samples()))?;
+        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa))?;
+    // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
+    for _ in 1..a.aa.still_frames() {
+        sylva::frame::draw_frame(&gpu, &mut frames, &scene, &settings)?;
+    }
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
     eprintln!(

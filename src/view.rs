@@ -35,7 +35,7 @@ pub struct ViewArgs {
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
     /// Anti-aliasing to start with (M cycles through what the adapter offers).
-    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
+    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
 }
 
@@ -110,7 +110,7 @@ impl App {
             view_formats: vec![],
         };
         surface.configure(&gpu.device, &config);
-        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size).msaa(self.aa.samples());
+        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size).aa(self.aa);
         let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
         Ok(Gfx { window, surface, config, gpu, frames })
     }
@@ -240,13 +240,12 @@ impl App {
     /// Switches to the next anti-aliasing the adapter offers (the frames are set up again).
     fn cycle_aa(&mut self) {
         use crate::Aa;
-        let order = [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8];
+        let order = [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8, Aa::Taa];
         let Some(g) = self.gfx.as_mut() else { return };
         let at = order.iter().position(|a| *a == self.aa).unwrap_or(0);
         for k in 1..=order.len() {
             let next = order[(at + k) % order.len()];
-            let fc =
-                FramesConfig::new(g.config.width, g.config.height).cell_size(self.scene.cell_size).msaa(next.samples());
+            let fc = FramesConfig::new(g.config.width, g.config.height).cell_size(self.scene.cell_size).aa(next);
             if let Ok(f) = Frames::new(&g.gpu, &self.scene.scene, &fc) {
                 g.frames = f;
                 self.aa = next;

@@ -1,8 +1,12 @@
 //! MSAA with alpha-to-coverage on whatever adapter the machine has (lavapipe offers 4×): the
 //! frame stays opaque, and along a slow walk (5 cm a frame) it changes less from frame to
-//! frame than the aliased one: less shimmer.
+//! frame than the aliased one: less shimmer. TAA: a still comes closer to the 4×4
+//! supersampled truth than the aliased frame, and so do the frames of a walk (the history
+//! follows the camera instead of smearing).
 
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva::Aa;
+use sylva::bench_lod::{box_down, flip_mean};
+use sylva::frame::{Frames, FramesConfig, draw_frame, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
@@ -16,7 +20,19 @@ fn frame(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32) -> anyhow::Resu
 
 fn walk(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32, n: usize) -> anyhow::Result<Vec<image::RgbaImage>> {
     let lod = LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
-    let mut f = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod).msaa(samples))?;
+    walk_with(gpu, scene, FramesConfig::new(w, h).lod(lod).msaa(samples), n, 1)
+}
+
+/// A walk of `n` frames, the first settled over `settle` frames (a TAA history).
+fn walk_with(
+    gpu: &Gpu,
+    scene: &Scene,
+    config: FramesConfig,
+    n: usize,
+    settle: usize,
+) -> anyhow::Result<Vec<image::RgbaImage>> {
+    let (w, h) = (config.renderer.width, config.renderer.height);
+    let mut f = Frames::new(gpu, scene, &config)?;
     let mut out = Vec::new();
     for i in 0..n {
         let step = glam::Vec3::new(0.0, 0.0, -0.05 * i as f32);
@@ -27,6 +43,11 @@ fn walk(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32, n: usize) -> any
             exposure: Some(0.8),
             ..FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 30.0))
         };
+        if i == 0 {
+            for _ in 1..settle {
+                draw_frame(gpu, &mut f, scene, &s)?;
+            }
+        }
         out.push(render_frame(gpu, &mut f, scene, &s)?.0);
     }
     Ok(out)
@@ -64,4 +85,33 @@ fn msaa_is_opaque_and_shimmers_less() {
     // Too many samples for any adapter: a clear error.
     let e = format!("{:#}", frame(&gpu, &scene, 64, 36, 64).err().unwrap());
     assert!(e.contains("msaa64") && e.contains("supported"), "{e}");
+}
+
+#[test]
+fn taa_comes_closer_to_the_truth_still_and_walking() {
+    let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
+    let scene = Scene::default_scene(1500, 1).unwrap();
+    let lod = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
+    let config = |w: u32, h: u32, aa: Aa| FramesConfig::new(w, h).lod(lod(h)).aa(aa);
+    let n = 6;
+    let truth: Vec<_> =
+        walk_with(&gpu, &scene, config(W * 4, H * 4, Aa::None), n, 1).unwrap().iter().map(|f| box_down(f, 4)).collect();
+    let none = walk_with(&gpu, &scene, config(W, H, Aa::None), n, 1).unwrap();
+    let taa = walk_with(&gpu, &scene, config(W, H, Aa::Taa), n, Aa::Taa.still_frames()).unwrap();
+    assert!(taa.iter().all(|f| f.pixels().all(|p| p.0[3] == 255)), "TAA left the frame's alpha open");
+    // The still: the first frame, after a jitter cycle at its camera.
+    let (still_none, still_taa) = (flip_mean(&truth[0], &none[0]), flip_mean(&truth[0], &taa[0]));
+    // The walk's later frames, each blended with the history of the ones before.
+    let mean = |v: &[image::RgbaImage]| {
+        v.iter().zip(&truth).skip(1).map(|(f, t)| flip_mean(t, f)).sum::<f64>() / (n - 1) as f64
+    };
+    let (walk_none, walk_taa) = (mean(&none), mean(&taa));
+    eprintln!(
+        "FLIP against the truth: still none {still_none:.4}, taa {still_taa:.4}; walk none {walk_none:.4}, taa {walk_taa:.4}"
+    );
+    assert!(still_taa < still_none * 0.8, "still: taa {still_taa:.4} against none {still_none:.4}");
+    assert!(walk_taa < walk_none * 0.95, "walk: taa {walk_taa:.4} against none {walk_none:.4}");
+    // With MSAA as well: refused, naming both.
+    let e = format!("{:#}", Frames::new(&gpu, &scene, &config(64, 36, Aa::Taa).msaa(4)).err().unwrap());
+    assert!(e.contains("TAA") && e.contains("MSAA"), "{e}");
 }

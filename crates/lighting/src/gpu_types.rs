@@ -139,8 +139,8 @@ gpu_struct! {
         pub pixel_angle: f32,
         /// Camera up (unit).
         pub cam_up: [f32; 3],
-        /// Padding.
-        pub _pad1: f32,
+        /// Mip bias of material textures (negative with TAA).
+        pub mip_bias: f32,
         /// The sun's right, for quads in the shadow pass.
         pub light_right: [f32; 3],
         /// Padding.

@@ -20,6 +20,7 @@ use crate::passes::points::PointsPass;
 use crate::passes::prepass::PrepassPass;
 use crate::passes::shadow::ShadowPass;
 use crate::passes::sky::SkyPass;
+use crate::passes::taa::TaaPass;
 use crate::passes::tonemap::ToneMapPass;
 use crate::settings::{FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets};
 use crate::shadow_fit::{self, LightFit};
@@ -47,6 +48,7 @@ pub struct Renderer {
     prepass: Option<PrepassPass>,
     points: PointsPass,
     tonemap: Option<ToneMapPass>,
+    taa: Option<TaaPass>,
     blit: Option<BlitPass>,
     timer: Option<PassTimer>,
     timings: RenderTimings,
@@ -128,7 +130,10 @@ impl Renderer {
     pub fn new(gpu: &Gpu, scene: &SceneAssets, config: &RendererConfig) -> Result<Self, LightingError> {
         let (device, queue) = (&gpu.device, &gpu.queue);
         let samples = check_msaa(gpu, config)?;
-        let targets = FrameTargets::new(device, config.width, config.height, config.hdr, samples)?;
+        if config.taa && samples > 1 {
+            return Err(LightingError::Invalid("TAA and MSAA together are not supported: choose one".into()));
+        }
+        let targets = FrameTargets::new(device, config.width, config.height, config.hdr, samples, config.taa)?;
         let layouts = BindLayouts::new(device);
         let samplers = Samplers::new(device);
         let map_size = if config.shadow_cache {
@@ -155,6 +160,7 @@ impl Renderer {
             prepass: config.depth_prepass.then(|| PrepassPass::new(device, &layouts, samples)),
             points: PointsPass::new(device, &layouts, lit, &sets, config.indexed_quads, samples),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
+            taa: config.taa.then(|| TaaPass::new(device, &targets, lit)),
             blit: None,
             timer: PassTimer::new(gpu),
             timings: RenderTimings::default(),
@@ -280,6 +286,10 @@ impl Renderer {
         self.lighting.record(&mut enc, &self.targets, &self.frame, &self.sky, &geometry, &self.points, ts, &mut stats);
         stats.instances += (visible.instances() - visible.count(Representation::Polygons)) as u64;
         (stats.points, stats.lines) = (points.main.points, points.main.lines);
+        if let Some(t) = &mut self.taa {
+            t.record(queue, &mut enc, self.targets.lit_view(), &settings.camera);
+            stats.draw_calls += 1;
+        }
         if let Some(t) = &self.tonemap {
             t.record(queue, &mut enc, &self.targets.color_view, settings.exposure);
             stats.draw_calls += 1;
@@ -303,7 +313,8 @@ impl Renderer {
     /// The frame uniform for these settings.
     fn frame_uniform(&mut self, settings: &FrameSettings, fit: &LightFit, shadows: bool) -> FrameUniform {
         let cam = settings.camera;
-        let view_proj = cam.projection() * cam.view_rotation();
+        let jitter = self.taa.as_ref().map_or(glam::Mat4::IDENTITY, |t| t.jitter_matrix(self.targets.size()));
+        let view_proj = jitter * cam.projection() * cam.view_rotation();
         let mut effects = settings.effects;
         effects.shadows &= shadows;
         let l = settings.to_sun.normalize_or(Vec3::Y);
@@ -330,7 +341,7 @@ impl Renderer {
             cam_right: cam_right.to_array(),
             pixel_angle: 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / self.targets.size().1 as f32,
             cam_up: cam_up.to_array(),
-            _pad1: 0.0,
+            mip_bias: self.taa.as_ref().map_or(0.0, |_| crate::passes::taa::MIP_BIAS),
             light_right: light_right.to_array(),
             _pad2: 0.0,
             light_up: light_up.to_array(),
@@ -377,8 +388,12 @@ impl Renderer {
     /// Recreates the frame targets at a new size (a window was resized).
     pub fn resize(&mut self, gpu: &Gpu, width: u32, height: u32) -> Result<(), LightingError> {
         let samples = self.targets.samples();
-        self.targets = FrameTargets::new(&gpu.device, width, height, self.tonemap.is_some(), samples)?;
+        let taa = self.taa.is_some();
+        self.targets = FrameTargets::new(&gpu.device, width, height, self.tonemap.is_some(), samples, taa)?;
         if let Some(t) = &mut self.tonemap {
+            t.resize(&gpu.device, &self.targets);
+        }
+        if let Some(t) = &mut self.taa {
             t.resize(&gpu.device, &self.targets);
         }
         if let Some(b) = &mut self.blit {
@@ -392,6 +407,19 @@ impl Renderer {
     pub fn set_instance_chunk(&mut self, n: u64) {
         self.instances.set_per_chunk(n);
         self.points.set_instance_chunk(n);
+    }
+
+    /// Whether frames are anti-aliased temporally (jittered and blended with the history).
+    pub fn is_taa(&self) -> bool {
+        self.taa.is_some()
+    }
+
+    /// Forgets the TAA history, so that the next frame is shown as drawn: call it at a cut
+    /// (the camera jumps) or when the scene changes under the camera. No-op without TAA.
+    pub fn reset_history(&mut self) {
+        if let Some(t) = &mut self.taa {
+            t.reset();
+        }
     }
 
     /// Whether frames go through the HDR target and tone mapping.

@@ -65,6 +65,9 @@ pub struct RendererConfig {
     /// Samples per pixel of the lighting pass (1: no MSAA); masked leaves and petals use
     /// alpha-to-coverage. The shadow map keeps one sample.
     pub msaa: u32,
+    /// Temporal anti-aliasing: frames drawn with a sub-pixel jitter and blended with the
+    /// reprojected history (not together with MSAA).
+    pub taa: bool,
 }
 
 impl RendererConfig {
@@ -79,6 +82,7 @@ impl RendererConfig {
             depth_prepass: false,
             indexed_quads: true,
             msaa: 1,
+            taa: false,
         }
     }
 }

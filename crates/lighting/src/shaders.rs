@@ -46,6 +46,8 @@ shaders! {
     SKY = ["model.wgsl", "frame.wgsl", "fullscreen.wgsl", "sky.wgsl"];
     /// Automatic exposure and tone mapping of the HDR frame.
     TONEMAP = ["model.wgsl", "fullscreen.wgsl", "tonemap.wgsl"];
+    /// Temporal anti-aliasing: reprojected, neighbourhood-clamped history.
+    TAA = ["fullscreen.wgsl", "taa.wgsl"];
     /// Copy of the frame into a texture of another format (a window surface).
     BLIT = ["fullscreen.wgsl", "blit.wgsl"];
     /// Compute harness that evaluates the model functions (used by the GPU twin test).

@@ -22,6 +22,9 @@ pub(crate) struct FrameTargets {
     /// With MSAA: the multisampled colour (in the lit format) and depth the lighting pass
     /// draws into, resolved into [`FrameTargets::lit_view`].
     ms: Option<(wgpu::TextureView, wgpu::TextureView)>,
+    /// With TAA: the jittered frame the lighting pass draws (lit format), resolved into
+    /// [`FrameTargets::lit_view`] by the TAA pass.
+    taa: Option<wgpu::TextureView>,
     samples: u32,
 }
 
@@ -75,13 +78,15 @@ impl FrameTargets {
         height: u32,
         hdr: bool,
         samples: u32,
+        taa: bool,
     ) -> Result<Self, LightingError> {
         check_size(device, width, height)?;
         use wgpu::TextureUsages as U;
         let size = (width, height);
         let (color, color_view) =
             texture(device, "colour", size, COLOR_FORMAT, U::RENDER_ATTACHMENT | U::COPY_SRC | U::TEXTURE_BINDING);
-        let (_, depth_view) = texture(device, "depth", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT);
+        // Sampled by the TAA pass.
+        let (_, depth_view) = texture(device, "depth", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING);
         let hdr = hdr.then(|| {
             texture(device, "hdr frame", size, HDR_FORMAT, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC)
         });
@@ -91,7 +96,9 @@ impl FrameTargets {
             let (_, d) = texture_ms(device, "depth (multisampled)", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT, samples);
             (c, d)
         });
-        Ok(Self { color, color_view, depth_view, hdr, ms, samples: samples.max(1) })
+        let taa = (taa && samples <= 1)
+            .then(|| texture(device, "jittered frame", size, lit, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING).1);
+        Ok(Self { color, color_view, depth_view, hdr, ms, taa, samples: samples.max(1) })
     }
 
     /// Samples per pixel of the lighting pass.
@@ -101,7 +108,16 @@ impl FrameTargets {
 
     /// The colour attachment of the lighting pass (multisampled with MSAA).
     pub(crate) fn pass_color_view(&self) -> &wgpu::TextureView {
-        self.ms.as_ref().map_or(self.lit_view(), |(c, _)| c)
+        match (&self.ms, &self.taa) {
+            (Some((c, _)), _) => c,
+            (None, Some(t)) => t,
+            (None, None) => self.lit_view(),
+        }
+    }
+
+    /// The jittered frame the TAA pass resolves (TAA only).
+    pub(crate) fn taa_input(&self) -> Option<&wgpu::TextureView> {
+        self.taa.as_ref()
     }
 
     /// Where the lighting pass resolves to (MSAA only).

@@ -9,6 +9,7 @@ pub(crate) mod points;
 pub(crate) mod prepass;
 pub(crate) mod shadow;
 pub(crate) mod sky;
+pub(crate) mod taa;
 pub(crate) mod tonemap;
 
 use crate::gpu_types::{GpuInstance, GpuVertex};
