@@ -70,6 +70,11 @@ const CORNERS6 = array<vec2<f32>, 6>(
     vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
 );
 
+// Shade each point (and each line corner) once in the vertex stage, at its centre, with one
+// shadow tap, instead of every fragment of its quad: a quad covers a few pixels, and across
+// it only the view vector would change. Set per pipeline.
+override VERTEX_SHADED: bool = false;
+
 fn quad_corner(vi: u32) -> vec2<f32> {
     if (QUAD_VERTICES == 6u) { return CORNERS6[vi % 6u]; }
     return CORNERS4[vi % 4u];
@@ -97,7 +102,22 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
         out.lum = 0.0;
     }
     out.corner = corner;
+    if (VERTEX_SHADED) {
+        out.color = lod_lit(center, n, color, out.shadow_pos, out.lum);
+    }
     return out;
+}
+
+// The lit colour of a point or line at `rel_pos` (camera-relative).
+fn lod_lit(rel_pos: vec3<f32>, n: vec3<f32>, color: vec3<f32>, shadow_pos: vec3<f32>, lum: f32) -> vec3<f32> {
+    let effects = frame.effects & ~EFFECT_ALIGN;
+    var shadow = 1.0;
+    if ((effects & EFFECT_SHADOWS) != 0u && in_shadow_range(rel_pos)) { shadow = shadow_tap(shadow_pos); }
+    if (frame.view != VIEW_LIT) { return color * debug_view_term(material, shadow, lum); }
+    let p = shade_params(material, effects, n);
+    let c = shade(p, color, n, frame.to_sun, -rel_pos, shadow, lum);
+    let fog = 1.0 - exp(-length(rel_pos) * frame.fog_density);
+    return mix(c, frame.sky_horizon, fog);
 }
 
 // Quad side in world units: the point's own size, never under one pixel.
@@ -149,15 +169,8 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
 fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
     // Round points: leaves are not square.
     if (dot(in.corner, in.corner) > 1.0) { discard; }
-    var effects = frame.effects & ~EFFECT_ALIGN;
-    var shadow = 1.0;
-    if ((effects & EFFECT_SHADOWS) != 0u && in_shadow_range(in.rel_pos)) { shadow = shadow_tap(in.shadow_pos); }
-    if (frame.view != VIEW_LIT) { return vec4<f32>(in.color * debug_view_term(material, shadow, in.lum), 1.0); }
-    let p = shade_params(material, effects, in.normal);
-    var c = shade(p, in.color, in.normal, frame.to_sun, -in.rel_pos, shadow, in.lum);
-    let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
-    c = mix(c, frame.sky_horizon, fog);
-    return vec4<f32>(c, 1.0);
+    if (VERTEX_SHADED) { return vec4<f32>(in.color, 1.0); }
+    return vec4<f32>(lod_lit(in.rel_pos, in.normal, in.color, in.shadow_pos, in.lum), 1.0);
 }
 
 // Shadow pass: the same quads facing the sun.

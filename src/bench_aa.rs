@@ -16,7 +16,7 @@ use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
 
 use crate::Aa;
-use crate::bench_lod::{box_down, flip_mean, mean_abs, measure, views};
+use crate::bench_lod::{BENCH_EXPOSURE, box_down, flip_mean, mean_abs, measure, views};
 use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
 use crate::output::{write_bytes, write_png};
 use crate::plot::{Series, plot};
@@ -101,7 +101,8 @@ pub fn aa(a: &AaArgs) -> Result<()> {
     let aspect = a.width as f32 / a.height as f32;
     let views = views(&scene, aspect);
     let path = walk(&views[0].1, a.walk, a.step);
-    let settings = |cam: &Camera| FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(*cam, sun) };
+    let settings =
+        |cam: &Camera| FrameSettings { exposure: Some(BENCH_EXPOSURE), ..FrameSettings::daylight(*cam, sun) };
     let full = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
 
     // The truth: full polygons at 4× the size a side, box filtered.

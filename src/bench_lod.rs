@@ -46,6 +46,10 @@ pub struct LodArgs {
     /// filtered (in linear light) to the frame size (0: no truth).
     #[arg(long, default_value_t = 4)]
     pub truth_supersample: u32,
+    /// Anti-aliasing of the measured frames (the truth has none: it is supersampled). TAA,
+    /// the renderer's default, settles for a jitter cycle at each view before it is timed.
+    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
+    pub aa: crate::Aa,
 }
 
 #[derive(Serialize, Clone)]
@@ -140,6 +144,23 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
+/// [`measure`] after a temporal method's history has settled at the view (a jitter cycle,
+/// from a reset history); the same as `measure` for other methods.
+pub(crate) fn measure_settled(
+    gpu: &Gpu,
+    frames: &mut Frames,
+    scene: &Scene,
+    s: &FrameSettings,
+    n: usize,
+    aa: crate::Aa,
+) -> Result<(f64, RgbaImage, sylva_lighting::FrameStats)> {
+    frames.renderer.reset_history();
+    for _ in 1..aa.still_frames() {
+        draw_frame(gpu, frames, scene, s)?;
+    }
+    measure(gpu, frames, scene, s, n)
+}
+
 /// Median wall time of `n` frames (submit + device wait), then one read back.
 pub(crate) fn measure(
     gpu: &Gpu,
@@ -198,6 +219,16 @@ pub fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
     })
 }
 
+/// A view's settings, at a fixed exposure: the automatic one adapts over frames, so frames
+/// drawn after different histories (a truth drawn once, a frame measured after a TAA cycle)
+/// would differ in brightness, not in detail.
+fn lit(camera: Camera, sun: Vec3) -> FrameSettings {
+    FrameSettings { exposure: Some(BENCH_EXPOSURE), ..FrameSettings::daylight(camera, sun) }
+}
+
+/// The fixed exposure of `bench lod` and `bench aa`.
+pub(crate) const BENCH_EXPOSURE: f32 = 0.8;
+
 /// The truth of each view: full polygons at `truth_supersample`² samples a pixel.
 fn truth_frames(
     gpu: &Gpu,
@@ -216,7 +247,7 @@ fn truth_frames(
     let mut out = Vec::new();
     for (name, cam) in views {
         let t = Instant::now();
-        let (img, _) = render_frame(gpu, &mut frames, scene, &FrameSettings::daylight(*cam, sun))?;
+        let (img, _) = render_frame(gpu, &mut frames, scene, &lit(*cam, sun))?;
         eprintln!("truth {name}: {w}×{h} in {:.1} s", t.elapsed().as_secs_f64());
         out.push(box_down(&img, k));
     }
@@ -230,8 +261,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let aspect = a.width as f32 / a.height as f32;
     let sun = FrameSettings::sun_direction(200.0, 32.0);
     let base = LodSettings { viewport_height: a.height as f32, ..Default::default() };
-    let mut frames =
-        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }))?;
+    let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).aa(a.aa);
+    let mut frames = Frames::new(&gpu, &scene, &config)?;
     let dir = a.json.with_extension("");
     let views = views(&scene, aspect);
     eprintln!("adapter {}; {} plants; {} views", gpu.describe(), a.plants, views.len());
@@ -241,8 +272,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let mut refs = Vec::new();
     let mut full = Vec::new();
     for (k, (name, cam)) in views.iter().enumerate() {
-        let s = FrameSettings::daylight(*cam, sun);
-        let (ms, img, st) = measure(&gpu, &mut frames, &scene, &s, a.frames)?;
+        let s = lit(*cam, sun);
+        let (ms, img, st) = measure_settled(&gpu, &mut frames, &scene, &s, a.frames, a.aa)?;
         eprintln!("reference {name}: {ms:.0} ms, {} triangles", st.triangles);
         full.push(Measurement {
             view: name.clone(),
@@ -273,8 +304,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         frames.lod.settings = LodSettings { quality: q, enabled: true, ..base };
         let mut ms = Vec::new();
         for (k, ((name, cam), r)) in views.iter().zip(&refs).enumerate() {
-            let s = FrameSettings::daylight(*cam, sun);
-            let (t, img, st) = measure(&gpu, &mut frames, &scene, &s, a.frames)?;
+            let s = lit(*cam, sun);
+            let (t, img, st) = measure_settled(&gpu, &mut frames, &scene, &s, a.frames, a.aa)?;
             if q == 1.0 && name == "middle" {
                 write_png(&side_by_side(r, &img), &dir.join("side_by_side_middle.png"))?;
             }
@@ -317,10 +348,15 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         };
         let mut prev: Option<RgbaImage> = None;
         let mut out = Vec::new();
+        frames.renderer.reset_history();
+        let first = path.camera(&scene.terrain, 0.1, 60.0, aspect);
+        for _ in 1..a.aa.still_frames() {
+            draw_frame(&gpu, &mut frames, &scene, &lit(first, sun))?;
+        }
         for i in 0..a.path_frames {
             // Small steps (about 25 cm): LOD changes, not motion, should dominate the difference.
             let cam = path.camera(&scene.terrain, 0.1 + i as f32 * 0.0003, 60.0, aspect);
-            let (img, _) = render_frame(&gpu, &mut frames, &scene, &FrameSettings::daylight(cam, sun))?;
+            let (img, _) = render_frame(&gpu, &mut frames, &scene, &lit(cam, sun))?;
             if let Some(p) = &prev {
                 out.push(mean_abs(p, &img));
             }
@@ -354,6 +390,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         "width": a.width,
         "height": a.height,
         "timing": "wall time of cull + LOD + render + submit + device wait, median",
+        "aa": a.aa,
         "settings": settings,
         "popping": {
             "frames": a.path_frames,

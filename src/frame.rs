@@ -91,6 +91,12 @@ impl FramesConfig {
         self
     }
 
+    /// The same with LOD points shaded once per point in the vertex stage, or per fragment.
+    pub fn points_shaded_once(mut self, on: bool) -> Self {
+        self.renderer.points_shaded_once = on;
+        self
+    }
+
     /// The same with far cells of `size` metres.
     pub fn cell_size(mut self, size: f32) -> Self {
         self.cell_size = size;
@@ -234,7 +240,18 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
-    let plan = frames.renderer.plan_shadow(settings, frames.index.generation());
+    // With a caster grid, the casters change when the eye enters another cube: a cached map
+    // is drawn again then, as when plants change.
+    let generation = match frames.lod.caster_eye(cam.eye).1 {
+        Some(c) => {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            (frames.index.generation(), c.to_array()).hash(&mut h);
+            h.finish()
+        }
+        None => frames.index.generation(),
+    };
+    let plan = frames.renderer.plan_shadow(settings, generation);
     if plan.redraw {
         let _s = tracing::info_span!("casters").entered();
         let (pop, index, light) = (&scene.population, &frames.index, &plan.fit.frustum);

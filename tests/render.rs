@@ -219,3 +219,25 @@ fn felling_a_far_cells_plants_empties_it() {
     render_frame(&gpu, &mut f, &scene, &s).unwrap();
     assert!(f.visible.cells.iter().any(|d| d.cell == cell), "the replanted cell is not drawn");
 }
+
+/// LOD points and lines shaded once in the vertex stage (one shadow tap at the centre) look
+/// like those shaded per fragment: across a few pixels only the view vector differs. Only
+/// the points' pixels may change, and those hardly.
+#[test]
+fn points_shaded_once_look_like_points_shaded_per_fragment() {
+    let scene = Scene::default_scene(1500, 3).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let s = settings(&scene);
+    let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
+    let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false).points_shaded_once(true)).unwrap();
+    let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
+    let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
+    assert!(sa.points > 1000 && sa.lines > 0, "{sa:?}");
+    assert_eq!((sa.points, sa.lines), (sb.points, sb.lines));
+    let flip = sylva::bench_lod::flip_mean(&ia, &ib);
+    let big = ia.pixels().zip(ib.pixels()).filter(|(p, q)| (0..3).any(|k| p.0[k].abs_diff(q.0[k]) > 24)).count();
+    eprintln!("FLIP {flip:.4}; {big} of {} pixels differ by more than 24 levels", W * H);
+    assert!(ia != ib, "the vertex-shaded pipeline was not used");
+    assert!(flip < 0.01, "FLIP {flip}");
+    assert!(big * 200 < (W * H) as usize, "{big} pixels differ much");
+}

@@ -55,3 +55,35 @@ fn cached_map_is_reused_until_something_changes() {
     // Walking 40 m takes the view slice out of the map: drawn again.
     assert!(drawn(&mut cached, &scene, &settings(&scene, 38.0, 205.0)).shadow_drawn);
 }
+
+/// With a caster grid, casters' detail changes only when the eye enters another grid cube,
+/// and the cached map is drawn again then: the cached frames are the per-frame frames
+/// (without the grid they drift apart, as casters follow the eye in the per-frame map).
+#[test]
+fn with_a_caster_grid_the_cached_map_is_the_per_frame_map() {
+    let scene = Scene::default_scene(1200, 5).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let lod = sylva_population::LodSettings { caster_grid: 8.0, ..Default::default() };
+    let per_frame = FramesConfig::new(W, H).lod(lod);
+    let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
+    let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
+    let (mut redraws, mut cube_changes, mut prev_cube) = (0, 0, None);
+    let steps = [80.0, 78.5, 77.0, 75.5, 74.0, 72.5, 71.0, 69.5];
+    for z in steps {
+        let s = settings(&scene, z, 200.0);
+        let cube = cached.lod.caster_eye(s.camera.eye).1;
+        assert!(cube.is_some());
+        let (a, _) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
+        let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
+        if prev_cube.is_some_and(|p| Some(p) != cube) {
+            cube_changes += 1;
+            assert!(sb.shadow_drawn, "the eye entered another cube at z = {z} and the map was reused");
+        }
+        prev_cube = cube;
+        redraws += sb.shadow_drawn as usize;
+        let flip = sylva::bench_lod::flip_mean(&a, &b);
+        assert!(flip < 0.01, "z = {z}: FLIP {flip:.4} between the cached and the per-frame map");
+    }
+    eprintln!("{redraws} of {} frames drew the map; the eye changed cube {cube_changes} times", steps.len());
+    assert!(cube_changes >= 1 && redraws < steps.len(), "{redraws} redraws, {cube_changes} cube changes");
+}

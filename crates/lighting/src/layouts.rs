@@ -45,6 +45,15 @@ fn fragment_entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutE
     wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::FRAGMENT, ty, count: None }
 }
 
+fn vertex_fragment_entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+        ty,
+        count: None,
+    }
+}
+
 fn texture_2d(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
     wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false }
 }
@@ -62,8 +71,9 @@ impl BindLayouts {
                 "frame (scene)",
                 &[
                     frame,
-                    fragment_entry(1, texture_2d(wgpu::TextureSampleType::Depth)),
-                    fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
+                    // Also in the vertex stage: LOD points shaded once per point tap the map there.
+                    vertex_fragment_entry(1, texture_2d(wgpu::TextureSampleType::Depth)),
+                    vertex_fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
                 ],
             ),
             material: layout(

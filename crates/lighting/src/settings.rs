@@ -62,6 +62,9 @@ pub struct RendererConfig {
     /// LOD quads as 4 indexed vertices, each corner shaded once (`false`: 6 unindexed
     /// vertices, as before; for comparisons).
     pub indexed_quads: bool,
+    /// LOD points and lines shaded once per point (line corner) in the vertex stage, with
+    /// one shadow tap at the centre (`false`: every fragment of the quad).
+    pub points_shaded_once: bool,
     /// Samples per pixel of the lighting pass (1: no MSAA); masked leaves and petals use
     /// alpha-to-coverage. The shadow map keeps one sample.
     pub msaa: u32,
@@ -81,6 +84,7 @@ impl RendererConfig {
             shadow_cache: false,
             depth_prepass: false,
             indexed_quads: true,
+            points_shaded_once: false,
             msaa: 1,
             taa: false,
         }

@@ -52,6 +52,11 @@ pub struct LodSettings {
     pub hysteresis: f32,
     /// Set to false to draw every visible plant with full polygons (the reference).
     pub enabled: bool,
+    /// Shadow casters' detail is chosen from the eye snapped to a grid of this many metres
+    /// (centres of its cubes), without the view's hysteresis, so that it changes only when
+    /// the eye enters another cube: a cached map keyed on the cube is then the map a
+    /// per-frame one would be. 0: from the eye itself, with hysteresis.
+    pub caster_grid: f32,
 }
 
 impl Default for LodSettings {
@@ -63,6 +68,7 @@ impl Default for LodSettings {
             cell_distance: 220.0,
             hysteresis: 0.12,
             enabled: true,
+            caster_grid: 0.0,
         }
     }
 }
@@ -342,10 +348,22 @@ impl Lod {
         self.select_with(pop, index, camera, out, CullMode::Bvh);
     }
 
+    /// The eye casters' detail is chosen from (see [`LodSettings::caster_grid`]), and the
+    /// grid cube it stands for (`None` without a grid).
+    pub fn caster_eye(&self, eye: glam::Vec3) -> (glam::Vec3, Option<glam::IVec3>) {
+        let g = self.settings.caster_grid;
+        if !(g > 0.0 && g.is_finite()) {
+            return (eye, None);
+        }
+        let cube = (eye / g).floor();
+        ((cube + 0.5) * g, Some(cube.as_ivec3()))
+    }
+
     /// Shadow casters: plants in the light volume `light`, with representations chosen by
-    /// their size as seen from `camera` (shadow detail matters where the viewer looks). No
-    /// cells: the light volume only reaches the shadow distance.
-    /// Hysteresis state is read, not written, so casters follow the view's choices.
+    /// their size as seen from `camera` (shadow detail matters where the viewer looks) — or
+    /// from its eye snapped to [`LodSettings::caster_grid`]. No cells: the light volume only
+    /// reaches the shadow distance. Hysteresis state is read, not written, so casters follow
+    /// the view's choices (not with a grid: the choice must not change inside a cube).
     pub fn select_casters(
         &mut self,
         pop: &Population,
@@ -354,6 +372,7 @@ impl Lod {
         camera: &Camera,
         out: &mut FrameDraws,
     ) {
+        let (eye, cube) = self.caster_eye(camera.eye);
         out.clear(pop.species.len());
         let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
         index.cull(light, &mut self.visible);
@@ -366,9 +385,12 @@ impl Lod {
                 continue;
             }
             let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
-            let dist = w.center.distance(camera.eye);
+            let dist = w.center.distance(eye);
             let px = screen_radius(w.radius, dist, px_per_rad);
-            let prev = self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied());
+            let prev = match cube {
+                Some(_) => None,
+                None => self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied()),
+            };
             let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), prev);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
             let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);

@@ -64,6 +64,7 @@ impl PointsPass {
         target: wgpu::TextureFormat,
         sets: &[(Option<&LodSets>, Optics)],
         indexed: bool,
+        vertex_shaded: bool,
         samples: u32,
     ) -> Self {
         let module = shaders::POINTS.module(device);
@@ -72,7 +73,10 @@ impl PointsPass {
         let shadow_layout = layouts.pipeline(device, "lod shadow", false, Some(&layouts.lod_set));
         let buffers = [Some(GpuLodInstance::layout(wgpu::VertexStepMode::Instance))];
         let targets = [Some(wgpu::ColorTargetState::from(target))];
-        let constants = [("QUAD_VERTICES", if indexed { 4.0 } else { 6.0 })];
+        let constants = [
+            ("QUAD_VERTICES", if indexed { 4.0 } else { 6.0 }),
+            ("VERTEX_SHADED", if vertex_shaded { 1.0 } else { 0.0 }),
+        ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         let pipeline = |vs: &str, shadow: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
