@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use crate::shaders;
 
 /// A pipeline drawing one full-screen triangle (`vs_fullscreen` of `fullscreen.wgsl`) with
-/// no vertex buffers or depth.
+/// no vertex buffers or depth, into one colour target of `format`.
 pub(crate) fn fullscreen_pipeline(
     device: &wgpu::Device,
     label: &str,
@@ -14,6 +14,18 @@ pub(crate) fn fullscreen_pipeline(
     module: &wgpu::ShaderModule,
     fragment: &str,
     format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_targets(device, label, layout, module, fragment, &[Some(format.into())])
+}
+
+/// [`fullscreen_pipeline`] into several colour targets.
+pub(crate) fn fullscreen_pipeline_targets(
+    device: &wgpu::Device,
+    label: &str,
+    layout: Option<&wgpu::PipelineLayout>,
+    module: &wgpu::ShaderModule,
+    fragment: &str,
+    targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
@@ -31,7 +43,7 @@ pub(crate) fn fullscreen_pipeline(
             module,
             entry_point: Some(fragment),
             compilation_options: Default::default(),
-            targets: &[Some(format.into())],
+            targets,
         }),
         multiview_mask: None,
         cache: None,

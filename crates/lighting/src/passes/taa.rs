@@ -7,6 +7,7 @@
 use glam::{DMat4, DVec3, Mat4, Vec2};
 use sylva_population::Camera;
 
+use super::blit::fullscreen_pipeline_targets;
 use crate::shaders;
 use crate::targets::FrameTargets;
 
@@ -143,27 +144,8 @@ impl TaaPass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("taa"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_fullscreen"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_taa"),
-                compilation_options: Default::default(),
-                targets: &[Some(output.into()), Some(HISTORY_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let outputs = [Some(output.into()), Some(HISTORY_FORMAT.into())];
+        let pipeline = fullscreen_pipeline_targets(device, "taa", Some(&pipeline_layout), &module, "fs_taa", &outputs);
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("taa"),
             size: std::mem::size_of::<TaaUniform>() as u64,
