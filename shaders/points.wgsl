@@ -120,6 +120,18 @@ fn lod_lit(rel_pos: vec3<f32>, n: vec3<f32>, color: vec3<f32>, shadow_pos: vec3<
     return mix(c, frame.sky_horizon, fog);
 }
 
+// A point stands for `size`² of leaf; seen from direction `d` (unit) a leaf facing `n` covers
+// |n·d| of its area, so a point is drawn with that share of it: drawn whole, edge-on leaves
+// cover as much as face-on ones and far crowns come out too dense and, as casters, too dark.
+// Without a normal (stem points on a zero-length axis), the mean over directions, ½.
+fn facing_area(n: vec3<f32>, d: vec3<f32>) -> f32 {
+    if (dot(n, n) == 0.0) { return 0.5; }
+    return max(abs(dot(n, d)), 0.05);
+}
+
+// A disc of diameter D covers π/4 D²: drawn with this factor on the area, it covers the area.
+const FOUR_OVER_PI: f32 = 1.2732395;
+
 // Quad side in world units: the point's own size, never under one pixel.
 fn quad_size(size: f32, dist: f32) -> f32 {
     return max(size, dist * frame.pixel_angle * 1.2);
@@ -137,7 +149,9 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
     if (inst.two_sided != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
     let scale = length(inst.m0.xyz);
-    let s = quad_size(p.size * scale * inst.point_scale, length(center)) * 0.5;
+    // The disc shows the area its leaf shows the viewer (see `facing_area`).
+    let facing = facing_area(safe_unit(normal_to_world(m, p.normal)), safe_unit(to_eye)) * FOUR_OVER_PI;
+    let s = quad_size(p.size * scale * inst.point_scale * sqrt(facing), length(center)) * 0.5;
     let c = quad_corner(vi);
     let world = center + (frame.cam_right * c.x + frame.cam_up * c.y) * s;
     return finish(world, center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), inst, c);
@@ -186,9 +200,23 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
     let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
-    let s = p.size * length(inst.m0.xyz) * inst.point_scale * 0.5;
+    // A square of the point's leaf area in its leaf's plane: it shows the sun the area the
+    // leaf shows (edge-on leaves almost none) and has the leaf's depth across it, so that it
+    // does not shadow the rest of its own leaf as a sun-facing square would. Squares need no
+    // discarding fragment stage in the depth pass. Without a normal: facing the sun, half size.
+    let n = safe_unit(normal_to_world(m, p.normal));
+    var a = frame.light_right;
+    var b = frame.light_up;
+    var side = p.size * length(inst.m0.xyz) * inst.point_scale * 0.5;
+    if (dot(n, n) == 0.0) {
+        side = side * sqrt(0.5);
+    } else {
+        let helper = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(n.x) > 0.7);
+        a = safe_unit(cross(n, helper));
+        b = cross(n, a);
+    }
     let c = quad_corner(vi);
-    let world = center + (frame.light_right * c.x + frame.light_up * c.y) * s;
+    let world = center + (a * c.x + b * c.y) * side;
     out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
     return out;
 }

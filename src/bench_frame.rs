@@ -11,7 +11,6 @@ use anyhow::Result;
 use image::RgbaImage;
 use serde::Serialize;
 use sylva_lighting::{FrameSettings, Gpu};
-use sylva_population::LodSettings;
 
 use crate::bench_lod::flip_mean;
 use crate::frame::{Frames, FramesConfig, draw_frame};
@@ -40,10 +39,6 @@ pub struct FrameArgs {
     /// Report file; the plot goes beside it.
     #[arg(long, default_value = "bench_frame.json")]
     pub json: PathBuf,
-    /// Side in metres of the caster grid's cubes in the `caster grid` rows and `all` (see
-    /// `LodSettings::caster_grid`).
-    #[arg(long, default_value_t = 8.0)]
-    pub caster_grid: f32,
     /// Anti-aliasing of every row (see `bench aa` for the methods compared).
     #[arg(long, value_enum, default_value_t = crate::Aa::None)]
     pub aa: crate::Aa,
@@ -58,33 +53,18 @@ pub struct FramePath {
     pub depth_prepass: bool,
     /// LOD quads of 4 indexed vertices instead of 6.
     pub indexed_quads: bool,
-    /// Casters' detail from the eye snapped to a grid of this many metres (0: the eye).
-    pub caster_grid: f32,
     /// LOD points shaded once per point in the vertex stage.
     pub points_shaded_once: bool,
 }
 
 impl FramePath {
     /// Today's path.
-    pub const BASELINE: FramePath = FramePath {
-        shadow_cache: false,
-        depth_prepass: false,
-        indexed_quads: false,
-        caster_grid: 0.0,
-        points_shaded_once: false,
-    };
+    pub const BASELINE: FramePath =
+        FramePath { shadow_cache: false, depth_prepass: false, indexed_quads: false, points_shaded_once: false };
     /// Every speed-up that pays on this kind of machine (the depth pre-pass and points
-    /// shaded once do not: see docs/PERFORMANCE.md), casters from a grid of `caster_grid`
-    /// metres (0: from the eye).
-    pub fn all(caster_grid: f32) -> FramePath {
-        FramePath {
-            shadow_cache: true,
-            depth_prepass: false,
-            indexed_quads: true,
-            caster_grid,
-            points_shaded_once: false,
-        }
-    }
+    /// shaded once do not: see docs/PERFORMANCE.md).
+    pub const ALL: FramePath =
+        FramePath { shadow_cache: true, depth_prepass: false, indexed_quads: true, points_shaded_once: false };
 }
 
 #[derive(Serialize)]
@@ -110,11 +90,6 @@ fn percentile(v: &[f64], p: f64) -> f64 {
 /// Runs `sylva bench frame`.
 pub fn frame(a: &FrameArgs) -> Result<()> {
     anyhow::ensure!(a.frames > 0 && a.walk_frames > 0, "--frames and --walk-frames must be at least 1");
-    anyhow::ensure!(
-        a.caster_grid.is_finite() && (0.0..=1000.0).contains(&a.caster_grid),
-        "--caster-grid {}: must be in 0..=1000 metres",
-        a.caster_grid
-    );
     let loaded = LoadedScene::builtin(a.plants)?;
     let gpu = Gpu::headless()?;
     let base = FramePath::BASELINE;
@@ -124,17 +99,12 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
         ("depth pre-pass", FramePath { depth_prepass: true, ..base }),
         ("indexed quads", FramePath { indexed_quads: true, ..base }),
         ("points shaded once", FramePath { points_shaded_once: true, ..base }),
-        ("caster grid", FramePath { caster_grid: a.caster_grid, ..base }),
-        ("cache + caster grid", FramePath { shadow_cache: true, caster_grid: a.caster_grid, ..base }),
-        ("all", FramePath::all(0.0)),
-        ("all + caster grid", FramePath::all(a.caster_grid)),
+        ("all", FramePath::ALL),
     ];
     let mut frames: Vec<Frames> = configs
         .iter()
         .map(|(_, p)| {
-            let lod = LodSettings { caster_grid: p.caster_grid, ..Default::default() };
             let c = FramesConfig::new(a.width, a.height)
-                .lod(lod)
                 .cell_size(loaded.cell_size)
                 .shadow_cache(p.shadow_cache)
                 .depth_prepass(p.depth_prepass)

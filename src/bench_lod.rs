@@ -10,6 +10,7 @@ use anyhow::Result;
 use glam::Vec3;
 use image::RgbaImage;
 use serde::Serialize;
+use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, CameraPath, LodSettings};
 
@@ -50,6 +51,13 @@ pub struct LodArgs {
     /// the renderer's default, settles for a jitter cycle at each view before it is timed.
     #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
+    /// Effects of every frame (as `render --effects`): leaving one out shows its share of
+    /// the LOD error.
+    #[arg(long, default_value = "all")]
+    pub effects: String,
+    /// Also write every frame measured (truth, full polygons, each quality) as PNGs here.
+    #[arg(long)]
+    pub images: Option<PathBuf>,
 }
 
 #[derive(Serialize, Clone)]
@@ -222,8 +230,8 @@ pub fn box_down(img: &RgbaImage, k: u32) -> RgbaImage {
 /// A view's settings, at a fixed exposure: the automatic one adapts over frames, so frames
 /// drawn after different histories (a truth drawn once, a frame measured after a TAA cycle)
 /// would differ in brightness, not in detail.
-fn lit(camera: Camera, sun: Vec3) -> FrameSettings {
-    FrameSettings { exposure: Some(BENCH_EXPOSURE), ..FrameSettings::daylight(camera, sun) }
+fn lit(camera: Camera, sun: Vec3, effects: Effects) -> FrameSettings {
+    FrameSettings { exposure: Some(BENCH_EXPOSURE), effects, ..FrameSettings::daylight(camera, sun) }
 }
 
 /// The fixed exposure of `bench lod` and `bench aa`.
@@ -236,6 +244,7 @@ fn truth_frames(
     views: &[(String, Camera)],
     sun: Vec3,
     a: &LodArgs,
+    effects: Effects,
 ) -> Result<Vec<RgbaImage>> {
     let k = a.truth_supersample;
     if k == 0 {
@@ -247,7 +256,7 @@ fn truth_frames(
     let mut out = Vec::new();
     for (name, cam) in views {
         let t = Instant::now();
-        let (img, _) = render_frame(gpu, &mut frames, scene, &lit(*cam, sun))?;
+        let (img, _) = render_frame(gpu, &mut frames, scene, &lit(*cam, sun, effects))?;
         eprintln!("truth {name}: {w}×{h} in {:.1} s", t.elapsed().as_secs_f64());
         out.push(box_down(&img, k));
     }
@@ -256,6 +265,7 @@ fn truth_frames(
 
 /// Runs `sylva bench lod`.
 pub fn lod(a: &LodArgs) -> Result<()> {
+    let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
     let scene = Scene::default_scene(a.plants, 1)?;
     let gpu = Gpu::headless()?;
     let aspect = a.width as f32 / a.height as f32;
@@ -267,14 +277,24 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let views = views(&scene, aspect);
     eprintln!("adapter {}; {} plants; {} views", gpu.describe(), a.plants, views.len());
 
-    let truths = truth_frames(&gpu, &scene, &views, sun, a)?;
+    let truths = truth_frames(&gpu, &scene, &views, sun, a, effects)?;
+    let save = |kind: &str, view: &str, img: &RgbaImage| -> Result<()> {
+        match &a.images {
+            Some(d) => write_png(img, &d.join(format!("{kind}_{view}.png"))),
+            None => Ok(()),
+        }
+    };
+    for ((name, _), t) in views.iter().zip(&truths) {
+        save("truth", name, t)?;
+    }
     let truth_flip = |k: usize, img: &RgbaImage| truths.get(k).map_or(f64::NAN, |t| flip_mean(t, img));
     let mut refs = Vec::new();
     let mut full = Vec::new();
     for (k, (name, cam)) in views.iter().enumerate() {
-        let s = lit(*cam, sun);
+        let s = lit(*cam, sun, effects);
         let (ms, img, st) = measure_settled(&gpu, &mut frames, &scene, &s, a.frames, a.aa)?;
         eprintln!("reference {name}: {ms:.0} ms, {} triangles", st.triangles);
+        save("polygons", name, &img)?;
         full.push(Measurement {
             view: name.clone(),
             triangles: st.triangles,
@@ -304,8 +324,9 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         frames.lod.settings = LodSettings { quality: q, enabled: true, ..base };
         let mut ms = Vec::new();
         for (k, ((name, cam), r)) in views.iter().zip(&refs).enumerate() {
-            let s = lit(*cam, sun);
+            let s = lit(*cam, sun, effects);
             let (t, img, st) = measure_settled(&gpu, &mut frames, &scene, &s, a.frames, a.aa)?;
+            save(&format!("q{q}"), name, &img)?;
             if q == 1.0 && name == "middle" {
                 write_png(&side_by_side(r, &img), &dir.join("side_by_side_middle.png"))?;
             }
@@ -351,12 +372,12 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         frames.renderer.reset_history();
         let first = path.camera(&scene.terrain, 0.1, 60.0, aspect);
         for _ in 1..a.aa.still_frames() {
-            draw_frame(&gpu, &mut frames, &scene, &lit(first, sun))?;
+            draw_frame(&gpu, &mut frames, &scene, &lit(first, sun, effects))?;
         }
         for i in 0..a.path_frames {
             // Small steps (about 25 cm): LOD changes, not motion, should dominate the difference.
             let cam = path.camera(&scene.terrain, 0.1 + i as f32 * 0.0003, 60.0, aspect);
-            let (img, _) = render_frame(&gpu, &mut frames, &scene, &lit(cam, sun))?;
+            let (img, _) = render_frame(&gpu, &mut frames, &scene, &lit(cam, sun, effects))?;
             if let Some(p) = &prev {
                 out.push(mean_abs(p, &img));
             }

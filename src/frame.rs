@@ -10,7 +10,9 @@ use sylva_lighting::gpu_types::GpuPoint;
 use sylva_lighting::{
     FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset, TerrainAsset,
 };
-use sylva_population::{FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform};
+use sylva_population::{
+    CasterLight, FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform,
+};
 
 use sylva_scene::Scene;
 
@@ -240,22 +242,12 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
-    // With a caster grid, the casters change when the eye enters another cube: a cached map
-    // is drawn again then, as when plants change.
-    let generation = match frames.lod.caster_eye(cam.eye).1 {
-        Some(c) => {
-            use std::hash::{Hash, Hasher};
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            (frames.index.generation(), c.to_array()).hash(&mut h);
-            h.finish()
-        }
-        None => frames.index.generation(),
-    };
+    let generation = frames.index.generation();
     let plan = frames.renderer.plan_shadow(settings, generation);
     if plan.redraw {
         let _s = tracing::info_span!("casters").entered();
-        let (pop, index, light) = (&scene.population, &frames.index, &plan.fit.frustum);
-        frames.lod.select_casters(pop, index, light, &cam, &mut frames.casters);
+        let light = CasterLight { volume: &plan.fit.frustum, to_sun: settings.to_sun, eye_margin: plan.caster_margin };
+        frames.lod.select_casters(&scene.population, &frames.index, &light, &cam, &mut frames.casters);
     }
     st.casters_ms = ms(t);
     let t = std::time::Instant::now();

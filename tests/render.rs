@@ -241,3 +241,43 @@ fn points_shaded_once_look_like_points_shaded_per_fragment() {
     assert!(flip < 0.01, "FLIP {flip}");
     assert!(big * 200 < (W * H) as usize, "{big} pixels differ much");
 }
+
+/// Far crowns drawn as points shadow themselves nearly as the leaves they stand for do: each
+/// point casts a square of its leaf area in its leaf's plane, so it shows the sun the area
+/// its leaf shows (edge-on leaves almost none) and does not shadow the rest of its own leaf.
+/// Seen from 40 m up over the stand, where most plants are points. Here, shadows darken the
+/// LOD frame against the polygons' by 6.7 levels with sun-facing squares of the whole leaf
+/// area (before), 2.8 with squares of the area the leaf shows the sun, 2.1 with leaf-plane
+/// squares (now; casters at full point density would take 1 more off).
+#[test]
+fn far_crowns_as_points_shadow_themselves_like_polygons() {
+    let scene = Scene::default_scene(3000, 1).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let eye = scene.eye_at(0.0, scene.terrain.size * 0.5, 40.0);
+    let target = scene.eye_at(0.0, 0.0, 0.0);
+    let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 900.0 };
+    let sun = FrameSettings::sun_direction(200.0, 32.0);
+    let lit = FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(camera, sun) };
+    let mut unshadowed = lit;
+    unshadowed.effects.shadows = false;
+    let mean = |img: &image::RgbaImage| {
+        img.pixels().map(|p| (p.0[0] as f64 + p.0[1] as f64 + p.0[2] as f64) / 3.0).sum::<f64>() / (W * H) as f64
+    };
+    // Frame mean of LOD − polygons under these settings.
+    let gap = |s: &FrameSettings| {
+        let mut points = 0;
+        let mut means = [0.0; 2];
+        for (k, enabled) in [false, true].into_iter().enumerate() {
+            let lod = sylva_population::LodSettings { enabled, ..Default::default() };
+            let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(lod)).unwrap();
+            let (img, st) = render_frame(&gpu, &mut f, &scene, s).unwrap();
+            (means[k], points) = (mean(&img), points.max(st.points));
+        }
+        (means[1] - means[0], points)
+    };
+    let ((with, points), (without, _)) = (gap(&lit), gap(&unshadowed));
+    eprintln!("{points} points; LOD − polygons {with:+.2} levels with shadows, {without:+.2} without");
+    assert!(points > 10_000, "only {points} points: the view is not far enough");
+    assert!((with - without).abs() < 3.0, "shadows change the LOD's gap by {:+.2} levels", with - without);
+    assert!(without.abs() < 1.0, "without shadows the LOD frame is {without:+.2} levels off the polygons' mean");
+}

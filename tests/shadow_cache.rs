@@ -19,11 +19,17 @@ fn settings(scene: &Scene, z: f32, sun_az: f32) -> FrameSettings {
     FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(camera, FrameSettings::sun_direction(sun_az, 30.0)) }
 }
 
+/// Full polygons, so that casters do not depend on the eye or the margin: what is left to
+/// compare is where the map puts its shadows.
+fn polygons() -> FramesConfig {
+    FramesConfig::new(W, H).lod(sylva_population::LodSettings { enabled: false, ..Default::default() })
+}
+
 #[test]
 fn cached_map_is_reused_until_something_changes() {
     let mut scene = Scene::default_scene(1200, 5).unwrap();
     let gpu = Gpu::headless().unwrap();
-    let per_frame = FramesConfig::new(W, H);
+    let per_frame = polygons();
     let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
     let s = settings(&scene, 80.0, 200.0);
@@ -56,34 +62,30 @@ fn cached_map_is_reused_until_something_changes() {
     assert!(drawn(&mut cached, &scene, &settings(&scene, 38.0, 205.0)).shadow_drawn);
 }
 
-/// With a caster grid, casters' detail changes only when the eye enters another grid cube,
-/// and the cached map is drawn again then: the cached frames are the per-frame frames
-/// (without the grid they drift apart, as casters follow the eye in the per-frame map).
+/// Along a walk the reused map is moved with the eye (`LightFit::moved`): its shadows stay
+/// where the per-frame map puts them although it is drawn only now and then. (That a cached
+/// map's casters are as fine as every eye within its margin needs is tested in
+/// sylva-population's `lod` tests.)
 #[test]
-fn with_a_caster_grid_the_cached_map_is_the_per_frame_map() {
+fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     let scene = Scene::default_scene(1200, 5).unwrap();
     let gpu = Gpu::headless().unwrap();
-    let lod = sylva_population::LodSettings { caster_grid: 8.0, ..Default::default() };
-    let per_frame = FramesConfig::new(W, H).lod(lod);
+    let per_frame = polygons();
     let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
-    let (mut redraws, mut cube_changes, mut prev_cube) = (0, 0, None);
-    let steps = [80.0, 78.5, 77.0, 75.5, 74.0, 72.5, 71.0, 69.5];
-    for z in steps {
+    let steps: Vec<f32> = (0..8).map(|k| 80.0 - 2.5 * k as f32).collect();
+    let (mut redraws, mut worst) = (0, 0.0f64);
+    for &z in &steps {
         let s = settings(&scene, z, 200.0);
-        let cube = cached.lod.caster_eye(s.camera.eye).1;
-        assert!(cube.is_some());
+        assert!(cached.renderer.plan_shadow(&s, cached.index.generation()).caster_margin > 5.0);
         let (a, _) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
         let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
-        if prev_cube.is_some_and(|p| Some(p) != cube) {
-            cube_changes += 1;
-            assert!(sb.shadow_drawn, "the eye entered another cube at z = {z} and the map was reused");
-        }
-        prev_cube = cube;
         redraws += sb.shadow_drawn as usize;
         let flip = sylva::bench_lod::flip_mean(&a, &b);
-        assert!(flip < 0.01, "z = {z}: FLIP {flip:.4} between the cached and the per-frame map");
+        eprintln!("z = {z}: FLIP {flip:.4} against the per-frame map; drawn {}", sb.shadow_drawn);
+        worst = worst.max(flip);
     }
-    eprintln!("{redraws} of {} frames drew the map; the eye changed cube {cube_changes} times", steps.len());
-    assert!(cube_changes >= 1 && redraws < steps.len(), "{redraws} redraws, {cube_changes} cube changes");
+    eprintln!("{redraws} of {} frames drew the map; worst FLIP {worst:.4}", steps.len());
+    assert!(redraws <= steps.len() / 2, "{redraws} redraws");
+    assert!(worst < 0.01, "FLIP {worst:.4} between the cached and the per-frame map");
 }

@@ -71,6 +71,9 @@ pub struct ShadowPlan {
     /// Shadows are looked up inside this sphere only (camera-relative centre, radius): the
     /// view slice a per-frame map would cover. `None`: wherever the map reaches.
     pub range: Option<(Vec3, f32)>,
+    /// The eye may move this many metres from where the map is drawn before it is drawn
+    /// again: casters must be chosen as fine as any eye within it would need (0: per-frame).
+    pub caster_margin: f32,
 }
 
 /// What a cached map was drawn for.
@@ -91,6 +94,8 @@ struct ShadowCache {
     /// World centre and radius of the sphere the map covers.
     center: DVec3,
     radius: f64,
+    /// How far the eye may move from `eye` (the plan's `caster_margin`).
+    margin: f64,
     key: ShadowKey,
     drawn: bool,
 }
@@ -198,7 +203,7 @@ impl Renderer {
     /// when `redraw` is set.
     pub fn plan_shadow(&mut self, settings: &FrameSettings, generation: u64) -> ShadowPlan {
         if !self.cache_shadows {
-            return ShadowPlan { fit: self.fit_shadow(settings), redraw: true, range: None };
+            return ShadowPlan { fit: self.fit_shadow(settings), redraw: true, range: None, caster_margin: 0.0 };
         }
         let c = &settings.camera;
         let key = ShadowKey {
@@ -218,9 +223,10 @@ impl Renderer {
             && cache.drawn
             && cache.key == key
             && center.distance(cache.center) + slice_radius as f64 <= cache.radius
+            && eye.distance(cache.eye) <= cache.margin
         {
             let fit = cache.fit.moved((eye - cache.eye).as_vec3());
-            return ShadowPlan { fit, redraw: false, range };
+            return ShadowPlan { fit, redraw: false, range, caster_margin: cache.margin as f32 };
         }
         // The cached map has the per-frame map's texel size and world-fixed texel grid, so
         // that shadows are sampled as a per-frame map would sample them; its extra texels
@@ -229,8 +235,10 @@ impl Renderer {
         let l = settings.to_sun.normalize_or(Vec3::Y);
         let fit = shadow_fit::fit_texels(c.eye, slice_center, texel, self.shadow.size, l, settings.shadow_reach);
         let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
-        self.shadow_cache = Some(ShadowCache { fit, eye, center, radius, key, drawn: false });
-        ShadowPlan { fit, redraw: true, range }
+        // Walking straight on, the slice leaves the map when the eye has moved this far.
+        let margin = radius - slice_radius as f64;
+        self.shadow_cache = Some(ShadowCache { fit, eye, center, radius, margin, key, drawn: false });
+        ShadowPlan { fit, redraw: true, range, caster_margin: margin as f32 }
     }
 
     /// Records and submits one frame. `visible` are the plants in the view, `casters` those in

@@ -20,7 +20,7 @@ pub use draws::{
     CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible, farthest_extent,
 };
 pub use heightfield::{Heightfield, MAX_SAMPLES};
-pub use lod::{Cells, CullMode, Lod, LodSettings, LodSpecies};
+pub use lod::{CasterLight, Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;
 pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};

@@ -52,11 +52,6 @@ pub struct LodSettings {
     pub hysteresis: f32,
     /// Set to false to draw every visible plant with full polygons (the reference).
     pub enabled: bool,
-    /// Shadow casters' detail is chosen from the eye snapped to a grid of this many metres
-    /// (centres of its cubes), without the view's hysteresis, so that it changes only when
-    /// the eye enters another cube: a cached map keyed on the cube is then the map a
-    /// per-frame one would be. 0: from the eye itself, with hysteresis.
-    pub caster_grid: f32,
 }
 
 impl Default for LodSettings {
@@ -68,7 +63,6 @@ impl Default for LodSettings {
             cell_distance: 220.0,
             hysteresis: 0.12,
             enabled: true,
-            caster_grid: 0.0,
         }
     }
 }
@@ -263,8 +257,30 @@ pub struct Lod {
     visible: Vec<u32>,
 }
 
+/// What shadow casters are chosen for.
+#[derive(Debug, Clone, Copy)]
+pub struct CasterLight<'a> {
+    /// The light volume: casters are culled by it.
+    pub volume: &'a crate::camera::Frustum,
+    /// Unit direction to the sun.
+    pub to_sun: Vec3,
+    /// Metres the eye may move while the map is reused (0 for a map drawn every frame).
+    pub eye_margin: f32,
+}
+
 /// Share of the view's point density that shadow casters get.
 const CASTER_DENSITY: f32 = 0.35;
+
+/// Distance from `eye` to the shadow a plant's crown (`w`, base at height `base_y`) casts
+/// away from the sun `l` (unit): the segment from the crown's centre to where its lowest
+/// point reaches the base's height. Slopes are ignored (it only picks detail).
+fn shadow_distance(eye: Vec3, w: &WorldSphere, base_y: f32, l: Vec3) -> f32 {
+    let drop = (w.center.y - base_y + w.radius).max(0.0);
+    // A sun below 3° would sweep shadows out of any map: cap the length there.
+    let length = drop / l.y.max(0.05);
+    let t = (w.center - eye).dot(l).clamp(0.0, length);
+    (w.center - l * t).distance(eye)
+}
 
 /// Screen radius in pixels of a sphere at a distance.
 #[inline]
@@ -348,34 +364,28 @@ impl Lod {
         self.select_with(pop, index, camera, out, CullMode::Bvh);
     }
 
-    /// The eye casters' detail is chosen from (see [`LodSettings::caster_grid`]), and the
-    /// grid cube it stands for (`None` without a grid).
-    pub fn caster_eye(&self, eye: glam::Vec3) -> (glam::Vec3, Option<glam::IVec3>) {
-        let g = self.settings.caster_grid;
-        if !(g > 0.0 && g.is_finite()) {
-            return (eye, None);
-        }
-        let cube = (eye / g).floor();
-        ((cube + 0.5) * g, Some(cube.as_ivec3()))
-    }
-
-    /// Shadow casters: plants in the light volume `light`, with representations chosen by
-    /// their size as seen from `camera` (shadow detail matters where the viewer looks) — or
-    /// from its eye snapped to [`LodSettings::caster_grid`]. No cells: the light volume only
-    /// reaches the shadow distance. Hysteresis state is read, not written, so casters follow
-    /// the view's choices (not with a grid: the choice must not change inside a cube).
+    /// Shadow casters: plants in the light volume, each drawn as finely as its
+    /// shadow needs where it comes nearest the eye. The representation and point count
+    /// follow the plant's size on screen seen from that distance: the distance from the eye
+    /// to the segment its shadow sweeps (from the crown's centre away from the sun
+    /// down to the plant's base), less the eye margin, the distance the eye may move while
+    /// the map is reused (0 for a per-frame map). A far tree whose shadow reaches the
+    /// walker's feet is cast with polygons; point splats there would show as blocky holes.
+    /// No hysteresis (the choice must not depend on the view's history) and no cells: the
+    /// light volume only reaches the shadow distance.
     pub fn select_casters(
         &mut self,
         pop: &Population,
         index: &PlantIndex,
-        light: &crate::camera::Frustum,
+        light: &CasterLight,
         camera: &Camera,
         out: &mut FrameDraws,
     ) {
-        let (eye, cube) = self.caster_eye(camera.eye);
+        let (eye, margin) = (camera.eye, light.eye_margin.max(0.0));
+        let l = light.to_sun.normalize_or(Vec3::Y);
         out.clear(pop.species.len());
         let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
-        index.cull(light, &mut self.visible);
+        index.cull(light.volume, &mut self.visible);
         let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
         let view = q.view();
         for &slot in &self.visible {
@@ -385,13 +395,9 @@ impl Lod {
                 continue;
             }
             let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
-            let dist = w.center.distance(eye);
+            let dist = (shadow_distance(eye, w, t.position.y, l) - margin).max(w.radius.min(1.0));
             let px = screen_radius(w.radius, dist, px_per_rad);
-            let prev = match cube {
-                Some(_) => None,
-                None => self.prev.get(slot as usize).and_then(|&p| Representation::ALL.get(p as usize).copied()),
-            };
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), prev);
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), None);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
             let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);
             out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });

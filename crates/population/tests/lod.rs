@@ -3,8 +3,8 @@
 
 use glam::{Vec2, Vec3};
 use sylva_population::{
-    Camera, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, Representation, SpeciesId,
-    SpeciesInfo, Terrain, Transform,
+    Camera, CasterLight, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, Representation,
+    SpeciesId, SpeciesInfo, Terrain, Transform,
 };
 
 fn tree() -> SpeciesInfo {
@@ -218,4 +218,49 @@ fn an_impossible_plant_count_is_an_error() {
     let terrain = Terrain::hills(100.0, 0.0, 1, Vec2::ZERO);
     let e = pop.scatter(&terrain, usize::MAX / 4, 1.0, 1).unwrap_err();
     assert!(e.to_string().contains("do not fit in memory"), "{e}");
+}
+
+fn caster(lod: &mut Lod, pop: &Population, index: &PlantIndex, eye: Vec3, to_sun: Vec3, margin: f32) -> Representation {
+    let cam = Camera { eye, target: eye + Vec3::new(0.0, 0.0, -1.0), ..cam_at(0.0) };
+    let mut d = FrameDraws::default();
+    let light = Camera { eye: Vec3::new(0.0, 1000.0, 1000.0), target: Vec3::ZERO, fov_y_deg: 90.0, far: 5000.0, ..cam };
+    let volume = light.frustum();
+    lod.select_casters(pop, index, &CasterLight { volume: &volume, to_sun, eye_margin: margin }, &cam, &mut d);
+    only(&d).0
+}
+
+#[test]
+fn a_far_tree_whose_shadow_reaches_the_eye_casts_with_polygons() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    // Sun low in the north (−Z), 20° up: the 10 m crown's shadow runs ~37 m south (+Z).
+    let to_sun = Vec3::new(0.0, 20f32.to_radians().sin(), -(20f32.to_radians().cos()));
+    let south = Vec3::new(0.0, 1.7, 30.0);
+    let north = Vec3::new(0.0, 1.7, -30.0);
+    // Standing in its shadow, 30 m away: polygons; as far on the sunny side: coarser.
+    assert_eq!(caster(&mut lod, &pop, &index, south, to_sun, 0.0), Representation::Polygons);
+    assert!(caster(&mut lod, &pop, &index, north, to_sun, 0.0) > Representation::Polygons);
+    // A sun overhead casts no long shadow: the south eye sees it as the north one does.
+    let (n, s) =
+        (caster(&mut lod, &pop, &index, north, Vec3::Y, 0.0), caster(&mut lod, &pop, &index, south, Vec3::Y, 0.0));
+    assert_eq!(n, s);
+}
+
+#[test]
+fn casters_with_a_margin_are_as_fine_as_any_eye_within_it_needs() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    let to_sun = Vec3::new(0.3, 0.5, 0.2).normalize();
+    let margin = 12.0;
+    for k in 0..40 {
+        let eye = Vec3::new(5.0, 1.7, 20.0 + k as f32 * 4.0);
+        let cached = caster(&mut lod, &pop, &index, eye, to_sun, margin);
+        for (dx, dz) in [(0.0, -1.0), (0.0, 1.0), (1.0, 0.0), (-0.7, -0.7)] {
+            let moved = eye + Vec3::new(dx, 0.0, dz) * margin;
+            let per_frame = caster(&mut lod, &pop, &index, moved, to_sun, 0.0);
+            assert!(cached <= per_frame, "eye {eye}: {cached:?} with the margin, {per_frame:?} from {moved}");
+        }
+    }
 }
