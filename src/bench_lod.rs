@@ -162,7 +162,10 @@ pub(crate) fn measure_settled(
     n: usize,
     aa: crate::Aa,
 ) -> Result<(f64, RgbaImage, sylva_lighting::FrameStats)> {
+    // A view is a jump: neither the TAA history nor the LOD's hysteresis of the previous
+    // view or setting may carry over (the figures would depend on the order measured).
     frames.renderer.reset_history();
+    frames.lod.reset_history();
     for _ in 1..aa.still_frames() {
         draw_frame(gpu, frames, scene, s)?;
     }

@@ -53,9 +53,10 @@ pub struct FlyArgs {
     /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub hdr: crate::Switch,
-    /// Reuse the sun's shadow map while the view slice stays inside it (see `bench frame`).
-    #[arg(long)]
-    pub shadow_cache: bool,
+    /// Reuse the sun's shadow map while the view slice and the eye stay inside it (`off`:
+    /// draw it every frame; see `bench frame`).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub shadow_cache: crate::Switch,
     /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
     #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
@@ -212,7 +213,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .lod(lod)
         .hdr(a.hdr.on())
         .cell_size(loaded.cell_size)
-        .shadow_cache(a.shadow_cache)
+        .shadow_cache(a.shadow_cache.on())
         .aa(a.aa);
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
     let signals = Signals::install()?;

@@ -226,6 +226,18 @@ fn ms(t: std::time::Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// What a cached shadow map's casters depend on besides the sun: the plants and the LOD
+/// settings (the viewer's +/−, L). The map is drawn again when it changes (see
+/// `Renderer::plan_shadow`).
+pub fn caster_generation(frames: &Frames) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let l = &frames.lod.settings;
+    frames.index.generation().hash(&mut h);
+    (l.quality.to_bits(), l.enabled, l.points_per_px2.to_bits(), l.viewport_height.to_bits()).hash(&mut h);
+    h.finish()
+}
+
 /// [`draw_frame`] with the time of each CPU stage (also recorded as tracing spans).
 pub fn draw_frame_timed(
     gpu: &Gpu,
@@ -242,7 +254,7 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
-    let generation = frames.index.generation();
+    let generation = caster_generation(frames);
     let plan = frames.renderer.plan_shadow(settings, generation);
     if plan.redraw {
         let _s = tracing::info_span!("casters").entered();

@@ -110,7 +110,11 @@ impl App {
             view_formats: vec![],
         };
         surface.configure(&gpu.device, &config);
-        let fc = FramesConfig::new(config.width, config.height).cell_size(self.scene.cell_size).aa(self.aa);
+        // The sun's map is drawn again when the sun or the plants change or the view leaves it.
+        let fc = FramesConfig::new(config.width, config.height)
+            .cell_size(self.scene.cell_size)
+            .aa(self.aa)
+            .shadow_cache(true);
         let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
         Ok(Gfx { window, surface, config, gpu, frames })
     }
@@ -245,7 +249,10 @@ impl App {
         let at = order.iter().position(|a| *a == self.aa).unwrap_or(0);
         for k in 1..=order.len() {
             let next = order[(at + k) % order.len()];
-            let fc = FramesConfig::new(g.config.width, g.config.height).cell_size(self.scene.cell_size).aa(next);
+            let fc = FramesConfig::new(g.config.width, g.config.height)
+                .cell_size(self.scene.cell_size)
+                .aa(next)
+                .shadow_cache(true);
             if let Ok(f) = Frames::new(&g.gpu, &self.scene.scene, &fc) {
                 g.frames = f;
                 self.aa = next;

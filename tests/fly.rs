@@ -17,7 +17,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         quality: 1.0,
         no_frames: false,
         hdr: sylva::Switch::On,
-        shadow_cache: false,
+        shadow_cache: sylva::Switch::On,
         aa: sylva::Aa::None,
         video: None,
         fps: 30,

@@ -1,6 +1,6 @@
 //! The cached shadow map: drawn on the first frame exactly like a per-frame map (same texel
 //! size and grid), reused while nothing moved, and drawn again when the sun moves, a plant
-//! is planted or felled, shadows are switched back on, or the view slice leaves it.
+//! is planted or felled, the LOD settings change, or the view slice leaves it.
 
 use glam::Vec3;
 use sylva::frame::{Frames, FramesConfig, render_frame};
@@ -58,6 +58,10 @@ fn cached_map_is_reused_until_something_changes() {
     let t = Transform { position: scene.eye_at(3.0, 70.0, 0.0) - Vec3::Y * 1.7, yaw: 0.0, scale: 1.0, widen: 1.0 };
     cached.index.plant(&mut scene.population, SpeciesId(0), t).unwrap();
     assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    // The LOD settings change (the viewer's +/−): drawn again, then reused.
+    cached.lod.settings.quality = 2.0;
+    assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
+    assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
     // Walking 40 m takes the view slice out of the map: drawn again.
     assert!(drawn(&mut cached, &scene, &settings(&scene, 38.0, 205.0)).shadow_drawn);
 }
@@ -77,7 +81,8 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     let (mut redraws, mut worst) = (0, 0.0f64);
     for &z in &steps {
         let s = settings(&scene, z, 200.0);
-        assert!(cached.renderer.plan_shadow(&s, cached.index.generation()).caster_margin > 5.0);
+        let generation = sylva::frame::caster_generation(&cached);
+        assert!(cached.renderer.plan_shadow(&s, generation).caster_margin > 5.0);
         let (a, _) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
         let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
         redraws += sb.shadow_drawn as usize;

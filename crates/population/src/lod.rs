@@ -358,6 +358,12 @@ impl Lod {
         (PrefixCounts { organ_points: organ, stem_points: stem, lines }, scale)
     }
 
+    /// Forgets every plant's previous representation (the hysteresis state), as after a
+    /// jump: the next selection is made from the sizes alone.
+    pub fn reset_history(&mut self) {
+        self.prev.clear();
+    }
+
     /// Selects what to draw for a camera: culls cells and plants, picks representations and
     /// prefix counts, and fills `out`. `viewport_height` comes from the settings.
     pub fn select(&mut self, pop: &Population, index: &PlantIndex, camera: &Camera, out: &mut FrameDraws) {
