@@ -9,6 +9,9 @@ use crate::cull::PlantIndex;
 use crate::draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation};
 use crate::world::{Population, SpeciesId, Transform, WorldSphere};
 
+mod casters;
+pub use casters::CasterLight;
+
 /// What LOD selection needs to know of a species.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LodSpecies {
@@ -257,31 +260,6 @@ pub struct Lod {
     visible: Vec<u32>,
 }
 
-/// What shadow casters are chosen for.
-#[derive(Debug, Clone, Copy)]
-pub struct CasterLight<'a> {
-    /// The light volume: casters are culled by it.
-    pub volume: &'a crate::camera::Frustum,
-    /// Unit direction to the sun.
-    pub to_sun: Vec3,
-    /// Metres the eye may move while the map is reused (0 for a map drawn every frame).
-    pub eye_margin: f32,
-}
-
-/// Share of the view's point density that shadow casters get.
-const CASTER_DENSITY: f32 = 0.35;
-
-/// Distance from `eye` to the shadow a plant's crown (`w`, base at height `base_y`) casts
-/// away from the sun `l` (unit): the segment from the crown's centre to where its lowest
-/// point reaches the base's height. Slopes are ignored (it only picks detail).
-fn shadow_distance(eye: Vec3, w: &WorldSphere, base_y: f32, l: Vec3) -> f32 {
-    let drop = (w.center.y - base_y + w.radius).max(0.0);
-    // A sun below 3° would sweep shadows out of any map: cap the length there.
-    let length = drop / l.y.max(0.05);
-    let t = (w.center - eye).dot(l).clamp(0.0, length);
-    (w.center - l * t).distance(eye)
-}
-
 /// Screen radius in pixels of a sphere at a distance.
 #[inline]
 fn screen_radius(radius: f32, dist: f32, px_per_rad: f32) -> f32 {
@@ -368,46 +346,6 @@ impl Lod {
     /// prefix counts, and fills `out`. `viewport_height` comes from the settings.
     pub fn select(&mut self, pop: &Population, index: &PlantIndex, camera: &Camera, out: &mut FrameDraws) {
         self.select_with(pop, index, camera, out, CullMode::Bvh);
-    }
-
-    /// Shadow casters: plants in the light volume, each drawn as finely as its
-    /// shadow needs where it comes nearest the eye. The representation and point count
-    /// follow the plant's size on screen seen from that distance: the distance from the eye
-    /// to the segment its shadow sweeps (from the crown's centre away from the sun
-    /// down to the plant's base), less the eye margin, the distance the eye may move while
-    /// the map is reused (0 for a per-frame map). A far tree whose shadow reaches the
-    /// walker's feet is cast with polygons; point splats there would show as blocky holes.
-    /// No hysteresis (the choice must not depend on the view's history) and no cells: the
-    /// light volume only reaches the shadow distance.
-    pub fn select_casters(
-        &mut self,
-        pop: &Population,
-        index: &PlantIndex,
-        light: &CasterLight,
-        camera: &Camera,
-        out: &mut FrameDraws,
-    ) {
-        let (eye, margin) = (camera.eye, light.eye_margin.max(0.0));
-        let l = light.to_sun.normalize_or(Vec3::Y);
-        out.clear(pop.species.len());
-        let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
-        index.cull(light.volume, &mut self.visible);
-        let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
-        let view = q.view();
-        for &slot in &self.visible {
-            let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
-            if !self.settings.enabled {
-                out.species[sid.0 as usize].polygons.push(Instance::full(*t, *w));
-                continue;
-            }
-            let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
-            let dist = (shadow_distance(eye, w, t.position.y, l) - margin).max(w.radius.min(1.0));
-            let px = screen_radius(w.radius, dist, px_per_rad);
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), None);
-            // The shadow map resolves less than the view: fewer, larger points cast as much.
-            let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);
-            out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
-        }
     }
 
     /// [`Lod::select`] with a choice of culling: [`CullMode::BruteParallel`] is what general
