@@ -121,8 +121,9 @@ fn lod_lit(rel_pos: vec3<f32>, n: vec3<f32>, color: vec3<f32>, shadow_pos: vec3<
 }
 
 // A point stands for `size`² of leaf; seen from direction `d` (unit) a leaf facing `n` covers
-// |n·d| of its area, so a point is drawn with that share of it: drawn whole, edge-on leaves
-// cover as much as face-on ones and far crowns come out too dense and, as casters, too dark.
+// |n·d| of its area, so a point's disc in the view is drawn with that share of it: drawn
+// whole, edge-on leaves cover as much as face-on ones and far crowns come out too dense.
+// (In the shadow map a point is a square in its leaf's plane, which projects the same way.)
 // Without a normal (stem points on a zero-length axis), the mean over directions, ½.
 fn facing_area(n: vec3<f32>, d: vec3<f32>) -> f32 {
     if (dot(n, n) == 0.0) { return 0.5; }
@@ -144,13 +145,14 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let p = points[k];
     let m = mat4x4<f32>(inst.m0, inst.m1, inst.m2, inst.m3);
     let center = (m * vec4<f32>(p.position, 1.0)).xyz;
-    var n = safe_unit(normal_to_world(m, p.normal));
+    let leaf_n = safe_unit(normal_to_world(m, p.normal));
+    var n = leaf_n;
     let to_eye = -center;
     // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
     if (inst.two_sided != 0u && (frame.effects & EFFECT_ALIGN) != 0u) { n = align_normal(n, to_eye); }
     let scale = length(inst.m0.xyz);
     // The disc shows the area its leaf shows the viewer (see `facing_area`).
-    let facing = facing_area(safe_unit(normal_to_world(m, p.normal)), safe_unit(to_eye)) * FOUR_OVER_PI;
+    let facing = facing_area(leaf_n, safe_unit(to_eye)) * FOUR_OVER_PI;
     let s = quad_size(p.size * scale * inst.point_scale * sqrt(facing), length(center)) * 0.5;
     let c = quad_corner(vi);
     let world = center + (frame.cam_right * c.x + frame.cam_up * c.y) * s;
