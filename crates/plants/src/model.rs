@@ -30,6 +30,14 @@ impl PartKind {
 
     /// All kinds, in a fixed order.
     pub const ALL: [PartKind; 3] = [PartKind::Stem, PartKind::Leaf, PartKind::Petal];
+
+    /// The part a tag names (`stem`, `leaf`, `petal`), as scene files and `--part` write it.
+    pub fn parse(tag: &str) -> Result<PartKind, String> {
+        PartKind::ALL
+            .into_iter()
+            .find(|k| k.tag() == tag)
+            .ok_or_else(|| format!("`{tag}`: a part is stem, leaf or petal"))
+    }
 }
 
 /// A material: colour comes from the texture alone, as in the lighting model.

@@ -1,92 +1,74 @@
 //! Plants from a landscape's data: inventory rows and vegetation areas placed on the terrain,
-//! and the report of what each source gave (for `sylva scene info`).
+//! each source reported (`report.rs`). The inputs arrive typed (`InventoryInput`,
+//! `AreaInput`); scene files make them.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use serde::Serialize;
 use sylva_population::{SpeciesId, Transform};
 
 use crate::areas::{fill, read_areas};
-use crate::dem::Dem;
-use crate::inventory::read_inventory;
+use crate::inventory::{Columns, read_inventory};
+use crate::report::SourceReport;
 use crate::scene::{MAX_PLANTS, PLANT_SIZE, Scene};
-use crate::scene_file::{AreaSpec, InventorySpec};
 
-/// What the DEM is.
-#[derive(Debug, Clone, Serialize)]
-pub struct DemReport {
+/// What to do with an inventory row whose species has no `[[species]]` entry.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub(crate) enum UnknownSpecies {
+    /// Refuse the inventory, naming the species and its row count.
+    #[default]
+    Error,
+    /// Skip such rows, counted per name.
+    Skip,
+    /// Draw them as this species.
+    As(String),
+}
+
+/// What to do with an inventory row outside the terrain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum Outside {
+    /// Refuse the inventory, naming the row.
+    #[default]
+    Error,
+    /// Skip such rows, counted.
+    Skip,
+}
+
+/// An inventory to place: the file and how to read it.
+#[derive(Debug, Clone)]
+pub(crate) struct InventoryInput {
+    /// The file to read.
+    pub(crate) file: PathBuf,
+    /// The file as the scene names it (for reports and errors).
+    pub(crate) label: String,
+    /// Field separator.
+    pub(crate) delimiter: u8,
+    /// Column names.
+    pub(crate) columns: Columns,
+    /// Rows of unknown species.
+    pub(crate) unknown_species: UnknownSpecies,
+    /// Rows outside the terrain.
+    pub(crate) outside: Outside,
+}
+
+/// An area file to fill.
+#[derive(Debug, Clone)]
+pub(crate) struct AreaInput {
+    /// The GeoJSON file to read.
+    pub(crate) file: PathBuf,
     /// The file as the scene names it.
-    pub file: String,
-    /// Samples west–east and north–south.
-    pub size: [u32; 2],
-    /// West, south, east, north (sample centres), scene CRS.
-    pub extent: [f64; 4],
-    /// Metres between samples (east, south).
-    pub spacing: [f64; 2],
-    /// Lowest and highest height.
-    pub heights: [f32; 2],
-    /// Nodata samples filled from their neighbours.
-    pub nodata_filled: usize,
-    /// The file's EPSG code.
-    pub epsg: Option<u32>,
+    pub(crate) label: String,
+    /// Seed of its stands' sampling.
+    pub(crate) seed: u64,
 }
 
-impl DemReport {
-    pub(crate) fn of(dem: &Dem, file: &str) -> Self {
-        let r = dem.heights.range();
-        Self {
-            file: file.to_string(),
-            size: [dem.heights.cols(), dem.heights.rows()],
-            extent: dem.bounds(),
-            spacing: [dem.georef.spacing.0, dem.georef.spacing.1],
-            heights: [r.0, r.1],
-            nodata_filled: dem.nodata_filled,
-            epsg: dem.epsg,
-        }
-    }
-}
-
-/// What one inventory or area file gave.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct SourceReport {
-    /// `inventory` or `area`.
-    pub kind: String,
-    /// The file as the scene names it.
-    pub file: String,
-    /// Plants placed per species.
-    pub species: BTreeMap<String, usize>,
-    /// Rows whose species has no entry, skipped (`unknown_species = "skip"`), per name.
-    pub unknown_skipped: BTreeMap<String, usize>,
-    /// Rows or samples outside the terrain, skipped.
-    pub outside_skipped: usize,
-    /// Inventory trunks standing in the camera path's corridor (kept, warned about); area
-    /// samples there (skipped).
-    pub in_corridor: usize,
-    /// Per stand: name, plants asked for (density × area), placed, area in m².
-    pub stands: Vec<(String, usize, usize, f64)>,
-}
-
-impl SourceReport {
-    /// Plants placed.
-    pub fn plants(&self) -> usize {
-        self.species.values().sum()
-    }
-}
-
-/// What a scene file loaded.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct SceneReport {
-    /// The DEM, if any.
-    pub dem: Option<DemReport>,
-    /// Plants scattered at random (`plants`).
-    pub scattered: usize,
-    /// Inventories and areas, in the scene file's order.
-    pub sources: Vec<SourceReport>,
-}
+/// Salt of the species-mix and scale draws of a stand (its points use the stand's seed).
+const STAND_DRAW_SALT: u64 = 0x5eed;
+/// Salt of each stand's seed from the area's.
+const STAND_SEED_SALT: u64 = 0xD1B5_4A32_D192_ED03;
 
 /// Height of each species' model (its bounding box), metres.
 fn model_heights(scene: &Scene) -> Vec<f32> {
@@ -122,42 +104,31 @@ fn check_scale(diameter: f32, scale: f32, height: f64) -> Result<()> {
 }
 
 /// Places an inventory's rows.
-pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Path) -> Result<SourceReport> {
-    let delimiter = match inv.delimiter.as_deref() {
-        None => b',',
-        Some("\\t") | Some("\t") | Some("tab") => b'\t',
-        Some(d) if d.len() == 1 && d.is_ascii() => d.as_bytes()[0],
-        Some(d) => bail!("delimiter `{d}`: one ASCII character (`,`, `;`, `\\t`)"),
-    };
+pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result<SourceReport> {
     let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
     enum Unknown {
         Error,
         Skip,
         As(usize),
     }
-    let unknown = match inv.unknown_species.as_deref() {
-        None | Some("error") => Unknown::Error,
-        Some("skip") => Unknown::Skip,
-        Some(name) => Unknown::As(*by_name.get(name).with_context(|| {
+    let unknown = match &inv.unknown_species {
+        UnknownSpecies::Error => Unknown::Error,
+        UnknownSpecies::Skip => Unknown::Skip,
+        UnknownSpecies::As(name) => Unknown::As(*by_name.get(name).with_context(|| {
             format!("unknown_species = \"{name}\": no species has that name (\"error\", \"skip\" or a species name)")
         })?),
     };
-    let skip_outside = match inv.outside.as_deref() {
-        None | Some("error") => false,
-        Some("skip") => true,
-        Some(o) => bail!("outside = \"{o}\": \"error\" or \"skip\""),
-    };
+    let skip_outside = inv.outside == Outside::Skip;
     let heights = model_heights(scene);
     let widths = model_widths(scene);
     let diameters = diameters(scene);
-    let mut report =
-        SourceReport { kind: "inventory".into(), file: inv.file.display().to_string(), ..Default::default() };
+    let mut report = SourceReport { kind: "inventory".into(), file: inv.label.clone(), ..Default::default() };
     let mut missing: BTreeMap<String, usize> = BTreeMap::new();
     let mut batch: Vec<(Transform, SpeciesId)> = Vec::new();
     let terrain = scene.terrain.clone();
     let frame = scene.frame.clone();
     let already = scene.population.len();
-    read_inventory(&base.join(&inv.file), delimiter, &inv.columns, &frame, |row, _| {
+    read_inventory(&inv.file, inv.delimiter, &inv.columns, &frame, |row, _| {
         let id = match by_name.get(row.species) {
             Some(&i) => i,
             None => match unknown {
@@ -230,16 +201,16 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventorySpec, base: &Pat
 }
 
 /// Fills an area file's stands.
-pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed: u64) -> Result<SourceReport> {
+pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<SourceReport> {
     let frame = scene.frame.clone();
-    let stands = read_areas(&base.join(&area.file), &frame)?;
+    let stands = read_areas(&area.file, &frame)?;
     let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
     let heights = model_heights(scene);
     let diameters = diameters(scene);
     let terrain = scene.terrain.clone();
-    let mut report = SourceReport { kind: "area".into(), file: area.file.display().to_string(), ..Default::default() };
+    let mut report = SourceReport { kind: "area".into(), file: area.label.clone(), ..Default::default() };
     let mut batch: Vec<(Transform, SpeciesId)> = Vec::new();
-    let seed = area.seed.unwrap_or(seed);
+    let seed = area.seed;
     for (k, stand) in stands.iter().enumerate() {
         let mix: Vec<(usize, f64)> = stand
             .mix
@@ -254,9 +225,9 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaSpec, base: &Path, seed:
             })
             .collect::<Result<_>>()?;
         let left = MAX_PLANTS.saturating_sub(scene.population.len() + batch.len());
-        let stand_seed = seed ^ (k as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let stand_seed = seed ^ (k as u64 + 1).wrapping_mul(STAND_SEED_SALT);
         let points = fill(stand, stand_seed, left)?;
-        let mut rng = Pcg64Mcg::seed_from_u64(stand_seed ^ 0x5eed);
+        let mut rng = Pcg64Mcg::seed_from_u64(stand_seed ^ STAND_DRAW_SALT);
         let mut placed = 0;
         for (e, n) in points {
             let mut pick = rng.random::<f64>();

@@ -10,6 +10,7 @@ mod geojson_io;
 mod inventory;
 mod landscape;
 mod optics;
+mod report;
 mod scene;
 mod scene_file;
 
@@ -17,8 +18,8 @@ pub use areas::{Stand, fill, read_areas};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
 pub use inventory::{Columns, Row, RowAt, read_inventory};
-pub use landscape::{DemReport, SceneReport, SourceReport};
 pub use optics::{optics_file, stored_fit};
+pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{
     DEFAULT_CLEARANCE, DEFAULT_DENSITY, DEFAULT_MIX, MAX_PLANTS, PLANT_SIZE, Scene, SceneSpecies, check_plant_size,
     check_plants, default_terrain_size, load_builtin,

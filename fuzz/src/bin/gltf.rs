@@ -10,6 +10,7 @@ fn main() {
         max_image_bytes: 4 << 20,
         max_triangles: 100_000,
         max_node_depth: 32,
+        max_node_visits: 10_000,
     };
     afl::fuzz!(|data: &[u8]| {
         let _ = load_gltf_slice(data, "fuzz", &limits);

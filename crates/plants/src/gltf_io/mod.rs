@@ -6,11 +6,15 @@ mod checks;
 mod export;
 mod extensions;
 mod import;
+mod material;
+mod mesh_ops;
+mod primitive;
 pub mod resolve;
 
 pub use export::{PART_PREFIX, to_glb, write_glb};
 pub use extensions::{Extensions, IGNORED, SUPPORTED};
 pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
+pub use material::check_part_map;
 
 use crate::model::PartKind;
 
@@ -56,6 +60,9 @@ pub struct LoadLimits {
     pub max_triangles: usize,
     /// Deepest node hierarchy.
     pub max_node_depth: usize,
+    /// Most node visits in the walk through the scene graph (a node reached along several
+    /// paths is visited once per path, so a small file can name a huge walk).
+    pub max_node_visits: usize,
 }
 
 impl Default for LoadLimits {
@@ -66,6 +73,7 @@ impl Default for LoadLimits {
             max_image_bytes: 256 << 20,
             max_triangles: 4_000_000,
             max_node_depth: 64,
+            max_node_visits: 100_000,
         }
     }
 }

@@ -1,0 +1,80 @@
+//! What a scene file loaded, for `sylva scene info`: the DEM and each source's plants and
+//! skipped rows.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::dem::Dem;
+
+/// What the DEM is.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemReport {
+    /// The file as the scene names it.
+    pub file: String,
+    /// Samples west–east and north–south.
+    pub size: [u32; 2],
+    /// West, south, east, north (sample centres), scene CRS.
+    pub extent: [f64; 4],
+    /// Metres between samples (east, south).
+    pub spacing: [f64; 2],
+    /// Lowest and highest height.
+    pub heights: [f32; 2],
+    /// Nodata samples filled from their neighbours.
+    pub nodata_filled: usize,
+    /// The file's EPSG code.
+    pub epsg: Option<u32>,
+}
+
+impl DemReport {
+    pub(crate) fn of(dem: &Dem, file: &str) -> Self {
+        let r = dem.heights.range();
+        Self {
+            file: file.to_string(),
+            size: [dem.heights.cols(), dem.heights.rows()],
+            extent: dem.bounds(),
+            spacing: [dem.georef.spacing.0, dem.georef.spacing.1],
+            heights: [r.0, r.1],
+            nodata_filled: dem.nodata_filled,
+            epsg: dem.epsg,
+        }
+    }
+}
+
+/// What one inventory or area file gave.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SourceReport {
+    /// `inventory` or `area`.
+    pub kind: String,
+    /// The file as the scene names it.
+    pub file: String,
+    /// Plants placed per species.
+    pub species: BTreeMap<String, usize>,
+    /// Rows whose species has no entry, skipped (`unknown_species = "skip"`), per name.
+    pub unknown_skipped: BTreeMap<String, usize>,
+    /// Rows or samples outside the terrain, skipped.
+    pub outside_skipped: usize,
+    /// Inventory trunks standing in the camera path's corridor (kept, warned about); area
+    /// samples there (skipped).
+    pub in_corridor: usize,
+    /// Per stand: name, plants asked for (density × area), placed, area in m².
+    pub stands: Vec<(String, usize, usize, f64)>,
+}
+
+impl SourceReport {
+    /// Plants placed.
+    pub fn plants(&self) -> usize {
+        self.species.values().sum()
+    }
+}
+
+/// What a scene file loaded.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SceneReport {
+    /// The DEM, if any.
+    pub dem: Option<DemReport>,
+    /// Plants scattered at random (`plants`).
+    pub scattered: usize,
+    /// Inventories and areas, in the scene file's order.
+    pub sources: Vec<SourceReport>,
+}

@@ -1,0 +1,157 @@
+//! Scene files (TOML): terrain, species (built-in or a glTF path) with share, scale range and
+//! optics, LOD cells, sun, camera path and seed, inventories and areas. Unknown fields,
+//! non-finite or out-of-range values and missing files give one error naming the field;
+//! nothing is half loaded.
+//!
+//! `schema.rs` holds the sections as serde reads them; `terrain.rs`, `species.rs`,
+//! `camera.rs` and `sources.rs` check one section each and turn it into typed values;
+//! this module reads the file and assembles the scene in order.
+
+mod camera;
+mod schema;
+mod sources;
+mod species;
+mod terrain;
+#[cfg(test)]
+mod tests;
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use sylva_population::CameraPath;
+
+use crate::landscape::{place_areas, place_inventory};
+use crate::report::SceneReport;
+use crate::scene::Scene;
+use schema::SceneFile;
+
+/// Largest scene file read.
+const MAX_SCENE_BYTES: u64 = 4 << 20;
+
+/// Sun of the built-in walk (azimuth, elevation in degrees): low, so shadows are long. The
+/// sun of `fly`, `view` and `bench frame` when a scene names none.
+pub const DEFAULT_SUN: (f32, f32) = (215.0, 22.0);
+
+/// A loaded scene file: the scene, its camera path, sun and cell size, and what was loaded.
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// What each source contributed (for `scene info`).
+    pub report: SceneReport,
+    /// The walk.
+    pub path: CameraPath,
+    /// Sun (azimuth, elevation) in degrees.
+    pub sun: (f32, f32),
+    /// LOD cell side in metres.
+    pub cell_size: f32,
+}
+
+impl LoadedScene {
+    /// The built-in scene with `plants` plants, its default walk, sun and cells.
+    pub fn builtin(plants: usize) -> Result<LoadedScene> {
+        let scene = Scene::default_scene(plants, 1)?;
+        let path = CameraPath::default_walk(&scene.terrain);
+        Ok(LoadedScene { scene, path, sun: DEFAULT_SUN, cell_size: crate::CELL_SIZE, report: SceneReport::default() })
+    }
+
+    /// The scene file at `file`, or the built-in scene with `plants` plants.
+    pub fn load(file: Option<&Path>, plants: usize) -> Result<LoadedScene> {
+        match file {
+            Some(p) => load_scene_file(p),
+            None => LoadedScene::builtin(plants),
+        }
+    }
+}
+
+/// A two-element array: `[a, b]`, nothing more or less.
+fn pair(v: &[f32], field: &str) -> Result<[f32; 2]> {
+    match v {
+        [a, b] => Ok([*a, *b]),
+        _ => bail!("{field}: {} numbers where two are expected ([a, b])", v.len()),
+    }
+}
+
+fn finite(v: f32, field: &str) -> Result<f32> {
+    if !v.is_finite() {
+        bail!("{field}: {v} is not a finite number");
+    }
+    Ok(v)
+}
+
+fn positive(v: f32, field: &str) -> Result<f32> {
+    if finite(v, field)? <= 0.0 {
+        bail!("{field}: {v} must be positive");
+    }
+    Ok(v)
+}
+
+/// `:line:column` (1-based) of a byte offset in `text`.
+fn line_col(text: &str, offset: usize) -> String {
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!(":{line}:{col}")
+}
+
+/// Reads and validates a scene file.
+pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
+    let name = path.display().to_string();
+    let bytes = sylva_plants::files::read_limited(path, MAX_SCENE_BYTES).with_context(|| name.clone())?;
+    let text = String::from_utf8(bytes).map_err(|e| anyhow::anyhow!("{name}: not UTF-8 text ({e})"))?;
+    parse_scene(&text, &name, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Validates scene-file text; `name` labels errors and `base` is the folder relative paths
+/// start from.
+pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
+    let at = |span: Option<std::ops::Range<usize>>| span.map(|s| line_col(text, s.start)).unwrap_or_default();
+    let de = toml::Deserializer::parse(text).map_err(|e| anyhow::anyhow!("{name}{}: {}", at(e.span()), e.message()))?;
+    let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
+        anyhow::anyhow!("{name}{}: field `{}`: {}", at(e.inner().span()), e.path(), e.inner().message())
+    })?;
+    let ctx = |field: &str| format!("{name}: {field}");
+    let landscape = !file.inventory.is_empty() || !file.area.is_empty();
+    let plants = match file.plants {
+        Some(n) => n,
+        None if landscape || file.terrain.heightmap.is_some() => 0,
+        None => bail!("{}: missing (the number of plants to scatter; 0 for none)", ctx("plants")),
+    };
+    crate::check_plants(plants, &ctx("plants"))?;
+    let seed = file.seed.unwrap_or(1);
+    let (terrain, frame, dem_report) = terrain::terrain_of(&file, &ctx, base)?;
+    let cell_size = match &file.cells {
+        Some(c) => positive(c.size, &ctx("cells.size"))?,
+        None => crate::CELL_SIZE,
+    };
+    if !(1.0..=terrain.size.max(1.0)).contains(&cell_size) {
+        bail!("{}: {cell_size} m must lie in 1..{} (the terrain's size)", ctx("cells.size"), terrain.size);
+    }
+    let sun = match &file.sun {
+        Some(s) => (finite(s.azimuth, &ctx("sun.azimuth"))?, finite(s.elevation, &ctx("sun.elevation"))?),
+        None => DEFAULT_SUN,
+    };
+    if !(-90.0..=90.0).contains(&sun.1) {
+        bail!("{}: {} must lie in -90..90", ctx("sun.elevation"), sun.1);
+    }
+    let species = species::species_of(&file.species, &ctx, base)?;
+    let path = match &file.camera {
+        Some(c) => camera::camera_of(c, &ctx, base, &frame, &terrain)?,
+        None => CameraPath::default_walk(&terrain),
+    };
+    let clearance = camera::clearance_of(file.camera.as_ref(), &ctx)?;
+    let corridor = (clearance > 0.0).then(|| sylva_population::Corridor::new(&path, clearance));
+    let inventories = sources::inventories_of(&file.inventory, &ctx, base)?;
+    let areas = sources::areas_of(&file.area, base, seed);
+    let mut scene = Scene::build_clear(terrain, species, plants, seed, corridor)?;
+    scene.frame = frame;
+    let mut report = SceneReport { dem: dem_report, scattered: plants, ..Default::default() };
+    for (k, inv) in inventories.iter().enumerate() {
+        let what = ctx(&format!("inventory[{k}]"));
+        report.sources.push(place_inventory(&mut scene, inv).with_context(|| format!("{what}: {}", inv.label))?);
+    }
+    for (k, area) in areas.iter().enumerate() {
+        let what = ctx(&format!("area[{k}]"));
+        report.sources.push(place_areas(&mut scene, area).with_context(|| format!("{what}: {}", area.label))?);
+    }
+    Ok(LoadedScene { scene, path, sun, cell_size, report })
+}

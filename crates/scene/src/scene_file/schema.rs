@@ -1,0 +1,118 @@
+//! The scene file's sections as serde reads them: raw values, checked and typed by the
+//! section modules (`terrain.rs`, `species.rs`, `camera.rs`, `sources.rs`).
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use serde::Deserialize;
+use sylva_plants::Falloff;
+
+use crate::inventory::Columns;
+
+/// The whole file.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SceneFile {
+    pub(super) crs: Option<String>,
+    pub(super) seed: Option<u64>,
+    pub(super) plants: Option<usize>,
+    pub(super) terrain: TerrainSpec,
+    #[serde(default)]
+    pub(super) cells: Option<CellSpec>,
+    pub(super) sun: Option<SunSpec>,
+    #[serde(default)]
+    pub(super) species: Vec<SpeciesSpec>,
+    pub(super) camera: Option<CameraSpec>,
+    #[serde(default)]
+    pub(super) inventory: Vec<InventorySpec>,
+    #[serde(default)]
+    pub(super) area: Vec<AreaSpec>,
+}
+
+/// `[terrain]`: hills of a size and relief, or a heightmap.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TerrainSpec {
+    pub(super) size: Option<f32>,
+    pub(super) relief: Option<f32>,
+    /// A GeoTIFF or greyscale PNG, relative to the scene file.
+    pub(super) heightmap: Option<PathBuf>,
+    pub(super) origin: Option<Vec<f64>>,
+    pub(super) pixel_size: Option<f64>,
+    pub(super) height_scale: Option<f64>,
+    pub(super) height_offset: Option<f64>,
+}
+
+/// `[cells]`: the LOD cells' side.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CellSpec {
+    pub(super) size: f32,
+}
+
+/// `[sun]`: azimuth and elevation in degrees.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SunSpec {
+    pub(super) azimuth: f32,
+    pub(super) elevation: f32,
+}
+
+/// `[[species]]`: a built-in species or a glTF model, with its share, scale and optics.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SpeciesSpec {
+    /// The name inventories and areas use (default: the builtin name or the model's stem).
+    pub(super) name: Option<String>,
+    /// A built-in species name…
+    pub(super) builtin: Option<String>,
+    /// …or a glTF file, relative to the scene file.
+    pub(super) model: Option<PathBuf>,
+    pub(super) density: Option<f32>,
+    pub(super) scale: Option<Vec<f32>>,
+    pub(super) falloff: Option<Falloff>,
+    pub(super) translucency: Option<f32>,
+    /// Materials given a part by name (`"Blatt" = "leaf"`), for models whose names say nothing.
+    #[serde(default)]
+    pub(super) parts: HashMap<String, String>,
+    /// Translucency per part (`leaf = 0.4`), overriding `translucency` for that part.
+    #[serde(default)]
+    pub(super) part_translucency: HashMap<String, f32>,
+    /// Where the model is planted from: `origin` (its own origin, the default) or `base`
+    /// (the centre of its bounding box's lowest face).
+    pub(super) anchor: Option<String>,
+}
+
+/// `[camera]`: the walk and the eye height.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CameraSpec {
+    pub(super) eye_height: Option<f32>,
+    /// Ground keys (east, north) in scene coordinates…
+    pub(super) keys: Option<Vec<Vec<f64>>>,
+    /// …or a GeoJSON LineString.
+    pub(super) path: Option<PathBuf>,
+    pub(super) closed: Option<bool>,
+    /// Metres either side of the walk kept free of scattered and area plants (0: none).
+    pub(super) clearance: Option<f32>,
+}
+
+/// `[[inventory]]`: a CSV or GeoJSON file of plants.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct InventorySpec {
+    pub(super) file: PathBuf,
+    pub(super) delimiter: Option<String>,
+    #[serde(default)]
+    pub(super) columns: Columns,
+    pub(super) unknown_species: Option<String>,
+    pub(super) outside: Option<String>,
+}
+
+/// `[[area]]`: a GeoJSON file of vegetation polygons.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AreaSpec {
+    pub(super) file: PathBuf,
+    pub(super) seed: Option<u64>,
+}

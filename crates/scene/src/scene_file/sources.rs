@@ -1,0 +1,64 @@
+//! `[[inventory]]` and `[[area]]`: their raw strings checked and turned into the typed inputs
+//! that `landscape.rs` places.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+
+use super::schema::{AreaSpec, InventorySpec};
+use crate::landscape::{AreaInput, InventoryInput, Outside, UnknownSpecies};
+
+/// Salt of each area file's seed, so that two files in one scene sample differently.
+const AREA_SEED_SALT: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// Every `[[inventory]]`, checked.
+pub(super) fn inventories_of(
+    specs: &[InventorySpec],
+    ctx: &dyn Fn(&str) -> String,
+    base: &Path,
+) -> Result<Vec<InventoryInput>> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(k, inv)| {
+            let f = |field: &str| ctx(&format!("inventory[{k}].{field}"));
+            let delimiter = match inv.delimiter.as_deref() {
+                None => b',',
+                Some("\\t") | Some("\t") | Some("tab") => b'\t',
+                Some(d) if d.len() == 1 && d.is_ascii() => d.as_bytes()[0],
+                Some(d) => bail!("{}: `{d}`: one ASCII character (`,`, `;`, `\\t`)", f("delimiter")),
+            };
+            let unknown_species = match inv.unknown_species.as_deref() {
+                None | Some("error") => UnknownSpecies::Error,
+                Some("skip") => UnknownSpecies::Skip,
+                Some(name) => UnknownSpecies::As(name.to_string()),
+            };
+            let outside = match inv.outside.as_deref() {
+                None | Some("error") => Outside::Error,
+                Some("skip") => Outside::Skip,
+                Some(o) => bail!("{}: \"{o}\": \"error\" or \"skip\"", f("outside")),
+            };
+            Ok(InventoryInput {
+                file: base.join(&inv.file),
+                label: inv.file.display().to_string(),
+                delimiter,
+                columns: inv.columns.clone(),
+                unknown_species,
+                outside,
+            })
+        })
+        .collect()
+}
+
+/// Every `[[area]]`, with its seed: its own, else one drawn from the scene's.
+pub(super) fn areas_of(specs: &[AreaSpec], base: &Path, scene_seed: u64) -> Vec<AreaInput> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(k, a)| AreaInput {
+            file: base.join(&a.file),
+            label: a.file.display().to_string(),
+            seed: a.seed.unwrap_or(scene_seed ^ (k as u64 + 1).wrapping_mul(AREA_SEED_SALT)),
+        })
+        .collect()
+}

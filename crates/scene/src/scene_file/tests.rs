@@ -1,0 +1,83 @@
+//! Scene-file errors name their field; survey-offset models are placed by their base.
+
+use std::path::{Path, PathBuf};
+
+use super::load_scene_file;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const GOOD: &str = r#"
+seed = 3
+plants = 50
+[terrain]
+size = 120.0
+relief = 3.0
+[sun]
+azimuth = 200.0
+elevation = 25.0
+[[species]]
+builtin = "bush"
+density = 1.0
+scale = [0.8, 1.2]
+falloff = "sqrt"
+"#;
+
+#[test]
+fn errors_name_the_field() {
+    let dir = std::env::temp_dir().join(format!("sylva-scene-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ok = write(&dir, "ok.toml", GOOD);
+    let s = load_scene_file(&ok).unwrap();
+    assert_eq!(s.scene.population.len(), 50);
+    let cases = [
+        (GOOD.replace("relief = 3.0", "relief = 3.0\nhills = 2"), "hills"),
+        (GOOD.replace("size = 120.0", "size = nan"), "terrain.size"),
+        (GOOD.replace("size = 120.0", "size = -5.0"), "terrain.size"),
+        (GOOD.replace("density = 1.0", "density = 0.0"), "species[0].density"),
+        (GOOD.replace("elevation = 25.0", "elevation = inf"), "sun.elevation"),
+        (GOOD.replace("builtin = \"bush\"", "model = \"missing.glb\""), "species[0].model"),
+        (GOOD.replace("builtin = \"bush\"", "builtin = \"baobab\""), "species[0].builtin"),
+        (GOOD.replace("falloff = \"sqrt\"", "falloff = \"cubic\""), "falloff"),
+        (GOOD.replace("scale = [0.8, 1.2]", "scale = [1.2, 0.8]"), "species[0].scale"),
+        // Extra elements, silent clamps, absurd heights and sizes.
+        (GOOD.replace("scale = [0.8, 1.2]", "scale = [0.8, 1.2, 3.0]"), "species[0].scale"),
+        (GOOD.to_string() + "[camera]\nkeys = [[0.0, 0.0, 5.0]]\n", "camera.keys[0]"),
+        (GOOD.to_string() + "[cells]\nsize = 0.001\n", "cells.size"),
+        (GOOD.replace("relief = 3.0", "relief = 1e9"), "terrain.relief"),
+        (GOOD.to_string() + "[camera]\neye_height = 1e9\nkeys = [[0.0, 0.0]]\n", "camera.eye_height"),
+        (GOOD.replace("scale = [0.8, 1.2]", "scale = [1e12, 1e12]"), "species[0].scale"),
+    ];
+    for (text, field) in cases {
+        let p = write(&dir, "bad.toml", &text);
+        let e = format!("{:#}", load_scene_file(&p).err().unwrap_or_else(|| panic!("accepted bad {field}")));
+        assert!(e.contains(field) && e.contains("bad.toml"), "error `{e}` does not name {field}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A model exported 5,000 km from its origin (survey coordinates) is placed by its base:
+/// its plants stand on the terrain, not 5e6 m away.
+#[test]
+fn survey_offset_models_are_placed_by_their_base() {
+    let dir = std::env::temp_dir().join(format!("sylva-survey-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mut model, _) = sylva_plants::species::recipe("bush").unwrap().build().unwrap();
+    for p in model.primitives.iter_mut().flat_map(|p| p.positions.iter_mut()) {
+        p[0] += 5.0e6;
+        p[2] -= 3.0e6;
+    }
+    sylva_plants::gltf_io::write_glb(&model, &dir.join("far.glb")).unwrap();
+    let text = GOOD.replace("builtin = \"bush\"", "model = \"far.glb\"");
+    let s = load_scene_file(&write(&dir, "survey.toml", &text)).unwrap();
+    let b = s.scene.species[0].model.bounding_sphere();
+    assert!(b.center.iter().all(|c| c.abs() < 10.0), "{:?}", b.center);
+    let mut q = s.scene.population.world.query::<&sylva_population::WorldSphere>();
+    for w in q.iter() {
+        assert!(s.scene.terrain.contains(glam::Vec2::new(w.center.x, w.center.z)), "{:?}", w.center);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
