@@ -18,6 +18,7 @@ use crate::fly_output::{FlyFiles, Interrupted, SharedBuf, Signals};
 use crate::frame::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::write_png;
 use crate::plot::{Series, plot};
+use crate::stats::percentile_sorted as percentile;
 use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva fly`.
@@ -122,15 +123,6 @@ fn column(r: &FrameRow, name: &str) -> Option<f64> {
 
 fn times() -> impl Iterator<Item = &'static Column> {
     COLUMNS.iter().filter(|c| c.time)
-}
-
-/// Percentile by nearest rank.
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
-    sorted[k.clamp(1, sorted.len()) - 1]
 }
 
 fn summary(rows: &[FrameRow]) -> serde_json::Value {

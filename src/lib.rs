@@ -1,20 +1,25 @@
 //! The Sylva application: scenes, frames, figures, benchmarks and output files, around the
-//! crates that do the work.
+//! crates that do the work. One module per command (`fly`, `view`, `render_cmd`, …); the
+//! benches share the harness in [`bench`], statistics in [`stats`] and image errors in
+//! [`image_metrics`].
+#![warn(missing_docs)]
 
 pub mod bench;
-pub mod bench_aa;
-pub mod bench_cull;
-pub mod bench_frame;
-pub mod bench_lod;
+pub mod check_model;
 pub mod figures;
 pub mod fly;
 pub mod fly_output;
 pub mod frame;
+pub mod image_metrics;
 pub mod inspect;
+pub mod lsystem_cmd;
 pub mod optics_store;
 pub mod output;
 pub mod plot;
 pub mod reference_cmd;
+pub mod render_cmd;
+pub mod species_cmd;
+pub mod stats;
 pub mod video;
 pub mod view;
 

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 use sylva::frame::{Frames, FramesConfig};
+use sylva::image_metrics::flip_mean;
 use sylva_lighting::{FrameSettings, Gpu};
-use sylva_population::Camera;
-use sylva_scene::Scene;
+use sylva_scene::{STILL_SUN, Scene};
 
 const W: u32 = 320;
 const H: u32 = 180;
@@ -29,19 +29,10 @@ fn bless() -> bool {
 /// exposure) at 320×180.
 fn default_frame(gpu: &Gpu) -> RgbaImage {
     let scene = Scene::default_scene(2000, 1).unwrap();
-    let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7);
-    let target = scene.eye_at(0.0, 0.0, 4.0);
-    let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
-    let settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0));
+    let camera = scene.default_view(W as f32 / H as f32);
+    let settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1));
     let mut frames = Frames::new(gpu, &scene, &FramesConfig::new(W, H)).unwrap();
     sylva::frame::render_frame(gpu, &mut frames, &scene, &settings).unwrap().0
-}
-
-fn flip_mean(a: &RgbaImage, b: &RgbaImage) -> f64 {
-    let rgb = |i: &RgbaImage| i.pixels().flat_map(|p| [p.0[0], p.0[1], p.0[2]]).collect::<Vec<u8>>();
-    let r = nv_flip::FlipImageRgb8::with_data(a.width(), a.height(), &rgb(a));
-    let t = nv_flip::FlipImageRgb8::with_data(b.width(), b.height(), &rgb(b));
-    nv_flip::FlipPool::from_image(&nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)).mean() as f64
 }
 
 /// Compares each (name, image) with its golden; returns the failures.

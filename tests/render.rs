@@ -3,17 +3,16 @@
 use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
-use sylva_scene::Scene;
+use sylva_scene::{STILL_SUN, Scene};
 
 const W: u32 = 320;
 const H: u32 = 180;
 
 fn settings(scene: &Scene) -> FrameSettings {
-    let eye = scene.eye_at(0.0, scene.terrain.size * 0.5 - 6.0, 1.7);
-    let target = scene.eye_at(0.0, 0.0, 4.0);
-    let camera = Camera { eye, target, fov_y_deg: 60.0, aspect: W as f32 / H as f32, near: 0.1, far: 600.0 };
+    let camera = scene.default_view(W as f32 / H as f32);
     // A fixed exposure, so that frames are compared pixel for pixel without adaptation.
-    FrameSettings { exposure: Some(0.8), ..FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 28.0)) }
+    let sun = FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1);
+    FrameSettings { exposure: Some(sylva::bench::BENCH_EXPOSURE), ..FrameSettings::daylight(camera, sun) }
 }
 
 fn frame(plants: usize, seed: u64) -> image::RgbaImage {
@@ -234,7 +233,7 @@ fn points_shaded_once_look_like_points_shaded_per_fragment() {
     let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     assert!(sa.points > 1000 && sa.lines > 0, "{sa:?}");
     assert_eq!((sa.points, sa.lines), (sb.points, sb.lines));
-    let flip = sylva::bench_lod::flip_mean(&ia, &ib);
+    let flip = sylva::image_metrics::flip_mean(&ia, &ib);
     let big = ia.pixels().zip(ib.pixels()).filter(|(p, q)| (0..3).any(|k| p.0[k].abs_diff(q.0[k]) > 24)).count();
     eprintln!("FLIP {flip:.4}; {big} of {} pixels differ by more than 24 levels", W * H);
     assert!(ia != ib, "the vertex-shaded pipeline was not used");

@@ -86,7 +86,7 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
         let (a, _) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
         let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
         redraws += sb.shadow_drawn as usize;
-        let flip = sylva::bench_lod::flip_mean(&a, &b);
+        let flip = sylva::image_metrics::flip_mean(&a, &b);
         eprintln!("z = {z}: FLIP {flip:.4} against the per-frame map; drawn {}", sb.shadow_drawn);
         worst = worst.max(flip);
     }

@@ -41,11 +41,11 @@ fn frame(gpu: &Gpu, file: &str) -> image::RgbaImage {
 fn quantized_and_webp_models_render_like_their_originals() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
     let (f, q) = (frame(&gpu, "flower.glb"), frame(&gpu, "flower_quantized.glb"));
-    let flip = sylva::bench_lod::flip_mean(&f, &q);
+    let flip = sylva::image_metrics::flip_mean(&f, &q);
     eprintln!("quantized vs float: FLIP {flip:.4}");
     assert!(flip <= 0.02, "quantized vs float: FLIP {flip}");
     let (png, webp) = (frame(&gpu, "card.glb"), frame(&gpu, "card_webp.glb"));
-    let flip = sylva::bench_lod::flip_mean(&png, &webp);
+    let flip = sylva::image_metrics::flip_mean(&png, &webp);
     eprintln!("WebP vs PNG card: FLIP {flip:.4}");
     assert!(flip <= 0.02, "WebP vs PNG card: FLIP {flip}");
     // The card is textured: green leaf colour in the middle of the frame, and the sky shows

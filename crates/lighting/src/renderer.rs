@@ -386,11 +386,6 @@ impl Renderer {
         sh
     }
 
-    /// The frame's 8-bit sRGB colour target (what [`Renderer::read_frame`] reads).
-    pub fn color_view(&self) -> &wgpu::TextureView {
-        &self.targets.color_view
-    }
-
     /// Copies the last frame into a texture the caller owns — a window surface or an
     /// engine's render target — of any renderable format, scaled to its size.
     pub fn copy_to(&mut self, gpu: &Gpu, target: &wgpu::TextureView, format: wgpu::TextureFormat) {

@@ -2,6 +2,16 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+/// Vertical field of view of every built-in view (renders, walks, benches), degrees.
+pub const DEFAULT_FOV_DEG: f32 = 60.0;
+/// Near plane of a walker's view, metres.
+pub const DEFAULT_NEAR: f32 = 0.1;
+/// Far plane of a walker's view on built-in terrain, metres (a DEM's walk reaches farther:
+/// [`crate::CameraPath::camera`]).
+pub const WALKER_FAR: f32 = 600.0;
+/// A walker's eye above the ground, metres.
+pub const EYE_HEIGHT: f32 = 1.7;
+
 /// An up vector for looking along `dir`: +Y, or +Z where `dir` is (nearly) vertical.
 pub fn up_hint(dir: Vec3) -> Vec3 {
     if dir.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y }

@@ -1,7 +1,5 @@
 //! `FrameDraws`: the one hand-off from population to lighting, plain data.
 
-use glam::Vec3;
-
 use crate::camera::Frustum;
 use crate::world::{Population, SpeciesId, Transform, WorldSphere};
 
@@ -154,15 +152,4 @@ pub fn collect_visible(pop: &Population, frustum: Option<&Frustum>) -> FrameDraw
         }
     }
     out
-}
-
-/// The point of a set of spheres farthest from `from`, plus its radius: bounds for fitting
-/// shadow maps and far planes.
-pub fn farthest_extent(draws: &FrameDraws, from: Vec3) -> f32 {
-    draws
-        .species
-        .iter()
-        .flat_map(|s| Representation::ALL.into_iter().flat_map(move |r| s.list(r).iter()))
-        .map(|i| i.sphere.center.distance(from) + i.sphere.radius)
-        .fold(0.0, f32::max)
 }

@@ -13,12 +13,10 @@ mod terrain;
 mod terrain_tiles;
 mod world;
 
-pub use camera::{Camera, Frustum, right_up, up_hint};
+pub use camera::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, Frustum, WALKER_FAR, right_up, up_hint};
 pub use corridor::Corridor;
 pub use cull::PlantIndex;
-pub use draws::{
-    CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible, farthest_extent,
-};
+pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible};
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{CasterLight, Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;

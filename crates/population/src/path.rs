@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::camera::Camera;
+use crate::camera::{Camera, DEFAULT_NEAR, EYE_HEIGHT, WALKER_FAR};
 use crate::terrain::Terrain;
 
 /// A closed or open path of ground positions (x, z) the walker passes through.
@@ -38,7 +38,7 @@ impl CameraPath {
                 terrain.center + Vec2::new(a.cos(), a.sin()) * r * wobble
             })
             .collect();
-        Self { keys, closed: true, eye_height: 1.7, look_ahead: 0.02 }
+        Self { keys, closed: true, eye_height: EYE_HEIGHT, look_ahead: 0.02 }
     }
 
     /// Ground position at `t` in [0, 1].
@@ -75,8 +75,9 @@ impl CameraPath {
         let target = Vec3::new(tp.x, terrain.height(p.x, p.y) + self.eye_height * 0.9, tp.y);
         // A DEM's view reaches across it; procedural hills keep a walker's 600 m at any size
         // (a 5 km built-in forest would otherwise draw every plant in it).
-        let far = if terrain.heightfield.is_some() { (terrain.size * 1.5).clamp(600.0, 20_000.0) } else { 600.0 };
-        Camera { eye, target, fov_y_deg, aspect, near: 0.1, far }
+        let far =
+            if terrain.heightfield.is_some() { (terrain.size * 1.5).clamp(WALKER_FAR, 20_000.0) } else { WALKER_FAR };
+        Camera { eye, target, fov_y_deg, aspect, near: DEFAULT_NEAR, far }
     }
 }
 

@@ -7,7 +7,10 @@ use sylva_plants::gltf_io::{LoadLimits, load_gltf};
 use sylva_plants::lod_sets::{LodSets, build_lod_sets};
 use sylva_plants::species::recipe;
 use sylva_plants::{Optics, PlantModel};
-use sylva_population::{CameraPath, Corridor, LodSpecies, Population, SpeciesInfo, Terrain};
+use sylva_population::{
+    Camera, CameraPath, Corridor, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, LodSpecies, Population, SpeciesInfo,
+    Terrain, WALKER_FAR,
+};
 
 use crate::crs::SceneFrame;
 
@@ -32,6 +35,13 @@ pub const DEFAULT_DENSITY: f32 = 2000.0 / (240.0 * 240.0);
 /// Most plants any command builds (about 10 GB with the BVH and LOD state): checked before
 /// anything is allocated.
 pub const MAX_PLANTS: usize = 50_000_000;
+
+/// Sun of a still of the built-in scene (azimuth, elevation in degrees): `render`'s and the
+/// goldens' default, behind the trees as seen from [`Scene::default_view`].
+pub const STILL_SUN: (f32, f32) = (200.0, 28.0);
+
+/// Seed of the ground texture, mixed with the scene's seed.
+pub const GROUND_TEXTURE_SEED: u32 = 0x5eed;
 
 /// Checks a plant count against [`MAX_PLANTS`]; `what` names the option or field.
 pub fn check_plants(plants: usize, what: &str) -> Result<()> {
@@ -204,10 +214,23 @@ impl Scene {
             .collect();
         let mut population = Population::new(infos);
         population.scatter_clear(&terrain, plants, 4.0, seed, corridor.as_ref())?;
-        let ground = sylva_plants::texture::ground(seed as u32 ^ 0x5eed);
+        let ground = sylva_plants::texture::ground(seed as u32 ^ GROUND_TEXTURE_SEED);
         let lod_sets = species.iter().map(|s| build_lod_sets(&s.model, name_seed(&s.name))).collect();
         let frame = SceneFrame::new(None, (0.0, 0.0))?;
         Ok(Scene { terrain, ground, species, population, lod_sets, frame, corridor })
+    }
+
+    /// The default still's camera (`sylva render` without `--eye`): a walker's eye 6 m in
+    /// from the south edge, looking north at a point 4 m above the centre.
+    pub fn default_view(&self, aspect: f32) -> Camera {
+        Camera {
+            eye: self.eye_at(0.0, self.terrain.size * 0.5 - 6.0, EYE_HEIGHT),
+            target: self.eye_at(0.0, 0.0, 4.0),
+            fov_y_deg: DEFAULT_FOV_DEG,
+            aspect,
+            near: DEFAULT_NEAR,
+            far: WALKER_FAR,
+        }
     }
 
     /// Height of the ground plus `eye_height` at (x, z).

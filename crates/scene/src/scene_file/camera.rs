@@ -81,7 +81,7 @@ pub(super) fn camera_of(
         }
         keys.push(p);
     }
-    let eye_height = positive(c.eye_height.unwrap_or(1.7), &ctx("camera.eye_height"))?;
+    let eye_height = positive(c.eye_height.unwrap_or(sylva_population::EYE_HEIGHT), &ctx("camera.eye_height"))?;
     if eye_height > MAX_EYE_HEIGHT {
         bail!("{}: {eye_height} m is over the limit of {MAX_EYE_HEIGHT} m", ctx("camera.eye_height"));
     }

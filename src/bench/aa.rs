@@ -15,11 +15,14 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
 
+use super::lod::views;
+use super::{BENCH_SUN, fixed_exposure, measure, settle, truth_frames, write_report};
 use crate::Aa;
-use crate::bench_lod::{BENCH_EXPOSURE, box_down, flip_mean, mean_abs, measure, views};
-use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::output::{write_bytes, write_png};
+use crate::frame::{Frames, FramesConfig, render_frame};
+use crate::image_metrics::{flip_mean, mean_abs};
+use crate::output::write_png;
 use crate::plot::{Series, plot};
+use crate::stats::{mean, median};
 
 /// Arguments of `sylva bench aa`.
 #[derive(clap::Args, Debug)]
@@ -53,12 +56,16 @@ pub struct AaArgs {
 
 #[derive(Serialize)]
 struct MethodRow {
+    /// The method, as `--aa` names it.
+    config: Aa,
     aa: Aa,
     samples: u32,
     /// Median frame time per view, ms.
     frame_ms: Vec<f64>,
     /// Mean FLIP against the truth per view.
     flip: Vec<f64>,
+    /// Median of every timed frame of every view.
+    median_ms: f64,
     mean_frame_ms: f64,
     mean_flip: f64,
     /// Mean absolute frame-to-frame change along the walk (0–255 per channel).
@@ -97,30 +104,25 @@ pub fn aa(a: &AaArgs) -> Result<()> {
     ensure!(a.step.is_finite() && a.step > 0.0 && a.step <= 100.0, "--step {}: must be in (0, 100] metres", a.step);
     let scene = Scene::default_scene(a.plants, 1)?;
     let gpu = Gpu::headless()?;
-    let sun = FrameSettings::sun_direction(200.0, 32.0);
+    let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
     let aspect = a.width as f32 / a.height as f32;
     let views = views(&scene, aspect);
     let path = walk(&views[0].1, a.walk, a.step);
-    let settings =
-        |cam: &Camera| FrameSettings { exposure: Some(BENCH_EXPOSURE), ..FrameSettings::daylight(*cam, sun) };
+    let settings = |cam: &Camera| fixed_exposure(*cam, sun);
     let full = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
 
     // The truth: full polygons at 4× the size a side, box filtered.
-    let (tw, th) = (a.width * SUPERSAMPLE, a.height * SUPERSAMPLE);
-    let mut truth_frames = Frames::new(&gpu, &scene, &FramesConfig::new(tw, th).lod(full(th)))?;
+    let size = (a.width, a.height, SUPERSAMPLE);
     let t0 = Instant::now();
-    let mut truths = Vec::new();
-    for (name, cam) in &views {
-        truths.push(box_down(&render_frame(&gpu, &mut truth_frames, &scene, &settings(cam))?.0, SUPERSAMPLE));
-        if let (Some(dir), Some(t)) = (&a.images, truths.last()) {
+    let truths = truth_frames(&gpu, &scene, &views, size, settings)?;
+    if let Some(dir) = &a.images {
+        for ((name, _), t) in views.iter().zip(&truths) {
             write_png(t, &dir.join(format!("{name}_truth.png")))?;
         }
     }
-    let mut truth_walk = Vec::new();
-    for cam in &path {
-        truth_walk.push(box_down(&render_frame(&gpu, &mut truth_frames, &scene, &settings(cam))?.0, SUPERSAMPLE));
-    }
-    drop(truth_frames);
+    let walk_views: Vec<(String, Camera)> = path.iter().enumerate().map(|(i, c)| (format!("walk {i}"), *c)).collect();
+    let truth_walk = truth_frames(&gpu, &scene, &walk_views, size, settings)?;
+    let (tw, th) = (a.width * SUPERSAMPLE, a.height * SUPERSAMPLE);
     let truth_change = walk_change(&truth_walk);
     eprintln!(
         "truth: {} views and {} walk frames at {tw}×{th} in {:.0} s",
@@ -140,20 +142,15 @@ pub fn aa(a: &AaArgs) -> Result<()> {
             }
             Err(e) => return Err(e),
         };
-        let (mut frame_ms, mut flip) = (Vec::new(), Vec::new());
+        let (mut frame_ms, mut flip, mut all_ms) = (Vec::new(), Vec::new(), Vec::new());
         // A temporal method starts each view and the walk from a history built over a jitter
         // cycle at its first camera, as it has in a fly-through; the timed frames blend too.
-        let settle = |frames: &mut Frames, cam: &Camera| -> Result<()> {
-            frames.renderer.reset_history();
-            for _ in 1..aa.still_frames() {
-                draw_frame(&gpu, frames, &scene, &settings(cam))?;
-            }
-            Ok(())
-        };
         for (k, (_, cam)) in views.iter().enumerate() {
-            settle(&mut frames, cam)?;
-            let (ms, img, _) = measure(&gpu, &mut frames, &scene, &settings(cam), a.frames)?;
-            frame_ms.push(ms);
+            settle(&gpu, &mut frames, &scene, &settings(cam))?;
+            let m = measure(&gpu, &mut frames, &scene, &settings(cam), a.frames)?;
+            frame_ms.push(m.median_ms());
+            all_ms.extend_from_slice(&m.times_ms);
+            let img = m.image;
             flip.push(flip_mean(&truths[k], &img));
             if let Some(dir) = &a.images {
                 let method = serde_json::to_value(aa)?;
@@ -161,19 +158,20 @@ pub fn aa(a: &AaArgs) -> Result<()> {
             }
         }
         let mut walked = Vec::new();
-        settle(&mut frames, &path[0])?;
+        settle(&gpu, &mut frames, &scene, &settings(&path[0]))?;
         for cam in &path {
             walked.push(render_frame(&gpu, &mut frames, &scene, &settings(cam))?.0);
         }
         let change = walk_change(&walked);
         let walk_flip = walked.iter().zip(&truth_walk).map(|(w, t)| flip_mean(t, w)).sum::<f64>() / walked.len() as f64;
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
         let (mean_frame_ms, mean_flip) = (mean(&frame_ms), mean(&flip));
         let shimmer = change - truth_change;
         let base = rows.first();
         let ratio = |x: f64, b: Option<f64>| b.map_or(1.0, |b| x / b);
         let row = MethodRow {
+            config: aa,
             aa,
+            median_ms: median(&all_ms),
             samples: aa.samples(),
             time_vs_none: ratio(mean_frame_ms, base.map(|b| b.mean_frame_ms)),
             flip_vs_none: ratio(mean_flip, base.map(|b| b.mean_flip)),
@@ -198,16 +196,15 @@ pub fn aa(a: &AaArgs) -> Result<()> {
         );
         rows.push(row);
     }
-    let report = serde_json::json!({
-        "adapter": gpu.describe(),
+    let extra = serde_json::json!({
         "plants": a.plants,
         "size": [a.width, a.height],
         "truth": format!("{SUPERSAMPLE}×{SUPERSAMPLE} supersampled full polygons, box filtered in linear light"),
         "views": views.iter().map(|v| v.0.clone()).collect::<Vec<_>>(),
         "walk": { "frames": path.len(), "step_m": a.step, "truth_change": truth_change },
-        "methods": rows,
+        "methods": &rows,
     });
-    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
+    write_report(&a.json, &gpu.describe(), &rows, extra)?;
     // Error against time, a marker per method: still views and walk.
     let series: Vec<Series> = rows
         .iter()

@@ -1,22 +1,25 @@
 //! `sylva bench frame`: where a fly-through frame's time goes, and what each speed-up buys.
-//! Along the default walk, the baseline (today's path: shadow map every frame, no depth
-//! pre-pass, per-fragment point shading) and each change alone and all together render the
-//! same frames, interleaved frame by frame so that the machine's drift hits all alike; each
-//! config's frames are compared with the baseline's (mean FLIP).
+//! Along the default walk, the baseline ([`FramePath::NO_SPEEDUPS`]: shadow map every frame,
+//! no depth pre-pass, quads of 6 vertices, per-fragment point shading) and each speed-up
+//! alone and all together render the same frames, interleaved frame by frame so that the
+//! machine's drift hits all alike; each config's frames are compared with the baseline's
+//! (mean FLIP).
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::Result;
 use image::RgbaImage;
 use serde::Serialize;
 use sylva_lighting::{FrameSettings, Gpu};
-
-use crate::bench_lod::flip_mean;
-use crate::frame::{Frames, FramesConfig, draw_frame};
-use crate::output::{write_bytes, write_png};
-use crate::plot::{Series, plot};
+use sylva_population::DEFAULT_FOV_DEG;
 use sylva_scene::LoadedScene;
+
+use super::{interleaved, write_report};
+use crate::frame::{Frames, FramesConfig, draw_frame};
+use crate::image_metrics::flip_mean;
+use crate::output::write_png;
+use crate::plot::{Series, plot};
+use crate::stats::{max, mean, median, percentile};
 
 /// Arguments of `sylva bench frame`.
 #[derive(clap::Args, Debug)]
@@ -58,8 +61,9 @@ pub struct FramePath {
 }
 
 impl FramePath {
-    /// Today's path.
-    pub const BASELINE: FramePath =
+    /// No speed-up: the shadow map drawn every frame, no depth pre-pass, quads of 6
+    /// vertices, points shaded per fragment (the baseline every row is compared with).
+    pub const NO_SPEEDUPS: FramePath =
         FramePath { shadow_cache: false, depth_prepass: false, indexed_quads: false, points_shaded_once: false };
     /// Every speed-up that pays on this kind of machine (the depth pre-pass and points
     /// shaded once do not: see docs/PERFORMANCE.md).
@@ -81,18 +85,12 @@ struct Row {
     frame_flip: Vec<f64>,
 }
 
-fn percentile(v: &[f64], p: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    if s.is_empty() { f64::NAN } else { s[((p / 100.0) * (s.len() - 1) as f64).round() as usize] }
-}
-
 /// Runs `sylva bench frame`.
 pub fn frame(a: &FrameArgs) -> Result<()> {
     anyhow::ensure!(a.frames > 0 && a.walk_frames > 0, "--frames and --walk-frames must be at least 1");
     let loaded = LoadedScene::builtin(a.plants)?;
     let gpu = Gpu::headless()?;
-    let base = FramePath::BASELINE;
+    let base = FramePath::NO_SPEEDUPS;
     let configs: Vec<(&str, FramePath)> = vec![
         ("baseline", base),
         ("shadow cache", FramePath { shadow_cache: true, ..base }),
@@ -116,51 +114,52 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
         .collect::<Result<_>>()?;
     let aspect = a.width as f32 / a.height as f32;
     let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
-    let mut times = vec![Vec::new(); configs.len()];
     let mut flips = vec![Vec::new(); configs.len()];
     let mut redraws = vec![0usize; configs.len()];
-    // One untimed warm-up frame per config (pipelines, first uploads).
-    for f in &mut frames {
-        let cam = loaded.path.camera(&loaded.scene.terrain, 0.0, 60.0, aspect);
-        draw_frame(&gpu, f, &loaded.scene, &FrameSettings::daylight(cam, to_sun))?;
-        gpu.wait()?;
-    }
+    let camera =
+        |i: usize| loaded.path.camera(&loaded.scene.terrain, i as f32 / a.walk_frames as f32, DEFAULT_FOV_DEG, aspect);
     let stem = a.json.file_stem().map_or("bench_frame".into(), |s| s.to_string_lossy().into_owned());
     let bar = indicatif::ProgressBar::new((a.frames * configs.len()) as u64);
-    for i in 0..a.frames {
-        let cam = loaded.path.camera(&loaded.scene.terrain, i as f32 / a.walk_frames as f32, 60.0, aspect);
-        let s = FrameSettings::daylight(cam, to_sun);
-        let mut base: Option<RgbaImage> = None;
-        for (k, f) in frames.iter_mut().enumerate() {
-            gpu.wait()?;
-            let t = Instant::now();
-            let stats = draw_frame(&gpu, f, &loaded.scene, &s)?;
-            gpu.wait()?;
-            times[k].push(t.elapsed().as_secs_f64() * 1e3);
-            redraws[k] += stats.shadow_drawn as usize;
-            let img = f.renderer.read_frame(&gpu)?;
-            flips[k].push(base.as_ref().map_or(0.0, |b| flip_mean(b, &img)));
-            if i == a.frames / 2 || std::env::var("SYLVA_BENCH_FRAME_DUMP").is_ok_and(|v| v == i.to_string()) {
-                let name = format!("{}_{}.png", stem, configs[k].0.replace(' ', "_"));
-                write_png(&img, &a.json.with_file_name(name))?;
-            }
-            base.get_or_insert(img);
-            bar.inc(1);
+    let mut base_image: Option<RgbaImage> = None;
+    // Round 0 is one untimed warm-up frame per config (pipelines, first uploads) at the
+    // walk's start; round i + 1 is frame i of the walk.
+    let settings = |round: usize| FrameSettings::daylight(camera(round.saturating_sub(1)), to_sun);
+    let step = |frames: &mut Vec<Frames>, round: usize, k: usize| {
+        draw_frame(&gpu, &mut frames[k], &loaded.scene, &settings(round))
+    };
+    let compare = |frames: &mut Vec<Frames>, round: usize, k: usize, stats: sylva_lighting::FrameStats| -> Result<()> {
+        if round == 0 {
+            return Ok(());
         }
-    }
+        let i = round - 1;
+        redraws[k] += stats.shadow_drawn as usize;
+        let img = frames[k].renderer.read_frame(&gpu)?;
+        if k == 0 {
+            base_image = None;
+        }
+        flips[k].push(base_image.as_ref().map_or(0.0, |b| flip_mean(b, &img)));
+        if i == a.frames / 2 || std::env::var("SYLVA_BENCH_FRAME_DUMP").is_ok_and(|v| v == i.to_string()) {
+            let name = format!("{}_{}.png", stem, configs[k].0.replace(' ', "_"));
+            write_png(&img, &a.json.with_file_name(name))?;
+        }
+        base_image.get_or_insert(img);
+        bar.inc(1);
+        Ok(())
+    };
+    let times = interleaved(&gpu, &mut frames, configs.len(), (1, a.frames), step, compare)?;
     bar.finish_and_clear();
-    let base_ms = percentile(&times[0], 50.0);
+    let base_ms = median(&times[0]);
     let rows: Vec<Row> = configs
         .iter()
         .enumerate()
         .map(|(k, (name, _))| Row {
             config: name.to_string(),
-            median_ms: percentile(&times[k], 50.0),
+            median_ms: median(&times[k]),
             p95_ms: percentile(&times[k], 95.0),
-            max_ms: percentile(&times[k], 100.0),
-            speedup: base_ms / percentile(&times[k], 50.0),
-            mean_flip: flips[k].iter().sum::<f64>() / flips[k].len() as f64,
-            max_flip: flips[k].iter().copied().fold(0.0, f64::max),
+            max_ms: max(&times[k]),
+            speedup: base_ms / median(&times[k]),
+            mean_flip: mean(&flips[k]),
+            max_flip: max(&flips[k]),
             shadow_redraws: redraws[k],
             frame_ms: times[k].clone(),
             frame_flip: flips[k].clone(),
@@ -172,16 +171,14 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
             r.config, r.median_ms, r.speedup, r.p95_ms, r.max_ms, r.mean_flip, r.max_flip, r.shadow_redraws
         );
     }
-    let report = serde_json::json!({
-        "adapter": gpu.describe(),
+    let extra = serde_json::json!({
         "plants": a.plants,
         "width": a.width,
         "height": a.height,
         "frames": a.frames,
         "timing": "draw_frame (cull, LOD, casters, upload, encode, submit) to device idle; configs interleaved frame by frame; one warm-up frame each",
-        "rows": rows,
     });
-    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
+    write_report(&a.json, &gpu.describe(), &rows, extra)?;
     let series: Vec<Series> = rows
         .iter()
         .map(|r| Series {

@@ -6,9 +6,12 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
-use sylva_population::{CameraPath, CullMode, FrameDraws, Lod, LodSettings, PlantIndex, Population, Representation};
+use sylva_population::{
+    CameraPath, CullMode, DEFAULT_FOV_DEG, FrameDraws, Lod, LodSettings, PlantIndex, Population, Representation,
+};
 
-use crate::output::write_bytes;
+use super::write_report;
+use crate::stats::median;
 use sylva_scene::{LoadedScene, Scene};
 
 /// Arguments of `sylva bench cull`.
@@ -49,6 +52,8 @@ struct FrameRow {
 #[derive(Serialize)]
 struct RunReport {
     plants: usize,
+    /// BVH cull + LOD + batching per frame, median (= `median_ours_ms`).
+    median_ms: f64,
     terrain_size: f32,
     bvh_build_ms: f64,
     median_ours_ms: f64,
@@ -60,11 +65,6 @@ struct RunReport {
     population_bytes_per_plant: f64,
     index_bytes_per_plant: f64,
     frames: Vec<FrameRow>,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
 }
 
 /// Resident memory of this process in bytes (Linux), for population size measurements.
@@ -100,7 +100,7 @@ fn run_one(mut scene: Scene, path: &CameraPath, cell_size: f32, frames: usize, h
     let (mut a, mut b) = (FrameDraws::default(), FrameDraws::default());
     let mut rows = Vec::new();
     for f in 0..frames + 3 {
-        let cam = path.camera(&scene.terrain, f as f32 / frames.max(1) as f32, 60.0, 16.0 / 9.0);
+        let cam = path.camera(&scene.terrain, f as f32 / frames.max(1) as f32, DEFAULT_FOV_DEG, 16.0 / 9.0);
         let t = Instant::now();
         ours.select_with(&scene.population, &index, &cam, &mut a, CullMode::Bvh);
         let ours_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -147,19 +147,19 @@ fn run_one(mut scene: Scene, path: &CameraPath, cell_size: f32, frames: usize, h
         index.fell(&mut scene.population, e);
     }
     let plant_remove_us = t.elapsed().as_secs_f64() * 1e6 / edits as f64;
-    let mut om: Vec<f64> = rows.iter().map(|r| r.ours_ms).collect();
-    let mut bm: Vec<f64> = rows.iter().map(|r| r.brute_ms).collect();
-    let mut vis: Vec<usize> = rows.iter().map(|r| r.visible_plants).collect();
-    vis.sort_unstable();
-    let (mo, mb) = (median(&mut om), median(&mut bm));
+    let om: Vec<f64> = rows.iter().map(|r| r.ours_ms).collect();
+    let bm: Vec<f64> = rows.iter().map(|r| r.brute_ms).collect();
+    let vis: Vec<f64> = rows.iter().map(|r| r.visible_plants as f64).collect();
+    let (mo, mb) = (median(&om), median(&bm));
     Ok(RunReport {
         plants,
+        median_ms: mo,
         terrain_size: scene.terrain.size,
         bvh_build_ms,
         median_ours_ms: mo,
         median_brute_ms: mb,
         speedup: mb / mo,
-        median_visible_plants: vis.get(vis.len() / 2).copied().unwrap_or(0),
+        median_visible_plants: if vis.is_empty() { 0 } else { median(&vis) as usize },
         plant_insert_us,
         plant_remove_us,
         population_bytes_per_plant: population_bytes,
@@ -211,11 +211,10 @@ pub fn cull(a: &CullArgs) -> Result<()> {
             runs[0].plants
         );
     }
-    let report = serde_json::json!({
+    let extra = serde_json::json!({
         "threads": rayon::current_num_threads(),
         "growth_largest_over_smallest": growth,
-        "runs": runs,
+        "runs": &runs,
     });
-    write_bytes(serde_json::to_string_pretty(&report)?.as_bytes(), &a.json)?;
-    Ok(())
+    write_report(&a.json, "none (CPU only)", &runs, extra)
 }

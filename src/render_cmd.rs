@@ -1,0 +1,171 @@
+//! `sylva render`: one frame of the built-in scene, a scene file or a single plant, to a PNG.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use glam::Vec3;
+use sylva_lighting::model::{Effects, Falloff};
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, LodSettings, WALKER_FAR};
+use sylva_scene::{LoadedScene, STILL_SUN, Scene};
+
+use crate::frame::{Frames, FramesConfig, render_frame};
+use crate::output::write_png;
+
+/// Arguments of `sylva render`.
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Number of plants scattered over the terrain.
+    #[arg(long, default_value_t = 2000)]
+    pub plants: usize,
+    /// Seed of the scene (terrain, scatter, species mix).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Frame width in pixels.
+    #[arg(long, default_value_t = 960)]
+    pub width: u32,
+    /// Frame height in pixels.
+    #[arg(long, default_value_t = 540)]
+    pub height: u32,
+    /// Scene file (TOML, see data/scenes/); default: the built-in scene with --plants plants.
+    #[arg(long, conflicts_with = "single")]
+    pub scene: Option<PathBuf>,
+    /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`
+    /// (default: the scene file's sun, else the built-in still's, 200,28).
+    #[arg(long, value_parser = crate::parse_pair_arg, allow_hyphen_values = true)]
+    pub sun: Option<(f32, f32)>,
+    /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
+    #[arg(long, default_value = "all")]
+    pub effects: String,
+    /// Override every species' luminance falloff: linear, quadratic or sqrt.
+    #[arg(long)]
+    pub luminance: Option<String>,
+    /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge); with --scene,
+    /// east,north,elevation in the scene's CRS (default: the start of its walk).
+    #[arg(long, value_parser = crate::parse_vec3_arg, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point looked at X,Y,Z.
+    #[arg(long, value_parser = crate::parse_vec3_arg, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = DEFAULT_FOV_DEG)]
+    pub fov: f32,
+    /// Level-of-detail quality: 1 default, higher draws more polygons and points.
+    #[arg(long, default_value_t = 1.0)]
+    pub quality: f32,
+    /// Draw every visible plant with full polygons (the LOD reference).
+    #[arg(long)]
+    pub no_lod: bool,
+    /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub hdr: crate::Switch,
+    /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
+    #[arg(long, default_value = "auto")]
+    pub exposure: String,
+    /// Anti-aliasing: TAA (a still is accumulated over 16 jittered frames), none, or MSAA with
+    /// alpha-to-coverage for leaves (see `bench aa`).
+    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
+    pub aa: crate::Aa,
+    /// Render one plant of this built-in species, framed, instead of the scene.
+    #[arg(long)]
+    pub single: Option<String>,
+    /// Output PNG.
+    #[arg(long, default_value = "render.png")]
+    pub out: PathBuf,
+}
+
+/// Runs `sylva render`: one frame (a TAA still over a jitter cycle) to a PNG.
+pub fn render(a: &RenderArgs) -> Result<()> {
+    let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
+    let falloff = match &a.luminance {
+        Some(s) => {
+            Some(Falloff::parse(s).with_context(|| format!("--luminance `{s}`: expected linear, quadratic or sqrt"))?)
+        }
+        None => None,
+    };
+    sylva_scene::check_plants(a.plants, "--plants")?;
+    if !(a.quality > 0.0 && a.quality.is_finite()) {
+        bail!("--quality {}: must be a positive number", a.quality);
+    }
+    crate::check_fov(a.fov, "--fov")?;
+    let exposure = match a.exposure.as_str() {
+        "auto" => None,
+        e => Some(
+            e.parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .with_context(|| format!("--exposure `{e}`: expected auto or a positive number"))?,
+        ),
+    };
+    if let Some(sun) = a.sun {
+        crate::check_sun(sun, "--sun")?;
+    }
+    if !a.hdr.on() && a.exposure != "auto" {
+        bail!("--exposure {}: applies to the HDR path only; drop it or use --hdr on", a.exposure);
+    }
+    let aspect = a.width as f32 / a.height as f32;
+    let (scene, walk, scene_sun) = match (&a.single, &a.scene) {
+        (Some(name), _) => (Scene::single(name)?, None, None),
+        (None, Some(file)) => {
+            let l = LoadedScene::load(Some(file), 0)?;
+            (l.scene, Some(l.path), Some(l.sun))
+        }
+        (None, None) => (Scene::default_scene(a.plants, a.seed)?, None, None),
+    };
+    let (default_eye, default_target, far) = match &walk {
+        Some(path) => {
+            let c = path.camera(&scene.terrain, 0.0, a.fov, aspect);
+            (c.eye, c.target, c.far)
+        }
+        None if a.single.is_some() => {
+            let (e, t) = scene.framing(20.0, 2.6);
+            (e, t, WALKER_FAR)
+        }
+        None => {
+            let c = scene.default_view(aspect);
+            (c.eye, c.target, c.far)
+        }
+    };
+    // With a scene file, --eye/--target are east, north, elevation in its CRS.
+    let place = |v: Vec3| match &walk {
+        Some(_) => {
+            let w = scene.frame.to_world(v.x as f64, v.y as f64);
+            Vec3::new(w.x, v.z, w.y)
+        }
+        None => v,
+    };
+    let eye = a.eye.map(place).unwrap_or(default_eye);
+    let target = a.target.map(place).unwrap_or(default_target);
+    let sun = a.sun.or(scene_sun).unwrap_or(STILL_SUN);
+    if (target - eye).length_squared() == 0.0 {
+        bail!("--target must differ from --eye");
+    }
+    let gpu = Gpu::headless()?;
+    eprintln!("adapter: {}", gpu.describe());
+    let camera = Camera { eye, target, fov_y_deg: a.fov, aspect, near: DEFAULT_NEAR, far };
+    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
+    settings.effects = effects;
+    settings.falloff_override = falloff;
+    let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
+    settings.exposure = exposure;
+    let mut frames =
+        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa))?;
+    // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
+    for _ in 1..a.aa.still_frames() {
+        crate::frame::draw_frame(&gpu, &mut frames, &scene, &settings)?;
+    }
+    let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
+    write_png(&img, &a.out)?;
+    eprintln!(
+        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} draw calls",
+        a.out.display(),
+        a.width,
+        a.height,
+        stats.instances,
+        stats.triangles,
+        stats.points,
+        stats.lines,
+        stats.draw_calls
+    );
+    Ok(())
+}
