@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use glam::{DVec3, Vec3};
 use image::RgbaImage;
-use sylva_population::{FrameDraws, Representation, right_up};
+use sylva_population::{FrameDraws, Representation};
 
 use crate::LightingError;
 use crate::gpu::Gpu;
-use crate::gpu_types::{FrameUniform, GpuInstance, GpuPoint};
+use crate::gpu_types::{GpuInstance, GpuPoint};
 use crate::instances::{InstanceChunks, PolygonInstances};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::passes::Geometry;
@@ -30,10 +30,7 @@ use crate::targets::{COLOR_FORMAT, FrameTargets};
 use crate::terrain_gpu::TerrainGpu;
 use crate::timestamps::PassTimer;
 
-/// Sun and sky scale of the HDR path (relative to the 8-bit path's display-referred values):
-/// a clear-sky sun gives about eight times the sky's light.
-const HDR_SUN: f32 = 5.0;
-const HDR_SKY: f32 = 1.6;
+mod uniforms;
 
 /// The renderer: GPU-resident species and terrain, frame targets and the passes.
 pub struct Renderer {
@@ -324,66 +321,6 @@ impl Renderer {
             submit_ms: ms(t_submit, t_end),
         };
         Ok(stats)
-    }
-
-    /// The frame uniform for these settings.
-    fn frame_uniform(&mut self, settings: &FrameSettings, fit: &LightFit, shadows: bool) -> FrameUniform {
-        let cam = settings.camera;
-        let jitter = self.taa.as_ref().map_or(glam::Mat4::IDENTITY, |t| t.jitter_matrix(self.targets.size()));
-        let view_proj = jitter * cam.projection() * cam.view_rotation();
-        let mut effects = settings.effects;
-        effects.shadows &= shadows;
-        let l = settings.to_sun.normalize_or(Vec3::Y);
-        let (cam_right, cam_up) = right_up(cam.forward());
-        let (light_right, light_up) = right_up(-l);
-        let (sun_k, sky_k) = if self.tonemap.is_some() { (HDR_SUN, HDR_SKY) } else { (1.0, 1.0) };
-        FrameUniform {
-            view_proj: view_proj.to_cols_array_2d(),
-            light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
-            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            to_sun: l.to_array(),
-            shadow_normal_offset: fit.texel_world * 1.5,
-            sun_color: (settings.sun_color * sun_k).to_array(),
-            shadow_texel: 1.0 / self.shadow.size as f32,
-            ambient: (settings.ambient * sky_k).to_array(),
-            fog_density: settings.fog_density.max(0.0),
-            sky_zenith: (settings.sky_zenith * sky_k).to_array(),
-            sh_scale: settings.sky_scale * sky_k,
-            sky_horizon: (settings.sky_horizon * sky_k).to_array(),
-            effects: effects.bits(),
-            pcf_radius: settings.pcf_radius.min(4),
-            view: settings.view as u32,
-            _pad0: [0; 2],
-            cam_right: cam_right.to_array(),
-            pixel_angle: 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / self.targets.size().1 as f32,
-            cam_up: cam_up.to_array(),
-            mip_bias: self.taa.as_ref().map_or(0.0, |_| crate::passes::taa::MIP_BIAS),
-            light_right: light_right.to_array(),
-            _pad2: 0.0,
-            light_up: light_up.to_array(),
-            _pad3: 0.0,
-            sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
-            shadow_range: [0.0; 4],
-        }
-    }
-
-    /// The SH projection of the analytic sky for these settings (cached per sky).
-    fn sky_sh(&mut self, s: &FrameSettings) -> Sh9 {
-        let sky = SkyModel {
-            zenith: s.sky_zenith,
-            horizon: s.sky_horizon,
-            ground: Vec3::new(0.11, 0.14, 0.06),
-            to_sun: s.to_sun,
-            glow: s.sun_color * 0.6,
-        };
-        if let Some((k, sh)) = &self.sky_cache
-            && *k == sky
-        {
-            return *sh;
-        }
-        let sh = sky.sh();
-        self.sky_cache = Some((sky, sh));
-        sh
     }
 
     /// Copies the last frame into a texture the caller owns — a window surface or an

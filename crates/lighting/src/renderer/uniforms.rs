@@ -1,0 +1,89 @@
+//! The frame uniform of one frame: camera and jitter, sun and sky in the HDR path's
+//! proportions, shadow-map lookup constants, and the sky's SH projection (cached per sky).
+
+use glam::Vec3;
+use sylva_population::right_up;
+
+use super::Renderer;
+use crate::gpu_types::FrameUniform;
+use crate::settings::FrameSettings;
+use crate::shadow_fit::LightFit;
+use crate::sky::{Sh9, SkyModel};
+
+/// Sun and sky scale of the HDR path (relative to the 8-bit path's display-referred values,
+/// which keep both at 1): a clear-sky sun gives about eight times the sky's light.
+const HDR_SUN: f32 = 5.0;
+/// Sky scale of the HDR path (see [`HDR_SUN`]).
+const HDR_SKY: f32 = 1.6;
+/// Normal offset of the shadow lookup, in shadow-map texels: enough to clear the acne of a
+/// surface at a grazing sun without detaching contact shadows.
+const SHADOW_NORMAL_OFFSET_TEXELS: f32 = 1.5;
+/// Widest PCF kernel radius the shader loops over (a (2r + 1)² kernel).
+const MAX_PCF_RADIUS: u32 = 4;
+/// Linear colour of the ground seen from below the horizon in the sky model (a meadow's
+/// mean albedo): what the SH projection bounces up into crown undersides.
+const SKY_GROUND_COLOR: Vec3 = Vec3::new(0.11, 0.14, 0.06);
+/// Share of the sun's colour in the sky's glow around it.
+const SUN_GLOW: f32 = 0.6;
+
+impl Renderer {
+    /// The frame uniform for these settings.
+    pub(super) fn frame_uniform(&mut self, settings: &FrameSettings, fit: &LightFit, shadows: bool) -> FrameUniform {
+        let cam = settings.camera;
+        let jitter = self.taa.as_ref().map_or(glam::Mat4::IDENTITY, |t| t.jitter_matrix(self.targets.size()));
+        let view_proj = jitter * cam.projection() * cam.view_rotation();
+        let mut effects = settings.effects;
+        effects.shadows &= shadows;
+        let l = settings.to_sun.normalize_or(Vec3::Y);
+        let (cam_right, cam_up) = right_up(cam.forward());
+        let (light_right, light_up) = right_up(-l);
+        let (sun_k, sky_k) = if self.tonemap.is_some() { (HDR_SUN, HDR_SKY) } else { (1.0, 1.0) };
+        FrameUniform {
+            view_proj: view_proj.to_cols_array_2d(),
+            light_view_proj: fit.view_proj_rel.to_cols_array_2d(),
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            to_sun: l.to_array(),
+            shadow_normal_offset: fit.texel_world * SHADOW_NORMAL_OFFSET_TEXELS,
+            sun_color: (settings.sun_color * sun_k).to_array(),
+            shadow_texel: 1.0 / self.shadow.size as f32,
+            ambient: (settings.ambient * sky_k).to_array(),
+            fog_density: settings.fog_density.max(0.0),
+            sky_zenith: (settings.sky_zenith * sky_k).to_array(),
+            sh_scale: settings.sky_scale * sky_k,
+            sky_horizon: (settings.sky_horizon * sky_k).to_array(),
+            effects: effects.bits(),
+            pcf_radius: settings.pcf_radius.min(MAX_PCF_RADIUS),
+            view: settings.view as u32,
+            _pad0: [0; 2],
+            cam_right: cam_right.to_array(),
+            pixel_angle: 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / self.targets.size().1 as f32,
+            cam_up: cam_up.to_array(),
+            mip_bias: self.taa.as_ref().map_or(0.0, |_| crate::passes::taa::MIP_BIAS),
+            light_right: light_right.to_array(),
+            _pad2: 0.0,
+            light_up: light_up.to_array(),
+            _pad3: 0.0,
+            sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
+            shadow_range: [0.0; 4],
+        }
+    }
+
+    /// The SH projection of the analytic sky for these settings (cached per sky).
+    fn sky_sh(&mut self, s: &FrameSettings) -> Sh9 {
+        let sky = SkyModel {
+            zenith: s.sky_zenith,
+            horizon: s.sky_horizon,
+            ground: SKY_GROUND_COLOR,
+            to_sun: s.to_sun,
+            glow: s.sun_color * SUN_GLOW,
+        };
+        if let Some((k, sh)) = &self.sky_cache
+            && *k == sky
+        {
+            return *sh;
+        }
+        let sh = sky.sh();
+        self.sky_cache = Some((sky, sh));
+        sh
+    }
+}
