@@ -123,6 +123,21 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
         } else if src.in_corridor > 0 {
             println!("    kept {} samples out of the camera path's corridor", src.in_corridor);
         }
+        for role in sylva_scene::ROLES {
+            let Some(c) = src.columns.get(role) else { continue };
+            let mut parts = vec![format!("{} given", c.given)];
+            if c.given + c.empty + c.nodata == 0 {
+                parts = vec!["no such column".into()];
+            }
+            for (n, what) in
+                [(c.empty, "empty"), (c.nodata, "nodata"), (c.defaulted, "defaulted"), (c.skipped, "rows skipped")]
+            {
+                if n > 0 {
+                    parts.push(format!("{n} {what}"));
+                }
+            }
+            println!("    column {role}: {}", parts.join(", "));
+        }
         for (name, target, placed, area) in &src.stands {
             println!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0);
         }

@@ -6,6 +6,10 @@
 
 use bytemuck::{Pod, Zeroable};
 
+/// Falloff kind of the fitted family `clamp(a·x^γ + b)` (`FALLOFF_FITTED` in WGSL; the
+/// others are `Falloff`'s discriminants).
+pub(crate) const FALLOFF_FITTED: u32 = 3;
+
 /// One field of a struct shared with WGSL.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GpuField {

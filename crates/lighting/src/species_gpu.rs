@@ -6,14 +6,11 @@ use sylva_plants::Optics;
 use wgpu::util::DeviceExt;
 
 use crate::LightingError;
-use crate::gpu_types::{GpuVertex, MaterialUniform};
+use crate::gpu_types::{FALLOFF_FITTED, GpuVertex, MaterialUniform};
 use crate::layouts::BindLayouts;
 use crate::model::Falloff;
 use crate::settings::{FrameSettings, SpeciesAsset};
 use crate::textures;
-
-/// Falloff kind of the fitted family `clamp(a·x^γ + b)` (`FALLOFF_FITTED` in WGSL).
-pub(crate) const FALLOFF_FITTED: u32 = 3;
 
 /// Falloff kind and fitted parameters for the shaders: an override wins, then a stored fit,
 /// then the species' own falloff.

@@ -48,6 +48,204 @@ impl Columns {
     }
 }
 
+/// One nodata value: a number (a cell holding the same number matches, so `-999` matches
+/// `-999.0`) or a text (matched after trimming, in any case).
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum NodataValue {
+    /// A numeric sentinel such as `-999` or `-9999`.
+    Number(f64),
+    /// A text such as `"NA"` or `""`.
+    Text(String),
+}
+
+/// One nodata value or a list of them.
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum NodataValues {
+    /// `nodata = -999`
+    One(NodataValue),
+    /// `nodata = [-999, "NA"]`
+    Many(Vec<NodataValue>),
+}
+
+impl NodataValues {
+    fn list(&self) -> Vec<NodataValue> {
+        match self {
+            NodataValues::One(v) => vec![v.clone()],
+            NodataValues::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// `nodata` of an `[[inventory]]`: values for every column, or per column role
+/// (`nodata = { crown = -999, z = "" }`).
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(untagged)]
+pub enum Nodata {
+    /// The same values in every column.
+    All(NodataValues),
+    /// Values per column role (`x`, `y`, `species`, `height`, `z`, `crown`, `rotation`).
+    PerColumn(std::collections::BTreeMap<String, NodataValues>),
+}
+
+/// What to do with a row whose required column (`x`, `y`, `species`, `height`) is empty or
+/// nodata.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Missing {
+    /// Refuse the inventory, naming the line and the column.
+    #[default]
+    Error,
+    /// Skip the row, counted per column.
+    Skip,
+}
+
+/// Column roles in order: the first [`REQUIRED`] are required.
+pub const ROLES: [&str; 7] = ["x", "y", "species", "height", "z", "crown", "rotation"];
+/// How many of [`ROLES`] are required.
+pub const REQUIRED: usize = 4;
+/// Cells that mean "not given" in a numeric column unless `nodata` names that column's values.
+pub const DEFAULT_NODATA_WORDS: [&str; 4] = ["NA", "N/A", "NaN", "null"];
+
+/// How an inventory is read: its columns, separator, nodata values and missing rule.
+#[derive(Debug, Clone, Default)]
+pub struct ReadOptions {
+    /// Column names.
+    pub columns: Columns,
+    /// Field separator of a CSV file (`,` when 0).
+    pub delimiter: u8,
+    /// Nodata values per role (index into [`ROLES`]); `None` where `nodata` names none, so
+    /// that [`DEFAULT_NODATA_WORDS`] apply to numeric columns.
+    pub nodata: [Option<Vec<NodataValue>>; 7],
+    /// Rows with a required column empty or nodata.
+    pub missing: Missing,
+}
+
+impl ReadOptions {
+    /// Options from a scene's `nodata` (checked: per-column keys must be roles).
+    pub fn with_nodata(mut self, nodata: Option<&Nodata>) -> Result<Self> {
+        match nodata {
+            None => {}
+            Some(Nodata::All(v)) => self.nodata = std::array::from_fn(|_| Some(v.list())),
+            Some(Nodata::PerColumn(m)) => {
+                for (role, v) in m {
+                    let k = ROLES
+                        .iter()
+                        .position(|r| r == role)
+                        .with_context(|| format!("nodata.{role}: not a column role (roles: {})", ROLES.join(", ")))?;
+                    self.nodata[k] = Some(v.list());
+                }
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// What a cell of one role holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cell<'a> {
+    /// A value.
+    Given(&'a str),
+    /// The file has no such column.
+    Absent,
+    /// The cell (or property) is empty, null or missing from this feature.
+    Empty,
+    /// A nodata value.
+    Nodata,
+}
+
+fn classify<'a>(raw: Option<&'a str>, role: usize, o: &ReadOptions) -> Cell<'a> {
+    let Some(raw) = raw else { return Cell::Empty };
+    let t = raw.trim();
+    let matches = |v: &NodataValue| match v {
+        NodataValue::Number(n) => t.parse::<f64>().is_ok_and(|x| x == *n),
+        NodataValue::Text(s) => t.eq_ignore_ascii_case(s.trim()),
+    };
+    match &o.nodata[role] {
+        Some(list) if list.iter().any(matches) => return Cell::Nodata,
+        None if role != 2 && DEFAULT_NODATA_WORDS.iter().any(|w| t.eq_ignore_ascii_case(w)) => return Cell::Nodata,
+        _ => {}
+    }
+    if t.is_empty() { Cell::Empty } else { Cell::Given(t) }
+}
+
+/// Per column: how many rows gave a value, left it empty, gave nodata, got the default.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ColumnCounts {
+    /// Rows with a value.
+    pub given: u64,
+    /// Rows with an empty cell (or null property, or no such column).
+    pub empty: u64,
+    /// Rows with a nodata value.
+    pub nodata: u64,
+    /// Rows of an optional column that got its default (empty or nodata).
+    pub defaulted: u64,
+    /// Rows skipped because this required column was empty or nodata (`missing = "skip"`).
+    pub skipped: u64,
+}
+
+/// What an inventory read: rows handed on and, per column role, its counts.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct InventoryCounts {
+    /// Rows handed to the callback.
+    pub rows: u64,
+    /// Per role, in [`ROLES`] order.
+    pub columns: std::collections::BTreeMap<String, ColumnCounts>,
+}
+
+/// Turns one record's cells (by role) into a row, counting them; `None` when the row is
+/// skipped for a missing required cell.
+fn row_of<'a>(
+    cells: [Cell<'a>; 7],
+    names: &[(&str, String); 7],
+    o: &ReadOptions,
+    counts: &mut InventoryCounts,
+    number_of: impl Fn(&'a str, &str) -> Result<f64>,
+) -> Result<Option<Row<'a>>> {
+    for (k, c) in cells.iter().enumerate() {
+        let e = counts.columns.entry(ROLES[k].to_string()).or_default();
+        match c {
+            Cell::Given(_) => e.given += 1,
+            Cell::Empty => e.empty += 1,
+            Cell::Nodata => e.nodata += 1,
+            Cell::Absent => {}
+        }
+    }
+    if let Some(k) = (0..REQUIRED).find(|&k| !matches!(cells[k], Cell::Given(_))) {
+        if o.missing == Missing::Skip {
+            counts.columns.entry(ROLES[k].to_string()).or_default().skipped += 1;
+            return Ok(None);
+        }
+        let what = match cells[k] {
+            Cell::Nodata => "nodata",
+            _ => "empty",
+        };
+        bail!("`{}` ({}) is {what} (missing = \"skip\" drops such rows)", names[k].1, ROLES[k]);
+    }
+    let req = |k: usize| match cells[k] {
+        Cell::Given(v) => v,
+        _ => "",
+    };
+    let mut opt = |k: usize| -> Result<Option<f64>> {
+        match cells[k] {
+            Cell::Given(v) => number_of(v, &names[k].1).map(Some),
+            _ => {
+                counts.columns.entry(ROLES[k].to_string()).or_default().defaulted += 1;
+                Ok(None)
+            }
+        }
+    };
+    let row = Row {
+        position: (number_of(req(0), &names[0].1)?, number_of(req(1), &names[1].1)?),
+        species: req(2),
+        height: number_of(req(3), &names[3].1)?,
+        z: opt(4)?,
+        crown: opt(5)?,
+        rotation: opt(6)?,
+    };
+    Ok(Some(row))
+}
+
 /// One inventory row in scene coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row<'a> {
@@ -83,10 +281,11 @@ impl std::fmt::Display for RowAt {
     }
 }
 
+/// A finite number in column (or property) `what`.
 fn number(s: &str, what: &str) -> Result<f64> {
-    let v: f64 = s.trim().parse().with_context(|| format!("column `{what}`: `{}` is not a number", clip(s)))?;
+    let v: f64 = s.trim().parse().with_context(|| format!("{what}: `{}` is not a number", clip(s)))?;
     if !v.is_finite() {
-        bail!("column `{what}`: {v} is not finite");
+        bail!("{what}: {v} is not finite");
     }
     Ok(v)
 }
@@ -96,27 +295,28 @@ fn clip(s: &str) -> String {
 }
 
 /// Reads an inventory (CSV, or GeoJSON by the `.geojson`/`.json` extension) and hands each row
-/// to `each`. Errors name the line (or feature) and column.
+/// to `each`; empty and nodata cells follow `options` (see [`ReadOptions`]). Errors name the
+/// line (or feature) and column. Returns what was read, per column.
 pub fn read_inventory(
     path: &Path,
-    delimiter: u8,
-    columns: &Columns,
+    options: &ReadOptions,
     frame: &SceneFrame,
     mut each: impl FnMut(Row, RowAt) -> Result<()>,
-) -> Result<u64> {
+) -> Result<InventoryCounts> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if ext == "geojson" || ext == "json" {
-        return read_points(path, columns, frame, each);
+        return read_points(path, options, frame, each);
     }
+    let delimiter = if options.delimiter == 0 { b',' } else { options.delimiter };
     let reader = sylva_plants::files::open_limited(path, MAX_CSV_BYTES)?;
     let mut csv = csv::ReaderBuilder::new().delimiter(delimiter).flexible(false).from_reader(reader);
     let header = csv.headers().context("header")?.clone();
     let find = |name: &str| header.iter().position(|h| h.trim().trim_start_matches('\u{feff}') == name);
-    let names = columns.names();
+    let names = options.columns.names();
     let mut idx = [None; 7];
     for (k, (role, name)) in names.iter().enumerate() {
         idx[k] = find(name);
-        if k < 4 && idx[k].is_none() {
+        if k < REQUIRED && idx[k].is_none() {
             let have: Vec<&str> = header.iter().take(12).collect();
             bail!(
                 "no column `{name}` for {role} (columns: {}); map it with columns = {{ {role} = \"…\" }}{}",
@@ -125,8 +325,8 @@ pub fn read_inventory(
             );
         }
     }
+    let mut counts = InventoryCounts::default();
     let mut record = csv::StringRecord::new();
-    let mut rows = 0;
     loop {
         let line = csv.position().line() + 1;
         match csv.read_record(&mut record) {
@@ -136,66 +336,53 @@ pub fn read_inventory(
         }
         let line = record.position().map_or(line, |p| p.line());
         let at = RowAt::Line(line);
-        let get = |k: usize| idx[k].and_then(|i| record.get(i)).filter(|s| !s.trim().is_empty());
-        let opt = |k: usize| get(k).map(|s| number(s, &names[k].1)).transpose();
-        let parse = || -> Result<Row> {
-            let req = |k: usize| get(k).with_context(|| format!("column `{}` is empty", names[k].1));
-            Ok(Row {
-                position: (number(req(0)?, &names[0].1)?, number(req(1)?, &names[1].1)?),
-                species: req(2)?.trim(),
-                height: number(req(3)?, &names[3].1)?,
-                z: opt(4)?,
-                crown: opt(5)?,
-                rotation: opt(6)?,
-            })
-        };
-        let row = parse().with_context(|| format!("{at}"))?;
-        each(row, at).with_context(|| format!("{at}"))?;
-        rows += 1;
+        let cells: [Cell; 7] = std::array::from_fn(|k| match idx[k] {
+            None => Cell::Absent,
+            Some(i) => classify(record.get(i), k, options),
+        });
+        let column = |s: &str, name: &str| number(s, &format!("column `{name}`"));
+        let row = row_of(cells, &names, options, &mut counts, column).with_context(|| format!("{at}"))?;
+        if let Some(row) = row {
+            each(row, at).with_context(|| format!("{at}"))?;
+            counts.rows += 1;
+        }
     }
-    Ok(rows)
+    Ok(counts)
 }
 
 fn read_points(
     path: &Path,
-    columns: &Columns,
+    options: &ReadOptions,
     frame: &SceneFrame,
     mut each: impl FnMut(Row, RowAt) -> Result<()>,
-) -> Result<u64> {
+) -> Result<InventoryCounts> {
     let file = read_geojson(path, frame)?;
-    let names = columns.names();
-    let mut rows = 0;
+    let names = options.columns.names();
+    let mut counts = InventoryCounts::default();
     for (i, f) in file.collection.features.iter().enumerate() {
         let at = RowAt::Feature(i);
-        let parse = || -> Result<Row> {
-            let Some(geojson::GeometryValue::Point { coordinates }) = f.geometry.as_ref().map(|g| &g.value) else {
-                bail!("not a Point");
-            };
-            let props = f.properties.as_ref().context("no properties")?;
-            let num = |k: usize| -> Result<Option<f64>> {
-                match props.get(&names[k].1) {
-                    None | Some(serde_json::Value::Null) => Ok(None),
-                    Some(serde_json::Value::Number(n)) => Ok(n.as_f64()),
-                    Some(serde_json::Value::String(s)) => number(s, &names[k].1).map(Some),
-                    Some(v) => bail!("property `{}`: {} is not a number", names[k].1, clip(&v.to_string())),
-                }
-            };
-            let species = props
-                .get(&names[2].1)
-                .and_then(|v| v.as_str())
-                .with_context(|| format!("property `{}` (a string) is missing", names[2].1))?;
-            Ok(Row {
-                position: file.place(frame, coordinates)?,
-                species,
-                height: num(3)?.with_context(|| format!("property `{}` is missing", names[3].1))?,
-                z: num(4)?,
-                crown: num(5)?,
-                rotation: num(6)?,
-            })
+        let Some(geojson::GeometryValue::Point { coordinates }) = f.geometry.as_ref().map(|g| &g.value) else {
+            bail!("{at}: not a Point");
         };
-        let row = parse().with_context(|| format!("{at}"))?;
+        let props = f.properties.as_ref().with_context(|| format!("{at}: no properties"))?;
+        // Properties as text: null and missing ones are empty; numbers in their shortest form.
+        let text: [Option<String>; 7] = std::array::from_fn(|k| match props.get(&names[k].1) {
+            None | Some(serde_json::Value::Null) => None,
+            Some(serde_json::Value::String(s)) => Some(s.clone()),
+            Some(v) => Some(v.to_string()),
+        });
+        // The position is the Point's (placed below): x and y count as given.
+        let cells: [Cell; 7] = std::array::from_fn(|k| match &text[k] {
+            _ if k < 2 => Cell::Given("0"),
+            None => Cell::Empty,
+            Some(t) => classify(Some(t), k, options),
+        });
+        let property = |s: &str, name: &str| number(s, &format!("property `{name}`"));
+        let row = row_of(cells, &names, options, &mut counts, property).with_context(|| format!("{at}"))?;
+        let Some(mut row) = row else { continue };
+        row.position = file.place(frame, coordinates).with_context(|| format!("{at}"))?;
         each(row, at).with_context(|| format!("{at}"))?;
-        rows += 1;
+        counts.rows += 1;
     }
-    Ok(rows)
+    Ok(counts)
 }

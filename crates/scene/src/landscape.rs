@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 use sylva_population::{SpeciesId, Transform};
 
 use crate::areas::{fill, read_areas};
-use crate::inventory::{Columns, read_inventory};
+use crate::inventory::{ReadOptions, read_inventory};
 use crate::report::SourceReport;
 use crate::scene::{MAX_PLANTS, PLANT_SIZE, Scene};
 
@@ -44,10 +44,8 @@ pub(crate) struct InventoryInput {
     pub(crate) file: PathBuf,
     /// The file as the scene names it (for reports and errors).
     pub(crate) label: String,
-    /// Field separator.
-    pub(crate) delimiter: u8,
-    /// Column names.
-    pub(crate) columns: Columns,
+    /// Columns, separator, nodata values and the missing rule.
+    pub(crate) read: ReadOptions,
     /// Rows of unknown species.
     pub(crate) unknown_species: UnknownSpecies,
     /// Rows outside the terrain.
@@ -128,7 +126,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
     let terrain = scene.terrain.clone();
     let frame = scene.frame.clone();
     let already = scene.population.len();
-    read_inventory(&inv.file, inv.delimiter, &inv.columns, &frame, |row, _| {
+    let counts = read_inventory(&inv.file, &inv.read, &frame, |row, _| {
         let id = match by_name.get(row.species) {
             Some(&i) => i,
             None => match unknown {
@@ -197,6 +195,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
         );
     }
     scene.population.plant_batch(batch, &terrain)?;
+    report.columns = counts.columns;
     Ok(report)
 }
 

@@ -17,7 +17,10 @@ mod scene_file;
 pub use areas::{Stand, fill, read_areas};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
-pub use inventory::{Columns, Row, RowAt, read_inventory};
+pub use inventory::{
+    ColumnCounts, Columns, DEFAULT_NODATA_WORDS, InventoryCounts, Missing, Nodata, NodataValue, NodataValues, REQUIRED,
+    ROLES, ReadOptions, Row, RowAt, read_inventory,
+};
 pub use optics::{optics_file, stored_fit};
 pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::dem::Dem;
+use crate::inventory::ColumnCounts;
 
 /// What the DEM is.
 #[derive(Debug, Clone, Serialize)]
@@ -59,6 +60,8 @@ pub struct SourceReport {
     pub in_corridor: usize,
     /// Per stand: name, plants asked for (density × area), placed, area in m².
     pub stands: Vec<(String, usize, usize, f64)>,
+    /// An inventory's cells per column role: given, empty, nodata, defaulted, skipped.
+    pub columns: BTreeMap<String, ColumnCounts>,
 }
 
 impl SourceReport {

@@ -175,5 +175,5 @@ fn shared_constants_match_the_rust_enums() {
     ] {
         assert_eq!(const_u32(&m, name), Some(f.index()), "{name}");
     }
-    assert_eq!(const_u32(&m, "FALLOFF_FITTED"), Some(crate::species_gpu::FALLOFF_FITTED));
+    assert_eq!(const_u32(&m, "FALLOFF_FITTED"), Some(super::FALLOFF_FITTED));
 }

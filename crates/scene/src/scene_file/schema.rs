@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use serde::Deserialize;
 use sylva_plants::Falloff;
 
-use crate::inventory::Columns;
+use crate::inventory::{Columns, Nodata};
 
 /// The whole file.
 #[derive(Deserialize, Debug)]
@@ -107,6 +107,10 @@ pub(super) struct InventorySpec {
     pub(super) columns: Columns,
     pub(super) unknown_species: Option<String>,
     pub(super) outside: Option<String>,
+    /// Cells meaning "not given": a value, a list, or per column role.
+    pub(super) nodata: Option<Nodata>,
+    /// Rows whose required column is empty or nodata: `error` or `skip`.
+    pub(super) missing: Option<String>,
 }
 
 /// `[[area]]`: a GeoJSON file of vegetation polygons.

@@ -6,6 +6,7 @@ use std::path::Path;
 use anyhow::{Result, bail};
 
 use super::schema::{AreaSpec, InventorySpec};
+use crate::inventory::{Missing, ReadOptions};
 use crate::landscape::{AreaInput, InventoryInput, Outside, UnknownSpecies};
 
 /// Salt of each area file's seed, so that two files in one scene sample differently.
@@ -38,11 +39,18 @@ pub(super) fn inventories_of(
                 Some("skip") => Outside::Skip,
                 Some(o) => bail!("{}: \"{o}\": \"error\" or \"skip\"", f("outside")),
             };
+            let missing = match inv.missing.as_deref() {
+                None | Some("error") => Missing::Error,
+                Some("skip") => Missing::Skip,
+                Some(m) => bail!("{}: \"{m}\": \"error\" or \"skip\"", f("missing")),
+            };
+            let read = ReadOptions { columns: inv.columns.clone(), delimiter, missing, ..Default::default() }
+                .with_nodata(inv.nodata.as_ref())
+                .map_err(|e| anyhow::anyhow!("{}: {e:#}", f("nodata")))?;
             Ok(InventoryInput {
                 file: base.join(&inv.file),
                 label: inv.file.display().to_string(),
-                delimiter,
-                columns: inv.columns.clone(),
+                read,
                 unknown_species,
                 outside,
             })
