@@ -129,9 +129,12 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
             if c.given + c.empty + c.nodata == 0 {
                 parts = vec!["no such column".into()];
             }
-            for (n, what) in
-                [(c.empty, "empty"), (c.nodata, "nodata"), (c.defaulted, "defaulted"), (c.skipped, "rows skipped")]
-            {
+            for (n, what) in [
+                (c.empty, "empty"),
+                (c.nodata, "nodata"),
+                (c.defaulted, "defaulted"),
+                (c.skipped, "rows skipped (missing = \"skip\")"),
+            ] {
                 if n > 0 {
                     parts.push(format!("{n} {what}"));
                 }

@@ -1,4 +1,4 @@
-//! Error messages say where and what, once, and briefly (issue 12 item 8).
+//! Error messages say where and what, once, and briefly; `scene info` reports what was read.
 
 use std::process::Command;
 
@@ -50,4 +50,38 @@ fn messages_name_the_mistake_once() {
     assert_eq!(code, 2);
     assert!(err.contains("WGPU_ADAPTER_NAME=no-such-gpu") && err.contains("adapters here:"), "{err}");
     assert!(!std::path::Path::new("/tmp/sylva-never.png").exists());
+}
+
+/// `scene info` prints each inventory column's counts; a required gap names line and column.
+#[test]
+fn scene_info_counts_inventory_gaps_per_column() {
+    let dir = std::env::temp_dir().join(format!("sylva-gaps-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dem = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/landscape/dem_i16_lzw.tif");
+    std::fs::write(
+        dir.join("t.csv"),
+        "x;y;species;height;z\n512120.11;5400082.76;oak;12;NA\n512180.18;5400083.06;oak;-9999;\n512008.45;5400125.29;oak;9;-999\n",
+    )
+    .unwrap();
+    let text = |extra: &str| {
+        format!(
+            "[terrain]\nheightmap = {:?}\n[[inventory]]\nfile = \"t.csv\"\ndelimiter = \";\"\nnodata = [-999, -9999]\n{extra}\n[[species]]\nname = \"oak\"\nbuiltin = \"broadleaf\"\n",
+            dem.display().to_string()
+        )
+    };
+    std::fs::write(dir.join("skip.toml"), text("missing = \"skip\"")).unwrap();
+    std::fs::write(dir.join("error.toml"), text("")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args(["scene", "info", "--scene", &dir.join("skip.toml").display().to_string()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("column height: 2 given, 1 nodata, 1 rows skipped"), "{stdout}");
+    assert!(stdout.contains("column z: 0 given, 1 empty, 2 nodata, 2 defaulted"), "{stdout}");
+    assert!(stdout.contains("column crown: no such column, 2 defaulted"), "{stdout}");
+    let (code, err) = sylva(&["scene", "info", "--scene", &dir.join("error.toml").display().to_string()], &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("t.csv: line 3: column `height` is nodata"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -104,7 +104,10 @@ pub enum Missing {
 pub const ROLES: [&str; 7] = ["x", "y", "species", "height", "z", "crown", "rotation"];
 /// How many of [`ROLES`] are required.
 pub const REQUIRED: usize = 4;
-/// Cells that mean "not given" in a numeric column unless `nodata` names that column's values.
+/// Index of the species in [`ROLES`] (the one text column).
+const SPECIES: usize = 2;
+/// Cells that mean "not given" in every numeric column (any case, after trimming), besides
+/// what `nodata` names.
 pub const DEFAULT_NODATA_WORDS: [&str; 4] = ["NA", "N/A", "NaN", "null"];
 
 /// How an inventory is read: its columns, separator, nodata values and missing rule.
@@ -114,8 +117,8 @@ pub struct ReadOptions {
     pub columns: Columns,
     /// Field separator of a CSV file (`,` when 0).
     pub delimiter: u8,
-    /// Nodata values per role (index into [`ROLES`]); `None` where `nodata` names none, so
-    /// that [`DEFAULT_NODATA_WORDS`] apply to numeric columns.
+    /// Nodata values per role (index into [`ROLES`]), besides [`DEFAULT_NODATA_WORDS`] in the
+    /// numeric columns; `None` where `nodata` names none.
     pub nodata: [Option<Vec<NodataValue>>; 7],
     /// Rows with a required column empty or nodata.
     pub missing: Missing,
@@ -161,10 +164,11 @@ fn classify<'a>(raw: Option<&'a str>, role: usize, o: &ReadOptions) -> Cell<'a> 
         NodataValue::Number(n) => t.parse::<f64>().is_ok_and(|x| x == *n),
         NodataValue::Text(s) => t.eq_ignore_ascii_case(s.trim()),
     };
-    match &o.nodata[role] {
-        Some(list) if list.iter().any(matches) => return Cell::Nodata,
-        None if role != 2 && DEFAULT_NODATA_WORDS.iter().any(|w| t.eq_ignore_ascii_case(w)) => return Cell::Nodata,
-        _ => {}
+    // The words can never be a number, so they mean "not given" in every numeric column,
+    // whatever `nodata` adds; a species is only nodata when `nodata` says so.
+    let word = role != SPECIES && DEFAULT_NODATA_WORDS.iter().any(|w| t.eq_ignore_ascii_case(w));
+    if word || o.nodata[role].as_ref().is_some_and(|l| l.iter().any(matches)) {
+        return Cell::Nodata;
     }
     if t.is_empty() { Cell::Empty } else { Cell::Given(t) }
 }
@@ -220,7 +224,8 @@ fn row_of<'a>(
             Cell::Nodata => "nodata",
             _ => "empty",
         };
-        bail!("`{}` ({}) is {what} (missing = \"skip\" drops such rows)", names[k].1, ROLES[k]);
+        let role = if names[k].1 == ROLES[k] { String::new() } else { format!(" ({})", ROLES[k]) };
+        bail!("column `{}`{role} is {what} (missing = \"skip\" drops such rows)", names[k].1);
     }
     let req = |k: usize| match cells[k] {
         Cell::Given(v) => v,
