@@ -19,7 +19,7 @@ pub fn check_model(file: &std::path::Path, parts: &[String]) -> Result<()> {
     let b = m.bounding_sphere();
     let tex: Vec<String> =
         m.materials.iter().map(|t| format!("{}×{}", t.base_color.width(), t.base_color.height())).collect();
-    println!(
+    crate::outln!(
         "{}: {} triangles (stem {}, leaf {}, petal {}), bounding sphere centre [{:.3}, {:.3}, {:.3}] diameter {:.3} m, {} materials, textures [{}]",
         file.display(),
         c.total(),
@@ -32,16 +32,21 @@ pub fn check_model(file: &std::path::Path, parts: &[String]) -> Result<()> {
         b.diameter(),
         m.materials.len(),
         tex.join(", ")
-    );
+    )?;
     for r in &report.materials {
         let sides = if r.double_sided { "double-sided" } else { "one-sided" };
-        println!("  material `{}`: {} ({}; {}, {sides})", r.name, r.part.tag(), r.why, r.alpha_mode);
+        crate::outln!("  material `{}`: {} ({}; {}, {sides})", r.name, r.part.tag(), r.why, r.alpha_mode)?;
     }
     let e = &report.extensions;
     let list = |v: &[String]| if v.is_empty() { "none".to_string() } else { v.join(", ") };
-    println!("  extensions used: {}; required: {}; ignored: {}", list(&e.used), list(&e.required), list(&e.ignored));
+    crate::outln!(
+        "  extensions used: {}; required: {}; ignored: {}",
+        list(&e.used),
+        list(&e.required),
+        list(&e.ignored)
+    )?;
     for n in &report.notes {
-        println!("  note: {n}");
+        crate::outln!("  note: {n}")?;
     }
     Ok(())
 }

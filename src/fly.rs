@@ -230,7 +230,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     write_plot(a, &rows, frames.renderer.has_timestamps(), &mut files)?;
     files.write("trace.json", &trace.take())?;
     files.finish(interrupted)?;
-    print_summary(a, &gpu, &rows);
+    print_summary(a, &gpu, &rows)?;
     match interrupted {
         Some(i) => Err(i.into()),
         None => Ok(()),
@@ -386,10 +386,10 @@ fn write_plot(a: &FlyArgs, rows: &[FrameRow], timestamps: bool, files: &mut FlyF
     Ok(())
 }
 
-fn print_summary(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow]) {
+fn print_summary(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow]) -> Result<()> {
     let mut total: Vec<f64> = rows.iter().map(|r| r.total_ms).collect();
     total.sort_by(f64::total_cmp);
-    println!(
+    crate::outln!(
         "{} frames to {}: median {:.1} ms, p95 {:.1} ms, max {:.1} ms per frame on {}",
         rows.len(),
         Path::new(&a.out).display(),
@@ -397,7 +397,7 @@ fn print_summary(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow]) {
         percentile(&total, 95.0),
         total.last().copied().unwrap_or(f64::NAN),
         gpu.describe()
-    );
+    )
 }
 
 #[cfg(test)]

@@ -2,8 +2,9 @@
 //! flushed every frame and the JSON report rewritten atomically every few frames, so a
 //! killed run loses at most the last few frames; SIGINT and SIGTERM stop after the current
 //! frame and the run exits 130 or 143 saying so; the Chrome trace is kept in memory and
-//! written whole at the end (complete or absent); `run.json` names every file the run wrote,
-//! and frames an earlier run left beside this one's are removed.
+//! written whole at the end (complete or absent); `run.json` names every file the run wrote.
+//! Before the first frame, what an earlier run wrote into the folder is moved into
+//! `previous/`, so that after any kill every file beside it belongs to this run.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -94,20 +95,66 @@ pub struct FlyFiles {
     csv: std::fs::File,
     written: Vec<String>,
     frames_written: usize,
+    /// Files of an earlier run moved into `previous/`.
+    previous: usize,
+}
+
+/// The files a run writes into its folder, besides `frames/`.
+pub const RUN_FILES: [&str; 5] = ["run.json", "report.json", "frame_times.csv", "frame_times.png", "trace.json"];
+
+/// Moves an earlier run's files ([`RUN_FILES`] and `frames/`) from `dir` into
+/// `dir/previous/`, replacing what an even earlier run left there; other files are left
+/// alone. Returns how many were moved.
+fn set_aside(dir: &Path) -> Result<usize> {
+    let frames = dir.join("frames");
+    let present: Vec<&str> = RUN_FILES.iter().copied().filter(|f| dir.join(f).symlink_metadata().is_ok()).collect();
+    let has_frames = frames.is_dir();
+    if present.is_empty() && !has_frames {
+        return Ok(0);
+    }
+    let previous = dir.join("previous");
+    let shown = previous.display().to_string();
+    if previous.symlink_metadata().is_ok_and(|m| m.is_dir()) {
+        std::fs::remove_dir_all(&previous).with_context(|| format!("{shown}: removing an earlier run's files"))?;
+    }
+    std::fs::create_dir(&previous).with_context(|| shown.clone())?;
+    for f in &present {
+        std::fs::rename(dir.join(f), previous.join(f))
+            .with_context(|| format!("{}: moving into {shown}", dir.join(f).display()))?;
+    }
+    let mut moved = present.len();
+    if has_frames {
+        moved += std::fs::read_dir(&frames).map_or(0, |d| d.count());
+        std::fs::rename(&frames, previous.join("frames"))
+            .with_context(|| format!("{}: moving into {shown}", frames.display()))?;
+    }
+    Ok(moved)
 }
 
 impl FlyFiles {
-    /// Creates the folder (and `frames/` unless no frames are written) and starts the CSV.
+    /// Creates the folder, moves what an earlier run wrote there into `previous/` (so that
+    /// after any kill every file beside `previous/` belongs to this run), creates `frames/`
+    /// unless no frames are written, and starts the CSV.
     pub fn create(dir: &Path, header: &str, frames: bool) -> Result<FlyFiles> {
         let name = dir.display().to_string();
+        if dir.metadata().is_ok_and(|m| !m.is_dir()) {
+            anyhow::bail!("--out {name}: is a file, not a folder");
+        }
         std::fs::create_dir_all(dir).with_context(|| name.clone())?;
+        let previous = set_aside(dir)?;
         if frames {
             std::fs::create_dir_all(dir.join("frames")).with_context(|| format!("{name}/frames"))?;
         }
         let path = dir.join("frame_times.csv");
         let mut csv = std::fs::File::create(&path).with_context(|| path.display().to_string())?;
         csv.write_all(header.as_bytes()).with_context(|| path.display().to_string())?;
-        Ok(FlyFiles { dir: dir.to_path_buf(), csv, written: vec!["frame_times.csv".into()], frames_written: 0 })
+        Ok(FlyFiles {
+            dir: dir.to_path_buf(),
+            csv,
+            written: vec!["frame_times.csv".into()],
+            frames_written: 0,
+            previous,
+        })
     }
 
     /// A path inside the folder.
@@ -142,25 +189,15 @@ impl FlyFiles {
         self.frames_written += 1;
     }
 
-    /// Removes frame images an earlier run left beside this run's, writes `run.json`.
+    /// Writes `run.json`: the files this run wrote, its frames, and where an earlier run's
+    /// files went.
     pub fn finish(&mut self, interrupted: Option<Interrupted>) -> Result<()> {
-        let mut removed = 0usize;
-        if let Ok(entries) = std::fs::read_dir(self.dir.join("frames")) {
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                let index = name.strip_suffix(".png").filter(|n| n.len() == 4).and_then(|n| n.parse::<usize>().ok());
-                if index.is_some_and(|i| i >= self.frames_written) {
-                    std::fs::remove_file(e.path()).with_context(|| e.path().display().to_string())?;
-                    removed += 1;
-                }
-            }
-        }
         let run = serde_json::json!({
             "command": "fly",
             "files": self.written,
             "frames": self.frames_written,
             "frame_files": "frames/0000.png … in order",
-            "stale_frames_removed": removed,
+            "previous_run": { "folder": "previous", "files_moved": self.previous },
             "interrupted": interrupted.map(|i| i.signal),
         });
         self.write("run.json", serde_json::to_string_pretty(&run)?.as_bytes())

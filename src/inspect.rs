@@ -81,11 +81,13 @@ pub fn scene_dump(file: Option<&Path>, plants: usize, seed: u64, json: &Path) ->
 pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
     let l = load(file, plants, 1)?;
     let (s, r) = (&l.scene, &l.report);
-    println!("crs: {}", s.frame.crs.as_deref().unwrap_or("none (local metres)"));
-    println!("origin: {:.3} E, {:.3} N (world 0, 0)", s.frame.origin.0, s.frame.origin.1);
+    // Names come from files: their control characters are escaped, not sent to the terminal.
+    let say = |line: String| crate::outln!("{}", crate::output::escape_controls(&line));
+    say(format!("crs: {}", s.frame.crs.as_deref().unwrap_or("none (local metres)")))?;
+    say(format!("origin: {:.3} E, {:.3} N (world 0, 0)", s.frame.origin.0, s.frame.origin.1))?;
     match &r.dem {
         Some(d) => {
-            println!(
+            say(format!(
                 "dem: {} — {}×{} samples, {}×{} m apart; extent W {:.2} S {:.2} E {:.2} N {:.2}; heights {:.2}..{:.2} m; {} nodata filled{}",
                 d.file,
                 d.size[0],
@@ -100,28 +102,34 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
                 d.heights[1],
                 d.nodata_filled,
                 d.epsg.map_or(String::new(), |e| format!("; EPSG:{e}"))
-            );
+            ))?;
+            if d.extreme_as_nodata > 0 {
+                say(format!(
+                    "  warning: {} samples at ±3.4e38 (f32's extreme, GDAL's usual nodata) taken as nodata: the file has no GDAL_NODATA tag",
+                    d.extreme_as_nodata
+                ))?;
+            }
         }
-        None => println!("terrain: hills, {} m square, relief {} m", s.terrain.size, s.terrain.relief),
+        None => say(format!("terrain: hills, {} m square, relief {} m", s.terrain.size, s.terrain.relief))?,
     }
-    println!("plants: {} ({} scattered)", s.population.len(), r.scattered);
+    say(format!("plants: {} ({} scattered)", s.population.len(), r.scattered))?;
     for src in &r.sources {
         let species: Vec<String> = src.species.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!("  {} {}: {} plants — {}", src.kind, src.file, src.plants(), species.join(", "));
+        say(format!("  {} {}: {} plants — {}", src.kind, src.file, src.plants(), species.join(", ")))?;
         for (name, n) in &src.unknown_skipped {
-            println!("    skipped {n} rows of unknown species `{name}`");
+            say(format!("    skipped {n} rows of unknown species `{name}`"))?;
         }
         if src.outside_skipped > 0 {
-            println!("    skipped {} outside the terrain", src.outside_skipped);
+            say(format!("    skipped {} outside the terrain", src.outside_skipped))?;
         }
         if src.in_corridor > 0 && src.kind == "inventory" {
             let c = s.corridor.as_ref().map_or(0.0, |c| c.clearance());
-            println!(
+            say(format!(
                 "    warning: {} trunks stand within {c} m of the camera path (the walk may pass through them)",
                 src.in_corridor
-            );
+            ))?;
         } else if src.in_corridor > 0 {
-            println!("    kept {} samples out of the camera path's corridor", src.in_corridor);
+            say(format!("    kept {} samples out of the camera path's corridor", src.in_corridor))?;
         }
         for role in sylva_scene::ROLES {
             let Some(c) = src.columns.get(role) else { continue };
@@ -139,10 +147,10 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
                     parts.push(format!("{n} {what}"));
                 }
             }
-            println!("    column {role}: {}", parts.join(", "));
+            say(format!("    column {role}: {}", parts.join(", ")))?;
         }
         for (name, target, placed, area) in &src.stands {
-            println!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0);
+            say(format!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0))?;
         }
     }
     Ok(())

@@ -23,6 +23,15 @@ pub mod stats;
 pub mod video;
 pub mod view;
 
+/// `println!` through [`output::stdout_line`]: returns `Result<()>` instead of panicking
+/// when standard output fails (a closed pipe, a full device).
+#[macro_export]
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::output::stdout_line(format_args!($($t)*))
+    };
+}
+
 /// On or off, for command-line switches such as `--hdr on|off`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Switch {

@@ -54,6 +54,6 @@ pub fn lsystem(a: &LsystemArgs) -> Result<()> {
     if a.print {
         out["string"] = serde_json::Value::String(text);
     }
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&out)?)?;
     Ok(())
 }

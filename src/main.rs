@@ -161,6 +161,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of a pipe went away (`| head`): stop quietly, as if by SIGPIPE.
+        Err(e) if e.downcast_ref::<sylva::output::StdoutClosed>().is_some() => ExitCode::from(141),
         Err(e) if e.downcast_ref::<sylva::fly_output::Interrupted>().is_some() => {
             let i = e.downcast_ref::<sylva::fly_output::Interrupted>().copied();
             eprintln!("sylva: {e}");
@@ -174,7 +176,7 @@ fn main() -> ExitCode {
                     line = if line.is_empty() { c } else { format!("{line}: {c}") };
                 }
             }
-            eprintln!("sylva: {}", clip(&line, 400));
+            eprintln!("sylva: {}", clip(&sylva::output::escape_controls(&line), 400));
             ExitCode::from(2)
         }
     }
@@ -190,7 +192,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Lsystem(a) => sylva::lsystem_cmd::lsystem(&a),
         Command::Figures { out, species, size } => {
             for f in sylva::figures::render_figures(&out, &species, size)? {
-                println!("{}", out.join(f).display());
+                sylva::outln!("{}", out.join(f).display())?;
             }
             Ok(())
         }

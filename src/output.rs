@@ -7,11 +7,41 @@
 //!   to a temporary file beside it, which is synced and renamed over it, so an interrupted or
 //!   failed write (a full disk) leaves the old content and no temporary file;
 //! - anything else (a directory, a socket) is an error naming the path.
+//!
+//! Lines for the terminal go through [`stdout_line`] (the `outln!` macro): a closed pipe
+//! ends the command quietly, a full device is an error, never a panic.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+
+/// Standard output went away (the reader of a pipe closed it, as `| head` does): the
+/// command stops quietly with exit code 141, the shell's code for a SIGPIPE death.
+#[derive(Debug, Clone, Copy, thiserror::Error)]
+#[error("standard output was closed")]
+pub struct StdoutClosed;
+
+/// `s` with its control characters (ESC, BEL, NUL, newlines, …) written as escapes
+/// (`\u{1b}`), so that a name from a file cannot drive the terminal or split a line.
+pub fn escape_controls(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
+}
+
+/// Writes one line to standard output, the only way the commands print: a closed pipe is
+/// [`StdoutClosed`]; any other failure (a full device) is an error naming standard output.
+pub fn stdout_line(args: std::fmt::Arguments) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(args).and_then(|_| out.write_all(b"\n")).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::anyhow!("standard output: {e}")),
+    }
+}
 
 /// Encodes a PNG in memory and writes it with [`write_bytes`].
 pub fn write_png(img: &image::RgbaImage, path: &Path) -> Result<()> {

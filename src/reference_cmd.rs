@@ -165,9 +165,9 @@ pub fn reference(a: &ReferenceArgs) -> Result<()> {
         && let Some((f, _)) = fitted
     {
         write_fit(&a.species, &f)?;
-        println!("stored the fit for {} in {}", a.species, optics_file().display());
+        crate::outln!("stored the fit for {} in {}", a.species, optics_file().display())?;
     }
-    println!(
+    crate::outln!(
         "{}: {} samples, {:.0} rays/s; RMSE shadow only {:.3}, linear {:.3}, quadratic {:.3}, sqrt {:.3}{}; wrote {} and {}",
         a.species,
         pts.len(),
@@ -182,6 +182,6 @@ pub fn reference(a: &ReferenceArgs) -> Result<()> {
         )),
         a.json.display(),
         Path::new(&img_path).display()
-    );
+    )?;
     Ok(())
 }

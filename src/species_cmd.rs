@@ -15,7 +15,7 @@ pub fn export_species(out: &std::path::Path) -> Result<()> {
         for m in &model.materials {
             write_png(&m.base_color, &tex_dir.join(format!("{}_{}.png", r.name, m.name)))?;
         }
-        println!("{} {} triangles {:?}", path.display(), stats.triangles, model.triangle_counts());
+        crate::outln!("{} {} triangles {:?}", path.display(), stats.triangles, model.triangle_counts())?;
     }
     write_png(&sylva_plants::texture::ground(sylva_scene::GROUND_TEXTURE_SEED ^ 1), &tex_dir.join("ground.png"))?;
     Ok(())
@@ -25,7 +25,7 @@ pub fn export_species(out: &std::path::Path) -> Result<()> {
 pub fn list_species() -> Result<()> {
     for r in sylva_plants::species::builtin() {
         let (_, stats) = r.build()?;
-        println!("{} {}", r.name, serde_json::to_string(&stats)?);
+        crate::outln!("{} {}", r.name, serde_json::to_string(&stats)?)?;
     }
     Ok(())
 }

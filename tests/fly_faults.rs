@@ -68,8 +68,11 @@ fn sigterm_and_sigint_stop_with_a_report() {
 }
 
 #[test]
-fn sigkill_keeps_the_rows_and_a_recent_report() {
+fn sigkill_keeps_the_rows_and_a_recent_report_beside_nothing_of_an_earlier_run() {
     let dir = out("kill");
+    // A complete earlier run into the same folder: after the kill, none of its files may
+    // stand beside the new run's (they are in previous/).
+    assert!(fly(&dir, "6").status().unwrap().success());
     let mut child = fly(&dir, "400").stderr(Stdio::null()).spawn().unwrap();
     wait_rows(&mut child, &dir, 11);
     signal(&child, "-KILL");
@@ -80,6 +83,11 @@ fn sigkill_keeps_the_rows_and_a_recent_report() {
     let done = report["frames_done"].as_u64().unwrap() as usize;
     assert!(done >= 8 && rows - done <= 8, "report of {done} frames, {rows} rows");
     assert!(!dir.join("trace.json").exists(), "a trace of an unfinished run");
+    assert!(!dir.join("run.json").exists() && !dir.join("frame_times.png").exists(), "files of the earlier run");
+    let frames = std::fs::read_dir(dir.join("frames")).unwrap().count();
+    assert!(frames >= rows && frames <= rows + 1, "{frames} frames for {rows} rows");
+    assert_eq!(json(&dir.join("previous/run.json"))["frames"], 6);
+    assert_eq!(std::fs::read_dir(dir.join("previous/frames")).unwrap().count(), 6);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .flatten()
@@ -91,7 +99,7 @@ fn sigkill_keeps_the_rows_and_a_recent_report() {
 }
 
 #[test]
-fn a_failed_run_leaves_the_earlier_one_and_a_shorter_one_removes_its_extra_frames() {
+fn a_failed_run_leaves_the_earlier_one_and_a_new_one_moves_it_into_previous() {
     let dir = out("rerun");
     assert!(fly(&dir, "6").status().unwrap().success());
     let trace = std::fs::read(dir.join("trace.json")).unwrap();
@@ -115,7 +123,10 @@ fn a_failed_run_leaves_the_earlier_one_and_a_shorter_one_removes_its_extra_frame
     frames.sort();
     assert_eq!(frames, ["0000.png", "0001.png", "0002.png"]);
     let run = json(&dir.join("run.json"));
-    assert_eq!(run["stale_frames_removed"], 3);
+    // The earlier run's 6 frames and its 5 files, beside nothing of this run's.
+    assert_eq!(run["previous_run"]["files_moved"], 11);
+    assert_eq!(std::fs::read(dir.join("previous/trace.json")).unwrap(), trace);
+    assert_eq!(std::fs::read_dir(dir.join("previous/frames")).unwrap().count(), 6);
     assert!(run["files"].as_array().unwrap().iter().any(|f| f == "trace.json"));
     // --no-frames keeps no frames of the earlier run.
     assert!(fly(&dir, "2").arg("--no-frames").status().unwrap().success());

@@ -184,7 +184,7 @@ pub fn cull(a: &CullArgs) -> Result<()> {
             None => LoadedScene::builtin(a.plants[k])?,
         };
         let r = run_one(l.scene, &l.path, l.cell_size, a.frames, a.height)?;
-        println!(
+        crate::outln!(
             "{:>9} plants: ours {:.3} ms, brute {:.3} ms, speedup {:.1}, visible {}, build {:.0} ms, insert {:.1} µs, remove {:.1} µs, population {:.1} B/plant, index {:.1} B/plant",
             r.plants,
             r.median_ours_ms,
@@ -196,7 +196,7 @@ pub fn cull(a: &CullArgs) -> Result<()> {
             r.plant_remove_us,
             r.population_bytes_per_plant,
             r.index_bytes_per_plant
-        );
+        )?;
         runs.push(r);
     }
     let growth = match (runs.first(), runs.last()) {
@@ -204,12 +204,12 @@ pub fn cull(a: &CullArgs) -> Result<()> {
         _ => f64::NAN,
     };
     if runs.len() > 1 {
-        println!(
+        crate::outln!(
             "growth: {} plants cost {:.2}× what {} cost",
             runs.last().map_or(0, |r| r.plants),
             growth,
             runs[0].plants
-        );
+        )?;
     }
     let extra = serde_json::json!({
         "threads": rayon::current_num_threads(),

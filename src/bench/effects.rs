@@ -117,9 +117,9 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let shadow_pass_ms = shadows - phong;
     let model_vs = median(&samples[all]) / shadows;
     for t in &rows {
-        println!("{:26} {:8.2} ms  ×{:.2}", t.config, t.median_ms, t.ratio_to_phong);
+        crate::outln!("{:26} {:8.2} ms  ×{:.2}", t.config, t.median_ms, t.ratio_to_phong)?;
     }
-    println!("shadow pass {shadow_pass_ms:.2} ms; whole model / (phong + shadow pass) = {model_vs:.2}");
+    crate::outln!("shadow pass {shadow_pass_ms:.2} ms; whole model / (phong + shadow pass) = {model_vs:.2}")?;
     let extra = serde_json::json!({
         "width": a.width,
         "height": a.height,

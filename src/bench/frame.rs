@@ -166,10 +166,17 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
         })
         .collect();
     for r in &rows {
-        println!(
+        crate::outln!(
             "{:<16} median {:>7.1} ms (×{:.2}), p95 {:>7.1}, max {:>7.1}; mean FLIP {:.4} (max {:.4}); shadow drawn {}×",
-            r.config, r.median_ms, r.speedup, r.p95_ms, r.max_ms, r.mean_flip, r.max_flip, r.shadow_redraws
-        );
+            r.config,
+            r.median_ms,
+            r.speedup,
+            r.p95_ms,
+            r.max_ms,
+            r.mean_flip,
+            r.max_flip,
+            r.shadow_redraws
+        )?;
     }
     let extra = serde_json::json!({
         "plants": a.plants,

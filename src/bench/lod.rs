@@ -14,8 +14,8 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, CameraPath, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, LodSettings, WALKER_FAR};
 use sylva_scene::Scene;
 
-use super::{BENCH_EXPOSURE, BENCH_SUN, Measured, measure_settled, settle, truth_frames, write_report};
-use crate::frame::{Frames, FramesConfig, render_frame};
+use super::{BENCH_EXPOSURE, BENCH_SUN, Measured, measure_settled, truth_frames, write_report};
+use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
 use crate::image_metrics::{flip_mean, mean_abs, rmse, side_by_side};
 use crate::output::write_png;
 use crate::plot::{Series, plot};
@@ -248,7 +248,12 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         let mut prev: Option<RgbaImage> = None;
         let mut out = Vec::new();
         let first = path.camera(&scene.terrain, 0.1, DEFAULT_FOV_DEG, aspect);
-        settle(&gpu, &mut frames, &scene, &lit(first, sun, effects))?;
+        // The TAA history starts afresh at the path; the LOD's hysteresis carries on from the
+        // setting just measured, as it would in a viewer whose quality was just changed.
+        frames.renderer.reset_history();
+        for _ in 1..a.aa.still_frames() {
+            draw_frame(&gpu, &mut frames, &scene, &lit(first, sun, effects))?;
+        }
         for i in 0..a.path_frames {
             // Small steps (about 25 cm): LOD changes, not motion, should dominate the difference.
             let cam = path.camera(&scene.terrain, 0.1 + i as f32 * 0.0003, DEFAULT_FOV_DEG, aspect);

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
-use geo::{Area, BoundingRect, Contains, Coord, LineString, MultiPolygon, Point, Polygon};
+use geo::{Area, BoundingRect, Coord, LineString, MultiPolygon, Polygon};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -64,11 +64,15 @@ pub fn read_areas(path: &Path, frame: &SceneFrame) -> Result<Vec<Stand>> {
                 let holes: Result<Vec<_>> = holes.iter().map(|h| ring(frame, &file, h)).collect();
                 shape.push(Polygon::new(ring(frame, &file, outer)?, holes?));
             }
+            let shape = MultiPolygon::new(shape);
+            crate::polygons::check_valid(&shape)?;
             let props = f.properties.as_ref().context("no properties")?;
-            let density = props
-                .get("density")
-                .and_then(|v| v.as_f64())
-                .context("property `density` (plants per hectare) is missing")?;
+            let density = match props.get("density") {
+                None | Some(serde_json::Value::Null) => bail!("property `density` (plants per hectare) is missing"),
+                Some(v) => v.as_f64().with_context(|| {
+                    format!("property `density`: {} must be a number (plants per hectare)", clip_json(v))
+                })?,
+            };
             ensure!(
                 density.is_finite() && density > 0.0 && density <= 1e6,
                 "density {density}: must lie in 0..1,000,000 per hectare"
@@ -117,11 +121,17 @@ pub fn read_areas(path: &Path, frame: &SceneFrame) -> Result<Vec<Stand>> {
             };
             let name =
                 props.get("name").and_then(|v| v.as_str()).map_or_else(|| format!("feature {i}"), |s| s.to_string());
-            Ok(Stand { name, shape: MultiPolygon::new(shape), density, mix: shares, min_spacing, height })
+            Ok(Stand { name, shape, density, mix: shares, min_spacing, height })
         };
         stands.push(parse().with_context(|| format!("feature {i}"))?);
     }
     Ok(stands)
+}
+
+/// A JSON value as messages show it, cut to 40 characters.
+fn clip_json(v: &serde_json::Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 { format!("{}…", s.chars().take(40).collect::<String>()) } else { s }
 }
 
 /// Candidates tried around each active point (Bridson's k).
@@ -169,13 +179,14 @@ pub fn fill(stand: &Stand, seed: u64, limit: usize) -> Result<Vec<(f64, f64)>> {
         }
         true
     };
+    let inside = crate::polygons::Inside::new(&stand.shape);
     // Each part of a MultiPolygon gets seeds of its own, so disjoint parts are all filled.
-    for poly in &stand.shape {
+    for (part, poly) in stand.shape.iter().enumerate() {
         let Some(pr) = poly.bounding_rect() else { continue };
         let mut active = Vec::new();
         for _ in 0..1000 {
             let p = (rng.random_range(pr.min().x..=pr.max().x), rng.random_range(pr.min().y..=pr.max().y));
-            if poly.contains(&Point::new(p.0, p.1)) && far_enough(&pts, &grid, p) {
+            if inside.part_contains(part, p.0, p.1) && far_enough(&pts, &grid, p) {
                 let (i, j) = at(p);
                 grid[j * gw + i] = pts.len() as u32;
                 active.push(pts.len());
@@ -193,7 +204,7 @@ pub fn fill(stand: &Stand, seed: u64, limit: usize) -> Result<Vec<(f64, f64)>> {
                 if p.0 < rect.min().x || p.1 < rect.min().y || p.0 > rect.max().x || p.1 > rect.max().y {
                     continue;
                 }
-                if poly.contains(&Point::new(p.0, p.1)) && far_enough(&pts, &grid, p) {
+                if inside.part_contains(part, p.0, p.1) && far_enough(&pts, &grid, p) {
                     let (i, j) = at(p);
                     grid[j * gw + i] = pts.len() as u32;
                     active.push(pts.len());

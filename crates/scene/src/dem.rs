@@ -34,6 +34,9 @@ pub struct Dem {
     pub epsg: Option<u32>,
     /// Samples that were nodata and were filled from their neighbours.
     pub nodata_filled: usize,
+    /// Of those, samples at ±f32::MAX (GDAL's usual nodata) in a file without a GDAL_NODATA
+    /// tag, taken as nodata (`scene info` warns of them).
+    pub extreme_as_nodata: usize,
 }
 
 impl Dem {
@@ -106,7 +109,7 @@ fn read_png(bytes: &[u8], g: PngGeoref) -> Result<Dem> {
     let ps = g.pixel_size;
     let georef = Georef { first: (g.origin.0 + ps * 0.5, g.origin.1 - ps * 0.5), spacing: (ps, ps) };
     let hf = Heightfield::new(w, h, Vec2::splat(ps as f32), heights)?;
-    Ok(Dem { heights: hf, georef, epsg: None, nodata_filled: 0 })
+    Ok(Dem { heights: hf, georef, epsg: None, nodata_filled: 0, extreme_as_nodata: 0 })
 }
 
 /// GeoKeys read from the GeoKeyDirectory (inline SHORT values only, which is where these live).
@@ -181,35 +184,101 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
         }
         None => None,
     };
-    let image = match d.read_image() {
+    // Decoded chunk by chunk straight into the final f32 heights (NaN where nodata): the peak
+    // is the file, the heights and one strip or tile, not a second copy of the raster.
+    let samples = w as usize * h as usize;
+    let mut heights = vec![f32::NAN; samples];
+    let mut extreme = 0usize;
+    let mut put = |i: usize, v: f64| {
+        // ±f32::MAX (GDAL's usual nodata, written without a GDAL_NODATA tag) is no elevation.
+        let far = v.abs() >= f32::MAX as f64;
+        extreme += (far && v.is_finite()) as usize;
+        let missing = !v.is_finite() || far || nodata.is_some_and(|n| v == n || (n.is_nan() && v.is_nan()));
+        heights[i] = if missing { f32::NAN } else { v as f32 };
+    };
+    match decode_chunks(&mut d, (w, h), bytes.len(), &mut put) {
         // tiff 0.11 fails on GDAL's tiled LZW with partial edge tiles (image-rs/image-tiff#395):
         // those tiles are decoded here instead.
-        Err(e) if e.to_string().contains("lzw end code") => tiled_lzw(bytes, w, h).context("TIFF image data")?,
-        other => other.context("TIFF image data")?,
-    };
-    let missing = |v: f64| !v.is_finite() || nodata.is_some_and(|n| v == n || (n.is_nan() && v.is_nan()));
-    // Straight to f32 heights and a validity mask: no f64 copy of a large DEM.
-    let mut valid = Vec::new();
-    let mut heights = Vec::new();
-    let mut take = |v: f64| {
-        let ok = !missing(v);
-        valid.push(ok);
-        heights.push(if ok { v as f32 } else { 0.0 });
-    };
-    match image {
-        DecodingResult::U8(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::U16(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::I16(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::U32(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::I32(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::F32(v) => v.into_iter().for_each(|x| take(x.into())),
-        DecodingResult::F64(v) => v.into_iter().for_each(take),
-        _ => bail!("sample format not supported (u8, u16, i16, u32, i32, f32, f64 are)"),
+        Err(e) if format!("{e:#}").contains("lzw end code") => {
+            let DecodingResult::F64(v) = tiled_lzw(bytes, w, h).context("TIFF image data")? else {
+                bail!("TIFF image data: tiled LZW decoded to an unexpected type")
+            };
+            v.into_iter().enumerate().for_each(|(i, x)| put(i, x));
+        }
+        other => other?,
     }
-    ensure!(heights.len() as u64 == w as u64 * h as u64, "{} samples for {w}×{h}", heights.len());
-    let nodata_filled = fill_nodata(&mut heights, &mut valid, w as usize, h as usize)?;
+    let (lo, hi) = ELEVATIONS;
+    if let Some(i) = heights.iter().position(|&v| !v.is_nan() && !(lo..=hi).contains(&v)) {
+        bail!(
+            "elevations must lie in {lo}..{hi} m: sample ({}, {}) is {} m (a nodata value without a GDAL_NODATA tag? set it with gdal_edit.py -a_nodata)",
+            i % w as usize,
+            i / w as usize,
+            crate::inventory::short(heights[i] as f64)
+        );
+    }
+    let nodata_filled = fill_nodata(&mut heights, w as usize, h as usize)?;
     let hf = Heightfield::new(w, h, Vec2::new(sx as f32, sy as f32), heights)?;
-    Ok(Dem { heights: hf, georef, epsg, nodata_filled })
+    Ok(Dem { heights: hf, georef, epsg, nodata_filled, extreme_as_nodata: extreme })
+}
+
+/// Elevations a DEM sample or an inventory's `z` may have, metres: the deepest ocean trench
+/// to above the highest summit.
+pub const ELEVATIONS: (f32, f32) = (-12_000.0, 9_000.0);
+
+/// Decodes every strip or tile of the image into `put(sample index, value)`. A chunk that
+/// lies past the end of the file is named with the file's size.
+fn decode_chunks(
+    d: &mut Decoder<Cursor<&[u8]>>,
+    (w, h): (u32, u32),
+    file_len: usize,
+    put: &mut impl FnMut(usize, f64),
+) -> Result<()> {
+    let tiled = matches!(d.get_chunk_type(), tiff::decoder::ChunkType::Tile);
+    let (kind, offsets, counts) = if tiled {
+        ("tile", Tag::TileOffsets, Tag::TileByteCounts)
+    } else {
+        ("strip", Tag::StripOffsets, Tag::StripByteCounts)
+    };
+    let offsets = d.get_tag_u64_vec(offsets).with_context(|| format!("{kind} offsets"))?;
+    let counts = d.get_tag_u64_vec(counts).with_context(|| format!("{kind} byte counts"))?;
+    let (cw, ch) = d.chunk_dimensions();
+    ensure!(cw > 0 && ch > 0, "{kind} size {cw}×{ch}");
+    let across = if tiled { w.div_ceil(cw) } else { 1 };
+    let n = if tiled { across * h.div_ceil(ch) } else { h.div_ceil(ch) };
+    ensure!(offsets.len() >= n as usize && counts.len() >= n as usize, "{} {kind}s listed, {n} needed", offsets.len());
+    for i in 0..n {
+        let (o, c) = (offsets[i as usize], counts[i as usize]);
+        if o.saturating_add(c) > file_len as u64 {
+            bail!(
+                "{kind} {i} of {n} lies at bytes {o}..{}, past the end of the file ({file_len} bytes): the file is cut short",
+                o.saturating_add(c)
+            );
+        }
+        let chunk = d.read_chunk(i).with_context(|| format!("{kind} {i} of {n}"))?;
+        let (dw, dh) = d.chunk_data_dimensions(i);
+        let (x0, y0) = if tiled { ((i % across) * cw, (i / across) * ch) } else { (0, i * ch) };
+        let (dw, dh) = (dw.min(w.saturating_sub(x0)) as usize, dh.min(h.saturating_sub(y0)) as usize);
+        let row = |k: usize| (y0 as usize + k / dw) * w as usize + x0 as usize + k % dw;
+        macro_rules! each {
+            ($v:expr) => {{
+                ensure!($v.len() >= dw * dh, "{kind} {i} of {n}: {} samples for {dw}×{dh}", $v.len());
+                for (k, x) in $v.iter().take(dw * dh).enumerate() {
+                    put(row(k), *x as f64);
+                }
+            }};
+        }
+        match &chunk {
+            DecodingResult::U8(v) => each!(v),
+            DecodingResult::U16(v) => each!(v),
+            DecodingResult::I16(v) => each!(v),
+            DecodingResult::U32(v) => each!(v),
+            DecodingResult::I32(v) => each!(v),
+            DecodingResult::F32(v) => each!(v),
+            DecodingResult::F64(v) => each!(v),
+            _ => bail!("sample format not supported (u8, u16, i16, u32, i32, f32, f64 are)"),
+        }
+    }
+    Ok(())
 }
 
 /// Decodes a tiled LZW image tile by tile with weezl, each tile's stream read only as far as
@@ -283,15 +352,15 @@ fn tiled_lzw(bytes: &[u8], w: u32, h: u32) -> Result<DecodingResult> {
     Ok(DecodingResult::F64(out))
 }
 
-/// Fills nodata samples from their valid neighbours, ring by ring inward (each filled sample is
-/// the mean of the valid ones among its 8 neighbours). Returns how many were filled.
-fn fill_nodata(h: &mut [f32], valid: &mut [bool], w: usize, rows: usize) -> Result<usize> {
-    let missing = valid.iter().filter(|v| !**v).count();
+/// Fills nodata samples (NaN) from their valid neighbours, ring by ring inward (each filled
+/// sample is the mean of the valid ones among its 8 neighbours). Returns how many were filled.
+fn fill_nodata(h: &mut [f32], w: usize, rows: usize) -> Result<usize> {
+    let mut todo: Vec<usize> = (0..h.len()).filter(|&i| h[i].is_nan()).collect();
+    let missing = todo.len();
     if missing == 0 {
         return Ok(0);
     }
-    ensure!(missing < valid.len(), "every sample is nodata");
-    let mut todo: Vec<usize> = (0..valid.len()).filter(|&i| !valid[i]).collect();
+    ensure!(missing < h.len(), "every sample is nodata");
     while !todo.is_empty() {
         let mut filled = Vec::new();
         let mut rest = Vec::new();
@@ -301,9 +370,9 @@ fn fill_nodata(h: &mut [f32], valid: &mut [bool], w: usize, rows: usize) -> Resu
             for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
                 let (nx, ny) = (x + dx, y + dy);
                 if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < rows {
-                    let j = ny as usize * w + nx as usize;
-                    if valid[j] {
-                        sum += h[j] as f64;
+                    let v = h[ny as usize * w + nx as usize];
+                    if !v.is_nan() {
+                        sum += v as f64;
                         n += 1;
                     }
                 }
@@ -312,7 +381,6 @@ fn fill_nodata(h: &mut [f32], valid: &mut [bool], w: usize, rows: usize) -> Resu
         }
         for (i, v) in filled {
             h[i] = v;
-            valid[i] = true;
         }
         todo = rest;
     }
@@ -325,17 +393,14 @@ mod tests {
 
     #[test]
     fn nodata_is_filled_from_neighbours() {
-        let mut h = vec![1.0, 2.0, 3.0, 4.0, 0.0, 6.0, 7.0, 8.0, 9.0];
-        let mut valid = vec![true, true, true, true, false, true, true, true, true];
-        assert_eq!(fill_nodata(&mut h, &mut valid, 3, 3).unwrap(), 1);
+        let mut h = vec![1.0, 2.0, 3.0, 4.0, f32::NAN, 6.0, 7.0, 8.0, 9.0];
+        assert_eq!(fill_nodata(&mut h, 3, 3).unwrap(), 1);
         assert_eq!(h[4], 5.0);
         // A hole two samples deep is filled ring by ring.
-        let mut h = vec![0.0; 25];
-        let mut valid = vec![false; 25];
-        (h[0], valid[0]) = (10.0, true);
-        assert_eq!(fill_nodata(&mut h, &mut valid, 5, 5).unwrap(), 24);
+        let mut h = vec![f32::NAN; 25];
+        h[0] = 10.0;
+        assert_eq!(fill_nodata(&mut h, 5, 5).unwrap(), 24);
         assert!(h.iter().all(|&v| v == 10.0));
-        let mut valid = vec![false; 4];
-        assert!(fill_nodata(&mut [0.0; 4], &mut valid, 2, 2).is_err());
+        assert!(fill_nodata(&mut [f32::NAN; 4], 2, 2).is_err());
     }
 }

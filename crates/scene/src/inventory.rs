@@ -122,6 +122,9 @@ pub struct ReadOptions {
     pub nodata: [Option<Vec<NodataValue>>; 7],
     /// Rows with a required column empty or nodata.
     pub missing: Missing,
+    /// Decimal separator of a CSV file's numbers: `.` (when 0) or `,` (European exports,
+    /// `512094,00`).
+    pub decimal: u8,
 }
 
 impl ReadOptions {
@@ -288,11 +291,33 @@ impl std::fmt::Display for RowAt {
 
 /// A finite number in column (or property) `what`.
 fn number(s: &str, what: &str) -> Result<f64> {
-    let v: f64 = s.trim().parse().with_context(|| format!("{what}: `{}` is not a number", clip(s)))?;
+    let v: f64 = s.trim().parse().map_err(|_| anyhow::anyhow!("{what}: `{}` is not a number", clip(s)))?;
     if !v.is_finite() {
         bail!("{what}: {v} is not finite");
     }
     Ok(v)
+}
+
+/// One line for a CSV reader's error: the line it is on (the reader's own position where it
+/// has one, else `line`) and what is wrong, without the reader's own position text.
+fn csv_error(e: &csv::Error, line: u64) -> anyhow::Error {
+    let line = e.position().map_or(line, |p| p.line());
+    let why = match e.kind() {
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
+            format!("{len} fields where the header has {expected_len}")
+        }
+        csv::ErrorKind::Utf8 { err, .. } => format!("field {} is not UTF-8 text", err.field() + 1),
+        csv::ErrorKind::Io(io) => io.to_string(),
+        _ => e.to_string(),
+    };
+    anyhow::anyhow!("line {line}: {why}")
+}
+
+/// A number as messages print it: plain where that is short, else in exponent form
+/// (`1e308`, not 309 digits).
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e9).contains(&a) || !v.is_finite() { format!("{v}") } else { format!("{v:e}") }
 }
 
 fn clip(s: &str) -> String {
@@ -318,8 +343,21 @@ pub fn read_inventory(
     let header = csv.headers().context("header")?.clone();
     let find = |name: &str| header.iter().position(|h| h.trim().trim_start_matches('\u{feff}') == name);
     let names = options.columns.names();
+    let decimal = if options.decimal == 0 { b'.' } else { options.decimal };
+    if decimal == delimiter {
+        bail!("the delimiter and the decimal separator are both `{}`", delimiter as char);
+    }
     let mut idx = [None; 7];
     for (k, (role, name)) in names.iter().enumerate() {
+        let same: Vec<usize> = header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.trim().trim_start_matches('\u{feff}') == name)
+            .map(|(i, _)| i + 1)
+            .collect();
+        if let [first, second, ..] = same[..] {
+            bail!("columns {first} and {second} of the header are both named `{name}` ({role}): rename one");
+        }
         idx[k] = find(name);
         if k < REQUIRED && idx[k].is_none() {
             let have: Vec<&str> = header.iter().take(12).collect();
@@ -337,7 +375,7 @@ pub fn read_inventory(
         match csv.read_record(&mut record) {
             Ok(false) => break,
             Ok(true) => {}
-            Err(e) => return Err(anyhow::anyhow!("line {line}: {e}")),
+            Err(e) => return Err(csv_error(&e, line)),
         }
         let line = record.position().map_or(line, |p| p.line());
         let at = RowAt::Line(line);
@@ -345,7 +383,10 @@ pub fn read_inventory(
             None => Cell::Absent,
             Some(i) => classify(record.get(i), k, options),
         });
-        let column = |s: &str, name: &str| number(s, &format!("column `{name}`"));
+        let column = |s: &str, name: &str| {
+            let s = if decimal == b',' { std::borrow::Cow::Owned(s.replace(',', ".")) } else { s.into() };
+            number(&s, &format!("column `{name}`"))
+        };
         let row = row_of(cells, &names, options, &mut counts, column).with_context(|| format!("{at}"))?;
         if let Some(row) = row {
             each(row, at).with_context(|| format!("{at}"))?;

@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 use sylva_population::{SpeciesId, Transform};
 
 use crate::areas::{fill, read_areas};
-use crate::inventory::{ReadOptions, read_inventory};
+use crate::inventory::{ReadOptions, read_inventory, short};
 use crate::report::SourceReport;
 use crate::scene::{MAX_PLANTS, PLANT_SIZE, Scene};
 
@@ -93,9 +93,11 @@ fn check_scale(diameter: f32, scale: f32, height: f64) -> Result<()> {
     let d = diameter * scale;
     if !(d.is_finite() && (PLANT_SIZE.0..=PLANT_SIZE.1).contains(&d)) {
         bail!(
-            "height {height} m makes a plant {d:.3} m across: plants must measure {}..{} m",
+            "plants must measure {}..{} m: height {} m makes one {} m across",
             PLANT_SIZE.0,
-            PLANT_SIZE.1
+            PLANT_SIZE.1,
+            short(height),
+            short(d as f64)
         );
     }
     Ok(())
@@ -148,13 +150,13 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
                 return Ok(());
             }
             bail!(
-                "({}, {}) lies outside the terrain (outside = \"skip\" drops such rows)",
-                row.position.0,
-                row.position.1
+                "outside the terrain: ({}, {}) (outside = \"skip\" drops such rows)",
+                short(row.position.0),
+                short(row.position.1)
             );
         }
         if row.height <= 0.0 {
-            bail!("height {}: must be positive", row.height);
+            bail!("height must be positive: {} m", short(row.height));
         }
         let scale = (row.height / heights[id] as f64) as f32;
         // A crown diameter widens (or narrows) the model about its axis at that height.
@@ -163,8 +165,9 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
                 let w = c / (widths[id] as f64 * scale as f64);
                 if !(c > 0.0 && (1.0 / MAX_WIDEN..=MAX_WIDEN).contains(&w)) {
                     bail!(
-                        "crown {c} m for height {} m: {w:.2}× the model's proportions (at most {MAX_WIDEN}× either way)",
-                        row.height
+                        "crown {} m for height {} m: {w:.2}× the model's proportions (at most {MAX_WIDEN}× either way)",
+                        short(c),
+                        short(row.height)
                     );
                 }
                 w as f32
@@ -173,7 +176,13 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
         };
         check_scale(diameters[id], scale * widen.max(1.0), row.height)?;
         let y = match row.z {
-            Some(z) => z as f32,
+            Some(z) => {
+                let (lo, hi) = crate::dem::ELEVATIONS;
+                if !(lo as f64..=hi as f64).contains(&z) {
+                    bail!("elevations must lie in {lo}..{hi} m: z is {} m", short(z));
+                }
+                z as f32
+            }
             None => terrain.height(p.x, p.y),
         };
         // Rotation: degrees clockwise from north, as maps give it; yaw turns counter-clockwise.
@@ -202,7 +211,16 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
 /// Fills an area file's stands.
 pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<SourceReport> {
     let frame = scene.frame.clone();
-    let stands = read_areas(&area.file, &frame)?;
+    let mut stands = read_areas(&area.file, &frame)?;
+    // Each stand is clipped to the terrain before it is sampled: a stand far outside the DEM
+    // costs nothing, and only what lands inside counts against the plant limit.
+    let (c, h) = (scene.terrain.center, scene.terrain.half_extent());
+    let (w, s) = frame.to_scene(c.x - h.x, c.y + h.y);
+    let (e, n) = frame.to_scene(c.x + h.x, c.y - h.y);
+    let ground = geo::Rect::new(geo::Coord { x: w, y: s }, geo::Coord { x: e, y: n });
+    for stand in &mut stands {
+        stand.shape = crate::polygons::clip(&stand.shape, ground);
+    }
     let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
     let heights = model_heights(scene);
     let diameters = diameters(scene);

@@ -10,6 +10,7 @@ mod geojson_io;
 mod inventory;
 mod landscape;
 mod optics;
+mod polygons;
 mod report;
 mod scene;
 mod scene_file;

@@ -23,6 +23,8 @@ pub struct DemReport {
     pub heights: [f32; 2],
     /// Nodata samples filled from their neighbours.
     pub nodata_filled: usize,
+    /// Of those, samples at ±f32::MAX taken as nodata without a GDAL_NODATA tag.
+    pub extreme_as_nodata: usize,
     /// The file's EPSG code.
     pub epsg: Option<u32>,
 }
@@ -37,6 +39,7 @@ impl DemReport {
             spacing: [dem.georef.spacing.0, dem.georef.spacing.1],
             heights: [r.0, r.1],
             nodata_filled: dem.nodata_filled,
+            extreme_as_nodata: dem.extreme_as_nodata,
             epsg: dem.epsg,
         }
     }

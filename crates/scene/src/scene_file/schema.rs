@@ -111,6 +111,8 @@ pub(super) struct InventorySpec {
     pub(super) nodata: Option<Nodata>,
     /// Rows whose required column is empty or nodata: `error` or `skip`.
     pub(super) missing: Option<String>,
+    /// Decimal separator of the CSV's numbers: `.` or `,`.
+    pub(super) decimal: Option<String>,
 }
 
 /// `[[area]]`: a GeoJSON file of vegetation polygons.

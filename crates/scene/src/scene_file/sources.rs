@@ -44,7 +44,12 @@ pub(super) fn inventories_of(
                 Some("skip") => Missing::Skip,
                 Some(m) => bail!("{}: \"{m}\": \"error\" or \"skip\"", f("missing")),
             };
-            let read = ReadOptions { columns: inv.columns.clone(), delimiter, missing, ..Default::default() }
+            let decimal = match inv.decimal.as_deref() {
+                None | Some(".") => b'.',
+                Some(",") => b',',
+                Some(d) => bail!("{}: `{d}`: \".\" or \",\"", f("decimal")),
+            };
+            let read = ReadOptions { columns: inv.columns.clone(), delimiter, missing, decimal, ..Default::default() }
                 .with_nodata(inv.nodata.as_ref())
                 .map_err(|e| anyhow::anyhow!("{}: {e:#}", f("nodata")))?;
             Ok(InventoryInput {
