@@ -62,7 +62,7 @@ pub use lod::{CasterLight, Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;
 pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
-pub use world::{Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
+pub use world::{MAX_SPECIES_IDS, Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
 
 /// Errors of population building.
 #[derive(Debug, thiserror::Error)]

@@ -53,6 +53,19 @@ impl Transform {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct SpeciesId(pub u16);
 
+/// Most species a population holds: ids are 16 bits, and scenes are capped far below (see
+/// `sylva_scene::MAX_SPECIES`).
+pub const MAX_SPECIES_IDS: usize = u16::MAX as usize + 1;
+
+impl SpeciesId {
+    /// The id of species `index`, or an error naming the limit (never a wrapped id).
+    pub fn from_index(index: usize) -> Result<SpeciesId, PopulationError> {
+        u16::try_from(index)
+            .map(SpeciesId)
+            .map_err(|_| PopulationError::Invalid(format!("species {index}: at most {MAX_SPECIES_IDS} species")))
+    }
+}
+
 /// World-space bounding sphere of a plant (the model's sphere, transformed).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldSphere {
@@ -182,7 +195,7 @@ impl Population {
                 scale,
                 widen: 1.0,
             };
-            batch.push((t, SpeciesId(sid as u16), info.world_sphere(&t)));
+            batch.push((t, SpeciesId::from_index(sid)?, info.world_sphere(&t)));
         }
         sort_spatially(&mut batch, terrain);
         self.world.spawn_batch(batch);

@@ -193,7 +193,10 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
         if scene.corridor.as_ref().is_some_and(|c| c.contains(p)) {
             report.in_corridor += 1;
         }
-        batch.push((Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen }, SpeciesId(id as u16)));
+        batch.push((
+            Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen },
+            SpeciesId::from_index(id)?,
+        ));
         *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
         Ok(())
     })?;
@@ -274,7 +277,7 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<SourceR
                 continue;
             }
             let t = Transform { position: glam::Vec3::new(p.x, terrain.height(p.x, p.y), p.y), yaw, scale, widen: 1.0 };
-            batch.push((t, SpeciesId(id as u16)));
+            batch.push((t, SpeciesId::from_index(id)?));
             *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
             placed += 1;
         }

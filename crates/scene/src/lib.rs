@@ -30,6 +30,10 @@ pub use scene::{
 };
 pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file, parse_scene};
 
+/// Most `[[species]]` entries in a scene: checked before any model is built (each species
+/// holds its GPU meshes, textures and point sets; real scenes have tens).
+pub const MAX_SPECIES: usize = 1024;
+
 /// LOD cell side of the built-in scene, metres.
 pub const CELL_SIZE: f32 = 32.0;
 

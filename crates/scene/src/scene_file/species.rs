@@ -21,6 +21,9 @@ pub(super) fn species_of(
     if specs.is_empty() {
         bail!("{}: at least one species is needed", ctx("species"));
     }
+    if specs.len() > crate::MAX_SPECIES {
+        bail!("{}: {} entries, over the limit of {} species", ctx("species"), specs.len(), crate::MAX_SPECIES);
+    }
     let mut species: Vec<SceneSpecies> = Vec::new();
     for (i, s) in specs.iter().enumerate() {
         let f = |k: &str| ctx(&format!("species[{i}].{k}"));
