@@ -131,6 +131,11 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
         } else if src.in_corridor > 0 {
             say(format!("    kept {} samples out of the camera path's corridor", src.in_corridor))?;
         }
+        if let Some((n, e, north)) = src.on_one_point {
+            say(format!(
+                "    warning: {n} trunks stand on one point ({e:.2}, {north:.2}): missing coordinates replaced by a default?"
+            ))?;
+        }
         for role in sylva_scene::ROLES {
             let Some(c) = src.columns.get(role) else { continue };
             let mut parts = vec![format!("{} given", c.given)];

@@ -112,6 +112,21 @@ fn is_stream(_: &std::fs::Metadata) -> bool {
 
 /// Writes a temporary file beside `target`, syncs it and renames it over `target`; the
 /// temporary file is removed on every error.
+/// The error of replacing `target`: a refused permission names the folder, which is what
+/// refused (the temporary file and the rename need write access to it, even where the file
+/// itself is writable).
+fn write_error(target: &Path, e: std::io::Error) -> anyhow::Error {
+    let name = target.display().to_string();
+    if e.kind() == std::io::ErrorKind::PermissionDenied {
+        let folder = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        return anyhow::anyhow!(
+            "{name}: the folder {} is not writable (files are replaced through a temporary file beside them): {e}",
+            folder.display()
+        );
+    }
+    anyhow::Error::new(e).context(name)
+}
+
 fn replace(bytes: &[u8], target: &Path) -> Result<()> {
     let name = target.display().to_string();
     let file_name = target.file_name().with_context(|| format!("{name}: no file name"))?;
@@ -124,7 +139,26 @@ fn replace(bytes: &[u8], target: &Path) -> Result<()> {
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| name);
+        // The file itself may be writable: what refused is its folder, where the temporary
+        // file and the rename need write access.
+        return Err(write_error(target, e));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A refused write names the folder (as root the case cannot be made on disk).
+    #[test]
+    fn a_refused_write_names_the_folder() {
+        let e = write_error(Path::new("/srv/ro/report.json"), std::io::ErrorKind::PermissionDenied.into());
+        let msg = format!("{e:#}");
+        assert!(msg.contains("/srv/ro/report.json: the folder /srv/ro is not writable"), "{msg}");
+        let e = write_error(Path::new("out.json"), std::io::ErrorKind::StorageFull.into());
+        assert!(format!("{e:#}").starts_with("out.json: "), "{e:#}");
+        assert_eq!(escape_controls("a\u{1b}[31mb\u{7}"), "a\\u{1b}[31mb\\u{7}");
+        assert_eq!(escape_controls("plain"), "plain");
+    }
 }

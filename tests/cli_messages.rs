@@ -85,3 +85,55 @@ fn scene_info_counts_inventory_gaps_per_column() {
     assert!(err.contains("t.csv: line 3: column `height` is nodata"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Standard output that fails: a closed pipe ends the command quietly (exit 141, as if by
+/// SIGPIPE), a full device is one line naming standard output (exit 2); never a panic.
+#[test]
+fn a_closed_or_full_stdout_is_no_panic() {
+    use std::io::Read;
+    for args in
+        [&["scene", "info"][..], &["lsystem", "--axiom", "F", "--rule", "F=F[+F]F", "--iterations", "3", "--stats"][..]]
+    {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sylva"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Read one byte and close the pipe, as `| head -c1` does.
+        let mut out = child.stdout.take().unwrap();
+        let mut one = [0u8; 1];
+        out.read_exact(&mut one).unwrap();
+        drop(out);
+        let mut err = String::new();
+        child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+        let code = child.wait().unwrap().code();
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(code == Some(141) || code == Some(0), "{args:?}: exit {code:?}, {err}");
+    }
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sylva")).args(["scene", "info"]).stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("standard output") && !err.contains("panicked") && err.lines().count() == 1, "{err}");
+}
+
+/// Names from files reach the terminal with their control characters escaped.
+#[test]
+fn control_characters_in_names_are_escaped() {
+    let bad =
+        scene("escape", "plants = 5\n[terrain]\nsize = 100.0\n[[species]]\nbuiltin = \"bush\\u001b[31m\\u0007\"\n");
+    let (code, err) = sylva(&["scene", "info", "--scene", &bad], &[]);
+    assert_eq!(code, 2);
+    assert!(!err.contains('\u{1b}') && !err.contains('\u{7}'), "{err:?}");
+    assert!(err.contains("\\u{1b}[31m\\u{7}"), "{err}");
+}
+
+/// `fly --out` naming a regular file says so before anything is rendered.
+#[test]
+fn fly_out_naming_a_file_says_so() {
+    let file = scene("out-file", "not a folder");
+    let (code, err) = sylva(&["fly", "--plants", "10", "--frames", "1", "--out", &file], &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("is a file, not a folder"), "{err}");
+}

@@ -40,6 +40,30 @@ fn sphere_aabb(s: Vec4) -> Aabb {
     Aabb::new((c - r).into(), (c + r).into())
 }
 
+/// Growth of a box the BVH is built over, as a share of its sphere's radius (at most).
+const BUILD_SPREAD: f32 = 0.05;
+
+/// The box a sphere enters the BVH build with: its own box grown unevenly per axis by up to
+/// [`BUILD_SPREAD`] of the radius, by a hash of its slot. Plants on one point (an export that
+/// put every missing coordinate at one default) then have distinct boxes and centres, and
+/// the builder costs what it costs for spread plants, where identical boxes degenerate its
+/// merging. Each box still contains its sphere, so the cull is conservative as before and
+/// the exact sphere test decides.
+fn build_aabb(s: Vec4, slot: u32) -> Aabb {
+    let mut h = (slot as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let mut unit = || {
+        h ^= h >> 29;
+        h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h ^= h >> 32;
+        (h >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let g = s.w.max(1e-3) * BUILD_SPREAD;
+    let lo = Vec3::new(unit(), unit(), unit()) * g;
+    let hi = Vec3::new(unit(), unit(), unit()) * g;
+    let (c, r) = (s.truncate(), Vec3::splat(s.w));
+    Aabb::new((c - r - lo).into(), (c + r + hi).into())
+}
+
 /// Node classification against the planes still in question (bit i: plane i).
 enum Class {
     Outside,
@@ -86,7 +110,7 @@ impl PlantIndex {
             }
             slot_of[id] = slot;
         }
-        let aabbs: Vec<Aabb> = spheres.iter().map(|&s| sphere_aabb(s)).collect();
+        let aabbs: Vec<Aabb> = spheres.iter().enumerate().map(|(i, &s)| build_aabb(s, i as u32)).collect();
         let bvh = if aabbs.is_empty() {
             Bvh2::default()
         } else {

@@ -184,3 +184,23 @@ fn planting_and_felling_keep_the_index_exact() {
             .is_err()
     );
 }
+
+/// Plants on one point (an export that replaced missing coordinates by a default) cost the
+/// BVH build what spread plants cost: before the build spread its boxes, 30,000 took 16–22 s
+/// and 1,000,000 over two minutes. The cull stays exact.
+#[test]
+fn many_plants_on_one_point_build_and_cull_exactly() {
+    let mut spheres = vec![(Vec3::new(10.0, 5.0, 10.0), 5.0); 300_000];
+    let mut rng = Pcg64Mcg::seed_from_u64(5);
+    for _ in 0..1000 {
+        spheres.push((Vec3::new(rng.random_range(-100.0..100.0), 5.0, rng.random_range(-100.0..100.0)), 5.0));
+    }
+    // Near-coincident ones too: a millimetre apart.
+    spheres.extend((0..100_000).map(|i| (Vec3::new(-20.0 + (i % 100) as f32 * 1e-3, 3.0, 40.0), 2.0)));
+    let pop = pop_of(&spheres);
+    let index = PlantIndex::build(&pop);
+    let seen = check(&index, &cam(Vec3::new(0.0, 2.0, 80.0), Vec3::new(10.0, 5.0, 10.0)), "one point");
+    assert!(seen > 300_000, "{seen}");
+    let away = check(&index, &cam(Vec3::new(0.0, 2.0, 80.0), Vec3::new(0.0, 2.0, 200.0)), "looking away");
+    assert!(away < 1000, "{away}");
+}

@@ -213,7 +213,7 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
             "elevations must lie in {lo}..{hi} m: sample ({}, {}) is {} m (a nodata value without a GDAL_NODATA tag? set it with gdal_edit.py -a_nodata)",
             i % w as usize,
             i / w as usize,
-            crate::inventory::short(heights[i] as f64)
+            crate::inventory::short_f32(heights[i])
         );
     }
     let nodata_filled = fill_nodata(&mut heights, w as usize, h as usize)?;

@@ -313,6 +313,12 @@ fn csv_error(e: &csv::Error, line: u64) -> anyhow::Error {
     anyhow::anyhow!("line {line}: {why}")
 }
 
+/// [`short`] for an f32, in its own shortest digits (`3e38`, not `3.0000000054977558e38`).
+pub fn short_f32(v: f32) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e9).contains(&a) || !v.is_finite() { format!("{v}") } else { format!("{v:e}") }
+}
+
 /// A number as messages print it: plain where that is short, else in exponent form
 /// (`1e308`, not 309 digits).
 pub fn short(v: f64) -> String {

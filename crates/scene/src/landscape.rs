@@ -103,6 +103,21 @@ fn check_scale(diameter: f32, scale: f32, height: f64) -> Result<()> {
     Ok(())
 }
 
+/// Trunks within a centimetre of each other from which `scene info` warns.
+const ONE_POINT_WARNING: usize = 10;
+
+/// The largest group of plants on one point (to the centimetre), if it has at least
+/// [`ONE_POINT_WARNING`]: how many and where (world x, z).
+fn most_on_one_point(batch: &[(Transform, SpeciesId)]) -> Option<(usize, f32, f32)> {
+    let mut keys: Vec<(i64, i64)> = batch
+        .iter()
+        .map(|(t, _)| ((t.position.x * 100.0).round() as i64, (t.position.z * 100.0).round() as i64))
+        .collect();
+    keys.sort_unstable();
+    let (n, at) = keys.chunk_by(|a, b| a == b).map(|c| (c.len(), c[0])).max_by_key(|g| g.0)?;
+    (n >= ONE_POINT_WARNING).then_some((n, at.0 as f32 / 100.0, at.1 as f32 / 100.0))
+}
+
 /// Places an inventory's rows.
 pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result<SourceReport> {
     let by_name: HashMap<String, usize> = scene.species.iter().enumerate().map(|(i, s)| (s.name.clone(), i)).collect();
@@ -206,6 +221,10 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
             "species `{name}` ({n} rows){others} has no [[species]] entry: add one with name = \"{name}\", or set unknown_species = \"skip\" or a species name"
         );
     }
+    report.on_one_point = most_on_one_point(&batch).map(|(n, x, z)| {
+        let (e, n_) = frame.to_scene(x, z);
+        (n, e, n_)
+    });
     scene.population.plant_batch(batch, &terrain)?;
     report.columns = counts.columns;
     Ok(report)

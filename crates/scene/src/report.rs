@@ -65,6 +65,9 @@ pub struct SourceReport {
     pub stands: Vec<(String, usize, usize, f64)>,
     /// An inventory's cells per column role: given, empty, nodata, defaulted, skipped.
     pub columns: BTreeMap<String, ColumnCounts>,
+    /// The most trunks on one point (to the centimetre) and where (east, north), when ten or
+    /// more stand there: coordinates replaced by a default, mostly.
+    pub on_one_point: Option<(usize, f64, f64)>,
 }
 
 impl SourceReport {
