@@ -1,5 +1,5 @@
-//! The default walk passes between the plants (issue 14): no trunk within the clearance of the
-//! path, and the frames the issue named (0, 60 and 90 of the default 120) are not mostly plant.
+//! The default walk passes between the plants: no trunk within the clearance of the
+//! path, and frames 0, 60 and 90 (of the default 120) are not mostly plant.
 
 use glam::Vec2;
 use sylva::frame::{Frames, FramesConfig, render_frame};
@@ -23,8 +23,8 @@ fn no_trunk_stands_in_the_default_walk() {
 }
 
 /// Coverage of one plant: its pixels that differ from the frame without plants. The plants
-/// nearest the eye on frames 0, 60 and 90 of the default walk (the issue's trunk and needle
-/// frames) are each drawn alone.
+/// nearest the eye on frames 0, 60 and 90 of the default walk (where a trunk or needles once
+/// filled the frame) are each drawn alone.
 #[test]
 fn no_single_plant_covers_half_a_named_frame() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");

@@ -70,8 +70,8 @@ fn nonsense_camera_and_sun_values_are_refused() {
     }
 }
 
-/// Models and scenes must be regular files: a device is refused at once (it used to be read
-/// until memory ran out), and so is a FIFO (opening it used to wait forever for a writer).
+/// Models and scenes must be regular files: a device is refused at once (not read until
+/// memory runs out), and so is a FIFO (not waited on forever for a writer).
 #[test]
 fn device_and_fifo_inputs_are_refused_at_once() {
     let fifo = tmp("fifo.glb");
@@ -108,7 +108,7 @@ fn device_and_fifo_inputs_are_refused_at_once() {
 }
 
 /// Plant counts beyond the shared limit are refused by every command before anything is
-/// allocated (they used to abort with "memory allocation of 160000000000 bytes failed").
+/// allocated (never an abort such as "memory allocation of 160000000000 bytes failed").
 #[test]
 fn huge_plant_counts_are_refused_everywhere() {
     let json = tmp("never.json");

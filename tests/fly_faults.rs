@@ -1,4 +1,4 @@
-//! `sylva fly` under faults (issue 12 items 2 and 3): SIGTERM and SIGINT stop after the
+//! `sylva fly` under faults: SIGTERM and SIGINT stop after the
 //! current frame with exit 143 / 130 and a complete report of the frames done; SIGKILL
 //! leaves the CSV rows written so far and a report at most a few frames old, and never a
 //! truncated trace; a failed run does not touch an earlier run's folder; a shorter rerun

@@ -156,8 +156,8 @@ fn ground_detail(img: &image::RgbaImage) -> [f64; 12] {
 }
 
 /// Bare ground keeps its texture detail across the whole frame, also where the view runs
-/// along the world's x = 0 and z = 0 lines (texture coordinates used to wrap there, and the
-/// sampler took the coarsest mip for the triangles that straddle the wrap).
+/// along the world's x = 0 and z = 0 lines (texture coordinates that wrapped there would make
+/// the sampler take the coarsest mip for the triangles that straddle the wrap).
 #[test]
 fn bare_ground_is_sharp_across_the_frame() {
     let gpu = Gpu::headless().unwrap();

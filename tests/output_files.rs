@@ -1,6 +1,6 @@
 //! Output files are written through devices, FIFOs, symlinks and stdout, replaced atomically
 //! only where they are regular files, and a failed write leaves the old content and no
-//! temporary file (issue 12 item 1).
+//! temporary file.
 
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};

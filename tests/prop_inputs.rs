@@ -1,4 +1,4 @@
-//! Property tests (issue 12): scene files built from random field values, and random
+//! Property tests: scene files built from random field values, and random
 //! command-line values, never panic or abort — they load or they fail with an error.
 
 use proptest::prelude::*;

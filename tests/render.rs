@@ -181,8 +181,8 @@ fn indexed_quads_render_the_same_frame() {
     assert!(ia == ib, "indexed quads changed the frame");
 }
 
-/// Felling every plant of a far cell removes the cell from the frame (it used to keep
-/// drawing its merged points), and planting into it again brings it back, rebuilt.
+/// Felling every plant of a far cell removes the cell from the frame (its merged points are
+/// no longer drawn), and planting into it again brings it back, rebuilt.
 #[test]
 fn felling_a_far_cells_plants_empties_it() {
     let mut scene = Scene::default_scene(10_000, 1).unwrap();

@@ -160,8 +160,8 @@ fn far_cells_cover_the_plants_they_replace() {
     assert!(drawn < all.len(), "cells replaced no plant");
 }
 
-/// A plant planted into a cell that had none gives the cell its sphere (it used to stay
-/// zero, so the cell was never drawn or culled right).
+/// A plant planted into a cell that had none gives the cell its sphere (a zero sphere would
+/// never be drawn or culled right).
 #[test]
 fn planting_into_an_empty_cell_sets_its_sphere() {
     let mut pop = Population::new(vec![tree()]);
@@ -194,8 +194,8 @@ fn planting_into_an_empty_cell_sets_its_sphere() {
     }
 }
 
-/// Plants a trillion metres apart make a clamped grid, not an overflow (it used to panic
-/// with an index out of bounds).
+/// Plants a trillion metres apart make a clamped grid, not an overflow or an index out of
+/// bounds.
 #[test]
 fn cells_of_far_flung_plants_do_not_overflow() {
     let mut pop = Population::new(vec![tree()]);
