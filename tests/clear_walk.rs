@@ -23,8 +23,8 @@ fn no_trunk_stands_in_the_default_walk() {
 }
 
 /// Coverage of one plant: its pixels that differ from the frame without plants. The plants
-/// nearest the eye on frames 0, 60 and 90 of the default walk (where a trunk or needles once
-/// filled the frame) are each drawn alone.
+/// nearest the eye on frames 0, 60 and 90 of the default walk (where a trunk or needles could
+/// fill the view) are each drawn alone.
 #[test]
 fn no_single_plant_covers_half_a_named_frame() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
