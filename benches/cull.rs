@@ -39,7 +39,7 @@ fn cull(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
                 b.iter(|| {
                     f = (f + 1) % 64;
-                    let cam = path.camera(&terrain, f as f32 / 64.0, 60.0, 16.0 / 9.0);
+                    let cam = path.camera(&terrain, f as f32 / 64.0, sylva_population::DEFAULT_FOV_DEG, 16.0 / 9.0);
                     lod.select_with(&pop, &index, &cam, &mut out, mode);
                     out.instances()
                 })

@@ -61,7 +61,14 @@ impl Engine {
     fn draw(&mut self, scene: &Scene, t: f32) -> Result<()> {
         let aspect = self.config.width as f32 / self.config.height as f32;
         let eye = Vec3::new(66.0 * t.cos(), 5.0, 66.0 * t.sin());
-        let camera = Camera { eye, target: Vec3::new(0.0, 3.0, 0.0), fov_y_deg: 60.0, aspect, near: 0.1, far: 600.0 };
+        let camera = Camera {
+            eye,
+            target: Vec3::new(0.0, 3.0, 0.0),
+            fov_y_deg: sylva_population::DEFAULT_FOV_DEG,
+            aspect,
+            near: 0.1,
+            far: sylva_population::WALKER_FAR,
+        };
         let settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 30.0));
         draw_frame(&self.gpu, &mut self.sylva, scene, &settings)?;
         let wgpu::CurrentSurfaceTexture::Success(frame) = self.surface.get_current_texture() else {

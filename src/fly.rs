@@ -270,7 +270,7 @@ impl Walk<'_> {
         let mut interrupted = None;
         // TAA: the first frame gets a history like every later one (not timed or written).
         for _ in 1..a.aa.still_frames() {
-            let cam = path.camera(&scene.terrain, 0.0, 60.0, aspect);
+            let cam = path.camera(&scene.terrain, 0.0, sylva_population::DEFAULT_FOV_DEG, aspect);
             let mut s = FrameSettings::daylight(cam, to_sun);
             s.effects = effects;
             draw_frame_timed(gpu, frames, scene, &s)?;
@@ -281,7 +281,8 @@ impl Walk<'_> {
                 break;
             }
             let _span = tracing::info_span!("frame", i).entered();
-            let cam = path.camera(&scene.terrain, i as f32 / a.frames as f32, 60.0, aspect);
+            let cam =
+                path.camera(&scene.terrain, i as f32 / a.frames as f32, sylva_population::DEFAULT_FOV_DEG, aspect);
             let mut s = FrameSettings::daylight(cam, to_sun);
             s.effects = effects;
             let t0 = Instant::now();

@@ -12,7 +12,7 @@ use anyhow::{Context, Result, anyhow};
 use glam::Vec3;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
-use sylva_population::Camera;
+use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR};
 use winit::application::ApplicationHandler;
 use winit::event::{DeviceEvent, ElementState, MouseButton, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
@@ -21,6 +21,10 @@ use winit::window::{Window, WindowId};
 
 use crate::frame::{Frames, FramesConfig, draw_frame};
 use sylva_scene::LoadedScene;
+
+/// Far plane of the free-flying viewer, metres: a little past a walker's, for views from
+/// above.
+const VIEWER_FAR: f32 = 700.0;
 
 /// Arguments of `sylva view`.
 #[derive(clap::Args, Debug)]
@@ -128,7 +132,14 @@ impl App {
 
     fn camera(&self, aspect: f32) -> Camera {
         let dir = Vec3::new(self.yaw.sin() * self.pitch.cos(), self.pitch.sin(), -self.yaw.cos() * self.pitch.cos());
-        Camera { eye: self.eye, target: self.eye + dir, fov_y_deg: 60.0, aspect, near: 0.1, far: 700.0 }
+        Camera {
+            eye: self.eye,
+            target: self.eye + dir,
+            fov_y_deg: DEFAULT_FOV_DEG,
+            aspect,
+            near: DEFAULT_NEAR,
+            far: VIEWER_FAR,
+        }
     }
 
     fn step(&mut self, dt: f32) {
@@ -141,7 +152,7 @@ impl App {
                 .max(1.0);
             let t = (t + dt * WALK_SPEED / length).fract();
             self.walking = Some(t);
-            let cam = path.camera(terrain, t, 60.0, 1.0);
+            let cam = path.camera(terrain, t, DEFAULT_FOV_DEG, 1.0);
             self.look(cam.eye, cam.forward());
         }
         let fwd = Vec3::new(self.yaw.sin(), 0.0, -self.yaw.cos());
@@ -342,7 +353,7 @@ impl ApplicationHandler for App {
 /// Runs `sylva view`.
 pub fn view(args: ViewArgs) -> Result<()> {
     let scene = LoadedScene::load(args.scene.as_deref(), args.plants)?;
-    let start = scene.path.camera(&scene.scene.terrain, 0.0, 60.0, 1.0);
+    let start = scene.path.camera(&scene.scene.terrain, 0.0, DEFAULT_FOV_DEG, 1.0);
     let sun = scene.sun;
     let args_aa = args.aa;
     let event_loop = EventLoop::new()
