@@ -200,10 +200,7 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
         // tiff 0.11 fails on GDAL's tiled LZW with partial edge tiles (image-rs/image-tiff#395):
         // those tiles are decoded here instead.
         Err(e) if format!("{e:#}").contains("lzw end code") => {
-            let DecodingResult::F64(v) = tiled_lzw(bytes, w, h).context("TIFF image data")? else {
-                bail!("TIFF image data: tiled LZW decoded to an unexpected type")
-            };
-            v.into_iter().enumerate().for_each(|(i, x)| put(i, x));
+            tiled_lzw(bytes, w, h, &mut put).context("TIFF image data")?
         }
         other => other?,
     }
@@ -281,9 +278,10 @@ fn decode_chunks(
     Ok(())
 }
 
-/// Decodes a tiled LZW image tile by tile with weezl, each tile's stream read only as far as
-/// the tile's size (as libtiff does), with horizontal differencing (predictor 2) undone.
-fn tiled_lzw(bytes: &[u8], w: u32, h: u32) -> Result<DecodingResult> {
+/// Decodes a tiled LZW image tile by tile with weezl into `put(sample index, value)`, each
+/// tile's stream read only as far as the tile's size (as libtiff does), with horizontal
+/// differencing (predictor 2) undone.
+fn tiled_lzw(bytes: &[u8], w: u32, h: u32, put: &mut impl FnMut(usize, f64)) -> Result<()> {
     let mut d = Decoder::new(Cursor::new(bytes))?;
     let (tw, th) = (d.get_tag_u32(Tag::TileWidth)? as usize, d.get_tag_u32(Tag::TileLength)? as usize);
     let offsets = d.get_tag_u64_vec(Tag::TileOffsets)?;
@@ -305,11 +303,17 @@ fn tiled_lzw(bytes: &[u8], w: u32, h: u32) -> Result<DecodingResult> {
         across * down
     );
     let bps = bits / 8;
-    let mut out = vec![0f64; w as usize * h as usize];
     let mut tile = vec![0u8; tw * th * bps];
     for t in 0..across * down {
         let (o, c) = (offsets[t] as usize, counts[t] as usize);
-        let src = bytes.get(o..o.saturating_add(c)).context("a tile lies outside the file")?;
+        let src = bytes.get(o..o.saturating_add(c)).with_context(|| {
+            format!(
+                "tile {t} of {} lies at bytes {o}..{}, past the end of the file ({} bytes): the file is cut short",
+                across * down,
+                o.saturating_add(c),
+                bytes.len()
+            )
+        })?;
         let mut dec = weezl::decode::Configuration::with_tiff_size_switch(weezl::BitOrder::Msb, 8).build();
         let (mut read, mut written) = (0, 0);
         while written < tile.len() {
@@ -338,7 +342,7 @@ fn tiled_lzw(bytes: &[u8], w: u32, h: u32) -> Result<DecodingResult> {
         for y in 0..th.min(h as usize - ty) {
             for x in 0..tw.min(w as usize - tx) {
                 let v = samples[y * tw + x];
-                out[(ty + y) * w as usize + tx + x] = match (format, bits) {
+                let value = match (format, bits) {
                     (3, 32) => f32::from_bits(v as u32) as f64,
                     (2, 8) => v as u8 as i8 as f64,
                     (2, 16) => v as u16 as i16 as f64,
@@ -346,10 +350,11 @@ fn tiled_lzw(bytes: &[u8], w: u32, h: u32) -> Result<DecodingResult> {
                     (1, _) => v as f64,
                     _ => bail!("sample format {format} with {bits} bits"),
                 };
+                put((ty + y) * w as usize + tx + x, value);
             }
         }
     }
-    Ok(DecodingResult::F64(out))
+    Ok(())
 }
 
 /// Fills nodata samples (NaN) from their valid neighbours, ring by ring inward (each filled
