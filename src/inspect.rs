@@ -28,7 +28,8 @@ fn plant_id(e: hecs::Entity) -> u64 {
     e.id() as u64
 }
 
-fn load(file: Option<&Path>, plants: usize, seed: u64) -> Result<LoadedScene> {
+/// The scene file at `file`, or the built-in scene with `plants` plants and `seed`.
+pub fn load(file: Option<&Path>, plants: usize, seed: u64) -> Result<LoadedScene> {
     match file {
         Some(_) => LoadedScene::load(file, plants),
         None => {

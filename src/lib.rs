@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod check_model;
+pub mod export_cmd;
 pub mod figures;
 pub mod fly;
 pub mod fly_output;

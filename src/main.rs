@@ -42,7 +42,7 @@ enum Command {
         #[command(subcommand)]
         command: BenchCommand,
     },
-    /// A scene's plants and sources: `info` and `dump`.
+    /// A scene's plants and sources: `info`, `dump` and `export`.
     Scene {
         #[command(subcommand)]
         command: SceneCommand,
@@ -120,6 +120,8 @@ enum SceneCommand {
         #[arg(long, default_value = "scene.json")]
         json: PathBuf,
     },
+    /// Write the planted landscape as one glTF: terrain, species meshes, plants as instances.
+    Export(sylva::export_cmd::ExportArgs),
 }
 
 #[derive(Subcommand)]
@@ -199,6 +201,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Scene { command: SceneCommand::Dump { scene, plants, seed, json } } => {
             sylva::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
         }
+        Command::Scene { command: SceneCommand::Export(a) } => sylva::export_cmd::export(&a),
         Command::Scene { command: SceneCommand::Info { scene, plants } } => {
             sylva::inspect::scene_info(scene.as_deref(), plants)
         }

@@ -11,7 +11,7 @@ mod mesh_ops;
 mod primitive;
 pub mod resolve;
 
-pub use export::{PART_PREFIX, to_glb, write_glb};
+pub use export::{Instances, PART_PREFIX, SceneMesh, scene_glb, to_glb, write_glb};
 pub use extensions::{Extensions, IGNORED, SUPPORTED};
 pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
 pub use material::check_part_map;
