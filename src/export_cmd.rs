@@ -79,11 +79,23 @@ pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec
     let mut meshes = Vec::new();
     if let Some(t) = &terrain {
         let c = scene.terrain.center;
-        meshes.push(SceneMesh { model: t, translation: [c.x, 0.0, c.y], instances: None });
+        meshes.push(SceneMesh {
+            name: "terrain",
+            model: t,
+            translation: [c.x, 0.0, c.y],
+            instances: None,
+            ground: true,
+        });
     }
     for (s, i) in scene.species.iter().zip(&rows) {
         if !i.translation.is_empty() {
-            meshes.push(SceneMesh { model: &s.model, translation: [0.0; 3], instances: Some(i) });
+            meshes.push(SceneMesh {
+                name: &s.name,
+                model: &s.model,
+                translation: [0.0; 3],
+                instances: Some(i),
+                ground: false,
+            });
         }
     }
     let extras = serde_json::json!({

@@ -101,3 +101,58 @@ v.validateBytes(bytes).then((r) => console.log(JSON.stringify([r.issues.numError
     assert_eq!((r[0].as_u64(), r[1].as_u64()), (Some(0), Some(0)), "validator: {}", r[2]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Sylva reads its own export back as an inventory (`[[inventory]] file = "scene.glb"`):
+/// the same plants, positions within 1 mm, yaw within 0.01°, the same scales.
+#[test]
+fn an_export_read_back_as_an_inventory_gives_the_same_plants() {
+    let a = Scene::default_scene(400, 3).unwrap();
+    let dir = std::env::temp_dir().join(format!("sylva-roundtrip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("a.glb"), sylva::export_cmd::scene_to_glb(&a, 16, "a.glb").unwrap()).unwrap();
+    let mut text = format!(
+        "plants = 0\n[terrain]\nsize = {}\nrelief = {}\n[[inventory]]\nfile = \"a.glb\"\n",
+        a.terrain.size, a.terrain.relief
+    );
+    for s in &a.species {
+        text += &format!("[[species]]\nbuiltin = \"{}\"\n", s.name);
+    }
+    let b = sylva_scene::parse_scene(&text, "roundtrip.toml", &dir).unwrap().scene;
+    assert_eq!(b.population.len(), a.population.len());
+    let plants = |s: &Scene| {
+        let mut v: Vec<(String, Transform)> = s
+            .population
+            .world
+            .query::<(&Transform, &SpeciesId)>()
+            .iter()
+            .map(|(t, id)| (s.species[id.0 as usize].name.clone(), *t))
+            .collect();
+        v.sort_by(|x, y| (x.1.position.x, x.1.position.z).partial_cmp(&(y.1.position.x, y.1.position.z)).unwrap());
+        v
+    };
+    for ((na, ta), (nb, tb)) in plants(&a).iter().zip(plants(&b).iter()) {
+        assert_eq!(na, nb);
+        assert!(ta.position.distance(tb.position) <= 1e-3, "{} vs {}", ta.position, tb.position);
+        let d = (ta.yaw - tb.yaw).rem_euclid(std::f32::consts::TAU);
+        assert!(d.min(std::f32::consts::TAU - d).to_degrees() <= 0.01, "yaw {} vs {}", ta.yaw, tb.yaw);
+        assert!((ta.scale - tb.scale).abs() <= 1e-5 * ta.scale && (ta.widen - tb.widen).abs() <= 1e-5);
+    }
+    // A hostile instanced file: a NaN scale is one error naming the node and instance.
+    let glb = std::fs::read(dir.join("a.glb")).unwrap();
+    let (json, _) = chunks(&glb);
+    let node = json["nodes"].as_array().unwrap().iter().position(|n| n.get("extensions").is_some()).unwrap();
+    let scale_acc =
+        json["nodes"][node]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["SCALE"].as_u64().unwrap();
+    let view = &json["bufferViews"][json["accessors"][scale_acc as usize]["bufferView"].as_u64().unwrap() as usize];
+    let at = 20
+        + u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize
+        + 8
+        + view["byteOffset"].as_u64().unwrap() as usize;
+    let mut bad = glb.clone();
+    bad[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(dir.join("a.glb"), &bad).unwrap();
+    let e = format!("{:#}", sylva_scene::parse_scene(&text, "roundtrip.toml", &dir).err().unwrap());
+    assert!(e.contains(&format!("node {node}")) && e.contains("instance 0") && e.contains("non-finite"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

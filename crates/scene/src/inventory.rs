@@ -250,6 +250,7 @@ fn row_of<'a>(
         z: opt(4)?,
         crown: opt(5)?,
         rotation: opt(6)?,
+        scale: None,
     };
     Ok(Some(row))
 }
@@ -269,6 +270,9 @@ pub struct Row<'a> {
     pub crown: Option<f64>,
     /// Rotation about the vertical, degrees, if given.
     pub rotation: Option<f64>,
+    /// The plant's own scale, vertical and the widening across it, where the source gives a
+    /// transform instead of a height (a glTF file's instances); `height` is then unused.
+    pub scale: Option<(f32, f32)>,
 }
 
 /// Where a row came from, for error messages: `line` in a CSV file, `feature` index in GeoJSON.
@@ -342,6 +346,9 @@ pub fn read_inventory(
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if ext == "geojson" || ext == "json" {
         return read_points(path, options, frame, each);
+    }
+    if ext == "glb" || ext == "gltf" {
+        return read_placed(path, frame, each);
     }
     let delimiter = if options.delimiter == 0 { b',' } else { options.delimiter };
     let reader = sylva_plants::files::open_limited(path, MAX_CSV_BYTES)?;
@@ -435,6 +442,45 @@ fn read_points(
         row.position = file.place(frame, coordinates).with_context(|| format!("{at}"))?;
         each(row, at).with_context(|| format!("{at}"))?;
         counts.rows += 1;
+    }
+    Ok(counts)
+}
+
+/// A glTF file's placements as rows: each node showing a mesh, once per instance, its
+/// species the node's name. Positions are metres from the file's `asset.extras.origin`
+/// (Sylva's export writes it) or else from the scene's origin; x east, y up, z south.
+fn read_placed(
+    path: &Path,
+    frame: &SceneFrame,
+    mut each: impl FnMut(Row, RowAt) -> Result<()>,
+) -> Result<InventoryCounts> {
+    let limits = sylva_plants::gltf_io::LoadLimits::default();
+    let (placements, extras) = sylva_plants::gltf_io::read_placements(path, &limits)?;
+    let origin = match extras.get("origin").and_then(|o| o.as_array()) {
+        Some(o) => match (o.first().and_then(|v| v.as_f64()), o.get(1).and_then(|v| v.as_f64())) {
+            (Some(e), Some(n)) if e.is_finite() && n.is_finite() => (e, n),
+            _ => bail!("asset.extras.origin: expected [east, north]"),
+        },
+        None => frame.origin,
+    };
+    let mut counts = InventoryCounts::default();
+    for (i, p) in placements.iter().enumerate() {
+        let [x, y, z] = p.translation;
+        let row = Row {
+            position: (origin.0 + x, origin.1 - z),
+            species: &p.name,
+            height: 0.0,
+            z: Some(y),
+            crown: None,
+            // Yaw is counter-clockwise from above; rotation is clockwise from north.
+            rotation: Some(-p.yaw.to_degrees()),
+            scale: Some((p.scale[1] as f32, (p.scale[0].max(p.scale[2]) / p.scale[1]) as f32)),
+        };
+        each(row, RowAt::Feature(i)).with_context(|| format!("placement {i} (`{}`)", p.name))?;
+        counts.rows += 1;
+    }
+    for role in ["x", "y", "species", "z", "rotation"] {
+        counts.columns.entry(role.to_string()).or_default().given = counts.rows;
     }
     Ok(counts)
 }

@@ -103,6 +103,15 @@ fn check_scale(diameter: f32, scale: f32, height: f64) -> Result<()> {
     Ok(())
 }
 
+/// An inventory's `z`, checked against [`crate::dem::ELEVATIONS`].
+fn elevation(z: f64) -> Result<f32> {
+    let (lo, hi) = crate::dem::ELEVATIONS;
+    if !(lo as f64..=hi as f64).contains(&z) {
+        bail!("elevations must lie in {lo}..{hi} m: z is {} m", short(z));
+    }
+    Ok(z as f32)
+}
+
 /// Trunks within a centimetre of each other from which `scene info` warns.
 const ONE_POINT_WARNING: usize = 10;
 
@@ -170,6 +179,27 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
                 short(row.position.1)
             );
         }
+        if let Some((scale, widen)) = row.scale {
+            // A transform given whole (a glTF instance): its scales as they are.
+            check_scale(diameters[id], scale * widen.max(1.0), scale as f64 * heights[id] as f64)?;
+            let y = match row.z {
+                Some(z) => elevation(z)?,
+                None => terrain.height(p.x, p.y),
+            };
+            let yaw = -(row.rotation.unwrap_or(0.0).to_radians() as f32);
+            if already + batch.len() >= MAX_PLANTS {
+                bail!("more than {MAX_PLANTS} plants");
+            }
+            if scene.corridor.as_ref().is_some_and(|c| c.contains(p)) {
+                report.in_corridor += 1;
+            }
+            batch.push((
+                Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen },
+                SpeciesId::from_index(id)?,
+            ));
+            *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
+            return Ok(());
+        }
         if row.height <= 0.0 {
             bail!("height must be positive: {} m", short(row.height));
         }
@@ -191,13 +221,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
         };
         check_scale(diameters[id], scale * widen.max(1.0), row.height)?;
         let y = match row.z {
-            Some(z) => {
-                let (lo, hi) = crate::dem::ELEVATIONS;
-                if !(lo as f64..=hi as f64).contains(&z) {
-                    bail!("elevations must lie in {lo}..{hi} m: z is {} m", short(z));
-                }
-                z as f32
-            }
+            Some(z) => elevation(z)?,
             None => terrain.height(p.x, p.y),
         };
         // Rotation: degrees clockwise from north, as maps give it; yaw turns counter-clockwise.

@@ -78,12 +78,17 @@ pub struct Instances {
 /// One mesh of an exported scene: a model, where its node stands, and its instances (none:
 /// the model once, at the node).
 pub struct SceneMesh<'a> {
+    /// The node's name (a species' name: what an inventory reading the file back calls it).
+    pub name: &'a str,
     /// The model (its primitives become the mesh, its materials and textures are embedded).
     pub model: &'a PlantModel,
     /// The node's translation.
     pub translation: [f32; 3],
     /// The instances, if instanced.
     pub instances: Option<&'a Instances>,
+    /// The ground, not a plant: its node carries `"extras": {"sylva": "ground"}`, so that
+    /// reading the file back as an inventory leaves it out.
+    pub ground: bool,
 }
 
 /// A GLB being assembled: meshes with their materials and embedded PNG textures, nodes.
@@ -236,7 +241,12 @@ pub fn scene_glb(meshes: &[SceneMesh], extras: Value, name: &str) -> Result<Vec<
     let mut b = GlbBuilder::new();
     for m in meshes {
         let mesh = b.mesh(m.model).map_err(err)?;
-        b.node(mesh, &m.model.name, m.translation, m.instances).map_err(err)?;
+        b.node(mesh, m.name, m.translation, m.instances).map_err(err)?;
+        if m.ground
+            && let Some(node) = b.nodes.last_mut()
+        {
+            node["extras"] = json!({ "sylva": "ground" });
+        }
     }
     b.finish(extras).map_err(err)
 }

@@ -46,12 +46,17 @@ pub fn load_gltf_slice(bytes: &[u8], name: &str, limits: &LoadLimits) -> Result<
         .map_err(|why| PlantError::Gltf { file: name.to_owned(), why })
 }
 
-fn load_inner(
-    bytes: &[u8],
-    resolver: Resolver,
-    name: &str,
-    parts: &PartMap,
-) -> Result<(PlantModel, LoadReport), String> {
+/// A glTF file parsed, checked (extensions, semantics, references, views) and its buffers
+/// resolved within limits.
+pub(super) struct Opened {
+    pub(super) doc: gltf::Document,
+    pub(super) raw: serde_json::Value,
+    pub(super) buffers: Vec<Vec<u8>>,
+    pub(super) extensions: super::Extensions,
+}
+
+/// Opens `bytes` (GLB or JSON glTF) as [`Opened`].
+pub(super) fn open(bytes: &[u8], resolver: &Resolver) -> Result<Opened, String> {
     let (json, blob) = if bytes.starts_with(b"glTF") {
         let chunks = split_glb(bytes)?;
         (chunks.json, chunks.bin)
@@ -65,8 +70,26 @@ fn load_inner(
     check_semantics(&raw)?;
     check_refs(&root)?;
     let doc = gltf::Document::from_json_without_validation(root);
-    let buffers = load_buffers(&doc, blob, &resolver)?;
+    let buffers = load_buffers(&doc, blob, resolver)?;
     check_views(&doc, &buffers)?;
+    Ok(Opened { doc, raw, buffers, extensions })
+}
+
+/// The root nodes of the default scene (or of the first, or every node without a parent).
+pub(super) fn root_nodes(doc: &gltf::Document) -> Vec<gltf::Node<'_>> {
+    match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        None => doc.nodes().filter(|n| !doc.nodes().any(|p| p.children().any(|c| c.index() == n.index()))).collect(),
+    }
+}
+
+fn load_inner(
+    bytes: &[u8],
+    resolver: Resolver,
+    name: &str,
+    parts: &PartMap,
+) -> Result<(PlantModel, LoadReport), String> {
+    let Opened { doc, raw, buffers, extensions } = open(bytes, &resolver)?;
     let mut notes = Vec::new();
     for (what, n) in [
         ("camera", raw["cameras"].as_array().map_or(0, Vec::len)),
@@ -91,10 +114,7 @@ fn load_inner(
         report: Vec::new(),
     };
     let mut primitives = Vec::new();
-    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
-        Some(scene) => scene.nodes().collect(),
-        None => doc.nodes().filter(|n| !doc.nodes().any(|p| p.children().any(|c| c.index() == n.index()))).collect(),
-    };
+    let roots = root_nodes(&doc);
     let scene_has_mesh = !roots.is_empty() && doc.nodes().any(|n| n.mesh().is_some());
     // Every primitive counts toward the model's triangle limit, wherever it comes from.
     let mut triangles = 0usize;

@@ -8,6 +8,7 @@ mod extensions;
 mod import;
 mod material;
 mod mesh_ops;
+mod placements;
 mod primitive;
 pub mod resolve;
 
@@ -15,6 +16,7 @@ pub use export::{Instances, PART_PREFIX, SceneMesh, scene_glb, to_glb, write_glb
 pub use extensions::{Extensions, IGNORED, SUPPORTED};
 pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
 pub use material::check_part_map;
+pub use placements::{Placement, read_placements};
 
 use crate::model::PartKind;
 

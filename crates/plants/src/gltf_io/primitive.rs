@@ -21,7 +21,7 @@ fn read_or_zeros<T: Copy>(acc: &gltf::Accessor, read: Option<impl Iterator<Item 
 
 /// Reads float vectors from an accessor [`check_accessor`] accepted: f32, or normalised and
 /// plain integers (KHR_mesh_quantization); zeros when it has no view.
-fn read_floats<const N: usize>(acc: &gltf::Accessor, buffers: &[Vec<u8>]) -> Vec<[f32; N]> {
+pub(super) fn read_floats<const N: usize>(acc: &gltf::Accessor, buffers: &[Vec<u8>]) -> Vec<[f32; N]> {
     let Some(view) = acc.view() else { return vec![[0.0; N]; acc.count()] };
     let buf = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
     let (ty, norm) = (acc.data_type(), acc.normalized());
