@@ -179,12 +179,29 @@ impl Inside {
     }
 }
 
-/// Checks every part of a stand.
+/// Checks every part of a stand, and that no two parts overlap (their area would count
+/// twice).
 pub fn check_valid(shape: &MultiPolygon<f64>) -> Result<()> {
     for (k, p) in shape.0.iter().enumerate() {
         if let Some(why) = invalid_reason(p) {
             let part = if shape.0.len() > 1 { format!("part {k}: ") } else { String::new() };
             bail!("invalid polygon: {part}{why} (repair it, e.g. ogr2ogr -makevalid)");
+        }
+    }
+    let boxes: Vec<Option<Rect<f64>>> = shape.0.iter().map(geo::BoundingRect::bounding_rect).collect();
+    for i in 0..shape.0.len() {
+        for j in i + 1..shape.0.len() {
+            let (Some(a), Some(b)) = (boxes[i], boxes[j]) else { continue };
+            if a.max().x < b.min().x || b.max().x < a.min().x || a.max().y < b.min().y || b.max().y < a.min().y {
+                continue;
+            }
+            let common = geo::Area::unsigned_area(&shape.0[i].intersection(&shape.0[j]));
+            let smaller = geo::Area::unsigned_area(&shape.0[i]).min(geo::Area::unsigned_area(&shape.0[j]));
+            if common > 1e-9 * smaller.max(1e-9) {
+                bail!(
+                    "invalid multipolygon: parts {i} and {j} overlap by {common:.2} m² (dissolve them, e.g. ogr2ogr -explodecollections then a union)"
+                );
+            }
         }
     }
     Ok(())
@@ -218,6 +235,15 @@ mod tests {
             interiors: [[(x: 3., y: 1.), (x: 5., y: 1.), (x: 5., y: 2.), (x: 3., y: 2.), (x: 3., y: 1.)]],
         ];
         assert!(invalid_reason(&crossing).unwrap().contains("cross"));
+    }
+
+    #[test]
+    fn overlapping_parts_are_invalid_touching_ones_are_not() {
+        let sq = |x: f64| polygon![(x: x, y: 0.), (x: x + 4., y: 0.), (x: x + 4., y: 4.), (x: x, y: 4.), (x: x, y: 0.)];
+        assert!(check_valid(&MultiPolygon::new(vec![sq(0.0), sq(4.0)])).is_ok(), "touching parts");
+        assert!(check_valid(&MultiPolygon::new(vec![sq(0.0), sq(10.0)])).is_ok());
+        let e = check_valid(&MultiPolygon::new(vec![sq(0.0), sq(2.0)])).unwrap_err().to_string();
+        assert!(e.contains("parts 0 and 1 overlap by 8.00 m²"), "{e}");
     }
 
     #[test]
