@@ -101,6 +101,15 @@ fn load_inner(
             notes.push(format!("{n} {what}{} ignored", if n == 1 { "" } else { "s" }));
         }
     }
+    let instanced = raw["nodes"]
+        .as_array()
+        .map_or(0, |n| n.iter().filter(|n| n["extensions"]["EXT_mesh_gpu_instancing"].is_object()).count());
+    if instanced > 0 {
+        notes.push(format!(
+            "{instanced} instanced node{} (EXT_mesh_gpu_instancing) drawn once each: a planted scene reads as plants through [[inventory]] file = \"…\"",
+            if instanced == 1 { "" } else { "s" }
+        ));
+    }
     let mut loader = Loader {
         doc: &doc,
         raw: &raw,
