@@ -107,9 +107,23 @@ impl GlbBuilder {
         Self { w, meshes: Vec::new(), materials: Vec::new(), images: Vec::new(), nodes: Vec::new(), instancing: false }
     }
 
-    /// Adds the model's materials (with their textures) and its primitives as one mesh.
+    /// Adds the model's primitives as one mesh and its materials (with their textures), in
+    /// that order in the buffer (so a single model's GLB is byte for byte what it was).
     fn mesh(&mut self, model: &PlantModel) -> Result<usize, String> {
         let first = self.materials.len();
+        let mut primitives = Vec::new();
+        for p in &model.primitives {
+            let pos = self.w.floats(&p.positions, "VEC3", true, Some(34962));
+            let nrm = self.w.floats(&p.normals, "VEC3", false, Some(34962));
+            let uv = self.w.floats(&p.uvs, "VEC2", false, Some(34962));
+            let idx = self.w.indices(&p.indices);
+            primitives.push(json!({
+                "attributes": { "POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv },
+                "indices": idx,
+                "material": first + p.material,
+                "mode": 4,
+            }));
+        }
         for (i, m) in model.materials.iter().enumerate() {
             let mut png = Vec::new();
             m.base_color
@@ -130,19 +144,6 @@ impl GlbBuilder {
                 mat["alphaCutoff"] = json!(c);
             }
             self.materials.push(mat);
-        }
-        let mut primitives = Vec::new();
-        for p in &model.primitives {
-            let pos = self.w.floats(&p.positions, "VEC3", true, Some(34962));
-            let nrm = self.w.floats(&p.normals, "VEC3", false, Some(34962));
-            let uv = self.w.floats(&p.uvs, "VEC2", false, Some(34962));
-            let idx = self.w.indices(&p.indices);
-            primitives.push(json!({
-                "attributes": { "POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv },
-                "indices": idx,
-                "material": first + p.material,
-                "mode": 4,
-            }));
         }
         self.meshes.push(json!({ "name": model.name, "primitives": primitives }));
         Ok(self.meshes.len() - 1)
