@@ -112,6 +112,31 @@ fn elevation(z: f64) -> Result<f32> {
     Ok(z as f32)
 }
 
+/// Scale and widening of a plant `height` m tall with an optional `crown` diameter, for a
+/// model `model_height` tall and `model_width` across: the crown widens (or narrows) the
+/// model about its axis at that height.
+fn scale_for(height: f64, crown: Option<f64>, model_height: f32, model_width: f32) -> Result<(f32, f32)> {
+    if height <= 0.0 {
+        bail!("height must be positive: {} m", short(height));
+    }
+    let scale = (height / model_height as f64) as f32;
+    let widen = match crown {
+        Some(c) => {
+            let w = c / (model_width as f64 * scale as f64);
+            if !(c > 0.0 && (1.0 / MAX_WIDEN..=MAX_WIDEN).contains(&w)) {
+                bail!(
+                    "crown {} m for height {} m: {w:.2}× the model's proportions (at most {MAX_WIDEN}× either way)",
+                    short(c),
+                    short(height)
+                );
+            }
+            w as f32
+        }
+        None => 1.0,
+    };
+    Ok((scale, widen))
+}
+
 /// Trunks within a centimetre of each other from which `scene info` warns.
 const ONE_POINT_WARNING: usize = 10;
 
@@ -179,47 +204,13 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
                 short(row.position.1)
             );
         }
-        if let Some((scale, widen)) = row.scale {
+        let (scale, widen) = match row.scale {
             // A transform given whole (a glTF instance): its scales as they are.
-            check_scale(diameters[id], scale * widen.max(1.0), scale as f64 * heights[id] as f64)?;
-            let y = match row.z {
-                Some(z) => elevation(z)?,
-                None => terrain.height(p.x, p.y),
-            };
-            let yaw = -(row.rotation.unwrap_or(0.0).to_radians() as f32);
-            if already + batch.len() >= MAX_PLANTS {
-                bail!("more than {MAX_PLANTS} plants");
-            }
-            if scene.corridor.as_ref().is_some_and(|c| c.contains(p)) {
-                report.in_corridor += 1;
-            }
-            batch.push((
-                Transform { position: glam::Vec3::new(p.x, y, p.y), yaw, scale, widen },
-                SpeciesId::from_index(id)?,
-            ));
-            *report.species.entry(scene.species[id].name.clone()).or_default() += 1;
-            return Ok(());
-        }
-        if row.height <= 0.0 {
-            bail!("height must be positive: {} m", short(row.height));
-        }
-        let scale = (row.height / heights[id] as f64) as f32;
-        // A crown diameter widens (or narrows) the model about its axis at that height.
-        let widen = match row.crown {
-            Some(c) => {
-                let w = c / (widths[id] as f64 * scale as f64);
-                if !(c > 0.0 && (1.0 / MAX_WIDEN..=MAX_WIDEN).contains(&w)) {
-                    bail!(
-                        "crown {} m for height {} m: {w:.2}× the model's proportions (at most {MAX_WIDEN}× either way)",
-                        short(c),
-                        short(row.height)
-                    );
-                }
-                w as f32
-            }
-            None => 1.0,
+            Some((scale, widen)) => (scale, widen),
+            None => scale_for(row.height, row.crown, heights[id], widths[id])?,
         };
-        check_scale(diameters[id], scale * widen.max(1.0), row.height)?;
+        let height = row.scale.map_or(row.height, |(s, _)| s as f64 * heights[id] as f64);
+        check_scale(diameters[id], scale * widen.max(1.0), height)?;
         let y = match row.z {
             Some(z) => elevation(z)?,
             None => terrain.height(p.x, p.y),

@@ -75,6 +75,18 @@ pub(super) fn open(bytes: &[u8], resolver: &Resolver) -> Result<Opened, String> 
     Ok(Opened { doc, raw, buffers, extensions })
 }
 
+/// Refuses a walk through the scene graph past the limits' depth or number of visits (a node
+/// reached along several paths is visited once per path).
+pub(super) fn check_visit(limits: &LoadLimits, depth: usize, visits: usize) -> Result<(), String> {
+    if depth > limits.max_node_depth || visits > limits.max_node_visits {
+        return Err(format!(
+            "node hierarchy deeper than {} or larger than {} visits",
+            limits.max_node_depth, limits.max_node_visits
+        ));
+    }
+    Ok(())
+}
+
 /// The root nodes of the default scene (or of the first, or every node without a parent).
 pub(super) fn root_nodes(doc: &gltf::Document) -> Vec<gltf::Node<'_>> {
     match doc.default_scene().or_else(|| doc.scenes().next()) {
@@ -141,13 +153,7 @@ fn load_inner(
     let mut visits = 0usize;
     while let Some((node, parent, depth)) = stack.pop() {
         visits += 1;
-        let limits = &resolver.limits;
-        if depth > limits.max_node_depth || visits > limits.max_node_visits {
-            return Err(format!(
-                "node hierarchy deeper than {} or larger than {} visits",
-                limits.max_node_depth, limits.max_node_visits
-            ));
-        }
+        check_visit(&resolver.limits, depth, visits)?;
         let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if !m.is_finite() {
             return Err(format!("node {} has a non-finite transform", node.index()));

@@ -11,7 +11,7 @@ use gltf::accessor::{DataType, Dimensions};
 
 use super::LoadLimits;
 use super::checks::{MAX_ELEMENTS, check_accessor};
-use super::import::{Opened, open, root_nodes};
+use super::import::{Opened, check_visit, open, root_nodes};
 use super::resolve::Resolver;
 use crate::PlantError;
 
@@ -51,13 +51,7 @@ fn placements(bytes: &[u8], resolver: &Resolver) -> Result<(Vec<Placement>, serd
     let mut visits = 0usize;
     while let Some((node, parent, depth)) = stack.pop() {
         visits += 1;
-        let limits = &resolver.limits;
-        if depth > limits.max_node_depth || visits > limits.max_node_visits {
-            return Err(format!(
-                "node hierarchy deeper than {} or larger than {} visits",
-                limits.max_node_depth, limits.max_node_visits
-            ));
-        }
+        check_visit(&resolver.limits, depth, visits)?;
         let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix()).as_dmat4();
         if !m.is_finite() {
             return Err(format!("node {} has a non-finite transform", node.index()));
