@@ -116,6 +116,8 @@ pub struct FrameDraws {
     pub species: Vec<SpeciesDraws>,
     /// Far cells.
     pub cells: Vec<CellDraw>,
+    /// Ground vegetation tiles (empty without a ground cover, and in the shadow pass).
+    pub ground: crate::ground::GroundDraws,
 }
 
 impl FrameDraws {
@@ -138,12 +140,13 @@ impl FrameDraws {
             }
         }
         self.cells.clear();
+        self.ground.tiles.clear();
     }
 }
 
 /// Collects every plant whose sphere meets the frustum (or every plant, with `None`).
 pub fn collect_visible(pop: &Population, frustum: Option<&Frustum>) -> FrameDraws {
-    let mut out = FrameDraws { species: vec![SpeciesDraws::default(); pop.species.len()], cells: Vec::new() };
+    let mut out = FrameDraws { species: vec![SpeciesDraws::default(); pop.species.len()], ..Default::default() };
     for (t, s, w) in pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>().iter() {
         if frustum.is_none_or(|f| f.intersects_sphere(w.center, w.radius))
             && let Some(d) = out.species.get_mut(s.0 as usize)

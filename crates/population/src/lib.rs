@@ -46,6 +46,7 @@ mod camera;
 mod corridor;
 mod cull;
 mod draws;
+pub mod ground;
 mod heightfield;
 mod lod;
 mod path;
