@@ -43,6 +43,8 @@ struct Frame {
     sh: array<vec4<f32>, 9>,
     // Where shadows are looked up: camera-relative centre, radius (w <= 0: everywhere).
     shadow_range: vec4<f32>,
+    // Camera-relative (x, z) → uv of the cover tint map: scale (xy), offset (zw).
+    cover_map: vec4<f32>,
 };
 
 // Whether a camera-relative position is inside the shadow range.
@@ -70,7 +72,8 @@ struct Material {
     transmission: f32,
     // Fitted falloff (gamma, scale, offset) when falloff is FALLOFF_FITTED.
     fit: vec3<f32>,
-    _pad: f32,
+    // 1 for the terrain (tinted by the ground cover).
+    cover_tint: f32,
 };
 
 struct Vertex {

@@ -97,6 +97,17 @@ fn sun_visibility(shadow: f32, lum: f32) -> f32 {
     return clamp01(s + (1.0 - s) * clamp01(lum));
 }
 
+const SWARD_EXTINCTION: f32 = 0.5;
+
+// Twin of sylva_lighting::model::sward_light: Beer–Lambert light `depth` of the way into a
+// sward of leaf area index `lai`.
+fn sward_light(depth_in: f32, lai: f32) -> f32 {
+    let d = clamp01(depth_in);
+    if (!(lai > 0.0) || d == 0.0) { return 1.0; }
+    if (lai > 3.0e38) { return 0.0; }
+    return exp(-SWARD_EXTINCTION * lai * d);
+}
+
 fn align_normal(n_in: vec3<f32>, to_eye: vec3<f32>) -> vec3<f32> {
     let n = safe_unit(n_in);
     if (dot(n, n) == 0.0) { return vec3<f32>(0.0, 1.0, 0.0); }

@@ -18,6 +18,7 @@ struct EvalOutput {
     shaded: vec4<f32>,         // shade through shade_params (xyz), falloff sqrt (w)
     fitted: vec4<f32>,         // fitted_falloff with material.fit (x), sh_irradiance (yzw)
     toned: vec4<f32>,          // aces_tonemap of colour × 8 (xyz), falloff_select (w)
+    sward: vec4<f32>,          // sward_light(lum as depth, diameter as LAI) (x)
 };
 
 @group(0) @binding(0) var<storage, read> inputs: array<EvalInput>;
@@ -43,5 +44,6 @@ fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
     o.shaded = vec4<f32>(shade(p, x.f.xyz, x.d.xyz, x.c.xyz, x.e.xyz, x.d.w, x.e.w), falloff_apply(FALLOFF_SQRT, x.e.w));
     o.fitted = vec4<f32>(fitted_falloff(x.e.w, material.fit.x, material.fit.y, material.fit.z), sh_irradiance(x.d.xyz, frame.sh));
     o.toned = vec4<f32>(aces_tonemap(x.f.xyz * 8.0), falloff_select(material.falloff, x.e.w, material.fit));
+    o.sward = vec4<f32>(sward_light(x.e.w, x.a.w), 0.0, 0.0, 0.0);
     outputs[i] = o;
 }

@@ -80,8 +80,15 @@ fn lit(in: VsOut, front: bool, tex: vec4<f32>) -> vec4<f32> {
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u && in_shadow_range(in.rel_pos)) { shadow = shadow_factor(in.shadow_pos); }
     let p = shade_params(material, effects, n);
-    if (frame.view != VIEW_LIT) { return vec4<f32>(tex.rgb * debug_view_term(material, shadow, in.lum), 1.0); }
-    var c = shade(p, tex.rgb, n, frame.to_sun, -in.rel_pos, shadow, in.lum);
+    var albedo = tex.rgb;
+    if (material.cover_tint > 0.0) {
+        // Where a cover grows the ground shows the sward's base between the blades, and past
+        // the blades the sward itself.
+        let tint = textureSampleLevel(cover_tint, cover_sampler, in.rel_pos.xz * frame.cover_map.xy + frame.cover_map.zw, 0.0);
+        albedo = mix(albedo, tint.rgb, tint.a);
+    }
+    if (frame.view != VIEW_LIT) { return vec4<f32>(albedo * debug_view_term(material, shadow, in.lum), 1.0); }
+    var c = shade(p, albedo, n, frame.to_sun, -in.rel_pos, shadow, in.lum);
     // Aerial perspective: distant plants fade toward the horizon colour.
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
     c = mix(c, frame.sky_horizon, fog);

@@ -8,8 +8,10 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use sylva_lighting::gpu_types::GpuPoint;
 use sylva_lighting::{
-    FrameSettings, FrameStats, Gpu, Renderer, RendererConfig, SceneAssets, SpeciesAsset, TerrainAsset,
+    FrameSettings, FrameStats, Gpu, GroundCoverAsset, Renderer, RendererConfig, SceneAssets, SpeciesAsset,
+    TerrainAsset,
 };
+use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
     CasterLight, FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform,
 };
@@ -17,6 +19,9 @@ use sylva_population::{
 use sylva_scene::Scene;
 
 use sylva_scene::CELL_SIZE;
+
+/// Salt of the ground vegetation's seed (from the terrain's).
+const GROUND_SEED: u32 = 0x67_7261_73;
 
 /// Renderer plus the per-scene culling and LOD state.
 pub struct Frames {
@@ -30,6 +35,8 @@ pub struct Frames {
     pub visible: FrameDraws,
     /// This frame's shadow casters.
     pub casters: FrameDraws,
+    /// Ground vegetation (`None`: bare ground).
+    pub ground: Option<GroundCover>,
 }
 
 /// How frames of a scene are set up: the renderer (size, shadow map, HDR) and the level of
@@ -42,12 +49,20 @@ pub struct FramesConfig {
     pub lod: LodSettings,
     /// Side of the far cells in metres.
     pub cell_size: f32,
+    /// Ground vegetation: on or off, its bands and budget (`viewport_height` follows the
+    /// frame height).
+    pub ground: GroundSettings,
 }
 
 impl FramesConfig {
     /// A `width` × `height` HDR frame with default LOD and cells.
     pub fn new(width: u32, height: u32) -> Self {
-        Self { renderer: RendererConfig::new(width, height), lod: LodSettings::default(), cell_size: CELL_SIZE }
+        Self {
+            renderer: RendererConfig::new(width, height),
+            lod: LodSettings::default(),
+            cell_size: CELL_SIZE,
+            ground: GroundSettings::default(),
+        }
     }
 
     /// The same with the HDR path on or off.
@@ -96,6 +111,18 @@ impl FramesConfig {
     /// The same with LOD points shaded once per point in the vertex stage, or per fragment.
     pub fn points_shaded_once(mut self, on: bool) -> Self {
         self.renderer.points_shaded_once = on;
+        self
+    }
+
+    /// The same with ground vegetation on or off.
+    pub fn ground(mut self, on: bool) -> Self {
+        self.ground.enabled = on;
+        self
+    }
+
+    /// The same with these ground vegetation settings.
+    pub fn ground_settings(mut self, g: GroundSettings) -> Self {
+        self.ground = g;
         self
     }
 
@@ -151,12 +178,20 @@ impl Frames {
                 }
             }
         };
-        let assets = SceneAssets { species: &assets, terrain, ground: &scene.ground };
+        let settings = GroundSettings { viewport_height: config.renderer.height as f32, ..config.ground };
+        let ground = crate::ground::ground_cover(scene, settings, scene.terrain.seed ^ GROUND_SEED)?;
+        let tint = ground.as_ref().and(scene.ground_cover.as_ref()).map(|s| crate::ground::cover_tint(s, &scene.terrain));
+        let ground_cover = ground.as_ref().zip(tint.as_ref()).map(|(g, (img, bounds))| GroundCoverAsset {
+            covers: g.covers(),
+            tint: img,
+            tint_bounds: *bounds,
+        });
+        let assets = SceneAssets { species: &assets, terrain, ground: &scene.ground, ground_cover };
         let renderer = Renderer::new(gpu, &assets, &config.renderer)?;
         let index = PlantIndex::build(&scene.population);
         let lod_settings = LodSettings { viewport_height: config.renderer.height as f32, ..config.lod };
         let lod = Lod::new(scene.lod_species(), lod_settings, &index, index.len() as u32, config.cell_size);
-        Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default() })
+        Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default(), ground })
     }
 }
 
@@ -251,6 +286,9 @@ pub fn draw_frame_timed(
     {
         let _s = tracing::info_span!("cull+lod").entered();
         frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
+        if let Some(g) = &mut frames.ground {
+            g.select(&scene.terrain, &cam, &mut frames.visible.ground);
+        }
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();

@@ -11,6 +11,7 @@ pub mod figures;
 pub mod fly;
 pub mod fly_output;
 pub mod frame;
+pub mod ground;
 pub mod image_metrics;
 pub mod inspect;
 pub mod lsystem_cmd;

@@ -59,6 +59,9 @@ pub struct RenderArgs {
     /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub hdr: crate::Switch,
+    /// Ground vegetation of the scene's cover (`off`: bare, painted ground).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub ground: crate::Switch,
     /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
     #[arg(long, default_value = "auto")]
     pub exposure: String,
@@ -148,16 +151,18 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     settings.falloff_override = falloff;
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
     settings.exposure = exposure;
-    let mut frames =
-        Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa))?;
+    let config =
+        FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa).ground(a.ground.on());
+    let mut frames = Frames::new(&gpu, &scene, &config)?;
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {
         crate::frame::draw_frame(&gpu, &mut frames, &scene, &settings)?;
     }
     let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
     write_png(&img, &a.out)?;
+    let (blade_polygons, blade_lines) = frames.renderer.ground_blades(&gpu)?;
     eprintln!(
-        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} draw calls",
+        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} grass blades ({} polygons, {} lines), {} draw calls",
         a.out.display(),
         a.width,
         a.height,
@@ -165,6 +170,9 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         stats.triangles,
         stats.points,
         stats.lines,
+        blade_polygons + blade_lines,
+        blade_polygons,
+        blade_lines,
         stats.draw_calls
     );
     Ok(())

@@ -159,6 +159,8 @@ gpu_struct! {
         /// the map reaches). A cached map covers more than a per-frame one would; this keeps
         /// shadows to the view slice's sphere.
         pub shadow_range: [f32; 4],
+        /// Camera-relative (x, z) → the cover tint map's uv: scale (xy) and offset (zw).
+        pub cover_map: [f32; 4],
     }
 }
 
@@ -183,8 +185,8 @@ gpu_struct! {
         pub transmission: f32,
         /// Fitted falloff (gamma, scale, offset) for `FALLOFF_FITTED`.
         pub fit: [f32; 3],
-        /// Padding.
-        pub _pad: f32,
+        /// 1 for the terrain: its colour takes the cover tint map's where a cover grows.
+        pub cover_tint: f32,
     }
 }
 
@@ -286,6 +288,10 @@ impl GpuInstance {
         Self { m0, m1, m2, m3, sphere }
     }
 }
+
+
+mod ground;
+pub use ground::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GroundUniform};
 
 #[cfg(test)]
 mod tests;

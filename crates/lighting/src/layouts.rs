@@ -74,6 +74,8 @@ impl BindLayouts {
                     // Also in the vertex stage: LOD points shaded once per point tap the map there.
                     vertex_fragment_entry(1, texture_2d(wgpu::TextureSampleType::Depth)),
                     vertex_fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
+                    fragment_entry(3, texture_2d(wgpu::TextureSampleType::Float { filterable: true })),
+                    fragment_entry(4, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
                 ],
             ),
             material: layout(
@@ -116,7 +118,14 @@ pub(crate) struct FrameBindings {
 
 impl FrameBindings {
     /// Binds the uniform and the shadow map it is looked up in.
-    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, shadow_view: &wgpu::TextureView) -> Self {
+    /// The frame uniform and its bind groups; `cover_tint` is the terrain's cover tint map
+    /// (see `FrameUniform::cover_map`).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layouts: &BindLayouts,
+        shadow_view: &wgpu::TextureView,
+        cover_tint: &wgpu::TextureView,
+    ) -> Self {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -130,6 +139,12 @@ impl FrameBindings {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
+        let tint_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("cover tint"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
         let scene = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame (scene)"),
             layout: &layouts.frame_scene,
@@ -137,6 +152,8 @@ impl FrameBindings {
                 wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(shadow_view) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&compare) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(cover_tint) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&tint_sampler) },
             ],
         });
         let basic = device.create_bind_group(&wgpu::BindGroupDescriptor {

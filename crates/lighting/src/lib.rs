@@ -25,6 +25,7 @@ pub use gpu::{Gpu, NO_ADAPTER_HELP, adapter_score};
 pub use passes::tonemap::EXPOSURE_KEY;
 pub use renderer::{Renderer, ShadowPlan};
 pub use settings::{
+    GroundCoverAsset,
     DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets, SpeciesAsset,
     TerrainAsset,
 };

@@ -86,6 +86,27 @@ pub fn sun_visibility(shadow: f32, lum: f32) -> f32 {
     clamp01(s + (1.0 - s) * l) as f32
 }
 
+/// Extinction coefficient of a sward's blades (leaning at random: the light they intercept per
+/// unit leaf area, after Monsi & Saeki's canopy light law).
+pub const SWARD_EXTINCTION: f64 = 0.5;
+
+/// Light reaching a point `depth` of the way down into a sward (0 at its top, 1 on the ground)
+/// whose leaf area index is `lai`: the luminance term's idea applied to a layer, as
+/// Beer–Lambert extinction through the blades above, exp(−K·LAI·depth). Blades darken toward
+/// the base of the sward. Defined answers: depth clamped to [0, 1] (NaN: the top), `lai` ≤ 0 or
+/// NaN gives 1 (no sward), an infinite `lai` gives 0 below the top.
+pub fn sward_light(depth: f32, lai: f32) -> f32 {
+    let d = clamp01(depth as f64);
+    let lai = lai as f64;
+    if !(lai > 0.0) || d == 0.0 {
+        return 1.0;
+    }
+    if lai.is_infinite() {
+        return 0.0;
+    }
+    (-SWARD_EXTINCTION * lai * d).exp() as f32
+}
+
 /// Normal alignment for two-sided leaves: the unit normal flipped toward the viewer when
 /// N·V < 0. A zero normal gives +Y; a zero `to_eye` leaves the normal as it is.
 pub fn align_normal(n: Vec3, to_eye: Vec3) -> Vec3 {

@@ -40,6 +40,21 @@ pub struct SceneAssets<'a> {
     pub terrain: TerrainAsset<'a>,
     /// Ground texture (repeated).
     pub ground: &'a RgbaImage,
+    /// Ground vegetation's cover types (index 0: none) and the cover tint of the terrain;
+    /// `None`: bare ground.
+    pub ground_cover: Option<GroundCoverAsset<'a>>,
+}
+
+/// The ground vegetation a renderer draws: its cover types and the terrain's tint map.
+#[derive(Debug, Clone, Copy)]
+pub struct GroundCoverAsset<'a> {
+    /// Cover types (index 0: none), as `sylva_population::ground::GroundCover::covers`.
+    pub covers: &'a [sylva_population::ground::CoverParams],
+    /// The cover's colour over the terrain (sRGB, alpha the share of cover), seen where the
+    /// blades end and between them.
+    pub tint: &'a RgbaImage,
+    /// World (x, z) of the tint map's corners: the first pixel's outer corner and the last's.
+    pub tint_bounds: ([f32; 2], [f32; 2]),
 }
 
 /// How a renderer is set up: frame size, shadow map size and the HDR path.
@@ -210,6 +225,9 @@ pub struct FrameStats {
     pub terrain_tiles: u32,
     /// Terrain tile meshes built and uploaded this frame (slot misses).
     pub terrain_tiles_built: u32,
+    /// Ground vegetation: candidate blades evaluated (drawn counts come from
+    /// `Renderer::ground_blades`, after the frame).
+    pub ground_candidates: u64,
 }
 
 /// CPU time of the renderer's stages in the last frame.
@@ -230,4 +248,7 @@ pub struct PassTimes {
     pub shadow_ms: f64,
     /// Lighting pass (sky, terrain, polygons, lines, points).
     pub lighting_ms: f64,
+    /// Ground vegetation's drawing pass (zero without one); its choosing compute pass runs
+    /// just before it and is counted in neither.
+    pub ground_ms: f64,
 }

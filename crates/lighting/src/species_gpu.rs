@@ -36,7 +36,7 @@ impl MaterialUniform {
             shininess: o.shininess,
             transmission: o.transmission,
             fit,
-            _pad: 0.0,
+            cover_tint: 0.0,
         }
     }
 
@@ -52,7 +52,7 @@ impl MaterialUniform {
             shininess: 8.0,
             transmission: 0.0,
             fit: [1.0, 1.0, 0.0],
-            _pad: 0.0,
+            cover_tint: 1.0,
         }
     }
 

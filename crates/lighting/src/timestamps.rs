@@ -1,5 +1,5 @@
-//! GPU times of the shadow and lighting passes from timestamp queries, where the adapter
-//! has them.
+//! GPU times of the shadow, lighting and ground passes from timestamp queries, where the
+//! adapter has them.
 
 use crate::LightingError;
 use crate::gpu::Gpu;
@@ -12,11 +12,13 @@ pub(crate) struct PassTimer {
     readback: wgpu::Buffer,
     period_ns: f32,
     shadow_ran: bool,
+    ground_ran: bool,
 }
 
-/// Query indices: shadow pass begin/end, then lighting pass begin/end.
+/// Query indices: shadow pass begin/end, lighting pass begin/end, ground pass begin/end.
 const SHADOW: u32 = 0;
 const LIGHTING: u32 = 2;
+const GROUND: u32 = 4;
 
 impl PassTimer {
     /// A timer, or `None` when the device has no timestamp queries.
@@ -26,23 +28,25 @@ impl PassTimer {
             set: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass times"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 4,
+                count: 6,
             }),
-            // Resolve offsets must be 256-aligned: shadow queries at 0, lighting at 256.
+            // Resolve offsets must be 256-aligned: shadow queries at 0, lighting at 256,
+            // ground at 512.
             resolve: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamps"),
-                size: 512,
+                size: 768,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
             readback: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamps readback"),
-                size: 32,
+                size: 48,
                 usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                 mapped_at_creation: false,
             }),
             period_ns: gpu.queue.get_timestamp_period(),
             shadow_ran: false,
+            ground_ran: false,
         })
     }
 
@@ -64,15 +68,25 @@ impl PassTimer {
         self.writes(LIGHTING)
     }
 
+    /// Timestamp writes of the ground pass.
+    pub(crate) fn ground(&self) -> wgpu::RenderPassTimestampWrites<'_> {
+        self.writes(GROUND)
+    }
+
     /// Resolves the queries of the passes that ran into the readback buffer.
-    pub(crate) fn resolve(&mut self, enc: &mut wgpu::CommandEncoder, shadow_ran: bool) {
+    pub(crate) fn resolve(&mut self, enc: &mut wgpu::CommandEncoder, shadow_ran: bool, ground_ran: bool) {
         if shadow_ran {
             enc.resolve_query_set(&self.set, SHADOW..SHADOW + 2, &self.resolve, 0);
             enc.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
         }
         enc.resolve_query_set(&self.set, LIGHTING..LIGHTING + 2, &self.resolve, 256);
         enc.copy_buffer_to_buffer(&self.resolve, 256, &self.readback, 16, 16);
+        if ground_ran {
+            enc.resolve_query_set(&self.set, GROUND..GROUND + 2, &self.resolve, 512);
+            enc.copy_buffer_to_buffer(&self.resolve, 512, &self.readback, 32, 16);
+        }
         self.shadow_ran = shadow_ran;
+        self.ground_ran = ground_ran;
     }
 
     /// The last frame's pass times (waits for it).
@@ -80,6 +94,10 @@ impl PassTimer {
         let bytes = gpu.map_read(&self.readback)?;
         let v: Vec<u64> = bytes.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
         let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * self.period_ns as f64 / 1e6;
-        Ok(PassTimes { shadow_ms: if self.shadow_ran { ms(v[0], v[1]) } else { 0.0 }, lighting_ms: ms(v[2], v[3]) })
+        Ok(PassTimes {
+            shadow_ms: if self.shadow_ran { ms(v[0], v[1]) } else { 0.0 },
+            lighting_ms: ms(v[2], v[3]),
+            ground_ms: if self.ground_ran { ms(v[4], v[5]) } else { 0.0 },
+        })
     }
 }

@@ -174,7 +174,7 @@ fn uniforms(c: &Config, light: &FrameLight) -> (FrameUniform, MaterialUniform) {
         shininess: m.shininess,
         transmission: m.transmission,
         fit,
-        _pad: 0.0,
+        cover_tint: 0.0,
     };
     (frame, material)
 }
@@ -186,7 +186,7 @@ fn evaluate(
     inputs: &[EvalInput],
     frame: &FrameUniform,
     material: &MaterialUniform,
-) -> Vec<[f32; 24]> {
+) -> Vec<[f32; 28]> {
     let dev = &gpu.device;
     let init = |contents: &[u8], usage| {
         dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
@@ -194,7 +194,7 @@ fn evaluate(
     let input_buf = init(bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
     let frame_buf = init(bytemuck::bytes_of(frame), wgpu::BufferUsages::UNIFORM);
     let material_buf = init(bytemuck::bytes_of(material), wgpu::BufferUsages::UNIFORM);
-    let out_size = (inputs.len() * 96) as u64;
+    let out_size = (inputs.len() * 112) as u64;
     let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
@@ -223,7 +223,7 @@ fn evaluate(
     bytemuck::cast_slice(&bytes).to_vec()
 }
 
-const NAMES: [&str; 12] = [
+const NAMES: [&str; 13] = [
     "translucency",
     "luminance",
     "align_normal",
@@ -236,6 +236,7 @@ const NAMES: [&str; 12] = [
     "sh_irradiance",
     "aces_tonemap",
     "falloff_select",
+    "sward_light",
 ];
 
 #[test]
@@ -304,6 +305,7 @@ fn wgsl_model_matches_cpu_reference() {
                 err3(Vec3::new(g(4).y, g(4).z, g(4).w), irradiance) / irradiance.max_element().max(1.0),
                 err3(g(5).truncate(), model::aces_tonemap(c.col * 8.0)),
                 (g(5).w - selected).abs(),
+                (g(6).x - model::sward_light(c.lum, c.d)).abs(),
             ];
             for (w, e) in worst.iter_mut().zip(e) {
                 *w = w.max(e);

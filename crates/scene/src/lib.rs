@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 mod areas;
+mod covers;
 mod crs;
 mod dem;
 mod geojson_io;
@@ -16,6 +17,7 @@ mod scene;
 mod scene_file;
 
 pub use areas::{Stand, fill, read_areas};
+pub use covers::{BUILTIN_COVERS, GroundSpec, builtin_cover, trunk_radius, trunks};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
 pub use inventory::{
@@ -25,7 +27,7 @@ pub use inventory::{
 pub use optics::{optics_file, stored_fit};
 pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{
-    DEFAULT_CLEARANCE, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE, STILL_SUN, Scene,
+    DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE, STILL_SUN, Scene,
     SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
 pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file, parse_scene};

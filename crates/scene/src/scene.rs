@@ -97,7 +97,12 @@ pub struct Scene {
     pub frame: SceneFrame,
     /// The plant-free corridor along the camera path, if any.
     pub corridor: Option<Corridor>,
+    /// Ground vegetation: cover types and where they grow (`None`: bare ground).
+    pub ground_cover: Option<crate::covers::GroundSpec>,
 }
+
+/// The built-in scene's ground cover.
+pub const DEFAULT_COVER: &str = "meadow";
 
 /// Metres either side of the default walk kept free of trunks.
 pub const DEFAULT_CLEARANCE: f32 = 2.5;
@@ -162,7 +167,9 @@ impl Scene {
             let (model, optics) = load_builtin(name)?;
             species.push(SceneSpecies { name: name.into(), model, optics, weight, scale_range });
         }
-        Scene::build_clear(terrain, species, plants, seed, Some(corridor))
+        let mut scene = Scene::build_clear(terrain, species, plants, seed, Some(corridor))?;
+        scene.ground_cover = Some(crate::covers::GroundSpec::uniform(DEFAULT_COVER)?);
+        Ok(scene)
     }
 
     /// One plant of a built-in species at the origin, on a small flat-ish terrain.
@@ -217,7 +224,7 @@ impl Scene {
         let ground = sylva_plants::texture::ground(seed as u32 ^ GROUND_TEXTURE_SEED);
         let lod_sets = species.iter().map(|s| build_lod_sets(&s.model, name_seed(&s.name))).collect();
         let frame = SceneFrame::new(None, (0.0, 0.0))?;
-        Ok(Scene { terrain, ground, species, population, lod_sets, frame, corridor })
+        Ok(Scene { terrain, ground, species, population, lod_sets, frame, corridor, ground_cover: None })
     }
 
     /// The default still's camera (`sylva render` without `--eye`): a walker's eye 6 m in

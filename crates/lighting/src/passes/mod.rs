@@ -4,6 +4,7 @@
 //! inside the lighting (and shadow) render pass and record into it.
 
 pub(crate) mod blit;
+pub(crate) mod ground;
 pub(crate) mod lighting;
 pub(crate) mod points;
 pub(crate) mod prepass;

@@ -15,6 +15,7 @@ use crate::instances::{InstanceChunks, PolygonInstances};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::passes::Geometry;
 use crate::passes::blit::BlitPass;
+use crate::passes::ground::GroundPass;
 use crate::passes::lighting::LightingPass;
 use crate::passes::points::PointsPass;
 use crate::passes::prepass::PrepassPass;
@@ -44,6 +45,10 @@ pub struct Renderer {
     lighting: LightingPass,
     prepass: Option<PrepassPass>,
     points: PointsPass,
+    /// Ground vegetation (with a ground cover).
+    ground: Option<GroundPass>,
+    /// World (x, z) corners of the cover tint map.
+    cover_bounds: Option<([f32; 2], [f32; 2])>,
     tonemap: Option<ToneMapPass>,
     taa: Option<TaaPass>,
     blit: Option<BlitPass>,
@@ -144,7 +149,12 @@ impl Renderer {
             config.shadow_size
         };
         let shadow = ShadowPass::new(device, &layouts, map_size);
-        let frame = FrameBindings::new(device, &layouts, &shadow.view);
+        // Without a ground cover the tint map is one transparent texel: the terrain as drawn.
+        let blank = RgbaImage::from_pixel(1, 1, image::Rgba([0, 0, 0, 0]));
+        let tint_image = scene.ground_cover.map_or(&blank, |g| g.tint);
+        let tint = crate::textures::upload(device, queue, tint_image, None, "cover tint");
+        let tint_view = tint.create_view(&Default::default());
+        let frame = FrameBindings::new(device, &layouts, &shadow.view, &tint_view);
         let species = (scene.species.iter().enumerate())
             .map(|(i, s)| SpeciesGpu::new((device, queue), &layouts, &samplers, s, i))
             .collect::<Result<Vec<_>, _>>()?;
@@ -169,6 +179,8 @@ impl Renderer {
                 config.points_shaded_once,
                 samples,
             ),
+            ground: scene.ground_cover.map(|g| GroundPass::new(device, &layouts, lit, samples, g.covers)),
+            cover_bounds: scene.ground_cover.map(|g| g.tint_bounds),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
             taa: config.taa.then(|| TaaPass::new(device, &targets, lit)),
             blit: None,
@@ -269,6 +281,9 @@ impl Renderer {
         let polygons = PolygonInstances::new(self.species.len(), visible, casters, eye, self.terrain.origin);
         let points = self.points.prepare((device, queue), settings, visible, casters);
         self.instances.write(device, queue, &polygons.data);
+        if let Some(g) = &mut self.ground {
+            g.prepare((device, queue), &visible.ground, &settings.camera);
+        }
 
         let t_encode = Instant::now();
         let mut stats = FrameStats::default();
@@ -299,6 +314,12 @@ impl Renderer {
         self.lighting.record(&mut enc, &self.targets, &self.frame, &self.sky, &geometry, &self.points, ts, &mut stats);
         stats.instances += (visible.instances() - visible.count(Representation::Polygons)) as u64;
         (stats.points, stats.lines) = (points.main.points, points.main.lines);
+        let ground_ran = self.ground.as_ref().is_some_and(GroundPass::active);
+        if let Some(g) = self.ground.as_ref().filter(|g| g.active()) {
+            let ts = self.timer.as_ref().map(PassTimer::ground);
+            g.record(&mut enc, &self.targets, &self.frame, ts, &mut stats);
+            stats.ground_candidates = visible.ground.evaluated();
+        }
         if let Some(t) = &mut self.taa {
             t.record(queue, &mut enc, self.targets.lit_view(), &settings.camera);
             stats.draw_calls += 1;
@@ -308,7 +329,7 @@ impl Renderer {
             stats.draw_calls += 1;
         }
         if let Some(t) = &mut self.timer {
-            t.resolve(&mut enc, draw_shadows);
+            t.resolve(&mut enc, draw_shadows, ground_ran);
         }
 
         let t_submit = Instant::now();
@@ -398,6 +419,12 @@ impl Renderer {
     /// GPU pass times of the last frame (waits for it); `None` without timestamp queries.
     pub fn pass_times(&self, gpu: &Gpu) -> Result<Option<PassTimes>, LightingError> {
         self.timer.as_ref().map(|t| t.read(gpu)).transpose()
+    }
+
+    /// Blades of ground vegetation the last frame drew as polygons and as lines (waits for
+    /// it); zeros without a ground cover.
+    pub fn ground_blades(&self, gpu: &Gpu) -> Result<(u64, u64), LightingError> {
+        self.ground.as_ref().map_or(Ok((0, 0)), |g| g.read_counts(gpu))
     }
 
     /// Whether a far cell's merged point set still has to be uploaded.

@@ -65,7 +65,15 @@ impl Renderer {
             _pad3: 0.0,
             sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
             shadow_range: [0.0; 4],
+            cover_map: self.cover_map(cam.eye),
         }
+    }
+
+    /// Camera-relative (x, z) → the cover tint map's uv (zero without a ground cover).
+    fn cover_map(&self, eye: Vec3) -> [f32; 4] {
+        let Some((lo, hi)) = self.cover_bounds else { return [0.0; 4] };
+        let scale = [1.0 / (hi[0] - lo[0]).max(1e-3), 1.0 / (hi[1] - lo[1]).max(1e-3)];
+        [scale[0], scale[1], (eye.x - lo[0]) * scale[0], (eye.z - lo[1]) * scale[1]]
     }
 
     /// The SH projection of the analytic sky for these settings (cached per sky).

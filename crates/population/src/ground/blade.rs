@@ -87,7 +87,7 @@ pub fn blade(tile: &GroundTile, covers: &[CoverParams], k: u32) -> Option<Blade>
         // Rows run north–south on a world grid, so they continue across tiles.
         let s = p.row_spacing;
         let x = tile.origin.x + local.x;
-        let row = (x / s).round() * s + (unit(r(6)) - 0.5) * 0.2 * s;
+        let row = (x / s + 0.5).floor() * s + (unit(r(6)) - 0.5) * 0.2 * s;
         local.x = (row - tile.origin.x).clamp(0.0, TILE_SIZE * 0.999_999);
         if cover_at(local) != ci {
             return None;

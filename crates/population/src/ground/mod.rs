@@ -248,6 +248,10 @@ pub struct TileDraw {
     pub tile: Arc<GroundTile>,
     /// Candidates to evaluate: every blade that any point of the tile could draw.
     pub evaluate: u32,
+    /// Whether some of its blades may be polygons (its nearest point is in that band).
+    pub polygons: bool,
+    /// Whether some may be lines (its farthest point is past the polygon band).
+    pub lines: bool,
 }
 
 /// What a frame draws of the ground cover.
@@ -265,6 +269,12 @@ impl GroundDraws {
     /// Candidates evaluated over all tiles.
     pub fn evaluated(&self) -> u64 {
         self.tiles.iter().map(|t| t.evaluate as u64).sum()
+    }
+
+    /// Most blades that can be polygons, and most that can be lines (the lists' room).
+    pub fn bounds(&self) -> (u64, u64) {
+        let sum = |f: fn(&TileDraw) -> bool| self.tiles.iter().filter(|t| f(t)).map(|t| t.evaluate as u64).sum();
+        (sum(|t| t.polygons), sum(|t| t.lines))
     }
 }
 
@@ -419,7 +429,9 @@ impl GroundCover {
             };
             if evaluate > 0 {
                 needed += evaluate as u64;
-                out.tiles.push(TileDraw { tile: t, evaluate });
+                let far = (eye - (c + (eye - c).signum().map(|s| if s == 0.0 { 1.0 } else { s }) * -half)).length();
+                let (polygons, lines) = (d < f.polygon_distance, far >= f.polygon_distance);
+                out.tiles.push(TileDraw { tile: t, evaluate, polygons, lines });
             }
         }
         if needed > self.settings.budget as u64 {

@@ -1,0 +1,404 @@
+//! Ground vegetation: a compute pass makes the frame's candidate blades from the tile records
+//! of `FrameDraws::ground` and appends those in view to a polygon and a line list (their
+//! counts are the instance counts of two indirect draws); then a render pass over the lit
+//! frame draws the strips and the lines, depth-tested against the plants and the terrain.
+
+use glam::Vec3;
+use sylva_population::Camera;
+use sylva_population::ground::{COVER_GRID, CoverParams, GroundDraws, HEIGHT_GRID};
+
+use super::{depth_state, multisample};
+use crate::LightingError;
+use crate::gpu::Gpu;
+use crate::gpu_types::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GroundUniform};
+use crate::layouts::{BindLayouts, FrameBindings};
+use crate::settings::FrameStats;
+use crate::shaders;
+use crate::targets::FrameTargets;
+
+/// Candidates per workgroup of the choosing pass (`@workgroup_size` of `cs_select`).
+const GROUP: u32 = 64;
+/// Workgroups per row of the dispatch (`GROUP_ROW` in `grass_select.wgsl`).
+const GROUP_ROW: u32 = 32_768;
+/// Vertices of a near blade's strip (`2·SEGMENTS + 1` in `grass.wgsl`).
+const STRIP_VERTICES: u32 = 9;
+
+/// A storage buffer that grows (to the next power of two) when a frame needs more room.
+struct Grown {
+    buffer: wgpu::Buffer,
+    capacity: u64,
+    stride: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl Grown {
+    fn new(device: &wgpu::Device, label: &'static str, stride: u64, capacity: u64, usage: wgpu::BufferUsages) -> Self {
+        let buffer = Self::make(device, label, stride * capacity, usage);
+        Self { buffer, capacity, stride, usage, label }
+    }
+
+    fn make(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage, mapped_at_creation: false })
+    }
+
+    /// Makes room for `n` elements (at most `limit`); true if the buffer was replaced.
+    fn reserve(&mut self, device: &wgpu::Device, n: u64, limit: u64) -> bool {
+        if n <= self.capacity {
+            return false;
+        }
+        self.capacity = n.next_power_of_two().min(limit).max(n.min(limit));
+        self.buffer = Self::make(device, self.label, self.capacity * self.stride, self.usage);
+        true
+    }
+}
+
+/// The ground vegetation's passes and buffers.
+pub(crate) struct GroundPass {
+    select: wgpu::ComputePipeline,
+    finish: wgpu::ComputePipeline,
+    select_layout: wgpu::BindGroupLayout,
+    draw_layout: wgpu::BindGroupLayout,
+    strips: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    uniform: wgpu::Buffer,
+    covers: wgpu::Buffer,
+    tiles: Grown,
+    chunks: Grown,
+    polygon_list: Grown,
+    line_list: Grown,
+    args: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// Bind groups of this frame: choosing, strips, lines.
+    groups: Option<(wgpu::BindGroup, wgpu::BindGroup, wgpu::BindGroup)>,
+    /// Workgroups this frame (0: nothing to draw).
+    dispatch: u32,
+    /// Most blades one list may hold on this device.
+    limit: u64,
+}
+
+fn storage(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
+}
+
+/// The GPU table of cover types (index 0: none).
+pub(crate) fn gpu_covers(covers: &[CoverParams]) -> Vec<GpuCover> {
+    covers
+        .iter()
+        .map(|c| GpuCover {
+            accept: c.accept,
+            height_min: c.height.0,
+            height_max: c.height.1,
+            width: c.width,
+            bend: c.bend,
+            color_variation: c.color_variation,
+            clumping: c.clumping,
+            row_spacing: c.row_spacing,
+            base_color: c.base_color,
+            lai: c.leaf_area_index(),
+            tip_color: c.tip_color,
+            _pad: 0.0,
+        })
+        .collect()
+}
+
+/// A tile's GPU record, camera-relative.
+pub(crate) fn gpu_tile(t: &sylva_population::ground::GroundTile, evaluate: u32, eye: Vec3) -> GpuGroundTile {
+    let mut covers = [0u32; 64];
+    for (i, c) in t.covers.iter().enumerate() {
+        covers[i / 4] |= (*c as u32) << ((i % 4) * 8);
+    }
+    debug_assert_eq!(t.covers.len(), COVER_GRID * COVER_GRID);
+    let mut heights = [0.0; HEIGHT_GRID * HEIGHT_GRID];
+    for (h, w) in heights.iter_mut().zip(&t.heights) {
+        *h = w - eye.y;
+    }
+    let mut trunks = [[0.0; 4]; 8];
+    for (o, tr) in trunks.iter_mut().zip(&t.trunks) {
+        *o = [tr[0], tr[1], tr[2], 0.0];
+    }
+    GpuGroundTile {
+        origin: [t.origin.x - eye.x, t.origin.y - eye.z],
+        seed: t.seed,
+        trunk_count: t.trunks.len().min(8) as u32,
+        evaluate,
+        _pad0: 0,
+        world: t.origin.to_array(),
+        heights,
+        covers,
+        _pad1: [0; 3],
+        trunks,
+    }
+}
+
+impl GroundPass {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layouts: &BindLayouts,
+        target: wgpu::TextureFormat,
+        samples: u32,
+        covers: &[CoverParams],
+    ) -> Self {
+        use wgpu::BufferUsages as U;
+        use wgpu::ShaderStages as S;
+        let select_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("grass select"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: S::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(size_of::<GroundUniform>() as u64),
+                    },
+                    count: None,
+                },
+                storage(1, true, S::COMPUTE),
+                storage(2, true, S::COMPUTE),
+                storage(3, true, S::COMPUTE),
+                storage(4, false, S::COMPUTE),
+                storage(5, false, S::COMPUTE),
+                storage(6, false, S::COMPUTE),
+            ],
+        });
+        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("grass draw"),
+            entries: &[storage(0, true, S::VERTEX), storage(1, true, S::VERTEX)],
+        });
+        let module = shaders::GRASS_SELECT.module(device);
+        let compute_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("grass select"),
+            bind_group_layouts: &[Some(&select_layout)],
+            immediate_size: 0,
+        });
+        let compute = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&compute_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let draw_module = shaders::GRASS.module(device);
+        let layout = layouts.pipeline(device, "grass", true, Some(&draw_layout));
+        let targets = [Some(target.into())];
+        let pipeline = |entry: &str, topology: wgpu::PrimitiveTopology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &draw_module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
+                multisample: multisample(samples, false),
+                fragment: Some(wgpu::FragmentState {
+                    module: &draw_module,
+                    entry_point: Some("fs_grass"),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let table = gpu_covers(covers);
+        let covers = wgpu::util::DeviceExt::create_buffer_init(
+            device,
+            &wgpu::util::BufferInitDescriptor { label: Some("covers"), contents: bytemuck::cast_slice(&table), usage: U::STORAGE },
+        );
+        let limit = device.limits().max_storage_buffer_binding_size / size_of::<GpuBlade>() as u64;
+        let blade = size_of::<GpuBlade>() as u64;
+        Self {
+            select: compute("cs_select"),
+            finish: compute("cs_finish"),
+            select_layout,
+            draw_layout,
+            strips: pipeline("vs_blade", wgpu::PrimitiveTopology::TriangleStrip),
+            lines: pipeline("vs_line", wgpu::PrimitiveTopology::LineList),
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("ground frame"),
+                size: size_of::<GroundUniform>() as u64,
+                usage: U::UNIFORM | U::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            covers,
+            tiles: Grown::new(device, "ground tiles", size_of::<GpuGroundTile>() as u64, 256, U::STORAGE | U::COPY_DST),
+            chunks: Grown::new(device, "ground chunks", 8, 4096, U::STORAGE | U::COPY_DST),
+            polygon_list: Grown::new(device, "blade polygons", blade, 1 << 16, U::STORAGE),
+            line_list: Grown::new(device, "blade lines", blade, 1 << 18, U::STORAGE),
+            args: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("grass draws"),
+                size: 2 * size_of::<GpuDrawArgs>() as u64,
+                usage: U::STORAGE | U::INDIRECT | U::COPY_DST | U::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("grass counts"),
+                size: 2 * size_of::<GpuDrawArgs>() as u64,
+                usage: U::MAP_READ | U::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            groups: None,
+            dispatch: 0,
+            limit,
+        }
+    }
+
+    /// Writes this frame's tiles, chunks, constants and zeroed draw counts.
+    pub(crate) fn prepare(&mut self, gpu: (&wgpu::Device, &wgpu::Queue), draws: &GroundDraws, camera: &Camera) {
+        let (device, queue) = gpu;
+        let eye = camera.eye;
+        let tiles: Vec<GpuGroundTile> = draws.tiles.iter().map(|t| gpu_tile(&t.tile, t.evaluate, eye)).collect();
+        let mut chunks: Vec<[u32; 2]> = Vec::new();
+        for (i, t) in draws.tiles.iter().enumerate() {
+            chunks.extend((0..t.evaluate.div_ceil(GROUP)).map(|c| [i as u32, c * GROUP]));
+        }
+        self.dispatch = chunks.len() as u32;
+        if chunks.is_empty() {
+            return;
+        }
+        let (polygons, lines) = draws.bounds();
+        let mut grown = self.tiles.reserve(device, tiles.len() as u64, u64::MAX);
+        grown |= self.chunks.reserve(device, chunks.len() as u64, u64::MAX);
+        grown |= self.polygon_list.reserve(device, polygons, self.limit);
+        grown |= self.line_list.reserve(device, lines, self.limit);
+        if grown || self.groups.is_none() {
+            self.groups = Some(self.bind_groups(device));
+        }
+        queue.write_buffer(&self.tiles.buffer, 0, bytemuck::cast_slice(&tiles));
+        queue.write_buffer(&self.chunks.buffer, 0, bytemuck::cast_slice(&chunks));
+        let planes = sylva_population::Frustum::from_view_projection(camera.projection() * camera.view_rotation()).planes;
+        let f = draws.frame;
+        let u = GroundUniform {
+            planes: planes.map(|p| p.to_array()),
+            polygon_distance: f.polygon_distance,
+            line_distance: f.line_distance,
+            pixel_angle: f.pixel_angle,
+            line_px: f.line_px,
+            thin: f.thin,
+            candidates: f.candidates,
+            groups: self.dispatch,
+            polygon_capacity: self.polygon_list.capacity as u32,
+            line_capacity: self.line_list.capacity as u32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        let args = [
+            GpuDrawArgs { vertex_count: STRIP_VERTICES, instance_count: 0, first_vertex: 0, first_instance: 0 },
+            GpuDrawArgs { vertex_count: 2, instance_count: 0, first_vertex: 0, first_instance: 0 },
+        ];
+        queue.write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
+    }
+
+    fn bind_groups(&self, device: &wgpu::Device) -> (wgpu::BindGroup, wgpu::BindGroup, wgpu::BindGroup) {
+        let select = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("grass select"),
+            layout: &self.select_layout,
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, &self.tiles.buffer),
+                entry(2, &self.covers),
+                entry(3, &self.chunks.buffer),
+                entry(4, &self.polygon_list.buffer),
+                entry(5, &self.line_list.buffer),
+                entry(6, &self.args),
+            ],
+        });
+        let draw = |list: &wgpu::Buffer, label: &str| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &self.draw_layout,
+                entries: &[entry(0, &self.covers), entry(1, list)],
+            })
+        };
+        (select, draw(&self.polygon_list.buffer, "grass strips"), draw(&self.line_list.buffer, "grass lines"))
+    }
+
+    /// Whether this frame draws any blade.
+    pub(crate) fn active(&self) -> bool {
+        self.dispatch > 0
+    }
+
+    /// Records the choosing pass and the drawing pass (over the lit frame), then copies the
+    /// draw counts for [`GroundPass::read_counts`].
+    pub(crate) fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        frame: &FrameBindings,
+        timestamps: Option<wgpu::RenderPassTimestampWrites>,
+        stats: &mut FrameStats,
+    ) {
+        let Some((select, strips, lines)) = &self.groups else { return };
+        if self.dispatch == 0 {
+            return;
+        }
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("grass select"), timestamp_writes: None });
+            pass.set_pipeline(&self.select);
+            pass.set_bind_group(0, select, &[]);
+            pass.dispatch_workgroups(self.dispatch.min(GROUP_ROW), self.dispatch.div_ceil(GROUP_ROW), 1);
+            pass.set_pipeline(&self.finish);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ground"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: targets.pass_color_view(),
+                depth_slice: None,
+                resolve_target: targets.resolve_view(),
+                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: targets.pass_depth_view(),
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &frame.scene, &[]);
+        pass.set_pipeline(&self.strips);
+        pass.set_bind_group(1, strips, &[]);
+        pass.draw_indirect(&self.args, 0);
+        pass.set_pipeline(&self.lines);
+        pass.set_bind_group(1, lines, &[]);
+        pass.draw_indirect(&self.args, size_of::<GpuDrawArgs>() as u64);
+        drop(pass);
+        enc.copy_buffer_to_buffer(&self.args, 0, &self.readback, 0, 2 * size_of::<GpuDrawArgs>() as u64);
+        stats.draw_calls += 2;
+    }
+
+    /// Blades the last frame drew as polygons and as lines (waits for it).
+    pub(crate) fn read_counts(&self, gpu: &Gpu) -> Result<(u64, u64), LightingError> {
+        if self.dispatch == 0 {
+            return Ok((0, 0));
+        }
+        let bytes = gpu.map_read(&self.readback)?;
+        let a: &[GpuDrawArgs] = bytemuck::cast_slice(&bytes);
+        Ok((a[0].instance_count as u64, a[1].instance_count as u64))
+    }
+}
