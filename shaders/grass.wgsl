@@ -119,9 +119,12 @@ fn vs_blade(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) ->
     return out;
 }
 
+// Far blades, one line each, drawn without instancing (an instance of two vertices costs the
+// rasteriser a draw of its own on CPU adapters): vertices 2i and 2i + 1 are blade i's base
+// and tip.
 @vertex
-fn vs_line(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> GrassOut {
-    let g = geometry(blades[ii]);
+fn vs_line(@builtin(vertex_index) vi: u32) -> GrassOut {
+    let g = geometry(blades[vi / 2u]);
     let t = f32(vi & 1u);
     let p = curve(g, t);
     var out: GrassOut;

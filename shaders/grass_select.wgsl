@@ -159,11 +159,14 @@ fn cs_select(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_in
     }
 }
 
-// After cs_select: the counts past the lists' room are cut to it.
+// After cs_select: the counts past the lists' room are cut to it, and the line count becomes
+// the line draw's vertex count.
 @compute @workgroup_size(1)
 fn cs_finish() {
     let p = atomicLoad(&args[0].instance_count);
     atomicStore(&args[0].instance_count, min(p, gf.polygon_capacity));
+    // Lines are drawn without instancing: two vertices a line, one instance.
     let l = atomicLoad(&args[1].instance_count);
-    atomicStore(&args[1].instance_count, min(l, gf.line_capacity));
+    args[1].vertex_count = 2u * min(l, gf.line_capacity);
+    atomicStore(&args[1].instance_count, 1u);
 }

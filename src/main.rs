@@ -136,6 +136,8 @@ enum BenchCommand {
     Aa(sylva::bench::aa::AaArgs),
     /// Frame cost along the walk: the baseline against each speed-up and all together.
     Frame(sylva::bench::frame::FrameArgs),
+    /// Ground vegetation: bare ground, the bands, every blade a polygon; time, FLIP, popping.
+    Ground(sylva::bench::ground::GroundArgs),
 }
 
 #[derive(Subcommand)]
@@ -215,6 +217,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Lod(a) => sylva::bench::lod::lod(&a),
             BenchCommand::Aa(a) => sylva::bench::aa::aa(&a),
             BenchCommand::Frame(a) => sylva::bench::frame::frame(&a),
+            BenchCommand::Ground(a) => sylva::bench::ground::ground(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => sylva::species_cmd::export_species(&out),

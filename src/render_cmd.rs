@@ -162,7 +162,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     write_png(&img, &a.out)?;
     let (blade_polygons, blade_lines) = frames.renderer.ground_blades(&gpu)?;
     eprintln!(
-        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} grass blades ({} polygons, {} lines), {} draw calls",
+        "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} grass blades ({} polygons, {} lines, of {} candidates), {} draw calls",
         a.out.display(),
         a.width,
         a.height,
@@ -173,6 +173,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         blade_polygons + blade_lines,
         blade_polygons,
         blade_lines,
+        stats.ground_candidates,
         stats.draw_calls
     );
     Ok(())

@@ -12,6 +12,7 @@ pub mod aa;
 pub mod cull;
 pub mod effects;
 pub mod frame;
+pub mod ground;
 pub mod lod;
 
 use std::path::Path;

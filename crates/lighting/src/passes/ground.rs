@@ -307,7 +307,7 @@ impl GroundPass {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         let args = [
             GpuDrawArgs { vertex_count: STRIP_VERTICES, instance_count: 0, first_vertex: 0, first_instance: 0 },
-            GpuDrawArgs { vertex_count: 2, instance_count: 0, first_vertex: 0, first_instance: 0 },
+            GpuDrawArgs { vertex_count: 0, instance_count: 0, first_vertex: 0, first_instance: 0 },
         ];
         queue.write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
     }
@@ -381,12 +381,16 @@ impl GroundPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &frame.scene, &[]);
+        if std::env::var("NOSTRIPS").is_err() {
         pass.set_pipeline(&self.strips);
         pass.set_bind_group(1, strips, &[]);
         pass.draw_indirect(&self.args, 0);
+        }
+        if std::env::var("NOLINES").is_err() {
         pass.set_pipeline(&self.lines);
         pass.set_bind_group(1, lines, &[]);
         pass.draw_indirect(&self.args, size_of::<GpuDrawArgs>() as u64);
+        }
         drop(pass);
         enc.copy_buffer_to_buffer(&self.args, 0, &self.readback, 0, 2 * size_of::<GpuDrawArgs>() as u64);
         stats.draw_calls += 2;
@@ -399,6 +403,6 @@ impl GroundPass {
         }
         let bytes = gpu.map_read(&self.readback)?;
         let a: &[GpuDrawArgs] = bytemuck::cast_slice(&bytes);
-        Ok((a[0].instance_count as u64, a[1].instance_count as u64))
+        Ok((a[0].instance_count as u64, a[1].vertex_count as u64 / 2))
     }
 }
