@@ -37,6 +37,14 @@ struct Blade {
     shape: u32,
 };
 
+// Twin of gpu_types::GpuLineBlade: a far blade and its lit colours at base and tip, as
+// half floats (base r, g | base b, tip r | tip g, b).
+struct LineBlade {
+    base: vec3<f32>,
+    shape: u32,
+    color: vec4<u32>,
+};
+
 // Twin of gpu_types::GroundUniform.
 struct GroundFrame {
     planes: array<vec4<f32>, 6>,

@@ -1,7 +1,8 @@
 // Chooses the frame's blades: each invocation makes one candidate blade of one tile from the
 // tile's record (the GPU twin of sylva_population::ground::blade), decides its band (twin of
-// ground::band), tests it against the view, and appends it to the polygon or the line list,
-// whose counts are the indirect draws' instance counts. Needs grass_common.wgsl before it.
+// ground::band), tests it against the view, and appends it to the polygon or the line list
+// (lines lit here, once each), whose counts are the indirect draws' counts. With model.wgsl,
+// frame.wgsl, grass_common.wgsl, grass_shape.wgsl and shadow_lookup.wgsl.
 
 @group(0) @binding(0) var<uniform> gf: GroundFrame;
 @group(0) @binding(1) var<storage, read> tiles: array<GroundTile>;
@@ -9,9 +10,28 @@
 // Per workgroup: (tile, first candidate).
 @group(0) @binding(3) var<storage, read> chunks: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read_write> polygons: array<Blade>;
-@group(0) @binding(5) var<storage, read_write> lines: array<Blade>;
+@group(0) @binding(5) var<storage, read_write> lines: array<LineBlade>;
 // [0]: polygons, [1]: lines.
 @group(0) @binding(6) var<storage, read_write> args: array<DrawArgs, 2>;
+// For lighting the lines.
+@group(0) @binding(7) var<uniform> frame: Frame;
+@group(0) @binding(8) var shadow_map: texture_depth_2d;
+@group(0) @binding(9) var shadow_sampler: sampler_comparison;
+
+// A far blade lit once, at the middle of its height: one shadow tap and one sky lookup for
+// both ends, which differ by their colour and their depth into the sward.
+fn lit_line(b: Blade) -> LineBlade {
+    let g = geometry(b);
+    let mid = curve(g, 0.5);
+    let n = align_normal(curve_normal(g, 0.5), -mid);
+    let sp = grass_params(n);
+    let shadow = blade_shadow(mid, n);
+    let top = curve(g, 1.0);
+    let c0 = blade_color(g, sp, n, -mid, 0.0, 0.0, shadow);
+    let c1 = blade_color(g, sp, n, -mid, 1.0, top.y - g.base.y, shadow);
+    let color = vec4<u32>(pack2x16float(c0.xy), pack2x16float(vec2<f32>(c0.z, c1.x)), pack2x16float(c1.yz), 0u);
+    return LineBlade(b.base, b.shape, color);
+}
 
 fn cover_at(t: u32, p: vec2<f32>) -> u32 {
     let c = floor(p / TILE_SIZE * f32(COVER_GRID));
@@ -155,7 +175,7 @@ fn cs_select(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_in
         if (i < gf.polygon_capacity) { polygons[i] = Blade(made.base, made.shape); }
     } else if (kind == 1u) {
         let i = wg_base[1] + slot;
-        if (i < gf.line_capacity) { lines[i] = Blade(made.base, made.shape); }
+        if (i < gf.line_capacity) { lines[i] = lit_line(Blade(made.base, made.shape)); }
     }
 }
 

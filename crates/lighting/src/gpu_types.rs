@@ -291,7 +291,7 @@ impl GpuInstance {
 
 
 mod ground;
-pub use ground::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GroundUniform};
+pub use ground::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
 
 #[cfg(test)]
 mod tests;

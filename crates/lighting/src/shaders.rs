@@ -51,9 +51,9 @@ shaders! {
     /// Copy of the frame into a texture of another format (a window surface).
     BLIT = ["fullscreen.wgsl", "blit.wgsl"];
     /// Choosing the frame's blades of ground vegetation (compute).
-    GRASS_SELECT = ["grass_common.wgsl", "grass_select.wgsl"];
+    GRASS_SELECT = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "grass_shape.wgsl", "grass_select.wgsl", "shadow_lookup.wgsl"];
     /// Drawing the chosen blades: strips near, lines further out.
-    GRASS = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
+    GRASS = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
     /// Compute harness that evaluates the model functions (used by the GPU twin test).
     MODEL_EVAL = ["model.wgsl", "frame.wgsl", "model_eval.wgsl"];
 }

@@ -71,6 +71,19 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// A far blade chosen for a line (`LineBlade`), lit by the choosing pass: its base and
+    /// shape as in [`GpuBlade`], and its colours at base and tip as half floats.
+    pub struct GpuLineBlade as "LineBlade" {
+        /// Camera-relative base.
+        pub base: [f32; 3],
+        /// Packed shape (see [`GpuBlade::shape`]).
+        pub shape: u32,
+        /// Base r, g | base b, tip r | tip g, b (two half floats a word); padding.
+        pub color: [u32; 4],
+    }
+}
+
+gpu_struct! {
     /// The blade pass's per-frame constants (`GroundFrame`).
     pub struct GroundUniform as "GroundFrame" {
         /// Camera-relative frustum planes (inward normals; n·p + d ≥ 0 inside).

@@ -10,7 +10,7 @@ use sylva_population::ground::{COVER_GRID, CoverParams, GroundDraws, HEIGHT_GRID
 use super::{depth_state, multisample};
 use crate::LightingError;
 use crate::gpu::Gpu;
-use crate::gpu_types::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GroundUniform};
+use crate::gpu_types::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
@@ -69,11 +69,13 @@ pub(crate) struct GroundPass {
     line_list: Grown,
     args: wgpu::Buffer,
     readback: wgpu::Buffer,
-    /// Bind groups of this frame: choosing, strips, lines.
-    groups: Option<(wgpu::BindGroup, wgpu::BindGroup, wgpu::BindGroup)>,
+    /// Bind groups of this frame: choosing, drawing.
+    groups: Option<(wgpu::BindGroup, wgpu::BindGroup)>,
+    /// The frame uniform, the shadow map and its sampler, for lighting the lines.
+    light: (wgpu::Buffer, wgpu::TextureView, wgpu::Sampler),
     /// Workgroups this frame (0: nothing to draw).
     dispatch: u32,
-    /// Most blades one list may hold on this device.
+    /// Most bytes a list may hold on this device (its largest storage binding).
     limit: u64,
 }
 
@@ -145,11 +147,13 @@ pub(crate) fn gpu_tile(t: &sylva_population::ground::GroundTile, evaluate: u32, 
 }
 
 impl GroundPass {
+    /// The passes for a frame target of `target` format and `samples`; the lines are lit with
+    /// the frame's uniform buffer and shadow map.
     pub(crate) fn new(
         device: &wgpu::Device,
         layouts: &BindLayouts,
-        target: wgpu::TextureFormat,
-        samples: u32,
+        (target, samples): (wgpu::TextureFormat, u32),
+        (frame, shadow_map): (&FrameBindings, &wgpu::TextureView),
         covers: &[CoverParams],
     ) -> Self {
         use wgpu::BufferUsages as U;
@@ -173,11 +177,37 @@ impl GroundPass {
                 storage(4, false, S::COMPUTE),
                 storage(5, false, S::COMPUTE),
                 storage(6, false, S::COMPUTE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 7,
+                    visibility: S::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(size_of::<crate::gpu_types::FrameUniform>() as u64),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 8,
+                    visibility: S::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 9,
+                    visibility: S::COMPUTE,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
             ],
         });
         let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("grass draw"),
-            entries: &[storage(0, true, S::VERTEX), storage(1, true, S::VERTEX)],
+            entries: &[storage(0, true, S::VERTEX), storage(1, true, S::VERTEX), storage(2, true, S::VERTEX)],
         });
         let module = shaders::GRASS_SELECT.module(device);
         let compute_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -226,7 +256,7 @@ impl GroundPass {
             device,
             &wgpu::util::BufferInitDescriptor { label: Some("covers"), contents: bytemuck::cast_slice(&table), usage: U::STORAGE },
         );
-        let limit = device.limits().max_storage_buffer_binding_size / size_of::<GpuBlade>() as u64;
+        let limit = device.limits().max_storage_buffer_binding_size;
         let blade = size_of::<GpuBlade>() as u64;
         Self {
             select: compute("cs_select"),
@@ -245,7 +275,7 @@ impl GroundPass {
             tiles: Grown::new(device, "ground tiles", size_of::<GpuGroundTile>() as u64, 256, U::STORAGE | U::COPY_DST),
             chunks: Grown::new(device, "ground chunks", 8, 4096, U::STORAGE | U::COPY_DST),
             polygon_list: Grown::new(device, "blade polygons", blade, 1 << 16, U::STORAGE),
-            line_list: Grown::new(device, "blade lines", blade, 1 << 18, U::STORAGE),
+            line_list: Grown::new(device, "blade lines", size_of::<GpuLineBlade>() as u64, 1 << 18, U::STORAGE),
             args: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("grass draws"),
                 size: 2 * size_of::<GpuDrawArgs>() as u64,
@@ -259,6 +289,17 @@ impl GroundPass {
                 mapped_at_creation: false,
             }),
             groups: None,
+            light: (
+                frame.buffer.clone(),
+                shadow_map.clone(),
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("grass shadow compare"),
+                    mag_filter: wgpu::FilterMode::Linear,
+                    min_filter: wgpu::FilterMode::Linear,
+                    compare: Some(wgpu::CompareFunction::LessEqual),
+                    ..Default::default()
+                }),
+            ),
             dispatch: 0,
             limit,
         }
@@ -280,8 +321,8 @@ impl GroundPass {
         let (polygons, lines) = draws.bounds();
         let mut grown = self.tiles.reserve(device, tiles.len() as u64, u64::MAX);
         grown |= self.chunks.reserve(device, chunks.len() as u64, u64::MAX);
-        grown |= self.polygon_list.reserve(device, polygons, self.limit);
-        grown |= self.line_list.reserve(device, lines, self.limit);
+        grown |= self.polygon_list.reserve(device, polygons, self.limit / self.polygon_list.stride);
+        grown |= self.line_list.reserve(device, lines, self.limit / self.line_list.stride);
         if grown || self.groups.is_none() {
             self.groups = Some(self.bind_groups(device));
         }
@@ -312,7 +353,7 @@ impl GroundPass {
         queue.write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
     }
 
-    fn bind_groups(&self, device: &wgpu::Device) -> (wgpu::BindGroup, wgpu::BindGroup, wgpu::BindGroup) {
+    fn bind_groups(&self, device: &wgpu::Device) -> (wgpu::BindGroup, wgpu::BindGroup) {
         let select = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("grass select"),
             layout: &self.select_layout,
@@ -324,16 +365,17 @@ impl GroundPass {
                 entry(4, &self.polygon_list.buffer),
                 entry(5, &self.line_list.buffer),
                 entry(6, &self.args),
+                entry(7, &self.light.0),
+                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&self.light.1) },
+                wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::Sampler(&self.light.2) },
             ],
         });
-        let draw = |list: &wgpu::Buffer, label: &str| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(label),
-                layout: &self.draw_layout,
-                entries: &[entry(0, &self.covers), entry(1, list)],
-            })
-        };
-        (select, draw(&self.polygon_list.buffer, "grass strips"), draw(&self.line_list.buffer, "grass lines"))
+        let draw = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("grass draw"),
+            layout: &self.draw_layout,
+            entries: &[entry(0, &self.covers), entry(1, &self.polygon_list.buffer), entry(2, &self.line_list.buffer)],
+        });
+        (select, draw)
     }
 
     /// Whether this frame draws any blade.
@@ -351,7 +393,7 @@ impl GroundPass {
         timestamps: Option<wgpu::RenderPassTimestampWrites>,
         stats: &mut FrameStats,
     ) {
-        let Some((select, strips, lines)) = &self.groups else { return };
+        let Some((select, draw)) = &self.groups else { return };
         if self.dispatch == 0 {
             return;
         }
@@ -381,16 +423,11 @@ impl GroundPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &frame.scene, &[]);
-        if std::env::var("NOSTRIPS").is_err() {
+        pass.set_bind_group(1, draw, &[]);
         pass.set_pipeline(&self.strips);
-        pass.set_bind_group(1, strips, &[]);
         pass.draw_indirect(&self.args, 0);
-        }
-        if std::env::var("NOLINES").is_err() {
         pass.set_pipeline(&self.lines);
-        pass.set_bind_group(1, lines, &[]);
         pass.draw_indirect(&self.args, size_of::<GpuDrawArgs>() as u64);
-        }
         drop(pass);
         enc.copy_buffer_to_buffer(&self.args, 0, &self.readback, 0, 2 * size_of::<GpuDrawArgs>() as u64);
         stats.draw_calls += 2;

@@ -161,6 +161,9 @@ impl Renderer {
         let terrain = TerrainGpu::new((device, queue), &layouts, &samplers, &scene.terrain, scene.ground);
         let lit = targets.lit_format();
         let sets: Vec<_> = scene.species.iter().map(|s| (s.lod, s.optics)).collect();
+        let ground = scene
+            .ground_cover
+            .map(|g| GroundPass::new(device, &layouts, (lit, samples), (&frame, &shadow.view), g.covers));
         Ok(Self {
             frame,
             species,
@@ -179,7 +182,7 @@ impl Renderer {
                 config.points_shaded_once,
                 samples,
             ),
-            ground: scene.ground_cover.map(|g| GroundPass::new(device, &layouts, lit, samples, g.covers)),
+            ground,
             cover_bounds: scene.ground_cover.map(|g| g.tint_bounds),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
             taa: config.taa.then(|| TaaPass::new(device, &targets, lit)),

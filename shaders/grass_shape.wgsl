@@ -1,0 +1,101 @@
+// A blade's shape and light, shared by the choosing pass (which lights far blades once) and
+// the drawing pass (which lights near blades per vertex). Needs model.wgsl, frame.wgsl,
+// grass_common.wgsl, shadow_lookup.wgsl and the bindings `frame`, `shadow_map`,
+// `shadow_sampler` and `covers` in the same module.
+
+// Interval shift, specular, Phong exponent and translucency weight of grass.
+const GRASS_SHIFT: f32 = 0.35;
+const GRASS_SPECULAR: f32 = 0.12;
+const GRASS_SHININESS: f32 = 14.0;
+const GRASS_TRANSMISSION: f32 = 0.35;
+
+// A blade's geometry: its cover, its curve, its width axis.
+struct Geometry {
+    cover: Cover,
+    base: vec3<f32>,
+    facing: vec3<f32>,
+    side: vec3<f32>,
+    height: f32,
+    width: f32,
+    bend: f32,
+    tint: f32,
+};
+
+fn geometry(b: Blade) -> Geometry {
+    let s = unpack_shape(b.shape);
+    var g: Geometry;
+    g.cover = covers[s.cover];
+    g.base = b.base;
+    let a = s.yaw * TAU;
+    g.facing = vec3<f32>(cos(a), 0.0, sin(a));
+    g.side = vec3<f32>(-sin(a), 0.0, cos(a));
+    g.height = g.cover.height_min + (g.cover.height_max - g.cover.height_min) * s.height;
+    g.width = g.cover.width * (0.7 + 0.6 * s.width);
+    g.bend = g.cover.bend * (0.5 + s.bend);
+    g.tint = s.tint;
+    return g;
+}
+
+// Point `t` (0 base, 1 tip) of the blade's curve: a parabola leaning toward its facing.
+fn curve(g: Geometry, t: f32) -> vec3<f32> {
+    let up = g.height * t * (1.0 - 0.35 * g.bend * t);
+    return g.base + g.facing * (g.bend * g.height * t * t) + vec3<f32>(0.0, up, 0.0);
+}
+
+// The curve's unit normal at `t`: across the tangent and the width axis.
+fn curve_normal(g: Geometry, t: f32) -> vec3<f32> {
+    let tangent = g.facing * (2.0 * g.bend * g.height * t) + vec3<f32>(0.0, g.height * (1.0 - 0.7 * g.bend * t), 0.0);
+    return safe_unit(cross(g.side, tangent));
+}
+
+// The sun's visibility at point `p` (camera-relative) of a blade facing `n`: one
+// hardware-filtered shadow tap, with the normal offset toward the lit side.
+fn blade_shadow(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    if ((frame.effects & EFFECT_SHADOWS) == 0u || !in_shadow_range(p)) { return 1.0; }
+    let l = frame.to_sun;
+    let ns = select(-n, n, dot(n, l) >= 0.0);
+    let sp = frame.light_view_proj * vec4<f32>(p + ns * frame.shadow_normal_offset, 1.0);
+    return shadow_tap(vec3<f32>(sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5), sp.z));
+}
+
+// The model's parameters for grass facing `n` (aligned toward the viewer): two-sided and
+// translucent, no crown, the SH ambient where the sky light is on.
+fn grass_params(n: vec3<f32>) -> ShadeParams {
+    var sp: ShadeParams;
+    sp.effects = frame.effects & ~(EFFECT_ALIGN | EFFECT_LUMINANCE);
+    sp.two_sided = 1u;
+    sp.falloff = FALLOFF_LINEAR;
+    sp.ambient = frame.ambient;
+    if ((sp.effects & EFFECT_SKY_SH) != 0u) { sp.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale / 3.14159265); }
+    sp.shift = GRASS_SHIFT;
+    sp.sun = frame.sun_color;
+    sp.specular = GRASS_SPECULAR;
+    sp.shininess = GRASS_SHININESS;
+    sp.transmission = GRASS_TRANSMISSION;
+    return sp;
+}
+
+// The lit colour of the blade `t` of the way up (0 base, 1 tip), at height `y` above its
+// base, seen from `to_eye`, with the aligned normal `n`, its parameters and shadow.
+fn blade_color(g: Geometry, sp: ShadeParams, n: vec3<f32>, to_eye: vec3<f32>, t: f32, y: f32, shadow: f32) -> vec3<f32> {
+    let variation = 1.0 + (g.tint - 0.5) * g.cover.color_variation;
+    let albedo = mix(g.cover.base_color, g.cover.tip_color, t) * variation;
+    // Depth into the sward: from the cover's mean height down to the ground.
+    let mean_h = 0.5 * (g.cover.height_min + g.cover.height_max);
+    let sward = sward_light(1.0 - y / mean_h, g.cover.lai);
+    if (frame.view != VIEW_LIT) {
+        var term = mix(0.25, 1.0, shadow);
+        if (frame.view == VIEW_LUMINANCE_TERM) { term = sward; }
+        if (frame.view == VIEW_VISIBILITY) { term = shadow * sward; }
+        return albedo * term;
+    }
+    let c = shade(sp, albedo, n, frame.to_sun, to_eye, shadow, 1.0) * sward;
+    let fog = 1.0 - exp(-length(to_eye) * frame.fog_density);
+    return mix(c, frame.sky_horizon, fog);
+}
+
+// The lit colour at point `p` (camera-relative) of the blade, `t` of the way up, facing `n_in`.
+fn blade_lit(g: Geometry, p: vec3<f32>, n_in: vec3<f32>, t: f32) -> vec3<f32> {
+    let n = align_normal(n_in, -p);
+    return blade_color(g, grass_params(n), n, -p, t, p.y - g.base.y, blade_shadow(p, n));
+}
