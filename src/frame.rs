@@ -8,8 +8,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use sylva_lighting::gpu_types::GpuPoint;
 use sylva_lighting::{
-    FrameSettings, FrameStats, Gpu, GroundCoverAsset, Renderer, RendererConfig, SceneAssets, SpeciesAsset,
-    TerrainAsset,
+    FrameSettings, FrameStats, Gpu, GroundCoverAsset, Renderer, RendererConfig, SceneAssets, SpeciesAsset, TerrainAsset,
 };
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
@@ -21,7 +20,7 @@ use sylva_scene::Scene;
 use sylva_scene::CELL_SIZE;
 
 /// Salt of the ground vegetation's seed (from the terrain's).
-const GROUND_SEED: u32 = 0x67_7261_73;
+const GROUND_SEED: u32 = 0x6772_6173;
 
 /// Renderer plus the per-scene culling and LOD state.
 pub struct Frames {
@@ -180,7 +179,8 @@ impl Frames {
         };
         let settings = GroundSettings { viewport_height: config.renderer.height as f32, ..config.ground };
         let ground = crate::ground::ground_cover(scene, settings, scene.terrain.seed ^ GROUND_SEED)?;
-        let tint = ground.as_ref().and(scene.ground_cover.as_ref()).map(|s| crate::ground::cover_tint(s, &scene.terrain));
+        let tint =
+            ground.as_ref().and(scene.ground_cover.as_ref()).map(|s| crate::ground::cover_tint(s, &scene.terrain));
         let ground_cover = ground.as_ref().zip(tint.as_ref()).map(|(g, (img, bounds))| GroundCoverAsset {
             covers: g.covers(),
             tint: img,

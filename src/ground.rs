@@ -4,8 +4,8 @@
 use anyhow::Result;
 use glam::Vec2;
 use image::RgbaImage;
-use sylva_population::ground::{CoverParams, GroundCover, GroundSettings, NO_COVER};
 use sylva_population::Terrain;
+use sylva_population::ground::{CoverParams, GroundCover, GroundSettings, NO_COVER};
 use sylva_scene::{GroundSpec, Scene, trunk_radius, trunks};
 
 /// Most pixels a side of the cover tint map.

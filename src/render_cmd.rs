@@ -151,8 +151,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     settings.falloff_override = falloff;
     let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
     settings.exposure = exposure;
-    let config =
-        FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa).ground(a.ground.on());
+    let config = FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa).ground(a.ground.on());
     let mut frames = Frames::new(&gpu, &scene, &config)?;
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {

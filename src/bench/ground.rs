@@ -132,7 +132,7 @@ pub fn ground(a: &GroundArgs) -> Result<()> {
             &mut all,
             CONFIGS.len(),
             (1, rounds),
-            |all, _, k| Ok(draw_frame(&gpu, &mut all[k], &scene, &s)?),
+            |all, _, k| draw_frame(&gpu, &mut all[k], &scene, &s),
             |all, round, k, _| {
                 let f = &all[k];
                 let (p, l) = f.renderer.ground_blades(&gpu)?;
@@ -205,7 +205,15 @@ pub fn ground(a: &GroundArgs) -> Result<()> {
     for r in &rows {
         eprintln!(
             "{}: {:.0} ms ({:.2}× bare), FLIP {:.4}, {} blades ({} polygons, {} lines), ground pass {:.0} ms, popping +{:.3}",
-            r.config, r.median_ms, r.vs_bare, r.mean_flip, r.ground_blades, r.blade_polygons, r.blade_lines, r.ground_pass_ms, r.popping_extra
+            r.config,
+            r.median_ms,
+            r.vs_bare,
+            r.mean_flip,
+            r.ground_blades,
+            r.blade_polygons,
+            r.blade_lines,
+            r.ground_pass_ms,
+            r.popping_extra
         );
     }
     let speedup = rows[2].median_ms / rows[1].median_ms;

@@ -289,7 +289,6 @@ impl GpuInstance {
     }
 }
 
-
 mod ground;
 pub use ground::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
 

@@ -25,9 +25,8 @@ pub use gpu::{Gpu, NO_ADAPTER_HELP, adapter_score};
 pub use passes::tonemap::EXPOSURE_KEY;
 pub use renderer::{Renderer, ShadowPlan};
 pub use settings::{
-    GroundCoverAsset,
-    DebugView, FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets, SpeciesAsset,
-    TerrainAsset,
+    DebugView, FrameSettings, FrameStats, GroundCoverAsset, PassTimes, RenderTimings, RendererConfig, SceneAssets,
+    SpeciesAsset, TerrainAsset,
 };
 pub use shadow_fit::LightFit;
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};

@@ -98,7 +98,7 @@ pub const SWARD_EXTINCTION: f64 = 0.5;
 pub fn sward_light(depth: f32, lai: f32) -> f32 {
     let d = clamp01(depth as f64);
     let lai = lai as f64;
-    if !(lai > 0.0) || d == 0.0 {
+    if lai.is_nan() || lai <= 0.0 || d == 0.0 {
         return 1.0;
     }
     if lai.is_infinite() {

@@ -27,8 +27,8 @@ pub use inventory::{
 pub use optics::{optics_file, stored_fit};
 pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{
-    DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE, STILL_SUN, Scene,
-    SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
+    DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE,
+    STILL_SUN, Scene, SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
 pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file, parse_scene};
 

@@ -39,7 +39,12 @@ impl Grown {
     }
 
     fn make(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
-        device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage, mapped_at_creation: false })
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
     }
 
     /// Makes room for `n` elements (at most `limit`); true if the buffer was replaced.
@@ -254,7 +259,11 @@ impl GroundPass {
         let table = gpu_covers(covers);
         let covers = wgpu::util::DeviceExt::create_buffer_init(
             device,
-            &wgpu::util::BufferInitDescriptor { label: Some("covers"), contents: bytemuck::cast_slice(&table), usage: U::STORAGE },
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("covers"),
+                contents: bytemuck::cast_slice(&table),
+                usage: U::STORAGE,
+            },
         );
         let limit = device.limits().max_storage_buffer_binding_size;
         let blade = size_of::<GpuBlade>() as u64;
@@ -274,8 +283,14 @@ impl GroundPass {
             covers,
             tiles: Grown::new(device, "ground tiles", size_of::<GpuGroundTile>() as u64, 256, U::STORAGE | U::COPY_DST),
             chunks: Grown::new(device, "ground chunks", 8, 4096, U::STORAGE | U::COPY_DST),
-            polygon_list: Grown::new(device, "blade polygons", blade, 1 << 16, U::STORAGE),
-            line_list: Grown::new(device, "blade lines", size_of::<GpuLineBlade>() as u64, 1 << 18, U::STORAGE),
+            polygon_list: Grown::new(device, "blade polygons", blade, 1 << 16, U::STORAGE | U::COPY_SRC),
+            line_list: Grown::new(
+                device,
+                "blade lines",
+                size_of::<GpuLineBlade>() as u64,
+                1 << 18,
+                U::STORAGE | U::COPY_SRC,
+            ),
             args: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("grass draws"),
                 size: 2 * size_of::<GpuDrawArgs>() as u64,
@@ -328,7 +343,8 @@ impl GroundPass {
         }
         queue.write_buffer(&self.tiles.buffer, 0, bytemuck::cast_slice(&tiles));
         queue.write_buffer(&self.chunks.buffer, 0, bytemuck::cast_slice(&chunks));
-        let planes = sylva_population::Frustum::from_view_projection(camera.projection() * camera.view_rotation()).planes;
+        let planes =
+            sylva_population::Frustum::from_view_projection(camera.projection() * camera.view_rotation()).planes;
         let f = draws.frame;
         let u = GroundUniform {
             planes: planes.map(|p| p.to_array()),
@@ -398,7 +414,10 @@ impl GroundPass {
             return;
         }
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("grass select"), timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("grass select"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&self.select);
             pass.set_bind_group(0, select, &[]);
             pass.dispatch_workgroups(self.dispatch.min(GROUP_ROW), self.dispatch.div_ceil(GROUP_ROW), 1);
@@ -431,6 +450,17 @@ impl GroundPass {
         drop(pass);
         enc.copy_buffer_to_buffer(&self.args, 0, &self.readback, 0, 2 * size_of::<GpuDrawArgs>() as u64);
         stats.draw_calls += 2;
+    }
+
+    /// The blades the last frame drew: its polygon list and its line list (waits for it).
+    pub(crate) fn read_lists(&self, gpu: &Gpu) -> Result<(Vec<GpuBlade>, Vec<GpuLineBlade>), LightingError> {
+        let (p, l) = self.read_counts(gpu)?;
+        let read = |g: &Grown, n: u64| -> Result<Vec<u8>, LightingError> {
+            if n == 0 { Ok(Vec::new()) } else { gpu.read_buffer(&g.buffer, n * g.stride) }
+        };
+        let polygons = bytemuck::cast_slice(&read(&self.polygon_list, p)?).to_vec();
+        let lines = bytemuck::cast_slice(&read(&self.line_list, l)?).to_vec();
+        Ok((polygons, lines))
     }
 
     /// Blades the last frame drew as polygons and as lines (waits for it).

@@ -430,6 +430,15 @@ impl Renderer {
         self.ground.as_ref().map_or(Ok((0, 0)), |g| g.read_counts(gpu))
     }
 
+    /// The blades the last frame drew (camera-relative), as polygons and as lines: for tests
+    /// against the CPU reference and for tools. Waits for the frame.
+    pub fn ground_lists(
+        &self,
+        gpu: &Gpu,
+    ) -> Result<(Vec<crate::gpu_types::GpuBlade>, Vec<crate::gpu_types::GpuLineBlade>), LightingError> {
+        self.ground.as_ref().map_or(Ok((Vec::new(), Vec::new())), |g| g.read_lists(gpu))
+    }
+
     /// Whether a far cell's merged point set still has to be uploaded.
     pub fn needs_cell(&self, cell: u32) -> bool {
         !self.points.sets.has_cell(cell)

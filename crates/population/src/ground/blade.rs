@@ -60,7 +60,8 @@ pub fn blade(tile: &GroundTile, covers: &[CoverParams], k: u32) -> Option<Blade>
     let mut local = Vec2::new(unit(r(0)), unit(r(1))) * TILE_SIZE;
     let cover_at = |p: Vec2| {
         let c = (p / TILE_SIZE * COVER_GRID as f32).floor();
-        let (cx, cz) = (c.x.clamp(0.0, (COVER_GRID - 1) as f32) as usize, c.y.clamp(0.0, (COVER_GRID - 1) as f32) as usize);
+        let (cx, cz) =
+            (c.x.clamp(0.0, (COVER_GRID - 1) as f32) as usize, c.y.clamp(0.0, (COVER_GRID - 1) as f32) as usize);
         tile.covers[cz * COVER_GRID + cx]
     };
     let c0 = cover_at(local);

@@ -68,7 +68,9 @@ impl CoverParams {
 
     /// Checks ranges; the error names the cover and the value.
     pub fn check(&self) -> Result<(), PopulationError> {
-        let bad = |what: &str, v: f32| Err(PopulationError::Invalid(format!("cover {:?}: {what} {v} is out of range", self.name)));
+        let bad = |what: &str, v: f32| {
+            Err(PopulationError::Invalid(format!("cover {:?}: {what} {v} is out of range", self.name)))
+        };
         let (lo, hi) = DENSITY_RANGE;
         if !(self.density >= lo && self.density <= hi) {
             return bad(&format!("density (blades per m², {lo}..{hi})"), self.density);
@@ -79,7 +81,11 @@ impl CoverParams {
         if !(self.width > 0.0 && self.width <= 0.1) {
             return bad("width (0 < w ≤ 0.1 m)", self.width);
         }
-        for (what, v) in [("bend (0..1)", self.bend), ("color_variation (0..1)", self.color_variation), ("clumping (0..1)", self.clumping)] {
+        for (what, v) in [
+            ("bend (0..1)", self.bend),
+            ("color_variation (0..1)", self.color_variation),
+            ("clumping (0..1)", self.clumping),
+        ] {
             if !(0.0..=1.0).contains(&v) {
                 return bad(what, v);
             }
@@ -121,7 +127,7 @@ pub struct TrunkGrid {
 impl TrunkGrid {
     /// Adds a trunk at world (x, z) of radius `r` metres.
     pub fn add(&mut self, at: Vec2, r: f32) {
-        if !(r > 0.0) || !at.is_finite() {
+        if r.is_nan() || r <= 0.0 || !at.is_finite() {
             return;
         }
         let r = r.min(TILE_SIZE);
@@ -416,7 +422,11 @@ impl GroundCover {
             if !t.any_cover {
                 continue;
             }
-            let c = Vec3::new(t.origin.x + TILE_SIZE * 0.5, 0.5 * (t.y_range.0 + t.y_range.1 + tallest), t.origin.y + TILE_SIZE * 0.5);
+            let c = Vec3::new(
+                t.origin.x + TILE_SIZE * 0.5,
+                0.5 * (t.y_range.0 + t.y_range.1 + tallest),
+                t.origin.y + TILE_SIZE * 0.5,
+            );
             let half = Vec3::new(TILE_SIZE * 0.5, 0.5 * (t.y_range.1 + tallest - t.y_range.0), TILE_SIZE * 0.5);
             if !frustum.intersects_sphere(c, half.length()) {
                 continue;

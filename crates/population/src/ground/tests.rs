@@ -187,7 +187,14 @@ fn blades_per_distance_band_fall_off_monotonically() {
 
 #[test]
 fn the_bands_hand_over_at_their_distances() {
-    let f = GroundFrame { polygon_distance: 4.0, line_distance: 50.0, pixel_angle: 0.0032, line_px: 1.0, thin: 1.0, candidates: 48_000 };
+    let f = GroundFrame {
+        polygon_distance: 4.0,
+        line_distance: 50.0,
+        pixel_angle: 0.0032,
+        line_px: 1.0,
+        thin: 1.0,
+        candidates: 48_000,
+    };
     assert_eq!(band(3.9, 47_999, 0.006, &f), Band::Polygon);
     assert_eq!(band(4.1, 0, 0.006, &f), Band::Line);
     assert_eq!(band(50.0, 0, 0.006, &f), Band::None);
