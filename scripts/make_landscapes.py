@@ -222,9 +222,9 @@ def park():
     thicket = ring([(20, 200), (80, 190), (85, 280), (15, 285)])
     stands = {"type": "FeatureCollection", "features": [
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [meadow, pond]},
-         "properties": {"name": "flower meadow", "density": 6000, "species": {"poppy": 0.4, "cornflower": 0.35, "buttercup": 0.25}}},
+         "properties": {"name": "flower meadow", "density": 6000, "species": {"poppy": 0.4, "cornflower": 0.35, "buttercup": 0.25}, "cover": "meadow"}},
         {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [thicket]},
-         "properties": {"name": "hazel thicket", "density": 500, "species": {"Corylus avellana": 1.0}, "min_spacing": 2.5, "height": [2.0, 4.0]}},
+         "properties": {"name": "hazel thicket", "density": 500, "species": {"Corylus avellana": 1.0}, "min_spacing": 2.5, "height": [2.0, 4.0], "cover": "forest_floor"}},
     ]}
     with open(os.path.join(PARK, "stands.geojson"), "w") as f:
         json.dump(stands, f)

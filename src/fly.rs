@@ -61,6 +61,9 @@ pub struct FlyArgs {
     /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
     #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
+    /// Ground vegetation of the scene's cover (`off`: bare, painted ground; see `bench ground`).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub ground: crate::Switch,
     /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
     #[arg(long)]
     pub video: Option<PathBuf>,
@@ -82,11 +85,13 @@ struct FrameRow {
     wait_ms: f64,
     gpu_shadow_ms: Option<f64>,
     gpu_lighting_ms: Option<f64>,
+    gpu_ground_ms: Option<f64>,
     readback_ms: f64,
     visible_plants: u64,
     triangles: u64,
     points: u64,
     lines: u64,
+    ground_blades: u64,
     draw_calls: u32,
 }
 
@@ -113,8 +118,8 @@ macro_rules! columns {
 /// test holds the two together).
 const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
-    ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, ms readback_ms,
-    count visible_plants, count triangles, count points, count lines, count draw_calls,
+    ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
+    count visible_plants, count triangles, count points, count lines, count ground_blades, count draw_calls,
 ];
 
 fn column(r: &FrameRow, name: &str) -> Option<f64> {
@@ -206,7 +211,8 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .hdr(a.hdr.on())
         .cell_size(loaded.cell_size)
         .shadow_cache(a.shadow_cache.on())
-        .aa(a.aa);
+        .aa(a.aa)
+        .ground(a.ground.on());
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
@@ -295,6 +301,7 @@ impl Walk<'_> {
             let wait_ms = tw.elapsed().as_secs_f64() * 1e3;
             let total_ms = t0.elapsed().as_secs_f64() * 1e3;
             let passes = frames.renderer.pass_times(gpu)?;
+            let (blade_polygons, blade_lines) = frames.renderer.ground_blades(gpu)?;
             let tr = Instant::now();
             if !a.no_frames || video.is_some() {
                 let _r = tracing::info_span!("readback+png").entered();
@@ -319,11 +326,13 @@ impl Walk<'_> {
                 wait_ms,
                 gpu_shadow_ms: passes.map(|p| p.shadow_ms),
                 gpu_lighting_ms: passes.map(|p| p.lighting_ms),
+                gpu_ground_ms: passes.map(|p| p.ground_ms),
                 readback_ms: tr.elapsed().as_secs_f64() * 1e3,
                 visible_plants: stats.instances,
                 triangles: stats.triangles,
                 points: stats.points,
                 lines: stats.lines,
+                ground_blades: blade_polygons + blade_lines,
                 draw_calls: stats.draw_calls,
             });
             if let Some(r) = rows.last() {

@@ -41,6 +41,9 @@ pub struct ViewArgs {
     /// Anti-aliasing to start with (M cycles through what the adapter offers).
     #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
+    /// Ground vegetation to start with (G toggles the blades).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub ground: crate::Switch,
 }
 
 struct Gfx {
@@ -63,6 +66,8 @@ struct App {
     effects: Effects,
     quality: f32,
     lod: bool,
+    /// Whether the blades of the ground cover are drawn (G).
+    blades: bool,
     /// Position along the camera path (0..1) while it is being walked.
     walking: Option<f32>,
     keys: std::collections::HashSet<KeyCode>,
@@ -118,7 +123,8 @@ impl App {
         let fc = FramesConfig::new(config.width, config.height)
             .cell_size(self.scene.cell_size)
             .aa(self.aa)
-            .shadow_cache(true);
+            .shadow_cache(true)
+            .ground(self.args.ground.on());
         let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
         Ok(Gfx { window, surface, config, gpu, frames })
     }
@@ -174,7 +180,7 @@ impl App {
         self.last = Instant::now();
         self.step(dt);
         let cam = self.camera(0.0);
-        let (sun, effects, quality, lod) = (self.sun, self.effects, self.quality, self.lod);
+        let (sun, effects, quality, lod, blades) = (self.sun, self.effects, self.quality, self.lod, self.blades);
         let Some(g) = self.gfx.as_mut() else { return Ok(()) };
         if g.config.width == 0 || g.config.height == 0 {
             return Ok(()); // minimised
@@ -193,6 +199,9 @@ impl App {
         s.effects = effects;
         g.frames.lod.settings.quality = quality;
         g.frames.lod.settings.enabled = lod;
+        if let Some(ground) = &mut g.frames.ground {
+            ground.settings.enabled = blades;
+        }
         let t = Instant::now();
         let stats = draw_frame(&g.gpu, &mut g.frames, &self.scene.scene, &s)?;
         let view = frame.texture.create_view(&Default::default());
@@ -244,6 +253,7 @@ impl App {
             KeyCode::Equal | KeyCode::NumpadAdd => self.quality = (self.quality * 1.25).min(8.0),
             KeyCode::Minus | KeyCode::NumpadSubtract => self.quality = (self.quality / 1.25).max(0.1),
             KeyCode::KeyL => self.lod = !self.lod,
+            KeyCode::KeyG => self.blades = !self.blades,
             KeyCode::KeyM => self.cycle_aa(),
             KeyCode::KeyP => self.walking = if self.walking.is_some() { None } else { Some(0.0) },
             _ => {}
@@ -263,7 +273,8 @@ impl App {
             let fc = FramesConfig::new(g.config.width, g.config.height)
                 .cell_size(self.scene.cell_size)
                 .aa(next)
-                .shadow_cache(true);
+                .shadow_cache(true)
+                .ground(self.args.ground.on());
             if let Ok(f) = Frames::new(&g.gpu, &self.scene.scene, &fc) {
                 g.frames = f;
                 self.aa = next;
@@ -371,6 +382,7 @@ pub fn view(args: ViewArgs) -> Result<()> {
         effects: Effects::ALL,
         quality: 1.0,
         lod: true,
+        blades: true,
         walking: None,
         keys: Default::default(),
         looking: false,

@@ -45,6 +45,9 @@ pub struct FrameArgs {
     /// Anti-aliasing of every row (see `bench aa` for the methods compared).
     #[arg(long, value_enum, default_value_t = crate::Aa::None)]
     pub aa: crate::Aa,
+    /// Ground vegetation in every row (see `bench ground` for its own cost).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub ground: crate::Switch,
 }
 
 /// One configuration of the frame's speed-ups.
@@ -108,7 +111,8 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
                 .depth_prepass(p.depth_prepass)
                 .indexed_quads(p.indexed_quads)
                 .points_shaded_once(p.points_shaded_once)
-                .aa(a.aa);
+                .aa(a.aa)
+                .ground(a.ground.on());
             Frames::new(&gpu, &loaded.scene, &c)
         })
         .collect::<Result<_>>()?;

@@ -27,6 +27,9 @@ pub struct Stand {
     pub min_spacing: Option<f64>,
     /// Height range, metres (`None`: the species' scale range).
     pub height: Option<(f64, f64)>,
+    /// The `cover` property: the ground cover growing in it (`None`: the area's or the
+    /// scene's).
+    pub cover: Option<String>,
 }
 
 impl Stand {
@@ -121,7 +124,11 @@ pub fn read_areas(path: &Path, frame: &SceneFrame) -> Result<Vec<Stand>> {
             };
             let name =
                 props.get("name").and_then(|v| v.as_str()).map_or_else(|| format!("feature {i}"), |s| s.to_string());
-            Ok(Stand { name, shape, density, mix: shares, min_spacing, height })
+            let cover = match props.get("cover") {
+                None | Some(serde_json::Value::Null) => None,
+                Some(v) => Some(v.as_str().context("cover must be a cover type's name (a string)")?.to_string()),
+            };
+            Ok(Stand { name, shape, density, mix: shares, min_spacing, height, cover })
         };
         stands.push(parse().with_context(|| format!("feature {i}"))?);
     }

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use sylva_population::{SpeciesId, Transform};
 
-use crate::areas::{fill, read_areas};
+use crate::areas::{Stand, fill, read_areas};
 use crate::inventory::{ReadOptions, read_inventory, short};
 use crate::report::SourceReport;
 use crate::scene::{MAX_PLANTS, PLANT_SIZE, Scene};
@@ -246,7 +246,7 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
 }
 
 /// Fills an area file's stands.
-pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<SourceReport> {
+pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<(SourceReport, Vec<Stand>)> {
     let frame = scene.frame.clone();
     let mut stands = read_areas(&area.file, &frame)?;
     // Each stand is clipped to the terrain before it is sampled: a stand far outside the DEM
@@ -318,5 +318,5 @@ pub(crate) fn place_areas(scene: &mut Scene, area: &AreaInput) -> Result<SourceR
         report.stands.push((stand.name.clone(), stand.target(), placed, stand.area()));
     }
     scene.population.plant_batch(batch, &terrain)?;
-    Ok(report)
+    Ok((report, stands))
 }

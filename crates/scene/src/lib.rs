@@ -30,7 +30,7 @@ pub use scene::{
     DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE,
     STILL_SUN, Scene, SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
-pub use scene_file::{DEFAULT_SUN, LoadedScene, load_scene_file, parse_scene};
+pub use scene_file::{DEFAULT_SUN, LoadedScene, cover_areas, load_scene_file, parse_scene};
 
 /// Most `[[species]]` entries in a scene: checked before any model is built (each species
 /// holds its GPU meshes, textures and point sets; real scenes have tens).

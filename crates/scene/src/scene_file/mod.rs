@@ -8,6 +8,7 @@
 //! this module reads the file and assembles the scene in order.
 
 mod camera;
+mod ground;
 mod schema;
 mod sources;
 mod species;
@@ -23,6 +24,7 @@ use sylva_population::CameraPath;
 use crate::landscape::{place_areas, place_inventory};
 use crate::report::SceneReport;
 use crate::scene::Scene;
+pub use ground::cover_areas;
 use schema::SceneFile;
 
 /// Largest scene file read.
@@ -149,9 +151,13 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
         let what = ctx(&format!("inventory[{k}]"));
         report.sources.push(place_inventory(&mut scene, inv).with_context(|| format!("{what}: {}", inv.label))?);
     }
+    let mut stands = Vec::new();
     for (k, area) in areas.iter().enumerate() {
         let what = ctx(&format!("area[{k}]"));
-        report.sources.push(place_areas(&mut scene, area).with_context(|| format!("{what}: {}", area.label))?);
+        let (r, s) = place_areas(&mut scene, area).with_context(|| format!("{what}: {}", area.label))?;
+        report.sources.push(r);
+        stands.push((k, s));
     }
+    scene.ground_cover = ground::ground_of(&file, &ctx, &scene.frame, &path, &stands)?;
     Ok(LoadedScene { scene, path, sun, cell_size, report })
 }

@@ -27,6 +27,36 @@ pub(super) struct SceneFile {
     pub(super) inventory: Vec<InventorySpec>,
     #[serde(default)]
     pub(super) area: Vec<AreaSpec>,
+    /// `[ground]`: the cover over the whole terrain.
+    pub(super) ground: Option<GroundToml>,
+    /// `[[cover]]`: cover types of this scene (besides the built-in ones).
+    #[serde(default)]
+    pub(super) cover: Vec<CoverSpec>,
+}
+
+/// `[ground]`: which cover grows where nothing else says.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct GroundToml {
+    pub(super) cover: Option<String>,
+}
+
+/// `[[cover]]`: a cover type, starting from a built-in one (`base`, default `meadow`).
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CoverSpec {
+    pub(super) name: String,
+    pub(super) base: Option<String>,
+    pub(super) density: Option<f32>,
+    pub(super) height: Option<Vec<f32>>,
+    pub(super) width: Option<f32>,
+    pub(super) bend: Option<f32>,
+    /// sRGB, 0–255.
+    pub(super) base_color: Option<Vec<f32>>,
+    pub(super) tip_color: Option<Vec<f32>>,
+    pub(super) color_variation: Option<f32>,
+    pub(super) clumping: Option<f32>,
+    pub(super) row_spacing: Option<f32>,
 }
 
 /// `[terrain]`: hills of a size and relief, or a heightmap.
@@ -95,6 +125,10 @@ pub(super) struct CameraSpec {
     pub(super) closed: Option<bool>,
     /// Metres either side of the walk kept free of scattered and area plants (0: none).
     pub(super) clearance: Option<f32>,
+    /// A strip of this cover along the walk (a mown path).
+    pub(super) path_cover: Option<String>,
+    /// The strip's width, metres (default 2).
+    pub(super) path_cover_width: Option<f32>,
 }
 
 /// `[[inventory]]`: a CSV or GeoJSON file of plants.
@@ -121,4 +155,6 @@ pub(super) struct InventorySpec {
 pub(super) struct AreaSpec {
     pub(super) file: PathBuf,
     pub(super) seed: Option<u64>,
+    /// The cover of its stands that have no `cover` property.
+    pub(super) cover: Option<String>,
 }
