@@ -114,6 +114,22 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
         None => say(format!("terrain: hills, {} m square, relief {} m", s.terrain.size, s.terrain.relief))?,
     }
     say(format!("plants: {} ({} scattered)", s.population.len(), r.scattered))?;
+    match &s.ground_cover {
+        Some(g) => {
+            // Sampled every 50 cm (4,096 samples a side at most).
+            let areas = sylva_scene::cover_areas(g, &s.terrain, 0.5);
+            let listed: Vec<String> = areas
+                .iter()
+                .zip(&g.covers)
+                .map(|((name, a), c)| match name.as_str() {
+                    "none" => format!("none {:.0} m²", a),
+                    _ => format!("{name} {:.0} m² ({} blades/m², {:.2}–{:.2} m)", a, c.density, c.height.0, c.height.1),
+                })
+                .collect();
+            say(format!("ground cover: {}", listed.join(", ")))?;
+        }
+        None => say("ground cover: none (bare ground)".into())?,
+    }
     for src in &r.sources {
         let species: Vec<String> = src.species.iter().map(|(k, v)| format!("{k} {v}")).collect();
         say(format!("  {} {}: {} plants — {}", src.kind, src.file, src.plants(), species.join(", ")))?;

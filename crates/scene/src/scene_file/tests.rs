@@ -81,3 +81,50 @@ fn survey_offset_models_are_placed_by_their_base() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn ground_covers_are_named_checked_and_placed() {
+    let dir = std::env::temp_dir().join(format!("sylva-cover-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let with = |extra: &str| GOOD.to_string() + extra;
+    // No [ground]: bare ground, as before.
+    assert!(load_scene_file(&write(&dir, "bare.toml", GOOD)).unwrap().scene.ground_cover.is_none());
+    let own = with(
+        "[ground]\ncover = \"sward\"\n[[cover]]\nname = \"sward\"\nbase = \"lawn\"\ndensity = 800.0\nheight = [0.1, 0.2]\nbase_color = [20, 40, 10]\n",
+    );
+    let g = load_scene_file(&write(&dir, "own.toml", &own)).unwrap().scene.ground_cover.unwrap();
+    assert_eq!(g.covers.len(), 2);
+    let sward = &g.covers[1];
+    assert_eq!((sward.name.as_str(), sward.density, sward.height), ("sward", 800.0, (0.1, 0.2)));
+    assert_eq!(g.field.cover_at(glam::Vec2::new(3.0, -7.0)), 1);
+    let cases = [
+        (with("[ground]\ncover = \"moss\"\n"), "ground.cover", "\"moss\""),
+        (with("[[cover]]\nname = \"x\"\ndensity = 0.0\n[ground]\ncover = \"x\"\n"), "cover[0]", "density"),
+        (with("[[cover]]\nname = \"lawn\"\n"), "cover[0].name", "\"lawn\""),
+        (with("[[cover]]\nname = \"y\"\nbase = \"moss\"\n"), "cover[0].base", "\"moss\""),
+        (with("[[cover]]\nname = \"y\"\ntip_color = [300, 0, 0]\n"), "cover[0].tip_color", "300"),
+        (
+            with("[ground]\ncover = \"meadow\"\n[camera]\nkeys = [[0.0, 0.0], [10.0, 0.0]]\npath_cover = \"gravel\"\n"),
+            "camera.path_cover",
+            "\"gravel\"",
+        ),
+    ];
+    for (k, (text, field, value)) in cases.iter().enumerate() {
+        let p = write(&dir, &format!("bad{k}.toml"), text);
+        let msg = format!("{:#}", load_scene_file(&p).err().unwrap_or_else(|| panic!("case {k} loaded")));
+        assert!(
+            msg.contains(field) && msg.contains(value) && msg.contains(&p.display().to_string()),
+            "case {k}: {msg}"
+        );
+    }
+    // A mown strip along the walk: lawn on the path, meadow a few metres off it.
+    let strip = with(
+        "[ground]\ncover = \"meadow\"\n[camera]\nkeys = [[-40.0, 0.0], [40.0, 0.0]]\nclosed = false\npath_cover = \"lawn\"\npath_cover_width = 2.0\n",
+    );
+    let l = load_scene_file(&write(&dir, "strip.toml", &strip)).unwrap();
+    let g = l.scene.ground_cover.unwrap();
+    let on = l.path.ground(0.5);
+    let name = |p: glam::Vec2| g.covers[g.field.cover_at(p) as usize].name.clone();
+    assert_eq!(name(on), "lawn");
+    assert_eq!(name(on + glam::Vec2::new(0.0, 4.0)), "meadow");
+}
