@@ -19,6 +19,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         hdr: sylva::Switch::On,
         shadow_cache: sylva::Switch::On,
         aa: sylva::Aa::None,
+        ground: sylva::Switch::On,
         video: None,
         fps: 30,
     }
