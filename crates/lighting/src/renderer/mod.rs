@@ -23,7 +23,7 @@ use crate::passes::shadow::ShadowPass;
 use crate::passes::sky::SkyPass;
 use crate::passes::taa::TaaPass;
 use crate::passes::tonemap::ToneMapPass;
-use crate::settings::{FrameSettings, FrameStats, PassTimes, RenderTimings, RendererConfig, SceneAssets};
+use crate::settings::{FrameSettings, FrameStats, RenderTimings, RendererConfig, SceneAssets};
 use crate::shadow_fit::{self, LightFit};
 use crate::sky::{Sh9, SkyModel};
 use crate::species_gpu::{Samplers, SpeciesGpu};
@@ -31,6 +31,7 @@ use crate::targets::{COLOR_FORMAT, FrameTargets};
 use crate::terrain_gpu::TerrainGpu;
 use crate::timestamps::PassTimer;
 
+mod readback;
 mod uniforms;
 
 /// The renderer: GPU-resident species and terrain, frame targets and the passes.
@@ -399,16 +400,6 @@ impl Renderer {
         self.tonemap.is_some()
     }
 
-    /// The last frame's HDR target as linear RGBA f32 (`None` on the 8-bit path).
-    pub fn read_hdr(&self, gpu: &Gpu) -> Result<Option<Vec<f32>>, LightingError> {
-        self.targets.read_hdr(gpu)
-    }
-
-    /// The exposure used for the last frame (`None` on the 8-bit path).
-    pub fn exposure(&self, gpu: &Gpu) -> Result<Option<f32>, LightingError> {
-        self.tonemap.as_ref().map(|t| t.exposure(gpu)).transpose()
-    }
-
     /// CPU stage times of the last [`Renderer::render`].
     pub fn timings(&self) -> RenderTimings {
         self.timings
@@ -417,26 +408,6 @@ impl Renderer {
     /// Whether the adapter gives GPU timestamps.
     pub fn has_timestamps(&self) -> bool {
         self.timer.is_some()
-    }
-
-    /// GPU pass times of the last frame (waits for it); `None` without timestamp queries.
-    pub fn pass_times(&self, gpu: &Gpu) -> Result<Option<PassTimes>, LightingError> {
-        self.timer.as_ref().map(|t| t.read(gpu)).transpose()
-    }
-
-    /// Blades of ground vegetation the last frame drew as polygons and as lines (waits for
-    /// it); zeros without a ground cover.
-    pub fn ground_blades(&self, gpu: &Gpu) -> Result<(u64, u64), LightingError> {
-        self.ground.as_ref().map_or(Ok((0, 0)), |g| g.read_counts(gpu))
-    }
-
-    /// The blades the last frame drew (camera-relative), as polygons and as lines: for tests
-    /// against the CPU reference and for tools. Waits for the frame.
-    pub fn ground_lists(
-        &self,
-        gpu: &Gpu,
-    ) -> Result<(Vec<crate::gpu_types::GpuBlade>, Vec<crate::gpu_types::GpuLineBlade>), LightingError> {
-        self.ground.as_ref().map_or(Ok((Vec::new(), Vec::new())), |g| g.read_lists(gpu))
     }
 
     /// Whether a far cell's merged point set still has to be uploaded.
@@ -453,10 +424,5 @@ impl Renderer {
     /// Uploads a far cell's merged point set (positions relative to `origin`).
     pub fn upload_cell(&mut self, gpu: &Gpu, cell: u32, origin: Vec3, points: &[GpuPoint]) {
         self.points.upload_cell(&gpu.device, cell, origin, points);
-    }
-
-    /// Reads the last frame back (waits for the GPU).
-    pub fn read_frame(&self, gpu: &Gpu) -> Result<RgbaImage, LightingError> {
-        gpu.read_rgba8(&self.targets.color)
     }
 }

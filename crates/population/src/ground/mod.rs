@@ -8,7 +8,9 @@
 //! frame needs into [`GroundDraws`] (part of [`crate::FrameDraws`]). The blades themselves are
 //! made on the GPU from the records; [`blade`] and [`band`] are their CPU reference.
 
+mod bands;
 mod blade;
+mod cover;
 mod tile;
 
 use std::collections::HashMap;
@@ -17,7 +19,9 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+pub use bands::{Band, GroundFrame, band, line_fraction};
 pub use blade::{Blade, CLUMP_RADIUS, CLUMPS_PER_TILE, blade, pcg, tile_seed, unit};
+pub use cover::{CoverField, CoverParams, TrunkGrid, UniformCover};
 pub use tile::{COVER_GRID, GroundTile, HEIGHT_GRID, MAX_TRUNKS, TILE_SIZE, TileKey};
 
 use crate::PopulationError;
@@ -30,132 +34,6 @@ pub const NO_COVER: u8 = 0;
 pub const MAX_COVERS: usize = 16;
 /// Blade densities accepted, blades per m².
 pub const DENSITY_RANGE: (f32, f32) = (1.0, 20_000.0);
-
-/// A ground cover type: how its blades grow.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CoverParams {
-    /// Its name in scene files.
-    pub name: String,
-    /// Blades per m².
-    pub density: f32,
-    /// Blade heights (least, greatest), metres.
-    pub height: (f32, f32),
-    /// Mean blade width at the base, metres.
-    pub width: f32,
-    /// Mean horizontal reach of a tip as a share of its height.
-    pub bend: f32,
-    /// Linear RGB at the base of a blade and at its tip.
-    pub base_color: [f32; 3],
-    /// Linear RGB at the tip.
-    pub tip_color: [f32; 3],
-    /// How far a blade's colour varies (0: all alike, 1: ±50 % brightness).
-    pub color_variation: f32,
-    /// Share of blades drawn into clumps (0: uniform).
-    pub clumping: f32,
-    /// Distance between north–south rows, metres (0: no rows).
-    pub row_spacing: f32,
-    /// Share of a tile's candidates this cover keeps: its density over the table's largest
-    /// (set by [`GroundCover::new`]).
-    pub accept: f32,
-}
-
-impl CoverParams {
-    /// Leaf area index of the sward: blade area per ground area (a blade tapers to a point,
-    /// so it has half its base width times its height).
-    pub fn leaf_area_index(&self) -> f32 {
-        self.density * self.width * 0.5 * 0.5 * (self.height.0 + self.height.1)
-    }
-
-    /// Checks ranges; the error names the cover and the value.
-    pub fn check(&self) -> Result<(), PopulationError> {
-        let bad = |what: &str, v: f32| {
-            Err(PopulationError::Invalid(format!("cover {:?}: {what} {v} is out of range", self.name)))
-        };
-        let (lo, hi) = DENSITY_RANGE;
-        if !(self.density >= lo && self.density <= hi) {
-            return bad(&format!("density (blades per m², {lo}..{hi})"), self.density);
-        }
-        if !(self.height.0 > 0.0 && self.height.1 >= self.height.0 && self.height.1 <= 5.0) {
-            return bad("height (0 < least ≤ greatest ≤ 5 m)", self.height.1);
-        }
-        if !(self.width > 0.0 && self.width <= 0.1) {
-            return bad("width (0 < w ≤ 0.1 m)", self.width);
-        }
-        for (what, v) in [
-            ("bend (0..1)", self.bend),
-            ("color_variation (0..1)", self.color_variation),
-            ("clumping (0..1)", self.clumping),
-        ] {
-            if !(0.0..=1.0).contains(&v) {
-                return bad(what, v);
-            }
-        }
-        if !(self.row_spacing >= 0.0 && self.row_spacing <= 10.0) {
-            return bad("row_spacing (0..10 m)", self.row_spacing);
-        }
-        for c in self.base_color.iter().chain(&self.tip_color) {
-            if !(0.0..=1.0).contains(c) {
-                return bad("colour component (0..1)", *c);
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Which cover grows at a world (x, z): an index into the cover table ([`NO_COVER`]: none).
-pub trait CoverField: Send + Sync {
-    /// The cover at world (x, z).
-    fn cover_at(&self, p: Vec2) -> u8;
-}
-
-/// One cover everywhere.
-#[derive(Debug, Clone, Copy)]
-pub struct UniformCover(pub u8);
-
-impl CoverField for UniformCover {
-    fn cover_at(&self, _: Vec2) -> u8 {
-        self.0
-    }
-}
-
-/// Trunks to keep clear of blades, by the tiles they reach into.
-#[derive(Debug, Clone, Default)]
-pub struct TrunkGrid {
-    tiles: HashMap<TileKey, Vec<[f32; 3]>>,
-}
-
-impl TrunkGrid {
-    /// Adds a trunk at world (x, z) of radius `r` metres.
-    pub fn add(&mut self, at: Vec2, r: f32) {
-        if r.is_nan() || r <= 0.0 || !at.is_finite() {
-            return;
-        }
-        let r = r.min(TILE_SIZE);
-        let lo = ((at - r) / TILE_SIZE).floor();
-        let hi = ((at + r) / TILE_SIZE).floor();
-        for iz in lo.y as i32..=hi.y as i32 {
-            for ix in lo.x as i32..=hi.x as i32 {
-                self.tiles.entry((ix, iz)).or_default().push([at.x, at.y, r]);
-            }
-        }
-    }
-
-    /// Trunks reaching into the tile whose corner is `origin` (world x, z, radius).
-    pub fn near(&self, origin: Vec2, _size: f32) -> Vec<[f32; 3]> {
-        let key = ((origin.x / TILE_SIZE).round() as i32, (origin.y / TILE_SIZE).round() as i32);
-        self.tiles.get(&key).cloned().unwrap_or_default()
-    }
-
-    /// Trunks in the grid (each counted once per tile it reaches).
-    pub fn len(&self) -> usize {
-        self.tiles.values().map(Vec::len).sum()
-    }
-
-    /// Whether no trunk was added.
-    pub fn is_empty(&self) -> bool {
-        self.tiles.is_empty()
-    }
-}
 
 /// How far each band reaches and how many blades a frame may draw.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,56 +73,6 @@ impl GroundSettings {
         self.budget = self.budget.max(8_000_000);
         self
     }
-}
-
-/// A frame's band constants, shared by [`band`] and the GPU.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GroundFrame {
-    /// See [`GroundSettings::polygon_distance`].
-    pub polygon_distance: f32,
-    /// See [`GroundSettings::line_distance`].
-    pub line_distance: f32,
-    /// Angle of one pixel, radians.
-    pub pixel_angle: f32,
-    /// Line width in pixels.
-    pub line_px: f32,
-    /// Share of blades kept by the budget (1: none thinned).
-    pub thin: f32,
-    /// Candidates per tile: the largest density times a tile's area.
-    pub candidates: u32,
-}
-
-/// How a blade is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Band {
-    /// A tapered, curved strip.
-    Polygon,
-    /// One line.
-    Line,
-    /// Not at all (thinned away, or beyond the lines).
-    None,
-}
-
-/// Share of blades drawn as lines at distance `d` for blades `width` wide: the blade's width
-/// in pixels over the line's (so lines cover what the blades would), faded out over the last
-/// quarter of the line band.
-pub fn line_fraction(d: f32, width: f32, f: &GroundFrame) -> f32 {
-    let px = width / (d.max(1e-3) * f.pixel_angle * f.line_px);
-    let fade = ((f.line_distance - d) / (0.25 * f.line_distance)).clamp(0.0, 1.0);
-    px.clamp(0.0, 1.0) * fade * f.thin
-}
-
-/// The band of blade `rank` (of `f.candidates` in its tile) of a cover whose blades are
-/// `width` wide on average, `d` metres from the eye. The twin of `band` in `grass_select.wgsl`.
-pub fn band(d: f32, rank: u32, width: f32, f: &GroundFrame) -> Band {
-    let n = f.candidates as f32;
-    if d < f.polygon_distance {
-        return if (rank as f32) < n * f.thin { Band::Polygon } else { Band::None };
-    }
-    if d >= f.line_distance {
-        return Band::None;
-    }
-    if (rank as f32) < n * line_fraction(d, width, f) { Band::Line } else { Band::None }
 }
 
 /// A tile of a frame and how many of its candidates to evaluate (a prefix).

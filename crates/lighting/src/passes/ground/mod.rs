@@ -3,14 +3,17 @@
 //! counts are the instance counts of two indirect draws); then a render pass over the lit
 //! frame draws the strips and the lines, depth-tested against the plants and the terrain.
 
-use glam::Vec3;
+mod records;
+
 use sylva_population::Camera;
-use sylva_population::ground::{COVER_GRID, CoverParams, GroundDraws, HEIGHT_GRID};
+use sylva_population::ground::{CoverParams, GroundDraws};
+
+use records::{Grown, entry, gpu_covers, gpu_tile, storage};
 
 use super::{depth_state, multisample};
 use crate::LightingError;
 use crate::gpu::Gpu;
-use crate::gpu_types::{GpuBlade, GpuCover, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
+use crate::gpu_types::{GpuBlade, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
@@ -22,41 +25,6 @@ const GROUP: u32 = 64;
 const GROUP_ROW: u32 = 32_768;
 /// Vertices of a near blade's strip (`2·SEGMENTS + 1` in `grass.wgsl`).
 const STRIP_VERTICES: u32 = 9;
-
-/// A storage buffer that grows (to the next power of two) when a frame needs more room.
-struct Grown {
-    buffer: wgpu::Buffer,
-    capacity: u64,
-    stride: u64,
-    usage: wgpu::BufferUsages,
-    label: &'static str,
-}
-
-impl Grown {
-    fn new(device: &wgpu::Device, label: &'static str, stride: u64, capacity: u64, usage: wgpu::BufferUsages) -> Self {
-        let buffer = Self::make(device, label, stride * capacity, usage);
-        Self { buffer, capacity, stride, usage, label }
-    }
-
-    fn make(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size.max(16),
-            usage,
-            mapped_at_creation: false,
-        })
-    }
-
-    /// Makes room for `n` elements (at most `limit`); true if the buffer was replaced.
-    fn reserve(&mut self, device: &wgpu::Device, n: u64, limit: u64) -> bool {
-        if n <= self.capacity {
-            return false;
-        }
-        self.capacity = n.next_power_of_two().min(limit).max(n.min(limit));
-        self.buffer = Self::make(device, self.label, self.capacity * self.stride, self.usage);
-        true
-    }
-}
 
 /// The ground vegetation's passes and buffers.
 pub(crate) struct GroundPass {
@@ -82,73 +50,6 @@ pub(crate) struct GroundPass {
     dispatch: u32,
     /// Most bytes a list may hold on this device (its largest storage binding).
     limit: u64,
-}
-
-fn storage(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
-}
-
-/// The GPU table of cover types (index 0: none).
-pub(crate) fn gpu_covers(covers: &[CoverParams]) -> Vec<GpuCover> {
-    covers
-        .iter()
-        .map(|c| GpuCover {
-            accept: c.accept,
-            height_min: c.height.0,
-            height_max: c.height.1,
-            width: c.width,
-            bend: c.bend,
-            color_variation: c.color_variation,
-            clumping: c.clumping,
-            row_spacing: c.row_spacing,
-            base_color: c.base_color,
-            lai: c.leaf_area_index(),
-            tip_color: c.tip_color,
-            _pad: 0.0,
-        })
-        .collect()
-}
-
-/// A tile's GPU record, camera-relative.
-pub(crate) fn gpu_tile(t: &sylva_population::ground::GroundTile, evaluate: u32, eye: Vec3) -> GpuGroundTile {
-    let mut covers = [0u32; 64];
-    for (i, c) in t.covers.iter().enumerate() {
-        covers[i / 4] |= (*c as u32) << ((i % 4) * 8);
-    }
-    debug_assert_eq!(t.covers.len(), COVER_GRID * COVER_GRID);
-    let mut heights = [0.0; HEIGHT_GRID * HEIGHT_GRID];
-    for (h, w) in heights.iter_mut().zip(&t.heights) {
-        *h = w - eye.y;
-    }
-    let mut trunks = [[0.0; 4]; 8];
-    for (o, tr) in trunks.iter_mut().zip(&t.trunks) {
-        *o = [tr[0], tr[1], tr[2], 0.0];
-    }
-    GpuGroundTile {
-        origin: [t.origin.x - eye.x, t.origin.y - eye.z],
-        seed: t.seed,
-        trunk_count: t.trunks.len().min(8) as u32,
-        evaluate,
-        _pad0: 0,
-        world: t.origin.to_array(),
-        heights,
-        covers,
-        _pad1: [0; 3],
-        trunks,
-    }
 }
 
 impl GroundPass {
