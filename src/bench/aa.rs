@@ -52,6 +52,10 @@ pub struct AaArgs {
     /// Also write each view's truth and each method's frame as PNGs into this folder.
     #[arg(long)]
     pub images: Option<PathBuf>,
+    /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
+    /// `bench ground` measures the grass).
+    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
+    pub ground: crate::Switch,
 }
 
 #[derive(Serialize)]
@@ -102,7 +106,10 @@ fn walk_change(frames: &[RgbaImage]) -> f64 {
 pub fn aa(a: &AaArgs) -> Result<()> {
     ensure!(a.frames > 0 && a.walk >= 2, "--frames must be ≥ 1 and --walk ≥ 2");
     ensure!(a.step.is_finite() && a.step > 0.0 && a.step <= 100.0, "--step {}: must be in (0, 100] metres", a.step);
-    let scene = Scene::default_scene(a.plants, 1)?;
+    let mut scene = Scene::default_scene(a.plants, 1)?;
+    if !a.ground.on() {
+        scene.ground_cover = None;
+    }
     let gpu = Gpu::headless()?;
     let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
     let aspect = a.width as f32 / a.height as f32;

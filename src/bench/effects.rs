@@ -32,6 +32,10 @@ pub struct EffectsArgs {
     /// Report file.
     #[arg(long, default_value = "bench_effects.json")]
     pub json: PathBuf,
+    /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
+    /// `bench ground` measures the grass).
+    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
+    pub ground: crate::Switch,
 }
 
 #[derive(Serialize)]
@@ -51,7 +55,10 @@ const WARMUP_ROUNDS: usize = 2;
 
 /// Runs `sylva bench effects`.
 pub fn effects(a: &EffectsArgs) -> Result<()> {
-    let scene = Scene::default_scene(a.plants, 1)?;
+    let mut scene = Scene::default_scene(a.plants, 1)?;
+    if !a.ground.on() {
+        scene.ground_cover = None;
+    }
     let gpu = Gpu::headless()?;
     let camera = scene.default_view(a.width as f32 / a.height as f32);
     let base = FrameSettings::daylight(camera, FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1));

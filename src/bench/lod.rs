@@ -60,6 +60,10 @@ pub struct LodArgs {
     /// Also write every frame measured (truth, full polygons, each quality) as PNGs here.
     #[arg(long)]
     pub images: Option<PathBuf>,
+    /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
+    /// `bench ground` measures the grass).
+    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
+    pub ground: crate::Switch,
 }
 
 #[derive(Serialize, Clone)]
@@ -183,7 +187,10 @@ fn setting(quality: Option<f32>, views: Vec<Measurement>, full_ms: Option<f64>) 
 /// Runs `sylva bench lod`.
 pub fn lod(a: &LodArgs) -> Result<()> {
     let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
-    let scene = Scene::default_scene(a.plants, 1)?;
+    let mut scene = Scene::default_scene(a.plants, 1)?;
+    if !a.ground.on() {
+        scene.ground_cover = None;
+    }
     let gpu = Gpu::headless()?;
     let aspect = a.width as f32 / a.height as f32;
     let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
