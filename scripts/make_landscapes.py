@@ -235,6 +235,38 @@ def park():
     print("park:", len(rows), "inventory rows;", sorted(os.listdir(PARK)))
 
 
+def landcover():
+    """A land-cover raster over the test DEM's extent, ESA WorldCover class codes (10 tree
+    cover, 30 grassland, 40 cropland, 80 water, 0 nodata), 5 m pixels, LZW; and the classes
+    GDAL reads at some points (landcover.json)."""
+    corner, pixel, cols, rows = (512000.0, 5400200.0), 5.0, 39, 33
+    codes = np.full((rows, cols), 30, dtype=np.uint8)
+    codes[:, :12] = 10
+    codes[20:, 25:] = 40
+    codes[5:9, 15:22] = 80
+    codes[14, 30] = 0
+    path = os.path.join(TEST, "landcover_u8_lzw.tif")
+    write_tif(path, codes, corner, pixel, gdal.GDT_Byte, ["COMPRESS=LZW"], nodata=0)
+    ds = gdal.Open(path)
+    gt = ds.GetGeoTransform()
+    arr = ds.GetRasterBand(1).ReadAsArray()
+    rng = random.Random(11)
+    points = []
+    for _ in range(60):
+        e = gt[0] + rng.uniform(1, cols * pixel - 1)
+        n = gt[3] - rng.uniform(1, rows * pixel - 1)
+        i, j = int((e - gt[0]) / gt[1]), int((n - gt[3]) / gt[5])
+        if arr[j, i] != 0:
+            points.append({"east": round(e, 3), "north": round(n, 3), "code": int(arr[j, i])})
+    # The centre of a pixel of each class (water included).
+    for j, i in [(6, 18), (25, 30), (3, 3), (1, 20)]:
+        points.append({"east": gt[0] + (i + 0.5) * gt[1], "north": gt[3] + (j + 0.5) * gt[5], "code": int(arr[j, i])})
+    with open(os.path.join(TEST, "landcover.json"), "w") as f:
+        json.dump({"file": "landcover_u8_lzw.tif", "nodata": 0, "points": points}, f, indent=1)
+    print("landcover:", len(points), "points, codes", sorted(set(p["code"] for p in points)))
+
+
 if __name__ == "__main__":
     test_data()
     park()
+    landcover()

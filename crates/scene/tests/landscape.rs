@@ -295,3 +295,41 @@ fn a_heightmap_alone_is_a_scene_with_defaults() {
         assert!(e.contains(what), "{e}");
     }
 }
+
+/// The land-cover raster made by GDAL (scripts/make_landscapes.py): the cover at each point
+/// GDAL sampled is its class's; a class code without an entry and an unknown cover name are
+/// errors naming the file and the value.
+#[test]
+fn landcover_raster_gives_each_point_its_class_cover() {
+    let lc: serde_json::Value = serde_json::from_slice(&std::fs::read(data("landcover.json")).unwrap()).unwrap();
+    let classes = r#"{ 10 = "forest_floor", 30 = "meadow", 40 = "field", 80 = "none" }"#;
+    let body = format!(
+        "[terrain]\nheightmap = \"dem_i16_lzw.tif\"\n[ground]\nlandcover = \"landcover_u8_lzw.tif\"\nclasses = {classes}\n"
+    );
+    let s = scene(&body).unwrap();
+    let g = s.scene.ground_cover.as_ref().expect("a ground cover");
+    let want = |code: u64| match code {
+        10 => "forest_floor",
+        30 => "meadow",
+        40 => "field",
+        80 => "none",
+        _ => panic!("code {code}"),
+    };
+    let points = lc["points"].as_array().unwrap();
+    assert!(points.len() > 50);
+    for p in points {
+        let (e, n) = (p["east"].as_f64().unwrap(), p["north"].as_f64().unwrap());
+        let w = s.scene.frame.to_world(e, n);
+        let got = &g.covers[g.field.cover_at(w) as usize].name;
+        assert_eq!(got, want(p["code"].as_u64().unwrap()), "at {e}, {n}");
+    }
+    let bad = body.replace(", 80 = \"none\"", "");
+    let msg = format!("{:#}", scene(&bad).err().expect("code 80 has no class"));
+    assert!(msg.contains("landcover_u8_lzw.tif") && msg.contains("80"), "{msg}");
+    let bad = body.replace("\"field\"", "\"wheat\"");
+    let msg = format!("{:#}", scene(&bad).err().expect("unknown cover"));
+    assert!(msg.contains("ground.classes.40") && msg.contains("\"wheat\""), "{msg}");
+    let bad = body.replace("classes = ", "# classes = ");
+    let msg = format!("{:#}", scene(&bad).err().expect("no classes"));
+    assert!(msg.contains("ground.landcover"), "{msg}");
+}

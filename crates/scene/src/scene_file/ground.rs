@@ -16,12 +16,80 @@ use crate::crs::SceneFrame;
 use crate::polygons::Inside;
 
 /// Where each cover grows: a strip along the walk, then stands (first listed first), then
-/// the ground's default.
+/// the land-cover raster, then the ground's default.
 struct SceneCoverField {
     default: u8,
     frame: SceneFrame,
     stands: Vec<(Inside, usize, u8)>,
     path: Option<(Vec<Vec2>, f32, u8)>,
+    landcover: Option<Landcover>,
+}
+
+/// A land-cover raster as cover indices, one a pixel.
+struct Landcover {
+    /// Easting and northing of pixel (0, 0)'s centre.
+    first: (f64, f64),
+    /// Metres between pixel centres east and south.
+    spacing: (f64, f64),
+    cols: usize,
+    rows: usize,
+    covers: Vec<u8>,
+}
+
+impl Landcover {
+    /// The cover at scene (east, north), or `None` outside the raster.
+    fn at(&self, e: f64, n: f64) -> Option<u8> {
+        let i = ((e - self.first.0) / self.spacing.0).round();
+        let j = ((self.first.1 - n) / self.spacing.1).round();
+        if !(i >= 0.0 && j >= 0.0 && (i as usize) < self.cols && (j as usize) < self.rows) {
+            return None;
+        }
+        self.covers.get(j as usize * self.cols + i as usize).copied()
+    }
+}
+
+/// Reads a land-cover GeoTIFF (with the DEM reader: any sample type, compression, tiling;
+/// nodata pixels take a neighbour's class) and maps its class codes to covers; a code
+/// without a class is an error naming the file and the code.
+fn read_landcover(
+    path: &std::path::Path,
+    classes: &HashMap<String, String>,
+    table: &mut Table,
+    ctx: &dyn Fn(&str) -> String,
+    frame: &SceneFrame,
+) -> Result<Landcover> {
+    let name = path.display().to_string();
+    let dem = crate::dem::load_dem(path, None)?;
+    if let (Some(file), Some(scene)) = (dem.epsg, frame.crs.as_deref().and_then(crate::crs::epsg_code)) {
+        if file as u32 != scene as u32 {
+            bail!("{name}: EPSG:{file}, but the scene is in EPSG:{scene} (gdalwarp -t_srs EPSG:{scene} first)");
+        }
+    }
+    let mut by_code = HashMap::new();
+    for (code, cover) in classes {
+        let c: i64 = code
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{}: {code:?} is not a class code (a whole number)", ctx("ground.classes")))?;
+        by_code.insert(c, table.index(cover, &ctx(&format!("ground.classes.{code}")))?);
+    }
+    let h = &dem.heights;
+    let (cols, rows) = (h.cols() as usize, h.rows() as usize);
+    let mut covers = Vec::with_capacity(cols * rows);
+    for j in 0..rows {
+        for i in 0..cols {
+            let v = h.sample(i as i64, j as i64);
+            let code = v.round() as i64;
+            let Some(&c) = by_code.get(&code).filter(|_| v.fract() == 0.0) else {
+                bail!(
+                    "{name}: class code {v} (pixel {i}, {j}) has no entry in {} (add {code} = \"none\" or a cover)",
+                    ctx("ground.classes")
+                )
+            };
+            covers.push(c);
+        }
+    }
+    Ok(Landcover { first: dem.georef.first, spacing: dem.georef.spacing, cols, rows, covers })
 }
 
 impl CoverField for SceneCoverField {
@@ -37,7 +105,7 @@ impl CoverField for SceneCoverField {
                 return *c;
             }
         }
-        self.default
+        self.landcover.as_ref().and_then(|l| l.at(e, n)).unwrap_or(self.default)
     }
 }
 
@@ -111,7 +179,7 @@ impl Table {
 /// The scene's ground cover, or `None` where the file names none.
 pub(super) fn ground_of(
     file: &SceneFile,
-    ctx: &dyn Fn(&str) -> String,
+    (ctx, base): (&dyn Fn(&str) -> String, &std::path::Path),
     frame: &SceneFrame,
     path: &CameraPath,
     stands: &[(usize, Vec<Stand>)],
@@ -129,6 +197,15 @@ pub(super) fn ground_of(
     let default = match file.ground.as_ref().and_then(|g| g.cover.as_deref()) {
         Some(name) => table.index(name, &ctx("ground.cover"))?,
         None => NO_COVER,
+    };
+    let ground = file.ground.as_ref();
+    let landcover = match (ground.and_then(|g| g.landcover.as_ref()), ground.and_then(|g| g.classes.as_ref())) {
+        (Some(f), Some(classes)) => Some(read_landcover(&base.join(f), classes, &mut table, ctx, frame)?),
+        (Some(_), None) => {
+            bail!("{}: a land-cover raster needs `classes = {{ 30 = \"meadow\", … }}`", ctx("ground.landcover"))
+        }
+        (None, Some(_)) => bail!("{}: classes without a `landcover` raster", ctx("ground.classes")),
+        (None, None) => None,
     };
     let mut by_stand = Vec::new();
     for (k, list) in stands {
@@ -149,10 +226,10 @@ pub(super) fn ground_of(
         }
         None => None,
     };
-    if default == NO_COVER && by_stand.is_empty() && strip.is_none() {
+    if default == NO_COVER && by_stand.is_empty() && strip.is_none() && landcover.is_none() {
         return Ok(None);
     }
-    let field = SceneCoverField { default, frame: frame.clone(), stands: by_stand, path: strip };
+    let field = SceneCoverField { default, frame: frame.clone(), stands: by_stand, path: strip, landcover };
     let covers = table.covers;
     Ok(Some(GroundSpec { covers, field: Arc::new(field) }))
 }

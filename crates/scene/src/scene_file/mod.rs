@@ -158,6 +158,6 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
         report.sources.push(r);
         stands.push((k, s));
     }
-    scene.ground_cover = ground::ground_of(&file, &ctx, &scene.frame, &path, &stands)?;
+    scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     Ok(LoadedScene { scene, path, sun, cell_size, report })
 }

@@ -39,6 +39,10 @@ pub(super) struct SceneFile {
 #[serde(deny_unknown_fields)]
 pub(super) struct GroundToml {
     pub(super) cover: Option<String>,
+    /// A GeoTIFF of land-cover class codes, relative to the scene file.
+    pub(super) landcover: Option<PathBuf>,
+    /// Class code → cover name.
+    pub(super) classes: Option<HashMap<String, String>>,
 }
 
 /// `[[cover]]`: a cover type, starting from a built-in one (`base`, default `meadow`).
