@@ -14,10 +14,13 @@ pub const BUILTIN_COVERS: [&str; 5] = ["none", "meadow", "lawn", "field", "fores
 
 /// Linear RGB from sRGB bytes.
 fn linear(c: [u8; 3]) -> [f32; 3] {
-    c.map(|v| {
-        let x = v as f32 / 255.0;
-        if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
-    })
+    c.map(|v| srgb_to_linear(v as f32))
+}
+
+/// A linear value from an sRGB one in 0–255.
+pub(crate) fn srgb_to_linear(v: f32) -> f32 {
+    let x = v / 255.0;
+    if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
 }
 
 /// A built-in cover type by name.

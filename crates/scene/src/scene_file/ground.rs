@@ -118,10 +118,9 @@ fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 /// sRGB 0–255 → linear.
 fn color(v: &[f32], field: &str) -> Result<[f32; 3]> {
     match v {
-        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=255.0).contains(*c)) => Ok([*r, *g, *b].map(|c| {
-            let x = c / 255.0;
-            if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
-        })),
+        [r, g, b] if [r, g, b].iter().all(|c| (0.0..=255.0).contains(*c)) => {
+            Ok([*r, *g, *b].map(crate::covers::srgb_to_linear))
+        }
         _ => bail!("{field}: {v:?} must be three sRGB values 0–255 ([r, g, b])"),
     }
 }
