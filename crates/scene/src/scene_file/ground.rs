@@ -60,10 +60,10 @@ fn read_landcover(
 ) -> Result<Landcover> {
     let name = path.display().to_string();
     let dem = crate::dem::load_dem(path, None)?;
-    if let (Some(file), Some(scene)) = (dem.epsg, frame.crs.as_deref().and_then(crate::crs::epsg_code)) {
-        if file as u32 != scene as u32 {
-            bail!("{name}: EPSG:{file}, but the scene is in EPSG:{scene} (gdalwarp -t_srs EPSG:{scene} first)");
-        }
+    if let (Some(file), Some(scene)) = (dem.epsg, frame.crs.as_deref().and_then(crate::crs::epsg_code))
+        && file != scene as u32
+    {
+        bail!("{name}: EPSG:{file}, but the scene is in EPSG:{scene} (gdalwarp -t_srs EPSG:{scene} first)");
     }
     let mut by_code = HashMap::new();
     for (code, cover) in classes {
