@@ -112,7 +112,7 @@ impl GroundDraws {
     }
 }
 
-/// Most tile records cached (about 1.2 KB each).
+/// Most tile records cached (about 0.7 KB each: heights, cover cells, trunks).
 const CACHE_TILES: usize = 8192;
 
 /// The scene's ground cover: cover types, where they grow, trunks, and cached tile records.
