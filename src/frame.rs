@@ -36,6 +36,8 @@ pub struct Frames {
     pub casters: FrameDraws,
     /// Ground vegetation (`None`: bare ground).
     pub ground: Option<GroundCover>,
+    /// Whether the ground's budget has thinned a frame yet (warned once).
+    ground_thinned: bool,
 }
 
 /// How frames of a scene are set up: the renderer (size, shadow map, HDR) and the level of
@@ -191,7 +193,15 @@ impl Frames {
         let index = PlantIndex::build(&scene.population);
         let lod_settings = LodSettings { viewport_height: config.renderer.height as f32, ..config.lod };
         let lod = Lod::new(scene.lod_species(), lod_settings, &index, index.len() as u32, config.cell_size);
-        Ok(Frames { renderer, index, lod, visible: FrameDraws::default(), casters: FrameDraws::default(), ground })
+        Ok(Frames {
+            renderer,
+            index,
+            lod,
+            visible: FrameDraws::default(),
+            casters: FrameDraws::default(),
+            ground,
+            ground_thinned: false,
+        })
     }
 }
 
@@ -288,6 +298,15 @@ pub fn draw_frame_timed(
         frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
         if let Some(g) = &mut frames.ground {
             g.select(&scene.terrain, &cam, &mut frames.visible.ground);
+            let d = &frames.visible.ground;
+            if d.clamped && !frames.ground_thinned {
+                frames.ground_thinned = true;
+                eprintln!(
+                    "warning: ground cover: more candidate blades in view than the budget of {} a frame; thinned evenly to {:.0} % (first seen here, not repeated)",
+                    g.settings.budget,
+                    d.frame.thin * 100.0
+                );
+            }
         }
     }
     st.cull_lod_ms = ms(t);
