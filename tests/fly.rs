@@ -41,6 +41,10 @@ fn fly_writes_frames_report_plot_and_trace() {
     assert_eq!(report["frames_done"], 4);
     assert!(report["summary"]["total_ms"]["median"].as_f64().unwrap() > 0.0);
     assert!(report["frames"][0]["visible_plants"].as_u64().unwrap() > 0);
+    // The default scene's meadow: blades drawn every frame, and the ground pass's column.
+    assert!(report["frames"][3]["ground_blades"].as_u64().unwrap() > 1000);
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("ground_blades") && header.contains("gpu_ground_ms"), "{header}");
     let trace: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
     assert!(trace.as_array().unwrap().iter().any(|e| e["name"] == "cull+lod"));
