@@ -137,3 +137,27 @@ fn fly_out_naming_a_file_says_so() {
     assert_eq!(code, 2);
     assert!(err.contains("is a file, not a folder"), "{err}");
 }
+
+/// `scene info` lists the ground's cover types with their areas (the park: lawn, its meadow
+/// stand, its thicket's forest floor), and an unknown cover is one line naming the file and
+/// the name (exit 2).
+#[test]
+fn scene_info_lists_covers_and_bad_covers_are_named() {
+    let park = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/park/park.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_sylva")).args(["scene", "info", "--scene"]).arg(&park).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let line = stdout.lines().find(|l| l.starts_with("ground cover: ")).unwrap_or_else(|| panic!("{stdout}"));
+    for cover in ["lawn", "meadow", "forest_floor"] {
+        assert!(line.contains(&format!("{cover} ")), "{line}");
+    }
+    let dir = std::env::temp_dir().join(format!("sylva-cover-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("moss.toml");
+    std::fs::write(&bad, "plants = 1\n[terrain]\nsize = 50.0\nrelief = 1.0\n[[species]]\nbuiltin = \"bush\"\n[ground]\ncover = \"moss\"\n").unwrap();
+    let (code, err) = sylva(&["scene", "info", "--scene", &bad.display().to_string()], &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("moss.toml") && err.contains("ground.cover") && err.contains("\"moss\""), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
