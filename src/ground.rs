@@ -4,6 +4,7 @@
 use anyhow::Result;
 use glam::Vec2;
 use image::RgbaImage;
+use sylva_lighting::linear_to_srgb8;
 use sylva_population::Terrain;
 use sylva_population::ground::{CoverParams, GroundCover, GroundSettings, NO_COVER};
 use sylva_scene::{GroundSpec, Scene, trunk_radius, trunks};
@@ -30,12 +31,6 @@ pub fn sward_color(c: &CoverParams) -> [f32; 3] {
     std::array::from_fn(|i| 0.5 * (c.base_color[i] + c.tip_color[i]) * k)
 }
 
-fn srgb(x: f32) -> u8 {
-    let x = x.clamp(0.0, 1.0);
-    let s = if x <= 0.003_130_8 { x * 12.92 } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0).round() as u8
-}
-
 /// The terrain's cover tint map (sRGB, alpha 255 where a cover grows) and its world corners.
 pub fn cover_tint(spec: &GroundSpec, terrain: &Terrain) -> (RgbaImage, ([f32; 2], [f32; 2])) {
     let (c, h) = (terrain.center, terrain.half_extent());
@@ -49,7 +44,11 @@ pub fn cover_tint(spec: &GroundSpec, terrain: &Terrain) -> (RgbaImage, ([f32; 2]
         .enumerate()
         .map(|(i, c)| {
             let s = sward_color(c);
-            if i == NO_COVER as usize { [0; 4] } else { [srgb(s[0]), srgb(s[1]), srgb(s[2]), 255] }
+            if i == NO_COVER as usize {
+                [0; 4]
+            } else {
+                [linear_to_srgb8(s[0]), linear_to_srgb8(s[1]), linear_to_srgb8(s[2]), 255]
+            }
         })
         .collect();
     let img = RgbaImage::from_fn(w, ht, |x, y| {

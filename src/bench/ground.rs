@@ -257,9 +257,8 @@ fn bench_sun() -> glam::Vec3 {
 /// plants at the level of detail the measured frames choose (their size in pixels is that of
 /// the frame, not of the supersampled target), so only the ground differs.
 fn truth(gpu: &Gpu, scene: &Scene, cameras: &[(String, Camera)], (w, h, k): (u32, u32, u32)) -> Result<Vec<RgbaImage>> {
-    let config = FramesConfig::new(w * k, h * k)
-        .aa(crate::Aa::None)
-        .ground_settings(GroundSettings { viewport_height: h as f32, ..GroundSettings::default().all_polygons() });
+    let config =
+        FramesConfig::new(w * k, h * k).aa(crate::Aa::None).ground_settings(GroundSettings::default().all_polygons());
     let mut frames = Frames::new(gpu, scene, &config)?;
     frames.lod.settings.viewport_height = h as f32;
     if let Some(g) = &mut frames.ground {

@@ -30,6 +30,7 @@ pub use settings::{
 };
 pub use shadow_fit::LightFit;
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};
+pub use textures::linear_to_srgb8;
 
 /// Errors of the GPU side.
 #[derive(Debug, thiserror::Error)]

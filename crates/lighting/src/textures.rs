@@ -32,7 +32,8 @@ fn srgb_table() -> [f32; 256] {
     })
 }
 
-fn linear_to_srgb8(c: f32) -> u8 {
+/// A linear value in 0..1 as an sRGB byte (clamped).
+pub fn linear_to_srgb8(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0).round() as u8

@@ -116,9 +116,8 @@ impl TrunkGrid {
         }
     }
 
-    /// Trunks reaching into the tile whose corner is `origin` (world x, z, radius).
-    pub fn near(&self, origin: Vec2, _size: f32) -> Vec<[f32; 3]> {
-        let key = ((origin.x / TILE_SIZE).round() as i32, (origin.y / TILE_SIZE).round() as i32);
+    /// Trunks reaching into tile `key` (world x, z, radius).
+    pub fn near(&self, key: TileKey) -> Vec<[f32; 3]> {
         self.tiles.get(&key).cloned().unwrap_or_default()
     }
 

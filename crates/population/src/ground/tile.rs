@@ -62,7 +62,7 @@ impl GroundTile {
                 covers[j * COVER_GRID + i] = if terrain.contains(p) { field.cover_at(p) } else { NO_COVER };
             }
         }
-        let mut near = trunks.near(origin, TILE_SIZE);
+        let mut near = trunks.near(key);
         near.sort_by(|a, b| b[2].total_cmp(&a[2]));
         near.truncate(MAX_TRUNKS);
         let trunks = near.into_iter().map(|t| [t[0] - origin.x, t[1] - origin.y, t[2]]).collect();

@@ -36,12 +36,13 @@ impl Grown {
         })
     }
 
-    /// Makes room for `n` elements (at most `limit`); true if the buffer was replaced.
+    /// Makes room for `n` elements (at most `limit`); true if the buffer was replaced. A
+    /// buffer already at the limit stays: the frame's counts are cut to it.
     pub(super) fn reserve(&mut self, device: &wgpu::Device, n: u64, limit: u64) -> bool {
-        if n <= self.capacity {
+        if n <= self.capacity || self.capacity >= limit {
             return false;
         }
-        self.capacity = n.next_power_of_two().min(limit).max(n.min(limit));
+        self.capacity = n.next_power_of_two().min(limit);
         self.buffer = Self::make(device, self.label, self.capacity * self.stride, self.usage);
         true
     }
