@@ -22,6 +22,7 @@ pub mod reference_cmd;
 pub mod render_cmd;
 pub mod species_cmd;
 pub mod stats;
+pub mod stream;
 pub mod video;
 pub mod view;
 

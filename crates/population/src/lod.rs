@@ -125,6 +125,25 @@ impl Cells {
         cells
     }
 
+    /// Empty cells of `size` metres over the rectangle `lo..hi` (world x, z), for plants
+    /// that arrive later (streamed): the grid does not depend on which plants came first.
+    pub fn over(lo: Vec2, hi: Vec2, size: f32) -> Self {
+        let size = size.max(1.0);
+        let cells = |extent: f32| ((extent.max(0.0) as f64 / size as f64).floor() + 1.0).clamp(1.0, 4096.0) as u32;
+        let (nx, nz) = (cells(hi.x - lo.x), cells(hi.y - lo.y));
+        let n = (nx * nz) as usize;
+        Cells {
+            size,
+            origin: lo,
+            nx,
+            nz,
+            members: vec![Vec::new(); n],
+            spheres: vec![Vec4::ZERO; n],
+            sum_r2: vec![0.0; n],
+            slot_cell: Vec::new(),
+        }
+    }
+
     fn cell_of(&self, p: Vec3) -> u32 {
         let index = |v: f32, o: f32, n: u32| ((((v - o) / self.size).floor() as f64).clamp(0.0, (n - 1) as f64)) as u32;
         let (x, z) = (index(p.x, self.origin.x, self.nx), index(p.z, self.origin.y, self.nz));

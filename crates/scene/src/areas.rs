@@ -1,13 +1,12 @@
 //! Vegetation areas: (Multi)Polygons of GeoJSON, GeoPackage or Shapefile with a density (plants per hectare), a species
-//! mix and optionally a minimum spacing and a height range, filled by Poisson-disk sampling
-//! (Bridson) inside the polygon, holes respected, deterministic per seed.
+//! mix and optionally a minimum spacing and a height range, filled from a tileable blue-noise
+//! pattern (Poisson-disk) inside the polygon, holes respected, deterministic per seed and
+//! the same whichever rectangle of it is filled first.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
 use geo::{Area, BoundingRect, Coord, LineString, MultiPolygon, Polygon};
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64Mcg;
 
 use crate::crs::SceneFrame;
 use crate::geojson_io::read_geojson;
@@ -178,97 +177,112 @@ fn clip_json(v: &serde_json::Value) -> String {
     if s.chars().count() > 40 { format!("{}…", s.chars().take(40).collect::<String>()) } else { s }
 }
 
-/// Candidates tried around each active point (Bridson's k).
-const CANDIDATES: u32 = 30;
+/// One plant position of a stand's fill, with the key its species, size and turn are drawn
+/// from (so a plant is the same whichever rectangle made it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FillPoint {
+    /// Easting, scene CRS.
+    pub east: f64,
+    /// Northing, scene CRS.
+    pub north: f64,
+    /// The pattern point's key under the stand's seed.
+    pub key: u64,
+}
 
-/// Plant positions filling a stand: Poisson-disk samples at least `min_spacing` apart (by
-/// default 0.6/√density, which packs about twice the density asked for), then `target()` of
-/// them at random. Returns fewer only where the spacing cannot hold that many. At most `limit`.
-pub fn fill(stand: &Stand, seed: u64, limit: usize) -> Result<Vec<(f64, f64)>> {
-    let target = stand.target();
-    ensure!(target <= limit, "{}: {target} plants over the limit of {limit}", stand.name);
-    if target == 0 {
-        return Ok(Vec::new());
+/// A stand ready to be filled rectangle by rectangle: the blue-noise pattern
+/// ([`crate::blue_noise`]) scaled to the stand's spacing, each point kept by its key with the
+/// share that gives the stand's density. Points are anchored to the scene CRS's origin, not
+/// to the stand, so rectangles filled alone, in any order, add up to the whole stand's fill,
+/// with the spacing held across their borders.
+pub struct StandFill {
+    inside: crate::polygons::Inside,
+    bounds: Option<geo::Rect<f64>>,
+    parts: Vec<Option<geo::Rect<f64>>>,
+    spacing: f64,
+    keep: f64,
+    seed: u64,
+}
+
+impl StandFill {
+    /// Prepares `stand` under `seed`: spacing `min_spacing` (by default 0.6/√density, at
+    /// which the pattern holds about twice the plants asked for), and the share kept.
+    pub fn new(stand: &Stand, seed: u64) -> StandFill {
+        let per_m2 = stand.density / 10_000.0;
+        let spacing = stand.min_spacing.unwrap_or(0.6 / per_m2.sqrt());
+        let available = crate::blue_noise::pattern_density() / (spacing * spacing);
+        StandFill {
+            inside: crate::polygons::Inside::new(&stand.shape),
+            bounds: stand.shape.bounding_rect(),
+            parts: stand.shape.0.iter().map(BoundingRect::bounding_rect).collect(),
+            spacing,
+            keep: (per_m2 / available).min(1.0),
+            seed,
+        }
     }
-    let per_m2 = stand.density / 10_000.0;
-    let r = stand.min_spacing.unwrap_or(0.6 / per_m2.sqrt());
-    let rect = stand.shape.bounding_rect().context("an empty polygon")?;
-    let cell = r / std::f64::consts::SQRT_2;
-    let (gw, gh) = (((rect.width() / cell).ceil() as usize).max(1), ((rect.height() / cell).ceil() as usize).max(1));
-    ensure!(
-        (gw as u128) * (gh as u128) <= 1 << 28,
-        "{}: {gw}×{gh} sampling cells (the spacing is too small for the area)",
-        stand.name
-    );
-    let mut grid = vec![u32::MAX; gw * gh];
-    let mut pts: Vec<(f64, f64)> = Vec::new();
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let at = |p: (f64, f64)| {
-        let i = (((p.0 - rect.min().x) / cell) as usize).min(gw - 1);
-        let j = (((p.1 - rect.min().y) / cell) as usize).min(gh - 1);
-        (i, j)
-    };
-    let far_enough = |pts: &[(f64, f64)], grid: &[u32], p: (f64, f64)| {
-        let (i, j) = at(p);
-        for jj in j.saturating_sub(2)..(j + 3).min(gh) {
-            for ii in i.saturating_sub(2)..(i + 3).min(gw) {
-                let k = grid[jj * gw + ii];
-                if k != u32::MAX {
-                    let q = pts[k as usize];
-                    if (q.0 - p.0).powi(2) + (q.1 - p.1).powi(2) < r * r {
-                        return false;
+
+    /// The stand's bounding rectangle (`None`: empty).
+    pub fn bounds(&self) -> Option<geo::Rect<f64>> {
+        self.bounds
+    }
+
+    /// Appends the stand's points in the half-open rectangle [min, max) (scene CRS), at most
+    /// `limit` in all in `out`.
+    pub fn fill_rect(&self, rect: geo::Rect<f64>, out: &mut Vec<FillPoint>, limit: usize) -> Result<()> {
+        let Some(b) = self.bounds else { return Ok(()) };
+        let (x0, y0) = (rect.min().x.max(b.min().x), rect.min().y.max(b.min().y));
+        let (x1, y1) = (rect.max().x.min(b.max().x + 1e-9), rect.max().y.min(b.max().y + 1e-9));
+        if x0 >= x1 || y0 >= y1 {
+            return Ok(());
+        }
+        let side = crate::blue_noise::TILE * self.spacing;
+        let tiles = |lo: f64, hi: f64| ((lo / side).floor() as i64, (hi / side).floor() as i64);
+        let ((tx0, tx1), (ty0, ty1)) = (tiles(x0, x1), tiles(y0, y1));
+        ensure!(
+            ((tx1 - tx0 + 1) as u128) * ((ty1 - ty0 + 1) as u128) <= 1 << 24,
+            "{} × {} pattern tiles (the spacing is too small for the area)",
+            tx1 - tx0 + 1,
+            ty1 - ty0 + 1
+        );
+        let pattern = crate::blue_noise::pattern();
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                let (ox, oy) = (tx as f64 * side, ty as f64 * side);
+                for (k, q) in pattern.iter().enumerate() {
+                    let (e, n) = (ox + q.0 * self.spacing, oy + q.1 * self.spacing);
+                    if e < x0 || e >= x1 || n < y0 || n >= y1 {
+                        continue;
+                    }
+                    let key = crate::blue_noise::point_key(self.seed, (tx, ty), k);
+                    if crate::blue_noise::unit(key) >= self.keep {
+                        continue;
+                    }
+                    let inside = self.parts.iter().enumerate().any(|(part, r)| {
+                        r.is_some_and(|r| e >= r.min().x && e <= r.max().x && n >= r.min().y && n <= r.max().y)
+                            && self.inside.part_contains(part, e, n)
+                    });
+                    if inside {
+                        ensure!(out.len() < limit, "more than {limit} plants");
+                        out.push(FillPoint { east: e, north: n, key });
                     }
                 }
             }
         }
-        true
-    };
-    let inside = crate::polygons::Inside::new(&stand.shape);
-    // Each part of a MultiPolygon gets seeds of its own, so disjoint parts are all filled.
-    for (part, poly) in stand.shape.iter().enumerate() {
-        let Some(pr) = poly.bounding_rect() else { continue };
-        let mut active = Vec::new();
-        for _ in 0..1000 {
-            let p = (rng.random_range(pr.min().x..=pr.max().x), rng.random_range(pr.min().y..=pr.max().y));
-            if inside.part_contains(part, p.0, p.1) && far_enough(&pts, &grid, p) {
-                let (i, j) = at(p);
-                grid[j * gw + i] = pts.len() as u32;
-                active.push(pts.len());
-                pts.push(p);
-                break;
-            }
-        }
-        while let Some(&a) = active.last() {
-            let base = pts[a];
-            let mut placed = false;
-            for _ in 0..CANDIDATES {
-                let ang = rng.random_range(0.0..std::f64::consts::TAU);
-                let d = r * (1.0 + rng.random::<f64>() * 3.0).sqrt();
-                let p = (base.0 + d * ang.cos(), base.1 + d * ang.sin());
-                if p.0 < rect.min().x || p.1 < rect.min().y || p.0 > rect.max().x || p.1 > rect.max().y {
-                    continue;
-                }
-                if inside.part_contains(part, p.0, p.1) && far_enough(&pts, &grid, p) {
-                    let (i, j) = at(p);
-                    grid[j * gw + i] = pts.len() as u32;
-                    active.push(pts.len());
-                    pts.push(p);
-                    placed = true;
-                    break;
-                }
-            }
-            if !placed {
-                active.pop();
-            }
-            ensure!(pts.len() <= limit.saturating_mul(4).max(1 << 20), "{}: too many samples", stand.name);
-        }
+        Ok(())
     }
-    // A random subset of the right size (partial Fisher–Yates).
-    let n = target.min(pts.len());
-    for k in 0..n {
-        let j = rng.random_range(k..pts.len());
-        pts.swap(k, j);
+}
+
+/// Every plant position of a stand (see [`StandFill`]): about `target()` of them, fewer only
+/// where the spacing cannot hold that many. At most `limit`.
+pub fn fill(stand: &Stand, seed: u64, limit: usize) -> Result<Vec<FillPoint>> {
+    let target = stand.target();
+    ensure!(target <= limit, "{}: {target} plants over the limit of {limit}", stand.name);
+    let f = StandFill::new(stand, seed);
+    let mut out = Vec::new();
+    if let Some(b) = f.bounds() {
+        // Half-open: widen the far edges so points on them count.
+        let far =
+            geo::Coord { x: b.max().x + 1e-6 * (1.0 + b.max().x.abs()), y: b.max().y + 1e-6 * (1.0 + b.max().y.abs()) };
+        f.fill_rect(geo::Rect::new(b.min(), far), &mut out, limit).with_context(|| stand.name.clone())?;
     }
-    pts.truncate(n);
-    Ok(pts)
+    Ok(out)
 }

@@ -125,6 +125,34 @@ impl Reprojection {
         }
         Ok((p.0, p.1))
     }
+
+    /// A rectangle of the source CRS that holds every point the scene rectangle
+    /// `[x0, x1] × [y0, y1]` holds (for a spatial index's box query): the identity where the
+    /// CRSs agree, else the rectangle's edges sampled, taken back into the source and widened
+    /// by a share of its size (a projection's edges bend between samples).
+    pub fn source_rect(&self, (x0, y0): (f64, f64), (x1, y1): (f64, f64)) -> Result<((f64, f64), (f64, f64))> {
+        let Some((src, dst)) = &self.through else { return Ok(((x0, y0), (x1, y1))) };
+        const SAMPLES: usize = 16;
+        let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+        for k in 0..=SAMPLES {
+            let t = k as f64 / SAMPLES as f64;
+            let (x, y) = (x0 + (x1 - x0) * t, y0 + (y1 - y0) * t);
+            for q in [(x, y0), (x, y1), (x0, y), (x1, y)] {
+                let mut p = (q.0, q.1, 0.0);
+                proj4rs::transform::transform(dst, src, &mut p)
+                    .map_err(|e| anyhow::anyhow!("({}, {}) back into {}: {e}", q.0, q.1, self.source))?;
+                if self.geographic {
+                    p = (p.0.to_degrees(), p.1.to_degrees(), 0.0);
+                }
+                if !(p.0.is_finite() && p.1.is_finite()) {
+                    bail!("({}, {}) has no place in {}", q.0, q.1, self.source);
+                }
+                (lo, hi) = ((lo.0.min(p.0), lo.1.min(p.1)), (hi.0.max(p.0), hi.1.max(p.1)));
+            }
+        }
+        let pad = ((hi.0 - lo.0) * 0.01, (hi.1 - lo.1) * 0.01);
+        Ok(((lo.0 - pad.0, lo.1 - pad.1), (hi.0 + pad.0, hi.1 + pad.1)))
+    }
 }
 
 #[cfg(test)]

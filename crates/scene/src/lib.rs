@@ -5,6 +5,7 @@
 
 pub mod allometry;
 mod areas;
+mod blue_noise;
 mod covers;
 mod crs;
 mod dem;
@@ -12,15 +13,17 @@ mod geojson_io;
 mod inventory;
 mod landscape;
 mod optics;
+mod placing;
 mod polygons;
 mod report;
 mod scene;
 mod scene_file;
 mod shaper;
 pub mod shaping;
+mod stream;
 pub mod vector;
 
-pub use areas::{Stand, fill, read_areas};
+pub use areas::{FillPoint, Stand, StandFill, fill, read_areas};
 pub use covers::{BUILTIN_COVERS, GroundSpec, builtin_cover, trunk_radius, trunks};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
@@ -34,8 +37,13 @@ pub use scene::{
     DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE,
     STILL_SUN, Scene, SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
-pub use scene_file::{DEFAULT_SUN, LoadedScene, Shadows, cover_areas, load_scene_file, parse_scene};
+pub use scene_file::{
+    DEFAULT_SUN, LoadedScene, Shadows, cover_areas, load_scene_file, load_scene_file_with, parse_scene,
+    parse_scene_with,
+};
 pub use shaper::shaped_limit;
+pub use stream::{CellLoader, STREAM_CELL, StreamMode, StreamSources};
+pub use vector::Bbox;
 
 /// Most `[[species]]` entries in a scene: checked before any model is built (each species
 /// holds its GPU meshes, textures and point sets; real scenes have tens).

@@ -68,6 +68,8 @@ pub struct SourceReport {
     /// The most trunks on one point (to the centimetre) and where (east, north), when ten or
     /// more stand there: coordinates replaced by a default, mostly.
     pub on_one_point: Option<(usize, f64, f64)>,
+    /// Streamed by cells (not resident): about how many plants the source holds.
+    pub streamed: Option<u64>,
 }
 
 impl SourceReport {

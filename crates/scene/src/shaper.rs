@@ -31,18 +31,38 @@ fn dimension(v: Option<f64>, what: &str, (lo, hi): (f64, f64), clamped: &mut u64
     Ok(Some(v.clamp(lo, hi)))
 }
 
-/// Shapes the plants of one inventory: per species its measure (built when first needed)
-/// and allometry; counts the clamped values per shaped column.
-pub(crate) struct Shaper<'a> {
-    scene: &'a Scene,
-    measures: Vec<Option<ModelMeasure>>,
+/// What shaping needs of one species: its allometry, its model's height and measure.
+#[derive(Debug, Clone)]
+pub(crate) struct ShapingSpecies {
+    allometry: Option<crate::allometry::Allometry>,
+    model_height: f32,
+    measure: ModelMeasure,
+}
+
+/// Each species' shaping data, measured once (shared by every thread that places rows).
+pub(crate) fn shaping_species(scene: &Scene) -> Vec<ShapingSpecies> {
+    scene
+        .species
+        .iter()
+        .map(|sp| ShapingSpecies {
+            allometry: sp.allometry,
+            model_height: sp.model.bounds().map_or(0.0, |b| b.1[1] - b.0[1]).max(1e-3),
+            measure: ModelMeasure::new(&sp.model),
+        })
+        .collect()
+}
+
+/// Shapes the plants of one inventory: per species its measure and allometry; counts the
+/// clamped values per shaped column.
+pub(crate) struct Shaper {
+    species: std::sync::Arc<[ShapingSpecies]>,
     /// Values clamped, per [`SHAPED_COLUMNS`].
     pub(crate) clamped: [u64; 3],
 }
 
-impl<'a> Shaper<'a> {
-    pub(crate) fn new(scene: &'a Scene) -> Self {
-        Shaper { scene, measures: vec![None; scene.species.len()], clamped: [0; 3] }
+impl Shaper {
+    pub(crate) fn new(species: std::sync::Arc<[ShapingSpecies]>) -> Self {
+        Shaper { species, clamped: [0; 3] }
     }
 
     /// Uniform scale and shape of species `id` for a row: its height and what it measured,
@@ -57,7 +77,7 @@ impl<'a> Shaper<'a> {
         let crown = dimension(row.crown, "crown", (CROWN_RATIO.0 * h, CROWN_RATIO.1 * h), c0)?;
         let base = dimension(row.crown_base, "crown_base", (0.0, CROWN_BASE_RATIO * h), c1)?;
         let dbh = dimension(row.dbh, "dbh", DBH_RANGE, c2)?;
-        let sp = &self.scene.species[id];
+        let sp = &self.species[id];
         let (crown, base, dbh) = match sp.allometry {
             Some(a) => {
                 let dbh = dbh.unwrap_or_else(|| (a.dbh_cm(h) * 0.01).clamp(DBH_RANGE.0, DBH_RANGE.1));
@@ -68,10 +88,9 @@ impl<'a> Shaper<'a> {
             None => (crown, base, dbh),
         };
         if crown.is_none() && base.is_none() && dbh.is_none() {
-            let model_height = sp.model.bounds().map_or(0.0, |b| b.1[1] - b.0[1]).max(1e-3);
-            return Ok(((h / model_height as f64) as f32, Shape::UNIFORM));
+            return Ok(((h / sp.model_height as f64) as f32, Shape::UNIFORM));
         }
-        let m = self.measures[id].get_or_insert_with(|| ModelMeasure::new(&sp.model));
+        let m = &sp.measure;
         let t = Targets {
             height: h as f32,
             crown: crown.map(|v| v as f32),

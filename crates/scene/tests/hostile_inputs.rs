@@ -112,8 +112,10 @@ fn a_million_vertex_stand_is_checked_and_filled() {
     let s = load("million-vertices", &[("a.geojson", &gj)], "[[area]]\nfile = \"a.geojson\"\n").unwrap();
     let (_, target, placed, area) = s.report.sources[0].stands[0].clone();
     assert!((area - std::f64::consts::PI * (60.0f64.powi(2) + 2.0)).abs() < 10.0, "{area}");
-    // All of them, less those kept out of the default walk's corridor.
-    assert_eq!(placed + s.report.sources[0].in_corridor, target);
+    // About all of them (each kept by its own key), less those kept out of the default
+    // walk's corridor.
+    let all = (placed + s.report.sources[0].in_corridor) as f64;
+    assert!((all - target as f64).abs() <= 3.0 * (target as f64).sqrt(), "{all} of {target}");
 }
 
 #[test]

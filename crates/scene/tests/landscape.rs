@@ -172,7 +172,10 @@ file = "stands.geojson"
         assert!((area - ogr).abs() / ogr < 1e-3, "{name}: area {area} vs OGR {ogr}");
         let want = (e["density"].as_f64().unwrap() * ogr / 10_000.0).round() as usize;
         assert!(target.abs_diff(want) <= 1, "{name}: {target} vs {want}");
-        assert_eq!(placed, target, "{name}");
+        // Each pattern point is kept by its own key (so any cell can be filled alone): the
+        // count is binomial about the target; 3 standard deviations of a Poisson count.
+        let tol = 3.0 * (*target as f64).sqrt();
+        assert!((*placed as f64 - *target as f64).abs() <= tol, "{name}: {placed} placed for {target}");
     }
     // Oak wood: the square 20..150 × 60..190 m from (512000, 5400000) less its hole.
     let pts: Vec<(f64, f64, String)> = plants(&s)

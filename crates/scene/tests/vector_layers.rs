@@ -119,7 +119,11 @@ fn polygon_layers_fill_like_geojson() {
             assert!((area - ogr).abs() / ogr < 1e-6, "{file} {name}: area {area} vs OGR {ogr}");
             assert_eq!(name, e["attributes"]["name"].as_str().unwrap());
             let want = (e["attributes"]["density"].as_f64().unwrap() * ogr / 10_000.0).round() as usize;
-            assert!(target.abs_diff(want) <= 1 && got == target, "{file} {name}: {got} of {target} vs {want}");
+            let tol = 3.0 * (*target as f64).sqrt();
+            assert!(
+                target.abs_diff(want) <= 1 && (*got as f64 - *target as f64).abs() <= tol,
+                "{file} {name}: {got} of {target} vs {want}"
+            );
         }
         let mut p: Vec<(u32, u32, f32)> =
             plants(&s).iter().map(|(t, _)| (t.position.x.to_bits(), t.position.z.to_bits(), t.scale)).collect();

@@ -28,7 +28,7 @@ pub struct Columns {
 }
 
 impl Columns {
-    pub(super) fn names(&self) -> [(&str, String); ROLE_COUNT] {
+    pub(super) fn names(&self) -> [(&'static str, String); ROLE_COUNT] {
         let n = |o: &Option<String>, d: &str| o.clone().unwrap_or_else(|| d.to_string());
         [
             ("x", n(&self.x, "x")),

@@ -16,6 +16,7 @@ pub use columns::{
     Columns, DEFAULT_NODATA_WORDS, DbhUnit, Missing, Nodata, NodataValue, NodataValues, REQUIRED, ROLE_COUNT, ROLES,
     ReadOptions,
 };
+pub(crate) use layers::LayerPoints;
 
 /// Largest inventory read, bytes (a few tens of millions of rows).
 const MAX_CSV_BYTES: u64 = 8 << 30;

@@ -12,6 +12,7 @@ mod ground;
 mod schema;
 mod sources;
 mod species;
+mod streaming;
 mod terrain;
 #[cfg(test)]
 mod tests;
@@ -21,9 +22,9 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use sylva_population::CameraPath;
 
-use crate::landscape::{place_areas, place_inventory};
 use crate::report::SceneReport;
 use crate::scene::Scene;
+use crate::stream::StreamMode;
 pub use ground::cover_areas;
 use schema::SceneFile;
 
@@ -49,6 +50,8 @@ pub struct LoadedScene {
     /// `[shadows]`: what the file sets of the shadow cascades (the renderer's defaults
     /// elsewhere).
     pub shadows: Shadows,
+    /// The sources streamed by cells (`None`: every plant is resident in `scene`).
+    pub stream: Option<std::sync::Arc<crate::StreamSources>>,
 }
 
 /// A scene's shadow settings; `None` keeps the renderer's default.
@@ -78,13 +81,19 @@ impl LoadedScene {
             cell_size: crate::CELL_SIZE,
             report: SceneReport::default(),
             shadows: Shadows::default(),
+            stream: None,
         })
     }
 
     /// The scene file at `file`, or the built-in scene with `plants` plants.
     pub fn load(file: Option<&Path>, plants: usize) -> Result<LoadedScene> {
+        Self::load_with(file, plants, StreamMode::Auto)
+    }
+
+    /// [`LoadedScene::load`], streaming as `stream` says (the built-in scene never streams).
+    pub fn load_with(file: Option<&Path>, plants: usize, stream: StreamMode) -> Result<LoadedScene> {
         match file {
-            Some(p) => load_scene_file(p),
+            Some(p) => load_scene_file_with(p, stream),
             None => LoadedScene::builtin(plants),
         }
     }
@@ -122,15 +131,25 @@ fn line_col(text: &str, offset: usize) -> String {
 
 /// Reads and validates a scene file.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
+    load_scene_file_with(path, StreamMode::Auto)
+}
+
+/// [`load_scene_file`], streaming as `stream` says.
+pub fn load_scene_file_with(path: &Path, stream: StreamMode) -> Result<LoadedScene> {
     let name = path.display().to_string();
     let bytes = sylva_plants::files::read_limited(path, MAX_SCENE_BYTES).with_context(|| name.clone())?;
     let text = String::from_utf8(bytes).map_err(|e| anyhow::anyhow!("{name}: not UTF-8 text ({e})"))?;
-    parse_scene(&text, &name, path.parent().unwrap_or(Path::new(".")))
+    parse_scene_with(&text, &name, path.parent().unwrap_or(Path::new(".")), stream)
 }
 
 /// Validates scene-file text; `name` labels errors and `base` is the folder relative paths
 /// start from.
 pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
+    parse_scene_with(text, name, base, StreamMode::Auto)
+}
+
+/// [`parse_scene`], streaming as `stream` says.
+pub fn parse_scene_with(text: &str, name: &str, base: &Path, stream: StreamMode) -> Result<LoadedScene> {
     let at = |span: Option<std::ops::Range<usize>>| span.map(|s| line_col(text, s.start)).unwrap_or_default();
     let de = toml::Deserializer::parse(text).map_err(|e| anyhow::anyhow!("{name}{}: {}", at(e.span()), e.message()))?;
     let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -172,20 +191,12 @@ pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
     let mut scene = Scene::build_clear(terrain, species, plants, seed, corridor)?;
     scene.frame = frame;
     let mut report = SceneReport { dem: dem_report, scattered: plants, ..Default::default() };
-    for (k, inv) in inventories.iter().enumerate() {
-        let what = ctx(&format!("inventory[{k}]"));
-        report.sources.push(place_inventory(&mut scene, inv).with_context(|| format!("{what}: {}", inv.label))?);
-    }
-    let mut stands = Vec::new();
-    for (k, area) in areas.iter().enumerate() {
-        let what = ctx(&format!("area[{k}]"));
-        let (r, s) = place_areas(&mut scene, area).with_context(|| format!("{what}: {}", area.label))?;
-        report.sources.push(r);
-        stands.push((k, s));
-    }
+    let (budget, stream_cell) = streaming::stream_of(file.stream.as_ref(), &ctx)?;
+    let (stands, stream) =
+        streaming::place_sources(&mut scene, &inventories, &areas, (stream, budget, stream_cell), &ctx, &mut report)?;
     scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     let shadows = shadows_of(file.shadows.as_ref(), &ctx)?;
-    Ok(LoadedScene { scene, path, sun, cell_size, report, shadows })
+    Ok(LoadedScene { scene, path, sun, cell_size, report, shadows, stream })
 }
 
 /// `[shadows]`, each value in its range (that the cascades' blend bands fit between their

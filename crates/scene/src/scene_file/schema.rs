@@ -34,6 +34,16 @@ pub(super) struct SceneFile {
     pub(super) cover: Vec<CoverSpec>,
     /// `[shadows]`: the sun's shadow cascades.
     pub(super) shadows: Option<ShadowsSpec>,
+    /// `[stream]`: when and by which cells the sources stream.
+    pub(super) stream: Option<StreamSpec>,
+}
+
+/// `[stream]`: source plants past which the scene streams, and the cells' side.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StreamSpec {
+    pub(super) budget: Option<u64>,
+    pub(super) cell: Option<f64>,
 }
 
 /// `[shadows]`: how the sun's shadow maps cover the view.

@@ -30,6 +30,8 @@ pub(super) struct GpkgLayer {
     geometry: String,
     fields: Vec<String>,
     reprojection: Reprojection,
+    /// The layer's R-tree (`rtree_<table>_<column>`), where the file has one.
+    rtree: Option<String>,
 }
 
 /// `"name"` with inner quotes doubled: an SQL identifier whatever the name holds.
@@ -106,7 +108,11 @@ impl GpkgLayer {
             }
             None => layer_crs(&conn, srs_id, frame).with_context(|| format!("layer {table:?}"))?,
         };
-        Ok(Self { conn, table, geometry, fields, reprojection })
+        let rtree_name = format!("rtree_{table}_{geometry}");
+        let rtree: Option<String> = conn
+            .query_row("SELECT name FROM sqlite_master WHERE type = 'table' AND name = ?1", [&rtree_name], |r| r.get(0))
+            .ok();
+        Ok(Self { conn, table, geometry, fields, reprojection, rtree })
     }
 
     pub(super) fn name(&self) -> &str {
@@ -117,12 +123,41 @@ impl GpkgLayer {
         &self.fields
     }
 
-    pub(super) fn features(&mut self, fields: &[usize], each: &mut EachFeature) -> Result<()> {
-        let mut columns = vec!["rowid".to_string(), quoted(&self.geometry)];
-        columns.extend(fields.iter().map(|&k| quoted(&self.fields[k])));
-        let text = format!("SELECT {} FROM {}", columns.join(", "), quoted(&self.table));
+    /// About how many features the layer holds: its largest rowid (read from the table's
+    /// b-tree, without a scan).
+    pub(super) fn estimated_count(&self) -> Result<u64> {
+        let text = format!("SELECT max(rowid) FROM {}", quoted(&self.table));
+        let n: Option<i64> = self.conn.query_row(&text, [], |r| r.get(0)).map_err(sql)?;
+        Ok(n.unwrap_or(0).max(0) as u64)
+    }
+
+    /// Whether the layer has a spatial index.
+    pub(super) fn has_index(&self) -> bool {
+        self.rtree.is_some()
+    }
+
+    /// Every feature, or (with `within`, a scene-CRS box) those whose R-tree box meets the
+    /// box taken back into the layer's CRS: a superset the caller filters by position.
+    pub(super) fn features(
+        &mut self,
+        fields: &[usize],
+        within: Option<super::Bbox>,
+        each: &mut EachFeature,
+    ) -> Result<()> {
+        let mut columns = vec!["t.rowid".to_string(), format!("t.{}", quoted(&self.geometry))];
+        columns.extend(fields.iter().map(|&k| format!("t.{}", quoted(&self.fields[k]))));
+        let mut text = format!("SELECT {} FROM {} t", columns.join(", "), quoted(&self.table));
+        let mut bounds = Vec::new();
+        if let (Some(b), Some(rtree)) = (within, &self.rtree) {
+            let ((x0, y0), (x1, y1)) = self.reprojection.source_rect(b.min, b.max)?;
+            text += &format!(
+                " JOIN {} r ON r.id = t.rowid WHERE r.maxx >= ?1 AND r.minx <= ?2 AND r.maxy >= ?3 AND r.miny <= ?4",
+                quoted(rtree)
+            );
+            bounds = vec![x0, x1, y0, y1];
+        }
         let mut q = self.conn.prepare(&text).map_err(sql)?;
-        let mut rows = q.query([]).map_err(sql)?;
+        let mut rows = q.query(rusqlite::params_from_iter(bounds.iter())).map_err(sql)?;
         let mut values = Vec::with_capacity(fields.len());
         while let Some(r) = rows.next().map_err(sql)? {
             let fid: i64 = r.get(0).map_err(sql)?;

@@ -92,6 +92,27 @@ fn ogr_list(t: &str) -> Option<serde_json::Value> {
     (values.len() == n).then_some(serde_json::Value::Array(values))
 }
 
+/// A box in scene coordinates, half-open: `min` inside, `max` not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bbox {
+    /// Lowest easting and northing.
+    pub min: (f64, f64),
+    /// Easting and northing just past the box.
+    pub max: (f64, f64),
+}
+
+impl Bbox {
+    /// Whether the point (east, north) lies in the box.
+    pub fn contains(&self, e: f64, n: f64) -> bool {
+        e >= self.min.0 && e < self.max.0 && n >= self.min.1 && n < self.max.1
+    }
+
+    /// Whether a rectangle meets the box.
+    pub fn meets(&self, r: &geo::Rect<f64>) -> bool {
+        r.max().x >= self.min.0 && r.min().x < self.max.0 && r.max().y >= self.min.1 && r.min().y < self.max.1
+    }
+}
+
 /// What receives a layer's features: the feature's id, its geometry (or why it cannot be
 /// read) and the values of the fields asked for.
 pub type EachFeature<'a> = dyn FnMut(i64, Result<Placed>, &[Value]) -> Result<()> + 'a;
@@ -155,8 +176,46 @@ impl VectorLayer {
     /// values of `fields` (indices into [`VectorLayer::fields`]) in that order.
     pub fn features(&mut self, fields: &[usize], each: &mut EachFeature) -> Result<()> {
         match &mut self.inner {
-            Inner::Gpkg(g) => g.features(fields, each),
+            Inner::Gpkg(g) => g.features(fields, None, each),
             Inner::Shp(s) => s.features(fields, each),
+        }
+    }
+
+    /// About how many features a GeoPackage layer holds (its largest rowid, no scan);
+    /// `None` for a Shapefile.
+    pub fn estimated_count(&self) -> Result<Option<u64>> {
+        match &self.inner {
+            Inner::Gpkg(g) => g.estimated_count().map(Some),
+            Inner::Shp(_) => Ok(None),
+        }
+    }
+
+    /// Whether box queries use a spatial index (a GeoPackage's R-tree); without one
+    /// [`VectorLayer::features_in`] reads every feature.
+    pub fn has_index(&self) -> bool {
+        match &self.inner {
+            Inner::Gpkg(g) => g.has_index(),
+            Inner::Shp(_) => false,
+        }
+    }
+
+    /// [`VectorLayer::features`] for the features in `within`: points in the half-open box,
+    /// polygons whose bounding box meets it. Features whose geometry cannot be read are
+    /// handed on where the index places them in the box (without an index: all of them).
+    pub fn features_in(&mut self, within: Bbox, fields: &[usize], each: &mut EachFeature) -> Result<()> {
+        use geo::BoundingRect;
+        let mut keep = |id: i64, placed: Result<Placed>, values: &[Value]| -> Result<()> {
+            let inside = match &placed {
+                Ok(Placed::Point(e, n)) => within.contains(*e, *n),
+                Ok(Placed::Polygons(m)) => m.bounding_rect().is_some_and(|r| within.meets(&r)),
+                Ok(Placed::Other(_)) => false,
+                Err(_) => true,
+            };
+            if inside { each(id, placed, values) } else { Ok(()) }
+        };
+        match &mut self.inner {
+            Inner::Gpkg(g) => g.features(fields, Some(within), &mut keep),
+            Inner::Shp(s) => s.features(fields, &mut keep),
         }
     }
 }

@@ -26,6 +26,10 @@ pub(super) struct ShpLayer {
     /// Bytes of the `.shp` after its 100-byte header.
     shp_left: u64,
     dbf: dbase::Reader<BufReader<File>>,
+    /// The `.shp` and `.dbf`, reopened for each read after the first.
+    paths: (PathBuf, PathBuf),
+    /// Whether a read has gone through the files (the next starts them again).
+    read: bool,
     name: String,
     fields: Vec<String>,
     reprojection: Reprojection,
@@ -71,7 +75,8 @@ impl ShpLayer {
                 }
             },
         };
-        Ok(Self { shp, shp_left: len.saturating_sub(100), dbf, name, fields, reprojection })
+        let paths = (path.to_path_buf(), dbf_path);
+        Ok(Self { shp, shp_left: len.saturating_sub(100), dbf, paths, read: false, name, fields, reprojection })
     }
 
     pub(super) fn name(&self) -> &str {
@@ -83,6 +88,16 @@ impl ShpLayer {
     }
 
     pub(super) fn features(&mut self, fields: &[usize], each: &mut EachFeature) -> Result<()> {
+        if self.read {
+            // Back to the first record: the .shp after its header, the .dbf reopened.
+            let file = File::open(&self.paths.0).with_context(|| format!("{}", self.paths.0.display()))?;
+            self.shp_left = file.metadata()?.len().saturating_sub(100);
+            self.shp = BufReader::new(file);
+            self.shp.seek_relative(100)?;
+            self.dbf = dbase::Reader::from_path(&self.paths.1)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", self.paths.1.display()))?;
+        }
+        self.read = true;
         let names: Vec<&str> = fields.iter().map(|&k| self.fields[k].as_str()).collect();
         let mut records = self.dbf.iter_records();
         let mut values = Vec::with_capacity(fields.len());

@@ -1,0 +1,112 @@
+//! The scene's sources placed: resident (every plant at load), or, when the scene streams
+//! (`[stream]`, `--stream`), GeoPackage inventories with an R-tree and every area handed to
+//! [`StreamSources`] to be loaded cell by cell while the walker moves.
+
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+
+use super::schema::StreamSpec;
+use crate::areas::Stand;
+use crate::inventory::LayerPoints;
+use crate::landscape::{AreaInput, InventoryInput, place_inventory, place_stands, read_clipped_stands, stand_seed};
+use crate::placing::{AreaPlanter, Placer};
+use crate::report::{SceneReport, SourceReport};
+use crate::scene::{MAX_PLANTS, Scene};
+use crate::stream::{STREAM_CELL, StreamMode, StreamSources, StreamedInventory};
+
+/// `[stream]` checked: the budget of source plants past which a scene streams, the cell side.
+pub(super) fn stream_of(spec: Option<&StreamSpec>, ctx: &dyn Fn(&str) -> String) -> Result<(u64, f64)> {
+    let budget = spec.and_then(|s| s.budget).unwrap_or(MAX_PLANTS as u64);
+    let cell = spec.and_then(|s| s.cell).unwrap_or(STREAM_CELL);
+    if !(cell.is_finite() && (8.0..=4096.0).contains(&cell)) {
+        bail!("{}: {cell} m must lie in 8..4096", ctx("stream.cell"));
+    }
+    Ok((budget, cell))
+}
+
+/// Places every source, streaming what can be streamed when `mode` (and the budget) say so.
+/// Returns each area's stands (for the ground's covers) and the streamed sources.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn place_sources(
+    scene: &mut Scene,
+    inventories: &[InventoryInput],
+    areas: &[AreaInput],
+    (mode, budget, cell): (StreamMode, u64, f64),
+    ctx: &dyn Fn(&str) -> String,
+    report: &mut SceneReport,
+) -> Result<(Vec<(usize, Vec<Stand>)>, Option<Arc<StreamSources>>)> {
+    // What could stream and how many plants it holds, known before anything is placed.
+    let mut streamable = Vec::with_capacity(inventories.len());
+    for (k, inv) in inventories.iter().enumerate() {
+        let what = || format!("{}: {}", ctx(&format!("inventory[{k}]")), inv.label);
+        let rows = if inv.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("gpkg")) {
+            let layer = LayerPoints::open(&inv.file, &inv.read, &scene.frame).with_context(what)?;
+            if layer.has_index() { layer.estimated_count().with_context(what)? } else { None }
+        } else {
+            None
+        };
+        streamable.push(rows);
+    }
+    let mut stands = Vec::with_capacity(areas.len());
+    for (k, area) in areas.iter().enumerate() {
+        let what = format!("{}: {}", ctx(&format!("area[{k}]")), area.label);
+        stands.push((k, read_clipped_stands(scene, area).context(what)?));
+    }
+    let estimate: u64 = streamable.iter().flatten().sum::<u64>()
+        + stands.iter().flat_map(|(_, s)| s.iter().map(|s| s.target() as u64)).sum::<u64>();
+    let stream = match mode {
+        StreamMode::On => true,
+        StreamMode::Off => false,
+        StreamMode::Auto => estimate > budget,
+    };
+    if !stream {
+        for (k, inv) in inventories.iter().enumerate() {
+            let what = ctx(&format!("inventory[{k}]"));
+            report.sources.push(place_inventory(scene, inv).with_context(|| format!("{what}: {}", inv.label))?);
+        }
+        for ((k, s), area) in stands.iter().zip(areas) {
+            let what = ctx(&format!("area[{k}]"));
+            report.sources.push(place_stands(scene, area, s).with_context(|| format!("{what}: {}", area.label))?);
+        }
+        return Ok((stands, None));
+    }
+    let mut streamed = Vec::new();
+    for ((k, inv), rows) in inventories.iter().enumerate().zip(&streamable) {
+        match rows {
+            Some(n) => {
+                streamed.push(StreamedInventory {
+                    file: inv.file.clone(),
+                    label: inv.label.clone(),
+                    read: inv.read.clone(),
+                    unknown: inv.unknown_species.clone(),
+                    outside: inv.outside,
+                });
+                report.sources.push(SourceReport {
+                    kind: "inventory".into(),
+                    file: inv.label.clone(),
+                    streamed: Some(*n),
+                    ..Default::default()
+                });
+            }
+            None => {
+                // CSV, GeoJSON, Shapefile, glTF, or a GeoPackage without an R-tree: resident.
+                let what = ctx(&format!("inventory[{k}]"));
+                report.sources.push(place_inventory(scene, inv).with_context(|| format!("{what}: {}", inv.label))?);
+            }
+        }
+    }
+    let placer = Arc::new(Placer::new(scene, !streamed.is_empty()));
+    let mut planters = Vec::new();
+    for ((k, s), area) in stands.iter().zip(areas) {
+        let what = format!("{}: {}", ctx(&format!("area[{k}]")), area.label);
+        let planter = AreaPlanter::new(placer.clone(), s, |i| stand_seed(area.seed, i)).context(what)?;
+        planters.push(Arc::new(planter));
+        let mut r = SourceReport { kind: "area".into(), file: area.label.clone(), ..Default::default() };
+        r.streamed = Some(s.iter().map(|s| s.target() as u64).sum());
+        r.stands = s.iter().map(|s| (s.name.clone(), s.target(), 0, s.area())).collect();
+        report.sources.push(r);
+    }
+    let sources = StreamSources::new(placer, streamed, planters, cell, estimate).context(ctx("stream"))?;
+    Ok((stands, Some(Arc::new(sources))))
+}
