@@ -70,6 +70,10 @@ pub struct FlyArgs {
     /// Frames per second of the video.
     #[arg(long, default_value_t = 30)]
     pub fps: u32,
+    /// Stream the scene's sources by cells around the walker (`auto`: past the scene's
+    /// `[stream] budget`).
+    #[arg(long, value_enum, default_value_t = crate::StreamChoice::Auto)]
+    pub stream: crate::StreamChoice,
 }
 
 #[derive(Serialize, Clone, Default)]
@@ -203,7 +207,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     if let Some(v) = &a.video {
         crate::video::check(v, a.width, a.height, a.fps)?;
     }
-    let loaded = LoadedScene::load(a.scene.as_deref(), a.plants)?;
+    let mut loaded = LoadedScene::load_with(a.scene.as_deref(), a.plants, a.stream.mode())?;
     let gpu = Gpu::headless()?;
     let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
     let config = FramesConfig::new(a.width, a.height)
@@ -215,6 +219,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .aa(a.aa)
         .ground(a.ground.on());
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
+    let mut streamer = crate::stream::start_stream(&loaded, &mut frames)?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
     // The trace goes to memory and is written whole at the end: complete or absent.
@@ -222,8 +227,10 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().writer(trace.clone()).include_args(true).build();
     let subscriber = tracing_subscriber::registry().with(chrome);
     let mut video = a.video.as_deref().map(|v| crate::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
-    let walk = Walk { a, loaded: &loaded, gpu: &gpu, effects, signals: &signals };
-    let result = tracing::subscriber::with_default(subscriber, || walk.run(&mut frames, &mut files, video.as_mut()));
+    let walk = Walk { a, gpu: &gpu, effects, signals: &signals };
+    let result = tracing::subscriber::with_default(subscriber, || {
+        walk.run(&mut loaded, (&mut frames, streamer.as_mut()), &mut files, video.as_mut())
+    });
     drop(guard);
     let (rows, interrupted) = result?;
     // The frames rendered (all, or up to an interrupt) make a complete video.
@@ -244,10 +251,13 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     }
 }
 
-/// What a walk needs besides the frames and files.
+fn aspect_of(a: &FlyArgs) -> f32 {
+    a.width as f32 / a.height as f32
+}
+
+/// What a walk needs besides the scene, the frames and files.
 struct Walk<'a> {
     a: &'a FlyArgs,
-    loaded: &'a LoadedScene,
     gpu: &'a Gpu,
     effects: Effects,
     signals: &'a Signals,
@@ -257,11 +267,22 @@ impl Walk<'_> {
     /// Renders the frames; returns their rows and the signal that stopped the walk, if any.
     fn run(
         &self,
-        frames: &mut Frames,
+        loaded: &mut LoadedScene,
+        (frames, mut streamer): (&mut Frames, Option<&mut crate::stream::Streamer>),
         files: &mut FlyFiles,
         mut video: Option<&mut crate::video::Video>,
     ) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
-        let (a, gpu, scene, path, sun) = (self.a, self.gpu, &self.loaded.scene, &self.loaded.path, self.loaded.sun);
+        let (a, gpu, sun) = (self.a, self.gpu, loaded.sun);
+        let camera = |loaded: &LoadedScene, t: f32| {
+            let c = loaded.path.camera(&loaded.scene.terrain, t, sylva_population::DEFAULT_FOV_DEG, aspect_of(a));
+            crate::stream::stream_camera(loaded, c)
+        };
+        let eye = |c: &sylva_population::Camera| glam::Vec2::new(c.eye.x, c.eye.z);
+        if let Some(s) = streamer.as_mut() {
+            // The first frame finds every cell within reach planted.
+            let c = camera(loaded, 0.0);
+            s.fill(frames, &mut loaded.scene.population, eye(&c))?;
+        }
         let effects = self.effects;
         let bar = indicatif::ProgressBar::new(a.frames as u64);
         bar.set_style(
@@ -271,16 +292,14 @@ impl Walk<'_> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-        let aspect = a.width as f32 / a.height as f32;
         let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
         let mut rows = Vec::new();
         let mut interrupted = None;
         // TAA: the first frame gets a history like every later one (not timed or written).
         for _ in 1..a.aa.still_frames() {
-            let cam = path.camera(&scene.terrain, 0.0, sylva_population::DEFAULT_FOV_DEG, aspect);
-            let mut s = FrameSettings::daylight(cam, to_sun);
+            let mut s = FrameSettings::daylight(camera(loaded, 0.0), to_sun);
             s.effects = effects;
-            draw_frame_timed(gpu, frames, scene, &s)?;
+            draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
         }
         for i in 0..a.frames {
             if let Some(sig) = self.signals.caught() {
@@ -288,12 +307,15 @@ impl Walk<'_> {
                 break;
             }
             let _span = tracing::info_span!("frame", i).entered();
-            let cam =
-                path.camera(&scene.terrain, i as f32 / a.frames as f32, sylva_population::DEFAULT_FOV_DEG, aspect);
+            let cam = camera(loaded, i as f32 / a.frames as f32);
             let mut s = FrameSettings::daylight(cam, to_sun);
             s.effects = effects;
             let t0 = Instant::now();
-            let (stats, st) = draw_frame_timed(gpu, frames, scene, &s)?;
+            if let Some(st) = streamer.as_mut() {
+                let _s = tracing::info_span!("stream").entered();
+                st.update(frames, &mut loaded.scene.population, eye(&cam))?;
+            }
+            let (stats, st) = draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
             let tw = Instant::now();
             {
                 let _w = tracing::info_span!("submit/wait").entered();

@@ -163,12 +163,42 @@ impl Frames {
         Ok(e)
     }
 
+    /// Plants a stream's cells at once: as [`Frames::plant`] does, the BVH built again when
+    /// they are many, the cached shadows left as they are (see `PlantIndex::plant_many`).
+    pub fn plant_streamed(
+        &mut self,
+        pop: &mut Population,
+        plants: &[(SpeciesId, Transform)],
+    ) -> Result<Vec<hecs::Entity>> {
+        let es = self.index.plant_many(pop, plants, true)?;
+        for &e in &es {
+            if let Some(slot) = self.index.slot(e) {
+                self.lod.cells.insert(&self.index, slot);
+                self.renderer.forget_cell(self.lod.cells.cell_of_slot(slot));
+            }
+        }
+        Ok(es)
+    }
+
     /// Fells a plant: from the population, the BVH and its LOD cell (whose merged point set
     /// is rebuilt when next drawn). False if it was not planted.
     pub fn fell(&mut self, pop: &mut Population, e: hecs::Entity) -> bool {
         let Some(slot) = self.index.slot(e) else { return false };
         let (cell, radius) = (self.lod.cells.cell_of_slot(slot), self.index.sphere(slot).w);
         if !self.index.fell(pop, e) {
+            return false;
+        }
+        self.lod.cells.remove(slot, radius);
+        self.renderer.forget_cell(cell);
+        true
+    }
+
+    /// Fells a streamed plant released behind the walker ([`Frames::fell`], the cached
+    /// shadows left as they are).
+    pub fn fell_streamed(&mut self, pop: &mut Population, e: hecs::Entity) -> bool {
+        let Some(slot) = self.index.slot(e) else { return false };
+        let (cell, radius) = (self.lod.cells.cell_of_slot(slot), self.index.sphere(slot).w);
+        if !self.index.fell_quietly(pop, e) {
             return false;
         }
         self.lod.cells.remove(slot, radius);

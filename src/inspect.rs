@@ -38,7 +38,7 @@ fn plant_id(e: hecs::Entity) -> u64 {
 /// The scene file at `file`, or the built-in scene with `plants` plants and `seed`.
 pub fn load(file: Option<&Path>, plants: usize, seed: u64) -> Result<LoadedScene> {
     match file {
-        Some(_) => LoadedScene::load(file, plants),
+        Some(_) => LoadedScene::load_with(file, plants, sylva_scene::StreamMode::Auto),
         None => {
             let mut l = LoadedScene::builtin(plants)?;
             if seed != 1 {
@@ -162,6 +162,13 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
         None => say("ground cover: none (bare ground)".into())?,
     }
     for src in &r.sources {
+        if let Some(n) = src.streamed {
+            say(format!(
+                "  {} {}: streamed by cells around the walker, about {n} plants in the source",
+                src.kind, src.file
+            ))?;
+            continue;
+        }
         let species: Vec<String> = src.species.iter().map(|(k, v)| format!("{k} {v}")).collect();
         say(format!("  {} {}: {} plants — {}", src.kind, src.file, src.plants(), species.join(", ")))?;
         for (name, n) in &src.unknown_skipped {

@@ -51,6 +51,28 @@ impl Switch {
     }
 }
 
+/// Streaming of a scene's sources, for `--stream`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StreamChoice {
+    /// Stream when the sources hold more plants than `[stream] budget`.
+    Auto,
+    /// Stream GeoPackage inventories and areas whatever their size.
+    On,
+    /// Keep every plant resident.
+    Off,
+}
+
+impl StreamChoice {
+    /// The scene loader's mode.
+    pub fn mode(self) -> sylva_scene::StreamMode {
+        match self {
+            StreamChoice::Auto => sylva_scene::StreamMode::Auto,
+            StreamChoice::On => sylva_scene::StreamMode::On,
+            StreamChoice::Off => sylva_scene::StreamMode::Off,
+        }
+    }
+}
+
 /// Frames a TAA still is drawn over: a jitter cycle, so that every offset contributes.
 pub const TAA_STILL_FRAMES: usize = 16;
 

@@ -141,6 +141,8 @@ enum BenchCommand {
     /// Sun shadows: one map, 2–4 cascades and the cached default against a fine truth;
     /// frame time, FLIP near the eye and far away, cascades drawn a frame.
     Shadows(sylva::bench::shadows::ShadowsArgs),
+    /// Landscapes of millions of plants streamed by cells: start, peak memory, frame times.
+    Stream(sylva::bench::stream::StreamArgs),
 }
 
 #[derive(Subcommand)]
@@ -222,6 +224,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Frame(a) => sylva::bench::frame::frame(&a),
             BenchCommand::Ground(a) => sylva::bench::ground::ground(&a),
             BenchCommand::Shadows(a) => sylva::bench::shadows::shadows(&a),
+            BenchCommand::Stream(a) => sylva::bench::stream::stream(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => sylva::species_cmd::export_species(&out),

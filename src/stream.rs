@@ -52,11 +52,48 @@ pub struct Streamer {
     counts: StreamCounts,
 }
 
+/// Threads loading cells in `fly` and the benches: one core is the frame loop's and the
+/// software rasteriser's.
+pub fn stream_threads() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get().saturating_sub(1).clamp(2, 8))
+}
+
+/// A streamed scene's camera: its view ends at the stream's reach (nothing is loaded past
+/// it); a resident scene's as it is.
+pub fn stream_camera(loaded: &sylva_scene::LoadedScene, mut cam: sylva_population::Camera) -> sylva_population::Camera {
+    if let Some(s) = &loaded.stream {
+        cam.far = cam.far.min(s.reach() as f32);
+    }
+    cam
+}
+
+/// For a streamed scene: its LOD cells laid over the terrain and a [`Streamer`] started
+/// (nothing loaded yet); `None` for a resident scene.
+pub fn start_stream(loaded: &sylva_scene::LoadedScene, frames: &mut Frames) -> Result<Option<Streamer>> {
+    let Some(sources) = loaded.stream.clone() else { return Ok(None) };
+    frames.lod.cells = stream_cells(&loaded.scene, loaded.cell_size);
+    let reach = sources.reach();
+    Ok(Some(Streamer::start(sources, loaded.scene.frame.clone(), reach, stream_threads())?))
+}
+
 /// The LOD cells for a streamed scene: over the whole terrain, empty, so that the grid is
 /// the same whatever loads first.
 pub fn stream_cells(scene: &sylva_scene::Scene, size: f32) -> Cells {
     let (c, h) = (scene.terrain.center, scene.terrain.half_extent());
     Cells::over(c - h - Vec2::splat(size), c + h + Vec2::splat(size), size)
+}
+
+/// Puts a resident scene's plants on the stream's LOD grid ([`stream_cells`]), so that its
+/// far cells merge the same plants a streamed walk's do (for comparing the two).
+pub fn regrid(frames: &mut Frames, scene: &sylva_scene::Scene, size: f32) {
+    let mut cells = stream_cells(scene, size);
+    for slot in 0..frames.index.slots() {
+        if frames.index.sphere(slot).w.is_finite() {
+            cells.insert(&frames.index, slot);
+        }
+    }
+    cells.refresh_spheres(&frames.index);
+    frames.lod.cells = cells;
 }
 
 impl Streamer {
@@ -139,13 +176,12 @@ impl Streamer {
         self.in_flight.extend(wanted.iter().map(|w| w.1));
         drop(q);
         cv.notify_all();
-        while let Ok(done) = self.results.try_recv() {
-            self.plant(frames, pop, done)?;
-        }
+        let arrived: Vec<Loaded> = self.results.try_iter().collect();
+        self.plant(frames, pop, arrived)?;
         let far: Vec<Cell> = self.loaded.keys().copied().filter(|&k| self.distance(p, k) > self.release).collect();
         for cell in far {
             for e in self.loaded.remove(&cell).unwrap_or_default() {
-                frames.fell(pop, e);
+                frames.fell_streamed(pop, e);
             }
             self.counts.cells_released += 1;
         }
@@ -153,36 +189,51 @@ impl Streamer {
         Ok(missing)
     }
 
-    /// Plants one loaded cell.
-    fn plant(&mut self, frames: &mut Frames, pop: &mut Population, (cell, plants): Loaded) -> Result<()> {
-        self.in_flight.remove(&cell);
-        let plants = plants.with_context(|| {
-            let b = self.sources.cell_box(cell);
-            format!("stream cell at ({:.0}, {:.0})", b.min.0, b.min.1)
-        })?;
-        if frames.index.len() + plants.len() > MAX_PLANTS {
+    /// Plants loaded cells, all in one batch (the BVH is rebuilt once for many).
+    fn plant(&mut self, frames: &mut Frames, pop: &mut Population, cells: Vec<Loaded>) -> Result<()> {
+        let mut batch: Vec<(SpeciesId, Transform)> = Vec::new();
+        let mut counts = Vec::with_capacity(cells.len());
+        for (cell, plants) in cells {
+            self.in_flight.remove(&cell);
+            let plants = plants.with_context(|| {
+                let b = self.sources.cell_box(cell);
+                format!("stream cell at ({:.0}, {:.0})", b.min.0, b.min.1)
+            })?;
+            counts.push((cell, plants.len()));
+            batch.extend(plants.into_iter().map(|(t, s)| (s, t)));
+        }
+        if batch.is_empty() && counts.is_empty() {
+            return Ok(());
+        }
+        if frames.index.len() + batch.len() > MAX_PLANTS {
             bail!(
-                "{} plants resident within the stream's reach of {:.0} m pass the limit of {MAX_PLANTS}: lower the reach (the camera's far distance) or the sources' density",
-                frames.index.len() + plants.len(),
+                "{} plants resident within the stream's reach of {:.0} m pass the limit of {MAX_PLANTS}: lower [stream] reach",
+                frames.index.len() + batch.len(),
                 self.reach
             );
         }
-        let mut entities = Vec::with_capacity(plants.len());
-        for (t, s) in plants {
-            entities.push(frames.plant(pop, s, t)?);
+        let mut entities = frames.plant_streamed(pop, &batch)?.into_iter();
+        for (cell, n) in counts {
+            self.loaded.insert(cell, entities.by_ref().take(n).collect());
+            self.counts.cells_loaded += 1;
         }
-        self.loaded.insert(cell, entities);
-        self.counts.cells_loaded += 1;
         Ok(())
     }
 
     /// [`Streamer::update`] until every cell within reach is planted (a start, a jump).
     pub fn fill(&mut self, frames: &mut Frames, pop: &mut Population, eye: Vec2) -> Result<()> {
-        while self.update(frames, pop, eye)? > 0 {
-            let done = self.results.recv().map_err(|_| anyhow::anyhow!("the stream threads stopped"))?;
-            self.plant(frames, pop, done)?;
+        loop {
+            let missing = self.update(frames, pop, eye)?;
+            if missing == 0 {
+                return Ok(());
+            }
+            // Everything asked for, planted in one batch once it has all arrived.
+            let mut arrived = Vec::new();
+            while arrived.len() < self.in_flight.len() {
+                arrived.push(self.results.recv().map_err(|_| anyhow::anyhow!("the stream threads stopped"))?);
+            }
+            self.plant(frames, pop, arrived)?;
         }
-        Ok(())
     }
 }
 

@@ -22,6 +22,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         ground: sylva::Switch::On,
         video: None,
         fps: 30,
+        stream: sylva::StreamChoice::Auto,
     }
 }
 
@@ -59,4 +60,59 @@ fn fly_follows_a_scene_file() {
     fly(&args(out.clone(), Some(scene))).unwrap();
     assert!(out.join("frames/0003.png").is_file());
     std::fs::remove_dir_all(&out).ok();
+}
+
+/// A scene whose GeoPackage inventory and GeoPackage stands stream by cells flies through
+/// the same frames as the scene resident (same plants near the walker, same shadows).
+#[test]
+fn a_streamed_fly_draws_the_resident_frames() {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let dir = std::env::temp_dir().join(format!("sylva-fly-stream-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("streamed.toml");
+    let text = format!(
+        r#"seed = 4
+[terrain]
+heightmap = {:?}
+[camera]
+clearance = 0.0
+[[inventory]]
+file = {:?}
+columns = {{ species = "Baumart", height = "Hoehe_m", crown = "Krone_m" }}
+[[area]]
+file = {:?}
+[[species]]
+name = "Quercus robur"
+builtin = "broadleaf"
+[[species]]
+name = "Fagus sylvatica"
+builtin = "conifer"
+[[species]]
+name = "Corylus avellana"
+builtin = "bush"
+"#,
+        data.join("landscape/dem_i16_lzw.tif"),
+        data.join("vector/trees_25832.gpkg"),
+        data.join("vector/stands_25832.gpkg")
+    );
+    std::fs::write(&scene, text).unwrap();
+    let mut frames = Vec::new();
+    for (name, stream) in [("resident", sylva::StreamChoice::Off), ("streamed", sylva::StreamChoice::On)] {
+        let out = dir.join(name);
+        let mut a = args(out.clone(), Some(scene.clone()));
+        a.stream = stream;
+        fly(&a).unwrap();
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+        assert!(report["frames"][0]["visible_plants"].as_u64().unwrap() > 50, "{name}");
+        frames.push(
+            (0..4).map(|i| image::open(out.join(format!("frames/{i:04}.png"))).unwrap().to_rgba8()).collect::<Vec<_>>(),
+        );
+    }
+    for (i, (a, b)) in frames[0].iter().zip(&frames[1]).enumerate() {
+        let flip = sylva::image_metrics::flip_mean(a, b);
+        assert!(flip <= 0.01, "frame {i}: FLIP {flip} between the resident and the streamed fly");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -15,6 +15,7 @@ pub mod frame;
 pub mod ground;
 pub mod lod;
 pub mod shadows;
+pub mod stream;
 
 use std::path::Path;
 use std::time::Instant;

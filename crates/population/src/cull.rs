@@ -130,6 +130,11 @@ impl PlantIndex {
         self.len() == 0
     }
 
+    /// Slots in use or free (every slot below this is one or the other).
+    pub fn slots(&self) -> u32 {
+        self.spheres.len() as u32
+    }
+
     /// The entity in a slot.
     pub fn entity(&self, slot: u32) -> Entity {
         self.entities[slot as usize]
@@ -200,6 +205,88 @@ impl PlantIndex {
         Ok(e)
     }
 
+    /// Plants many plants at once: each takes a slot as [`PlantIndex::plant`] gives it; the
+    /// BVH takes them one by one when they are few beside the plants indexed, and is built
+    /// again over every live slot (the slots kept) when they are many (a streamed cell's
+    /// plants arrive together and near each other, which greedy insertion handles badly).
+    ///
+    /// With `quiet`, the [`PlantIndex::generation`] stays as it was: a stream's plants arrive
+    /// at the edge of its reach, where the last shadow cascade has faded, and must not make
+    /// every cached cascade redraw.
+    pub fn plant_many(
+        &mut self,
+        pop: &mut Population,
+        plants: &[(SpeciesId, Transform)],
+        quiet: bool,
+    ) -> Result<Vec<Entity>, crate::PopulationError> {
+        let generation = self.generation;
+        if plants.len() * 16 < self.len() {
+            let out = plants.iter().map(|&(s, t)| self.plant(pop, s, t)).collect();
+            if quiet {
+                self.generation = generation;
+            }
+            return out;
+        }
+        let mut out = Vec::with_capacity(plants.len());
+        for &(species, t) in plants {
+            let e = pop.plant(species, t)?;
+            let w = *pop
+                .world
+                .get::<&WorldSphere>(e)
+                .map_err(|_| crate::PopulationError::Invalid("planted entity vanished".into()))?;
+            let s = w.center.extend(w.radius);
+            let slot = match self.free.pop() {
+                Some(slot) => {
+                    self.spheres[slot as usize] = s;
+                    self.entities[slot as usize] = e;
+                    slot
+                }
+                None => {
+                    self.spheres.push(s);
+                    self.entities.push(e);
+                    (self.spheres.len() - 1) as u32
+                }
+            };
+            let id = e.id() as usize;
+            if self.slot_of.len() <= id {
+                self.slot_of.resize(id + 1, INVALID);
+            }
+            self.slot_of[id] = slot;
+            out.push(e);
+        }
+        if !quiet {
+            self.generation += 1;
+        }
+        self.rebuild_bvh();
+        Ok(out)
+    }
+
+    /// Builds the BVH again over every live slot, keeping the slots.
+    fn rebuild_bvh(&mut self) {
+        if self.is_empty() {
+            self.bvh = Bvh2::default();
+            return;
+        }
+        // Free slots enter as a point at a live plant's centre and leave again at once, so
+        // that primitive ids stay the slots.
+        let live = self.spheres.iter().copied().find(|s| s.w.is_finite()).unwrap_or(Vec4::ZERO);
+        let aabbs: Vec<Aabb> = self
+            .spheres
+            .iter()
+            .enumerate()
+            .map(
+                |(i, &s)| {
+                    if s.w.is_finite() { build_aabb(s, i as u32) } else { sphere_aabb(live.truncate().extend(0.0)) }
+                },
+            )
+            .collect();
+        let mut t = std::time::Duration::ZERO;
+        self.bvh = obvhs::bvh2::builder::build_bvh2(&aabbs, obvhs::BvhBuildParams::fast_build(), &mut t);
+        for &slot in &self.free {
+            self.bvh.remove_primitive(slot);
+        }
+    }
+
     /// Fells a plant: removes it from the population and the index. False if it was not there.
     pub fn fell(&mut self, pop: &mut Population, e: Entity) -> bool {
         let Some(&slot) = self.slot_of.get(e.id() as usize) else { return false };
@@ -212,6 +299,15 @@ impl PlantIndex {
         self.free.push(slot);
         self.generation += 1;
         true
+    }
+
+    /// Fells a plant as [`PlantIndex::fell`] does, leaving the generation as it was (a
+    /// stream's release behind the walker, beyond every cascade).
+    pub fn fell_quietly(&mut self, pop: &mut Population, e: Entity) -> bool {
+        let generation = self.generation;
+        let felled = self.fell(pop, e);
+        self.generation = generation;
+        felled
     }
 
     /// Changes with every planting and felling since the index was built.

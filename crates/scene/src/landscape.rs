@@ -2,7 +2,6 @@
 //! each source reported (`report.rs`). The inputs arrive typed (`InventoryInput`,
 //! `AreaInput`); scene files make them.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -12,33 +11,11 @@ use sylva_population::{SpeciesId, Transform};
 
 use crate::areas::{Stand, read_areas};
 use crate::inventory::{ReadOptions, read_inventory};
-use crate::placing::{AreaPlanter, Placer, RowPlacer};
+use crate::placing::{AreaPlanter, Outside, Placer, RowPlacer, UnknownSpecies, check_missing};
 use crate::report::SourceReport;
 use crate::scene::{MAX_PLANTS, Scene};
 use crate::shaper::SHAPED_COLUMNS;
 use crate::vector::Bbox;
-
-/// What to do with an inventory row whose species has no `[[species]]` entry.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub(crate) enum UnknownSpecies {
-    /// Refuse the inventory, naming the species and its row count.
-    #[default]
-    Error,
-    /// Skip such rows, counted per name.
-    Skip,
-    /// Draw them as this species.
-    As(String),
-}
-
-/// What to do with an inventory row outside the terrain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub(crate) enum Outside {
-    /// Refuse the inventory, naming the row.
-    #[default]
-    Error,
-    /// Skip such rows, counted.
-    Skip,
-}
 
 /// An inventory to place: the file and how to read it.
 #[derive(Debug, Clone)]
@@ -123,17 +100,6 @@ pub(crate) fn place_inventory(scene: &mut Scene, inv: &InventoryInput) -> Result
         }
     }
     Ok(report)
-}
-
-/// The error for rows of species without a `[[species]]` entry (the most frequent named).
-pub(crate) fn check_missing(missing: &BTreeMap<String, usize>) -> Result<()> {
-    if let Some((name, n)) = missing.iter().max_by_key(|(_, n)| **n) {
-        let others = if missing.len() > 1 { format!(" (and {} more names)", missing.len() - 1) } else { String::new() };
-        bail!(
-            "species `{name}` ({n} rows){others} has no [[species]] entry: add one with name = \"{name}\", or set unknown_species = \"skip\" or a species name"
-        );
-    }
-    Ok(())
 }
 
 /// An area file's stands, each clipped to the terrain (a stand far outside the DEM costs

@@ -14,11 +14,43 @@ use sylva_population::{Corridor, Shape, SpeciesId, SpeciesInfo, Terrain, Transfo
 use crate::areas::{FillPoint, Stand, StandFill};
 use crate::crs::SceneFrame;
 use crate::inventory::{Row, short};
-use crate::landscape::{Outside, UnknownSpecies};
 use crate::report::SourceReport;
 use crate::scene::{PLANT_SIZE, Scene};
 use crate::shaper::{Shaper, ShapingSpecies};
 use crate::vector::Bbox;
+
+/// What to do with an inventory row whose species has no `[[species]]` entry.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub(crate) enum UnknownSpecies {
+    /// Refuse the inventory, naming the species and its row count.
+    #[default]
+    Error,
+    /// Skip such rows, counted per name.
+    Skip,
+    /// Draw them as this species.
+    As(String),
+}
+
+/// What to do with an inventory row outside the terrain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum Outside {
+    /// Refuse the inventory, naming the row.
+    #[default]
+    Error,
+    /// Skip such rows, counted.
+    Skip,
+}
+
+/// The error for rows of species without a `[[species]]` entry (the most frequent named).
+pub(crate) fn check_missing(missing: &BTreeMap<String, usize>) -> Result<()> {
+    if let Some((name, n)) = missing.iter().max_by_key(|(_, n)| **n) {
+        let others = if missing.len() > 1 { format!(" (and {} more names)", missing.len() - 1) } else { String::new() };
+        bail!(
+            "species `{name}` ({n} rows){others} has no [[species]] entry: add one with name = \"{name}\", or set unknown_species = \"skip\" or a species name"
+        );
+    }
+    Ok(())
+}
 
 /// What placing needs of the scene: species, terrain, frame and the walk's corridor, owned.
 pub(crate) struct Placer {

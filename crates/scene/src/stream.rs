@@ -12,8 +12,7 @@ use anyhow::{Context, Result, bail};
 use sylva_population::{SpeciesId, Transform};
 
 use crate::inventory::{LayerPoints, ReadOptions};
-use crate::landscape::{Outside, UnknownSpecies, check_missing};
-use crate::placing::{AreaPlanter, Placer, RowPlacer};
+use crate::placing::{AreaPlanter, Outside, Placer, RowPlacer, UnknownSpecies, check_missing};
 use crate::report::SourceReport;
 use crate::vector::Bbox;
 
@@ -33,6 +32,10 @@ pub enum StreamMode {
 /// of a few thousand rows at forest densities, small enough that a walker's step loads
 /// little.
 pub const STREAM_CELL: f64 = 64.0;
+
+/// How far from the eye plants are loaded by default, metres: a walker's view (the
+/// built-in scene's far plane). The view of a streamed scene ends there.
+pub const STREAM_REACH: f64 = 600.0;
 
 /// Most cells a box may span in the stands' index (a stand larger is indexed by its
 /// clipped box only where cells are asked for).
@@ -56,6 +59,7 @@ pub struct StreamSources {
     /// Per stream cell, the (area, stand) pairs whose box meets it.
     stand_cells: HashMap<(i64, i64), Vec<(u32, u32)>>,
     cell: f64,
+    reach: f64,
     /// Plants the sources hold (rows of the inventories, density × area of the stands).
     pub estimate: u64,
 }
@@ -65,7 +69,7 @@ impl StreamSources {
         placer: Arc<Placer>,
         inventories: Vec<StreamedInventory>,
         areas: Vec<Arc<AreaPlanter>>,
-        cell: f64,
+        (cell, reach): (f64, f64),
         estimate: u64,
     ) -> Result<StreamSources> {
         let mut stand_cells: HashMap<(i64, i64), Vec<(u32, u32)>> = HashMap::new();
@@ -86,12 +90,17 @@ impl StreamSources {
                 }
             }
         }
-        Ok(StreamSources { placer, inventories, areas, stand_cells, cell, estimate })
+        Ok(StreamSources { placer, inventories, areas, stand_cells, cell, reach, estimate })
     }
 
     /// Side of a cell, metres.
     pub fn cell_size(&self) -> f64 {
         self.cell
+    }
+
+    /// How far from the eye plants are loaded (`[stream] reach`), metres.
+    pub fn reach(&self) -> f64 {
+        self.reach
     }
 
     /// The cell holding scene coordinates (east, north).

@@ -221,7 +221,7 @@ fn auto_streams_past_the_budget_only() {
     let small = parse_scene_with(&body(1_000_000), "t.toml", &vector(""), StreamMode::Auto).unwrap();
     assert!(small.stream.is_none() && small.scene.population.len() > 100);
     let big = parse_scene_with(&body(10), "t.toml", &vector(""), StreamMode::Auto).unwrap();
-    assert!(big.stream.is_some() && big.scene.population.len() == 0);
+    assert!(big.stream.is_some() && big.scene.population.is_empty());
     let bad = format!(
         "{:#}",
         parse_scene_with(&body(10).replace("budget = 10", "cell = 2"), "t.toml", &vector(""), StreamMode::Auto)

@@ -86,8 +86,9 @@ impl LoadedScene {
     }
 
     /// The scene file at `file`, or the built-in scene with `plants` plants.
+    /// Every plant resident: for the commands that draw a scene without streaming it.
     pub fn load(file: Option<&Path>, plants: usize) -> Result<LoadedScene> {
-        Self::load_with(file, plants, StreamMode::Auto)
+        Self::load_with(file, plants, StreamMode::Off)
     }
 
     /// [`LoadedScene::load`], streaming as `stream` says (the built-in scene never streams).
@@ -129,9 +130,9 @@ fn line_col(text: &str, offset: usize) -> String {
     format!(":{line}:{col}")
 }
 
-/// Reads and validates a scene file.
+/// Reads and validates a scene file, every plant resident.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene> {
-    load_scene_file_with(path, StreamMode::Auto)
+    load_scene_file_with(path, StreamMode::Off)
 }
 
 /// [`load_scene_file`], streaming as `stream` says.
@@ -142,10 +143,10 @@ pub fn load_scene_file_with(path: &Path, stream: StreamMode) -> Result<LoadedSce
     parse_scene_with(&text, &name, path.parent().unwrap_or(Path::new(".")), stream)
 }
 
-/// Validates scene-file text; `name` labels errors and `base` is the folder relative paths
-/// start from.
+/// Validates scene-file text, every plant resident; `name` labels errors and `base` is the
+/// folder relative paths start from.
 pub fn parse_scene(text: &str, name: &str, base: &Path) -> Result<LoadedScene> {
-    parse_scene_with(text, name, base, StreamMode::Auto)
+    parse_scene_with(text, name, base, StreamMode::Off)
 }
 
 /// [`parse_scene`], streaming as `stream` says.
@@ -191,9 +192,9 @@ pub fn parse_scene_with(text: &str, name: &str, base: &Path, stream: StreamMode)
     let mut scene = Scene::build_clear(terrain, species, plants, seed, corridor)?;
     scene.frame = frame;
     let mut report = SceneReport { dem: dem_report, scattered: plants, ..Default::default() };
-    let (budget, stream_cell) = streaming::stream_of(file.stream.as_ref(), &ctx)?;
+    let settings = streaming::stream_of(file.stream.as_ref(), &ctx)?;
     let (stands, stream) =
-        streaming::place_sources(&mut scene, &inventories, &areas, (stream, budget, stream_cell), &ctx, &mut report)?;
+        streaming::place_sources(&mut scene, &inventories, &areas, stream, settings, &ctx, &mut report)?;
     scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     let shadows = shadows_of(file.shadows.as_ref(), &ctx)?;
     Ok(LoadedScene { scene, path, sun, cell_size, report, shadows, stream })

@@ -7,7 +7,8 @@ use anyhow::{Result, bail};
 
 use super::schema::{AreaSpec, InventorySpec};
 use crate::inventory::{DbhUnit, Missing, ReadOptions};
-use crate::landscape::{AreaInput, InventoryInput, Outside, UnknownSpecies};
+use crate::landscape::{AreaInput, InventoryInput};
+use crate::placing::{Outside, UnknownSpecies};
 use crate::vector::LayerOptions;
 
 /// A source's `crs`, checked: `EPSG:<code>`.

@@ -13,29 +13,45 @@ use crate::landscape::{AreaInput, InventoryInput, place_inventory, place_stands,
 use crate::placing::{AreaPlanter, Placer};
 use crate::report::{SceneReport, SourceReport};
 use crate::scene::{MAX_PLANTS, Scene};
-use crate::stream::{STREAM_CELL, StreamMode, StreamSources, StreamedInventory};
+use crate::stream::{STREAM_CELL, STREAM_REACH, StreamMode, StreamSources, StreamedInventory};
 
-/// `[stream]` checked: the budget of source plants past which a scene streams, the cell side.
-pub(super) fn stream_of(spec: Option<&StreamSpec>, ctx: &dyn Fn(&str) -> String) -> Result<(u64, f64)> {
+/// `[stream]` checked: the budget of source plants past which a scene streams, the cell
+/// side and the reach.
+pub(super) fn stream_of(spec: Option<&StreamSpec>, ctx: &dyn Fn(&str) -> String) -> Result<StreamSettings> {
     let budget = spec.and_then(|s| s.budget).unwrap_or(MAX_PLANTS as u64);
     let cell = spec.and_then(|s| s.cell).unwrap_or(STREAM_CELL);
     if !(cell.is_finite() && (8.0..=4096.0).contains(&cell)) {
         bail!("{}: {cell} m must lie in 8..4096", ctx("stream.cell"));
     }
-    Ok((budget, cell))
+    let reach = spec.and_then(|s| s.reach).unwrap_or(STREAM_REACH);
+    if !(reach.is_finite() && (cell..=20_000.0).contains(&reach)) {
+        bail!("{}: {reach} m must lie in {cell}..20000 (a cell to 20 km)", ctx("stream.reach"));
+    }
+    Ok(StreamSettings { budget, cell, reach })
 }
+
+/// `[stream]`'s values.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StreamSettings {
+    pub(super) budget: u64,
+    pub(super) cell: f64,
+    pub(super) reach: f64,
+}
+
+/// Each area's stands, by the area's index (what the ground's covers read).
+pub(super) type AreaStands = Vec<(usize, Vec<Stand>)>;
 
 /// Places every source, streaming what can be streamed when `mode` (and the budget) say so.
 /// Returns each area's stands (for the ground's covers) and the streamed sources.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn place_sources(
     scene: &mut Scene,
     inventories: &[InventoryInput],
     areas: &[AreaInput],
-    (mode, budget, cell): (StreamMode, u64, f64),
+    mode: StreamMode,
+    StreamSettings { budget, cell, reach }: StreamSettings,
     ctx: &dyn Fn(&str) -> String,
     report: &mut SceneReport,
-) -> Result<(Vec<(usize, Vec<Stand>)>, Option<Arc<StreamSources>>)> {
+) -> Result<(AreaStands, Option<Arc<StreamSources>>)> {
     // What could stream and how many plants it holds, known before anything is placed.
     let mut streamable = Vec::with_capacity(inventories.len());
     for (k, inv) in inventories.iter().enumerate() {
@@ -107,6 +123,6 @@ pub(super) fn place_sources(
         r.stands = s.iter().map(|s| (s.name.clone(), s.target(), 0, s.area())).collect();
         report.sources.push(r);
     }
-    let sources = StreamSources::new(placer, streamed, planters, cell, estimate).context(ctx("stream"))?;
+    let sources = StreamSources::new(placer, streamed, planters, (cell, reach), estimate).context(ctx("stream"))?;
     Ok((stands, Some(Arc::new(sources))))
 }

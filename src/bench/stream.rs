@@ -1,0 +1,264 @@
+//! `sylva bench stream`: landscapes of millions of plants flown with their sources streamed
+//! by cells. Each size is a landscape `scripts/make_stream_landscape.py` generated (a
+//! GeoPackage inventory with its R-tree and a DEM), run in a process of its own so that its
+//! peak RSS is its own; the default scene, resident, is the reference row at the same frame
+//! size and effects. A size of at most 2 M plants is also rendered resident in the same
+//! process at a few views of the walk, and the streamed frames compared with those by FLIP.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use sylva_lighting::{FrameSettings, Gpu};
+use sylva_population::{Camera, DEFAULT_FOV_DEG};
+use sylva_scene::{LoadedScene, StreamMode};
+
+use super::{fixed_exposure, write_report};
+use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::stats::{median, percentile};
+
+/// Arguments of `sylva bench stream`.
+#[derive(clap::Args, Debug)]
+pub struct StreamArgs {
+    /// Plant counts: each the landscape DATA/N/scene.toml (make it with
+    /// `scripts/make_stream_landscape.py --plants N --out DATA/N`).
+    #[arg(long, value_delimiter = ',', default_values_t = [1_000_000u64, 10_000_000, 100_000_000])]
+    pub plants: Vec<u64>,
+    /// Folder of the generated landscapes.
+    #[arg(long, default_value = "target/stream")]
+    pub data: PathBuf,
+    /// Frames flown along each landscape's walk.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Frame width.
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    /// Frame height.
+    #[arg(long, default_value_t = 360)]
+    pub height: u32,
+    /// Views of the walk compared with the resident render (sizes up to 2 M plants).
+    #[arg(long, default_value_t = 4)]
+    pub compare_views: usize,
+    /// Report file.
+    #[arg(long, default_value = "bench_stream.json")]
+    pub json: PathBuf,
+    /// Runs one landscape (a scene file, or `reference`) in this process and prints its row.
+    #[arg(long, hide = true)]
+    pub one: Option<String>,
+}
+
+/// One landscape's row.
+#[derive(Serialize, Deserialize, Debug, Clone)]
+struct Row {
+    config: String,
+    plants: u64,
+    reference: bool,
+    /// Building a pack cache: none is built (the GeoPackage's R-tree is the index read).
+    pack_s: Option<f64>,
+    /// Process start → first frame drawn (every cell within reach planted).
+    start_s: f64,
+    /// The process's peak resident set (VmHWM), MB.
+    peak_rss_mb: f64,
+    median_ms: f64,
+    p99_ms: f64,
+    cells_loaded: u64,
+    cells_released: u64,
+    /// Plants resident at the end of the walk.
+    resident: usize,
+    /// Mean FLIP of streamed frames against the same views rendered resident (`None`: not
+    /// compared).
+    mean_flip: Option<f64>,
+}
+
+/// Seconds since this process started (from /proc: its start time in clock ticks after boot).
+fn process_age_s() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let uptime = std::fs::read_to_string("/proc/uptime").unwrap_or_default();
+    // Field 22 (starttime) counted after the command's closing parenthesis.
+    let after = stat.rsplit_once(')').map_or("", |s| s.1);
+    let start_ticks: f64 = after.split_whitespace().nth(19).and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    let up: f64 = uptime.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    // The kernel's USER_HZ is 100 on every Linux that exports it to /proc.
+    (up - start_ticks / 100.0).max(0.0)
+}
+
+/// The process's peak resident set, MB.
+fn peak_rss_mb() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0.0);
+    kb / 1024.0
+}
+
+/// Runs `sylva bench stream`.
+pub fn stream(a: &StreamArgs) -> Result<()> {
+    anyhow::ensure!(a.frames > 0, "--frames must be at least 1");
+    if let Some(one) = &a.one {
+        let row = run_one(a, one)?;
+        crate::outln!("{}", serde_json::to_string(&row)?)?;
+        return Ok(());
+    }
+    let mut scenes = vec!["reference".to_string()];
+    for n in &a.plants {
+        let p = a.data.join(n.to_string()).join("scene.toml");
+        if !p.exists() {
+            bail!(
+                "{}: missing; make it with /usr/bin/python3 scripts/make_stream_landscape.py --plants {n} --out {}",
+                p.display(),
+                a.data.join(n.to_string()).display()
+            );
+        }
+        scenes.push(p.display().to_string());
+    }
+    let exe = std::env::current_exe()?;
+    let mut rows = Vec::new();
+    for s in &scenes {
+        eprintln!("bench stream: {s}");
+        let out = std::process::Command::new(&exe)
+            .args(["bench", "stream", "--one", s])
+            .args(["--frames", &a.frames.to_string(), "--width", &a.width.to_string()])
+            .args(["--height", &a.height.to_string()])
+            .args(["--compare-views", &a.compare_views.to_string()])
+            .stderr(std::process::Stdio::inherit())
+            .output()
+            .context("running a landscape in its own process")?;
+        if !out.status.success() {
+            bail!("{s}: the run failed ({})", out.status);
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        let row: Row = serde_json::from_str(text.lines().last().unwrap_or("")).context("reading a run's row")?;
+        eprintln!(
+            "  {} plants: start {:.2} s, peak RSS {:.0} MB, median {:.1} ms, p99 {:.1} ms, {} cells loaded, {} released",
+            row.plants, row.start_s, row.peak_rss_mb, row.median_ms, row.p99_ms, row.cells_loaded, row.cells_released
+        );
+        rows.push(row);
+    }
+    let gpu = Gpu::headless()?;
+    write_report(&a.json, &gpu.describe(), &rows, serde_json::json!({ "frames": a.frames }))?;
+    eprintln!("wrote {}", a.json.display());
+    Ok(())
+}
+
+/// The camera of frame `i` of `frames` along the scene's walk (a streamed scene's view ends
+/// at the stream's reach).
+fn camera(loaded: &LoadedScene, a: &StreamArgs, i: usize, reach: Option<f64>) -> Camera {
+    let t = i as f32 / a.frames as f32;
+    let mut c = loaded.path.camera(&loaded.scene.terrain, t, DEFAULT_FOV_DEG, a.width as f32 / a.height as f32);
+    if let Some(r) = reach {
+        c.far = c.far.min(r as f32);
+    }
+    c
+}
+
+fn config(loaded: &LoadedScene, a: &StreamArgs) -> FramesConfig {
+    FramesConfig::new(a.width, a.height).cell_size(loaded.cell_size).shadows(&loaded.shadows).shadow_cache(true)
+}
+
+/// One landscape in this process: loaded streamed (the reference resident), flown, measured.
+fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
+    let reference = which == "reference";
+    let mut loaded = if reference {
+        LoadedScene::builtin(4000)?
+    } else {
+        LoadedScene::load_with(Some(Path::new(which)), 0, StreamMode::On)?
+    };
+    eprintln!("  loaded after {:.2} s", process_age_s());
+    let gpu = Gpu::headless()?;
+    let cfg = config(&loaded, a);
+    let mut frames = Frames::new(&gpu, &loaded.scene, &cfg)?;
+    eprintln!("  renderer ready after {:.2} s", process_age_s());
+    let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
+    let reach = loaded.stream.as_ref().map(|s| s.reach());
+    let mut streamer = crate::stream::start_stream(&loaded, &mut frames)?;
+    let plants = match &loaded.stream {
+        Some(s) => s.estimate,
+        None => loaded.scene.population.len() as u64,
+    };
+    let eye = |c: &Camera| glam::Vec2::new(c.eye.x, c.eye.z);
+    let first = camera(&loaded, a, 0, reach);
+    if let Some(s) = &mut streamer {
+        s.fill(&mut frames, &mut loaded.scene.population, eye(&first))?;
+        eprintln!("  cells within reach planted after {:.2} s", process_age_s());
+    }
+    draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(first, to_sun))?;
+    gpu.wait()?;
+    let start_s = process_age_s();
+    eprintln!("  first frame after {start_s:.2} s ({} plants resident)", frames.index.len());
+    let compare: Vec<usize> = if plants <= 2_000_000 && !reference && a.compare_views > 0 {
+        (0..a.compare_views).map(|k| k * a.frames / a.compare_views).collect()
+    } else {
+        Vec::new()
+    };
+    let mut times = Vec::with_capacity(a.frames);
+    let mut streamed_views = Vec::new();
+    for i in 0..a.frames {
+        let cam = camera(&loaded, a, i, reach);
+        let t = Instant::now();
+        if let Some(s) = &mut streamer {
+            s.update(&mut frames, &mut loaded.scene.population, eye(&cam))?;
+        }
+        draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
+        gpu.wait()?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        if i % 10 == 0 {
+            eprintln!("  frame {i}: {:.1} ms, {} plants resident", times[i], frames.index.len());
+        }
+        if compare.contains(&i) {
+            // Every cell within reach planted, so the view is the one the resident path draws.
+            if let Some(s) = &mut streamer {
+                s.fill(&mut frames, &mut loaded.scene.population, eye(&cam))?;
+            }
+            let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
+            streamed_views.push((i, img));
+        }
+    }
+    let counts = streamer.as_ref().map(|s| s.counts()).unwrap_or_default();
+    let peak = peak_rss_mb();
+    drop(streamer);
+    let mean_flip =
+        if streamed_views.is_empty() { None } else { Some(compare_resident(a, which, &gpu, reach, &streamed_views)?) };
+    Ok(Row {
+        config: if reference { "reference".into() } else { format!("{plants}") },
+        plants,
+        reference,
+        pack_s: None,
+        start_s,
+        peak_rss_mb: peak,
+        median_ms: median(&times),
+        p99_ms: percentile(&times, 99.0),
+        cells_loaded: counts.cells_loaded,
+        cells_released: counts.cells_released,
+        resident: frames.index.len(),
+        mean_flip,
+    })
+}
+
+/// Mean FLIP of the streamed views against the same views of the scene loaded resident.
+fn compare_resident(
+    a: &StreamArgs,
+    scene: &str,
+    gpu: &Gpu,
+    reach: Option<f64>,
+    views: &[(usize, image::RgbaImage)],
+) -> Result<f64> {
+    let loaded = LoadedScene::load_with(Some(Path::new(scene)), 0, StreamMode::Off)?;
+    let mut frames = Frames::new(gpu, &loaded.scene, &config(&loaded, a))?;
+    crate::stream::regrid(&mut frames, &loaded.scene, loaded.cell_size);
+    let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
+    let mut flips = Vec::new();
+    for (i, img) in views {
+        // The same view as the streamed walk's: ending at the stream's reach.
+        let cam = camera(&loaded, a, *i, reach);
+        // Two frames: the first draws the cached shadows, as the streamed walk had.
+        draw_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
+        let (resident, _) = render_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
+        let f = crate::image_metrics::flip_mean(img, &resident);
+        eprintln!("  view {i}: FLIP {f:.4} streamed vs resident");
+        flips.push(f);
+    }
+    Ok(crate::stats::mean(&flips))
+}
