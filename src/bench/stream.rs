@@ -170,7 +170,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
     let gpu = Gpu::headless()?;
     let cfg = config(&loaded, a);
     let mut frames = Frames::new(&gpu, &loaded.scene, &cfg)?;
-    eprintln!("  renderer ready after {:.2} s", process_age_s());
+    eprintln!("  renderer ready after {:.2} s (peak RSS {:.0} MB)", process_age_s(), peak_rss_mb());
     let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
     let reach = loaded.stream.as_ref().map(|s| s.reach());
     let mut streamer = crate::stream::start_stream(&loaded, &mut frames)?;
@@ -182,12 +182,16 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
     let first = camera(&loaded, a, 0, reach);
     if let Some(s) = &mut streamer {
         s.fill(&mut frames, &mut loaded.scene.population, eye(&first))?;
-        eprintln!("  cells within reach planted after {:.2} s", process_age_s());
+        eprintln!("  cells within reach planted after {:.2} s (peak RSS {:.0} MB)", process_age_s(), peak_rss_mb());
     }
     draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(first, to_sun))?;
     gpu.wait()?;
     let start_s = process_age_s();
-    eprintln!("  first frame after {start_s:.2} s ({} plants resident)", frames.index.len());
+    eprintln!(
+        "  first frame after {start_s:.2} s ({} plants resident, peak RSS {:.0} MB)",
+        frames.index.len(),
+        peak_rss_mb()
+    );
     let compare: Vec<usize> = if plants <= 2_000_000 && !reference && a.compare_views > 0 {
         (0..a.compare_views).map(|k| k * a.frames / a.compare_views).collect()
     } else {
@@ -212,6 +216,12 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
             if let Some(s) = &mut streamer {
                 s.fill(&mut frames, &mut loaded.scene.population, eye(&cam))?;
             }
+            // Drawn as a fresh view, as the resident one is: shadows of every plant now
+            // planted (a stream's arrivals leave the cached cascades as they were), no LOD
+            // hysteresis from the walk.
+            frames.index.touch();
+            frames.lod.reset_history();
+            draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             streamed_views.push((i, img));
         }

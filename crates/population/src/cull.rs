@@ -310,6 +310,12 @@ impl PlantIndex {
         felled
     }
 
+    /// Marks the plants changed without changing them: caches of them (a shadow map) are
+    /// drawn again.
+    pub fn touch(&mut self) {
+        self.generation += 1;
+    }
+
     /// Changes with every planting and felling since the index was built.
     pub fn generation(&self) -> u64 {
         self.generation
