@@ -164,13 +164,14 @@ impl PlantIndex {
             + self.free.capacity() * 4
     }
 
-    /// Plants a plant into the population and the index without rebuilding the BVH.
-    pub fn plant(
+    /// Plants into the population and gives the plant a slot (a free one first): its entity,
+    /// sphere and slot. The BVH is the caller's to update.
+    fn take_slot(
         &mut self,
         pop: &mut Population,
         species: SpeciesId,
         t: Transform,
-    ) -> Result<Entity, crate::PopulationError> {
+    ) -> Result<(Entity, Vec4, u32), crate::PopulationError> {
         let e = pop.plant(species, t)?;
         let w = *pop
             .world
@@ -194,6 +195,17 @@ impl PlantIndex {
             self.slot_of.resize(id + 1, INVALID);
         }
         self.slot_of[id] = slot;
+        Ok((e, s, slot))
+    }
+
+    /// Plants a plant into the population and the index without rebuilding the BVH.
+    pub fn plant(
+        &mut self,
+        pop: &mut Population,
+        species: SpeciesId,
+        t: Transform,
+    ) -> Result<Entity, crate::PopulationError> {
+        let (e, s, slot) = self.take_slot(pop, species, t)?;
         self.generation += 1;
         if self.bvh.nodes.is_empty() {
             let generation = self.generation;
@@ -229,30 +241,7 @@ impl PlantIndex {
         }
         let mut out = Vec::with_capacity(plants.len());
         for &(species, t) in plants {
-            let e = pop.plant(species, t)?;
-            let w = *pop
-                .world
-                .get::<&WorldSphere>(e)
-                .map_err(|_| crate::PopulationError::Invalid("planted entity vanished".into()))?;
-            let s = w.center.extend(w.radius);
-            let slot = match self.free.pop() {
-                Some(slot) => {
-                    self.spheres[slot as usize] = s;
-                    self.entities[slot as usize] = e;
-                    slot
-                }
-                None => {
-                    self.spheres.push(s);
-                    self.entities.push(e);
-                    (self.spheres.len() - 1) as u32
-                }
-            };
-            let id = e.id() as usize;
-            if self.slot_of.len() <= id {
-                self.slot_of.resize(id + 1, INVALID);
-            }
-            self.slot_of[id] = slot;
-            out.push(e);
+            out.push(self.take_slot(pop, species, t)?.0);
         }
         if !quiet {
             self.generation += 1;

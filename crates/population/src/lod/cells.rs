@@ -37,20 +37,8 @@ impl Cells {
             lo = Vec2::ZERO;
             hi = Vec2::ZERO;
         }
-        // In f64 and clamped before the cast: extents of 1e12 m must not overflow the grid.
-        let cells = |extent: f32| ((extent as f64 / size as f64).floor() + 1.0).clamp(1.0, 4096.0) as u32;
-        let (nx, nz) = (cells(hi.x - lo.x), cells(hi.y - lo.y));
-        let n = (nx * nz) as usize;
-        let mut cells = Cells {
-            size,
-            origin: lo,
-            nx,
-            nz,
-            members: vec![Vec::new(); n],
-            spheres: vec![Vec4::ZERO; n],
-            sum_r2: vec![0.0; n],
-            slot_cell: vec![u32::MAX; slots as usize],
-        };
+        let mut cells = Cells::over(lo, hi, size);
+        cells.slot_cell = vec![u32::MAX; slots as usize];
         for s in 0..slots {
             if index.sphere(s).w.is_finite() {
                 cells.insert(index, s);
@@ -64,6 +52,7 @@ impl Cells {
     /// that arrive later (streamed): the grid does not depend on which plants came first.
     pub fn over(lo: Vec2, hi: Vec2, size: f32) -> Self {
         let size = size.max(1.0);
+        // In f64 and clamped before the cast: extents of 1e12 m must not overflow the grid.
         let cells = |extent: f32| ((extent.max(0.0) as f64 / size as f64).floor() + 1.0).clamp(1.0, 4096.0) as u32;
         let (nx, nz) = (cells(hi.x - lo.x), cells(hi.y - lo.y));
         let n = (nx * nz) as usize;
