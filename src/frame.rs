@@ -183,22 +183,20 @@ impl Frames {
     /// Fells a plant: from the population, the BVH and its LOD cell (whose merged point set
     /// is rebuilt when next drawn). False if it was not planted.
     pub fn fell(&mut self, pop: &mut Population, e: hecs::Entity) -> bool {
-        let Some(slot) = self.index.slot(e) else { return false };
-        let (cell, radius) = (self.lod.cells.cell_of_slot(slot), self.index.sphere(slot).w);
-        if !self.index.fell(pop, e) {
-            return false;
-        }
-        self.lod.cells.remove(slot, radius);
-        self.renderer.forget_cell(cell);
-        true
+        self.fell_with(pop, e, false)
     }
 
     /// Fells a streamed plant released behind the walker ([`Frames::fell`], the cached
     /// shadows left as they are).
     pub fn fell_streamed(&mut self, pop: &mut Population, e: hecs::Entity) -> bool {
+        self.fell_with(pop, e, true)
+    }
+
+    fn fell_with(&mut self, pop: &mut Population, e: hecs::Entity, quiet: bool) -> bool {
         let Some(slot) = self.index.slot(e) else { return false };
         let (cell, radius) = (self.lod.cells.cell_of_slot(slot), self.index.sphere(slot).w);
-        if !self.index.fell_quietly(pop, e) {
+        let felled = if quiet { self.index.fell_quietly(pop, e) } else { self.index.fell(pop, e) };
+        if !felled {
             return false;
         }
         self.lod.cells.remove(slot, radius);
