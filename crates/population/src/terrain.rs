@@ -137,6 +137,39 @@ impl Terrain {
     }
 }
 
+impl Terrain {
+    /// A grid mesh with `cells` × `cells` quads over the world rectangle `lo`..`hi` (x, z), in
+    /// coordinates local to its centre (place it at `(centre.x, 0, centre.y)`), heights and
+    /// normals the terrain's own: patches that share an edge share its vertices exactly, and
+    /// their texture coordinates agree modulo the repeat.
+    pub fn patch(&self, lo: Vec2, hi: Vec2, cells: u32) -> TerrainMesh {
+        let cells = cells.clamp(1, 2048);
+        let centre = (lo + hi) * 0.5;
+        let phase = |c: f32| ((c as f64 / UV_METRES as f64).rem_euclid(1.0)) as f32;
+        let (pu, pv) = (phase(centre.x), phase(centre.y));
+        let mut m = TerrainMesh::default();
+        let n = cells + 1;
+        for j in 0..n {
+            for i in 0..n {
+                // Edges exactly at lo and hi, so neighbours meet.
+                let at = |k: u32, a: f32, b: f32| if k == cells { b } else { a + (b - a) * k as f32 / cells as f32 };
+                let (x, z) = (at(i, lo.x, hi.x), at(j, lo.y, hi.y));
+                m.positions.push([x - centre.x, self.height(x, z), z - centre.y]);
+                m.normals.push(self.normal(x, z).to_array());
+                m.uvs.push([(x - centre.x) / UV_METRES + pu, (z - centre.y) / UV_METRES + pv]);
+            }
+        }
+        for j in 0..cells {
+            for i in 0..cells {
+                let a = j * n + i;
+                let (b, c, d) = (a + 1, a + n, a + n + 1);
+                m.indices.extend_from_slice(&[a, c, b, b, c, d]);
+            }
+        }
+        m
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -45,6 +45,11 @@ impl SceneFrame {
         Ok(Self { crs, origin, proj })
     }
 
+    /// The CRS's definition, where the scene has one.
+    pub(crate) fn proj(&self) -> Option<&Proj> {
+        self.proj.as_ref()
+    }
+
     /// World (x, z) of scene coordinates.
     pub fn to_world(&self, east: f64, north: f64) -> Vec2 {
         Vec2::new((east - self.origin.0) as f32, -((north - self.origin.1) as f32))

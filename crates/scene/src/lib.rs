@@ -9,6 +9,7 @@ mod blue_noise;
 mod covers;
 mod crs;
 mod dem;
+mod geodesy;
 mod geojson_io;
 mod inventory;
 mod landscape;
@@ -27,6 +28,7 @@ pub use areas::{FillPoint, Stand, StandFill, fill, read_areas};
 pub use covers::{BUILTIN_COVERS, GroundSpec, builtin_cover, trunk_radius, trunks};
 pub use crs::{SceneFrame, epsg_code};
 pub use dem::{Dem, Georef, PngGeoref, load_dem};
+pub use geodesy::{Placement, ecef, enu_axes};
 pub use inventory::{
     ColumnCounts, Columns, DEFAULT_NODATA_WORDS, DbhUnit, InventoryCounts, Missing, Nodata, NodataValue, NodataValues,
     REQUIRED, ROLE_COUNT, ROLES, ReadOptions, Row, RowAt, read_inventory,

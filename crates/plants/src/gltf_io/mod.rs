@@ -11,12 +11,14 @@ mod mesh_ops;
 mod placements;
 mod primitive;
 pub mod resolve;
+mod scene_glb;
 
-pub use export::{Instances, PART_PREFIX, SceneMesh, scene_glb, to_glb, write_glb};
+pub use export::{PART_PREFIX, to_glb, write_glb};
 pub use extensions::{Extensions, IGNORED, SUPPORTED};
 pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
 pub use material::check_part_map;
 pub use placements::{Placement, read_placements};
+pub use scene_glb::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
 
 use crate::model::PartKind;
 

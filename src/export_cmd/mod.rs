@@ -3,14 +3,21 @@
 //! materials and textures, and every plant as an instance of it (`EXT_mesh_gpu_instancing`:
 //! translation, rotation about the vertical, scale per axis), in the scene's frame (metres,
 //! x = east, y = up, z = south of the origin), with the CRS and the f64 origin in the asset's
-//! `extras` so that a GIS tool can place it.
+//! `extras` so that a GIS tool can place it. `--lod points` makes each species' mesh its
+//! randomly ordered point set (Deu02) instead; `--tiles DIR` writes a 3D Tiles tileset
+//! ([`tiles`]).
+
+mod lod;
+pub mod tiles;
+
+pub use lod::ExportLod;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use glam::Quat;
-use sylva_plants::gltf_io::{Instances, SceneMesh, scene_glb};
+use sylva_plants::gltf_io::{Instances, MeshSource, SceneMesh, scene_glb};
 use sylva_plants::{Material, PartKind, PlantModel, Primitive};
 use sylva_population::{SpeciesId, Transform};
 use sylva_scene::Scene;
@@ -32,9 +39,26 @@ pub struct ExportArgs {
     /// Quads of the terrain grid a side (1..2048; 0: no terrain).
     #[arg(long, default_value_t = 256)]
     pub terrain_cells: u32,
+    /// What a species' mesh is: `full` (its polygons) or `points[:SHARE]` (the first SHARE,
+    /// 0..1, of its randomly ordered point set, as a POINTS primitive with colours and sizes).
+    #[arg(long, default_value = "full")]
+    pub lod: ExportLod,
     /// Output GLB.
     #[arg(long, default_value = "scene.glb")]
     pub out: PathBuf,
+    /// Write a 3D Tiles 1.1 tileset into this folder instead of one GLB (--out and --lod are
+    /// then unused: leaves are polygons, coarser tiles points).
+    #[arg(long)]
+    pub tiles: Option<PathBuf>,
+    /// Side of a leaf tile, metres (with --tiles).
+    #[arg(long, default_value_t = 64.0)]
+    pub tile_size: f32,
+    /// Most points in a coarser tile (with --tiles).
+    #[arg(long, default_value_t = 32_768)]
+    pub tile_points: usize,
+    /// Quads of each tile's terrain patch a side (with --tiles).
+    #[arg(long, default_value_t = 16)]
+    pub tile_terrain_cells: u32,
 }
 
 /// Each species' plants as instance rows (species order), in world coordinates.
@@ -72,8 +96,13 @@ fn terrain_model(scene: &Scene, cells: u32) -> PlantModel {
     PlantModel { name: "terrain".into(), primitives: vec![primitive], materials: vec![ground] }
 }
 
-/// The scene as GLB bytes (`name` labels errors).
+/// The scene as GLB bytes, each species' mesh full polygons (`name` labels errors).
 pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec<u8>> {
+    scene_to_glb_with(scene, terrain_cells, ExportLod::Full, name)
+}
+
+/// The scene as GLB bytes with each species' mesh as `lod` chooses (`name` labels errors).
+pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name: &str) -> Result<Vec<u8>> {
     anyhow::ensure!(terrain_cells <= 2048, "--terrain-cells {terrain_cells}: at most 2048");
     let rows = instances(scene);
     let terrain = (terrain_cells > 0).then(|| terrain_model(scene, terrain_cells));
@@ -82,21 +111,24 @@ pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec
         let c = scene.terrain.center;
         meshes.push(SceneMesh {
             name: "terrain",
-            model: t,
+            mesh: MeshSource::Model(t),
             translation: [c.x, 0.0, c.y],
             instances: None,
             ground: true,
         });
     }
-    for (s, i) in scene.species.iter().zip(&rows) {
+    let points: Vec<_> = match lod {
+        ExportLod::Full => Vec::new(),
+        ExportLod::Points(share) => scene.lod_sets.iter().map(|s| lod::species_points(s, share)).collect(),
+    };
+    for (k, (s, i)) in scene.species.iter().zip(&rows).enumerate() {
+        let mesh = match points.get(k) {
+            Some(p) if p.is_empty() => continue,
+            Some(p) => MeshSource::Points(p),
+            None => MeshSource::Model(&s.model),
+        };
         if !i.translation.is_empty() {
-            meshes.push(SceneMesh {
-                name: &s.name,
-                model: &s.model,
-                translation: [0.0; 3],
-                instances: Some(i),
-                ground: false,
-            });
+            meshes.push(SceneMesh { name: &s.name, mesh, translation: [0.0; 3], instances: Some(i), ground: false });
         }
     }
     let extras = serde_json::json!({
@@ -112,8 +144,29 @@ pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec
 /// Runs `sylva scene export`.
 pub fn export(a: &ExportArgs) -> Result<()> {
     let loaded = crate::inspect::load(a.scene.as_deref(), a.plants, a.seed)?;
+    if let Some(dir) = &a.tiles {
+        let started = std::time::Instant::now();
+        let options = tiles::TileOptions {
+            leaf: a.tile_size,
+            points_per_tile: a.tile_points,
+            terrain_cells: a.tile_terrain_cells,
+        };
+        let r = tiles::write_tileset(&loaded.scene, dir, options).with_context(|| dir.display().to_string())?;
+        eprintln!(
+            "wrote {}: {} tiles in {} levels, {} plants instanced ({:.1} B a plant), shared meshes {} bytes, {} bytes in all, {:.2} s",
+            dir.join("tileset.json").display(),
+            r.tiles,
+            r.levels,
+            r.instances,
+            r.instance_bytes as f64 / r.instances.max(1) as f64,
+            r.shared_bytes,
+            r.total_bytes,
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let name = a.out.display().to_string();
-    let bytes = scene_to_glb(&loaded.scene, a.terrain_cells, &name).with_context(|| name.clone())?;
+    let bytes = scene_to_glb_with(&loaded.scene, a.terrain_cells, a.lod, &name).with_context(|| name.clone())?;
     write_bytes(&bytes, Path::new(&a.out))?;
     eprintln!(
         "wrote {name}: {} plants of {} species as instances, terrain {} quads a side, {} bytes",
