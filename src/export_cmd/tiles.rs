@@ -166,7 +166,7 @@ impl<'a> Tiler<'a> {
             let r = Vec3::splat(w.radius);
             rows.push(Row {
                 t: *t,
-                species: s.0 as u16,
+                species: s.0,
                 key: position_key(t.position),
                 lo: (w.center - r).min(t.position),
                 hi: w.center + r,
@@ -337,17 +337,34 @@ impl<'a> Tiler<'a> {
             }
         };
         let total: f64 = plants.iter().map(|&i| set(self.rows[i as usize].species).0.len() as f64).sum();
-        let share = (self.options.points_per_tile as f64 / total.max(1.0)).min(1.0) as f32;
+        let budget = self.options.points_per_tile;
+        let mut share = (budget as f64 / total.max(1.0)).min(1.0) as f32;
+        // Plants kept for a fraction of a point can overshoot the budget: cut the share (a
+        // smaller share still gives a prefix of what the children show) until it holds.
+        let counts = loop {
+            let counts: Vec<usize> = plants
+                .iter()
+                .map(|&i| {
+                    let r = &self.rows[i as usize];
+                    let len = set(r.species).0.len();
+                    let want = share * len as f32;
+                    (want.floor() as usize + usize::from(r.key < want.fract())).min(len)
+                })
+                .collect();
+            let n: usize = counts.iter().sum();
+            if n <= budget {
+                break counts;
+            }
+            share *= budget as f32 / n as f32 * 0.999;
+        };
         let mut cloud = PointCloud::default();
         let mut largest = 0.0f32;
-        for &i in plants {
-            let r = &self.rows[i as usize];
-            let (points, size) = set(r.species);
-            let want = share * points.len() as f32;
-            let n = (want.floor() as usize + usize::from(r.key < want.fract())).min(points.len());
+        for (&i, &n) in plants.iter().zip(&counts) {
             if n == 0 {
                 continue;
             }
+            let r = &self.rows[i as usize];
+            let (points, size) = set(r.species);
             let side = size * r.t.mean_scale() / share.sqrt();
             largest = largest.max(side);
             let knee = self.scene.population.species[r.species as usize].form.knee;

@@ -8,29 +8,10 @@ use std::collections::HashMap;
 use sylva_population::{SpeciesId, Transform};
 use sylva_scene::Scene;
 
-/// The JSON and BIN chunks of a GLB.
-fn chunks(glb: &[u8]) -> (serde_json::Value, &[u8]) {
-    assert_eq!(&glb[..4], b"glTF");
-    let u32_at = |i: usize| u32::from_le_bytes(glb[i..i + 4].try_into().unwrap()) as usize;
-    let json_len = u32_at(12);
-    let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
-    let bin_at = 20 + json_len;
-    let bin_len = u32_at(bin_at);
-    assert_eq!(&glb[bin_at + 4..bin_at + 8], b"BIN\0");
-    (json, &glb[bin_at + 8..bin_at + 8 + bin_len])
-}
+mod glb;
+mod tiles;
 
-/// The float vectors of accessor `a`.
-fn floats<const N: usize>(json: &serde_json::Value, bin: &[u8], a: usize) -> Vec<[f32; N]> {
-    let acc = &json["accessors"][a];
-    let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
-    assert_eq!(acc["componentType"], 5126);
-    let start = view["byteOffset"].as_u64().unwrap() as usize;
-    let n = acc["count"].as_u64().unwrap() as usize;
-    (0..n)
-        .map(|i| std::array::from_fn(|k| f32::from_le_bytes(bin[start + (i * N + k) * 4..][..4].try_into().unwrap())))
-        .collect()
-}
+use glb::{chunks, floats, validate};
 
 #[test]
 fn every_plant_is_an_instance_with_its_transform() {
@@ -75,31 +56,6 @@ fn every_plant_is_an_instance_with_its_transform() {
     assert!(want.is_empty(), "species without a node: {:?}", want.keys().collect::<Vec<_>>());
     assert_eq!(seen, scene.population.len());
     validate(&glb);
-}
-
-/// Runs the Khronos validator over `glb`: 0 errors, 0 warnings.
-fn validate(glb: &[u8]) {
-    let Some(npm) = std::env::var_os("SYLVA_GLTF_VALIDATOR") else {
-        assert!(std::env::var_os("CI").is_none(), "CI must set SYLVA_GLTF_VALIDATOR (see .ci/run)");
-        eprintln!("SYLVA_GLTF_VALIDATOR not set: the Khronos validator is not run");
-        return;
-    };
-    let dir = std::env::temp_dir().join(format!("sylva-export-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("scene.glb");
-    std::fs::write(&file, glb).unwrap();
-    let script = r#"
-const v = require(process.argv[1] + "/node_modules/gltf-validator");
-const bytes = new Uint8Array(require("fs").readFileSync(process.argv[2]));
-v.validateBytes(bytes).then((r) => console.log(JSON.stringify([r.issues.numErrors, r.issues.numWarnings,
-  r.issues.messages.filter((m) => m.severity < 2).map((m) => m.code + " " + (m.pointer || "") + " " + m.message)])),
-  (e) => { console.error(e); process.exit(1); });
-"#;
-    let out = std::process::Command::new("node").arg("-e").arg(script).arg(&npm).arg(&file).output().expect("node");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((r[0].as_u64(), r[1].as_u64()), (Some(0), Some(0)), "validator: {}", r[2]);
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Sylva reads its own export back as an inventory (`[[inventory]] file = "scene.glb"`):
@@ -155,4 +111,42 @@ fn an_export_read_back_as_an_inventory_gives_the_same_plants() {
     assert!(e.contains(&format!("node {node}")) && e.contains("instance 0") && e.contains("non-finite"), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--lod points:SHARE`: each species' mesh is the first share of its randomly ordered point
+/// sets (a POINTS primitive with colours and sizes, unlit), still instanced once per plant.
+#[test]
+fn a_points_export_instances_each_species_point_set() {
+    use sylva::export_cmd::ExportLod;
+    let scene = Scene::default_scene(300, 5).unwrap();
+    let glb = sylva::export_cmd::scene_to_glb_with(&scene, 8, ExportLod::Points(0.25), "points.glb").unwrap();
+    let (json, bin) = chunks(&glb);
+    let mut instances = 0;
+    for node in json["nodes"].as_array().unwrap() {
+        let Some(ext) = node.get("extensions") else { continue };
+        let name = node["name"].as_str().unwrap();
+        let k = scene.species.iter().position(|s| s.name == name).unwrap();
+        let sets = &scene.lod_sets[k];
+        let mesh = &json["meshes"][node["mesh"].as_u64().unwrap() as usize];
+        let prim = &mesh["primitives"][0];
+        assert_eq!(prim["mode"], 0, "{name}");
+        let pos: Vec<[f32; 3]> = floats(&json, bin, prim["attributes"]["POSITION"].as_u64().unwrap() as usize);
+        let want = [&sets.organ_points, &sets.stem_points]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .map(|s| ((s.len() as f32 * 0.25).ceil() as usize).clamp(1, s.len()))
+            .sum::<usize>();
+        assert_eq!(pos.len(), want, "{name}");
+        // The prefix: the first organ point is the set's first.
+        let first = sets.organ_points.first().or(sets.stem_points.first()).unwrap();
+        assert_eq!(pos[0], first.position, "{name}");
+        let sizes: Vec<[f32; 1]> = floats(&json, bin, prim["attributes"]["_SIZE"].as_u64().unwrap() as usize);
+        assert!(sizes.iter().all(|s| s[0] > 0.0 && s[0].is_finite()));
+        let t = ext["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"].as_u64().unwrap() as usize;
+        instances += json["accessors"][t]["count"].as_u64().unwrap() as usize;
+    }
+    assert_eq!(instances, scene.population.len());
+    let used: Vec<&str> = json["extensionsUsed"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert!(used.contains(&"KHR_materials_unlit") && used.contains(&"EXT_mesh_gpu_instancing"), "{used:?}");
+    validate(&glb);
 }

@@ -1,0 +1,75 @@
+//! Reading GLBs back in the export tests, and the Khronos validator.
+
+/// The JSON and BIN chunks of a GLB.
+pub fn chunks(glb: &[u8]) -> (serde_json::Value, &[u8]) {
+    assert_eq!(&glb[..4], b"glTF");
+    let u32_at = |i: usize| u32::from_le_bytes(glb[i..i + 4].try_into().unwrap()) as usize;
+    let json_len = u32_at(12);
+    let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    let bin_len = u32_at(bin_at);
+    assert_eq!(&glb[bin_at + 4..bin_at + 8], b"BIN\0");
+    (json, &glb[bin_at + 8..bin_at + 8 + bin_len])
+}
+
+/// The float vectors of accessor `a`.
+pub fn floats<const N: usize>(json: &serde_json::Value, bin: &[u8], a: usize) -> Vec<[f32; N]> {
+    let acc = &json["accessors"][a];
+    let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
+    assert_eq!(acc["componentType"], 5126);
+    let start = view["byteOffset"].as_u64().unwrap() as usize;
+    let n = acc["count"].as_u64().unwrap() as usize;
+    (0..n)
+        .map(|i| std::array::from_fn(|k| f32::from_le_bytes(bin[start + (i * N + k) * 4..][..4].try_into().unwrap())))
+        .collect()
+}
+
+/// The folder with `node_modules/gltf-validator` and loaders.gl (`SYLVA_GLTF_VALIDATOR`;
+/// CI installs them and requires them), or `None` where they are not installed.
+pub fn npm_tools() -> Option<std::path::PathBuf> {
+    let Some(npm) = std::env::var_os("SYLVA_GLTF_VALIDATOR") else {
+        assert!(std::env::var_os("CI").is_none(), "CI must set SYLVA_GLTF_VALIDATOR (see .ci/run)");
+        eprintln!("SYLVA_GLTF_VALIDATOR not set: the Khronos validator and loaders.gl are not run");
+        return None;
+    };
+    Some(npm.into())
+}
+
+/// Runs the Khronos validator over `glb`: 0 errors, 0 warnings.
+pub fn validate(glb: &[u8]) {
+    let dir = std::env::temp_dir().join(format!("sylva-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("scene.glb"), glb).unwrap();
+    validate_dir(&dir);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs the Khronos validator over every GLB in `dir`, the buffers and images they name read
+/// from beside them: 0 errors, 0 warnings in each. Gives the number of files validated.
+pub fn validate_dir(dir: &std::path::Path) -> usize {
+    let Some(npm) = npm_tools() else { return 0 };
+    let script = r#"
+const v = require(process.argv[1] + "/node_modules/gltf-validator");
+const fs = require("fs"), path = require("path");
+const dir = process.argv[2];
+(async () => {
+  const bad = [];
+  let n = 0;
+  for (const f of fs.readdirSync(dir).filter((f) => f.endsWith(".glb"))) {
+    const r = await v.validateBytes(new Uint8Array(fs.readFileSync(path.join(dir, f))), {
+      externalResourceFunction: (uri) => Promise.resolve(new Uint8Array(fs.readFileSync(path.join(dir, path.basename(decodeURIComponent(uri)))))),
+    });
+    n++;
+    if (r.issues.numErrors || r.issues.numWarnings) {
+      bad.push(f + ": " + r.issues.messages.filter((m) => m.severity < 2).map((m) => m.code + " " + (m.pointer || "") + " " + m.message).join("; "));
+    }
+  }
+  console.log(JSON.stringify([n, bad]));
+})().catch((e) => { console.error(e); process.exit(1); });
+"#;
+    let out = std::process::Command::new("node").arg("-e").arg(script).arg(&npm).arg(dir).output().expect("node");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(r[1].as_array().unwrap().is_empty(), "validator: {}", r[1]);
+    r[0].as_u64().unwrap() as usize
+}
