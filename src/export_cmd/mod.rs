@@ -8,15 +8,17 @@
 //! ([`tiles`]).
 
 mod lod;
+mod parts;
+mod tile_tree;
 pub mod tiles;
 
 pub use lod::ExportLod;
+pub use parts::{Parts, species_parts};
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use glam::Quat;
 use sylva_plants::gltf_io::{Instances, MeshSource, SceneMesh, scene_glb};
 use sylva_plants::{Material, PartKind, PlantModel, Primitive};
 use sylva_population::{SpeciesId, Transform};
@@ -61,14 +63,13 @@ pub struct ExportArgs {
     pub tile_terrain_cells: u32,
 }
 
-/// Each species' plants as instance rows (species order), in world coordinates.
-pub fn instances(scene: &Scene) -> Vec<Instances> {
-    let mut out = vec![Instances::default(); scene.species.len()];
+/// Each species' plants as instance rows (species order; one set per part), in world
+/// coordinates.
+pub fn instances(scene: &Scene, parts: &[Parts]) -> Vec<Vec<Instances>> {
+    let mut out: Vec<Vec<Instances>> = parts.iter().map(|p| vec![Instances::default(); p.count()]).collect();
     for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
-        let Some(i) = out.get_mut(s.0 as usize) else { continue };
-        i.translation.push(t.position.to_array());
-        i.rotation.push(Quat::from_rotation_y(t.yaw).to_array());
-        i.scale.push(t.axes().to_array());
+        let (Some(rows), Some(p)) = (out.get_mut(s.0 as usize), parts.get(s.0 as usize)) else { continue };
+        p.push(t, glam::Vec3::ZERO, rows);
     }
     out
 }
@@ -104,7 +105,12 @@ pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec
 /// The scene as GLB bytes with each species' mesh as `lod` chooses (`name` labels errors).
 pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name: &str) -> Result<Vec<u8>> {
     anyhow::ensure!(terrain_cells <= 2048, "--terrain-cells {terrain_cells}: at most 2048");
-    let rows = instances(scene);
+    let parts: Vec<Parts> = match lod {
+        ExportLod::Full => species_parts(scene),
+        ExportLod::Points(_) => scene.species.iter().map(|_| Parts::Whole).collect(),
+    };
+    let rows = instances(scene, &parts);
+    let crown_names: Vec<String> = scene.species.iter().map(|s| format!("{} crown", s.name)).collect();
     let terrain = (terrain_cells > 0).then(|| terrain_model(scene, terrain_cells));
     let mut meshes = Vec::new();
     if let Some(t) = &terrain {
@@ -114,7 +120,7 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
             mesh: MeshSource::Model(t),
             translation: [c.x, 0.0, c.y],
             instances: None,
-            ground: true,
+            role: Some("ground"),
         });
     }
     let points: Vec<_> = match lod {
@@ -122,13 +128,25 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
         ExportLod::Points(share) => scene.lod_sets.iter().map(|s| lod::species_points(s, share)).collect(),
     };
     for (k, (s, i)) in scene.species.iter().zip(&rows).enumerate() {
-        let mesh = match points.get(k) {
-            Some(p) if p.is_empty() => continue,
-            Some(p) => MeshSource::Points(p),
-            None => MeshSource::Model(&s.model),
-        };
-        if !i.translation.is_empty() {
-            meshes.push(SceneMesh { name: &s.name, mesh, translation: [0.0; 3], instances: Some(i), ground: false });
+        if i[0].is_empty() {
+            continue;
+        }
+        let plant = |mesh| SceneMesh { name: &s.name, mesh, translation: [0.0; 3], instances: Some(&i[0]), role: None };
+        match (&parts[k], points.get(k)) {
+            (_, Some(p)) if p.is_empty() => continue,
+            (_, Some(p)) => meshes.push(plant(MeshSource::Points(p))),
+            (Parts::Whole, None) => meshes.push(plant(MeshSource::Model(&s.model))),
+            (Parts::Split { bole, crown, .. }, None) => {
+                // The bole's node is the plant (what reads back as an inventory).
+                meshes.push(plant(MeshSource::Model(bole)));
+                meshes.push(SceneMesh {
+                    name: &crown_names[k],
+                    mesh: MeshSource::Model(crown),
+                    translation: [0.0; 3],
+                    instances: Some(&i[1]),
+                    role: Some("crown"),
+                });
+            }
         }
     }
     let extras = serde_json::json!({

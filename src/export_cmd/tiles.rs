@@ -13,51 +13,17 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
-use glam::{Quat, Vec2, Vec3};
-use serde_json::{Value, json};
+use glam::{Vec2, Vec3};
+use serde_json::json;
 use sylva_plants::gltf_io::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
 use sylva_plants::{Material, PartKind, PlantModel, Primitive};
 use sylva_population::{SpeciesId, Transform};
 use sylva_scene::Scene;
 
+use super::parts::{Parts, species_parts};
+use super::tile_tree::{Square, Tile, VIEWER_SSE_PX, position_key};
+pub use super::tile_tree::{TileOptions, TilesReport};
 use crate::output::{write_bytes, write_png};
-
-/// How a tileset is cut.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TileOptions {
-    /// Side of a leaf tile, metres.
-    pub leaf: f32,
-    /// Most points in a coarser tile.
-    pub points_per_tile: usize,
-    /// Quads of a tile's terrain patch a side.
-    pub terrain_cells: u32,
-}
-
-impl Default for TileOptions {
-    fn default() -> Self {
-        Self { leaf: 64.0, points_per_tile: 32_768, terrain_cells: 16 }
-    }
-}
-
-/// The screen-space error, in pixels, that 3D Tiles viewers refine at by default.
-const VIEWER_SSE_PX: f32 = 16.0;
-
-/// What a tileset export wrote.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TilesReport {
-    /// Tiles with content.
-    pub tiles: u64,
-    /// Levels of the quadtree (the root is one).
-    pub levels: u32,
-    /// Plants instanced in leaf tiles.
-    pub instances: u64,
-    /// Bytes of the instance accessors (translation, rotation, scale).
-    pub instance_bytes: u64,
-    /// Bytes of the shared meshes and textures.
-    pub shared_bytes: u64,
-    /// Bytes of every file written.
-    pub total_bytes: u64,
-}
 
 /// A plant as the tiler sees it.
 struct Row {
@@ -69,43 +35,6 @@ struct Row {
     /// World bounding box.
     lo: Vec3,
     hi: Vec3,
-}
-
-/// A written tile: its bounding box (world), geometric error, content and children.
-struct Tile {
-    lo: Vec3,
-    hi: Vec3,
-    error: f32,
-    uri: Option<String>,
-    children: Vec<Tile>,
-}
-
-impl Tile {
-    /// The tile as 3D Tiles JSON. Boxes are in the tileset frame (east, north, up): world
-    /// (x, y, z) = (east, up, south), as glTF's y-up content is turned to 3D Tiles' z-up.
-    fn json(&self) -> Value {
-        let c = (self.lo + self.hi) * 0.5;
-        let h = ((self.hi - self.lo) * 0.5).max(Vec3::splat(0.01));
-        let mut t = json!({
-            "boundingVolume": { "box": [c.x, -c.z, c.y, h.x, 0.0, 0.0, 0.0, h.z, 0.0, 0.0, 0.0, h.y] },
-            "geometricError": self.error,
-        });
-        if let Some(u) = &self.uri {
-            t["content"] = json!({ "uri": u });
-        }
-        if !self.children.is_empty() {
-            t["children"] = Value::Array(self.children.iter().map(Tile::json).collect());
-        }
-        t
-    }
-}
-
-/// A square of the quadtree: level (0 the root), column and row.
-#[derive(Debug, Clone, Copy)]
-struct Square {
-    level: u32,
-    x: u32,
-    z: u32,
 }
 
 struct Tiler<'a> {
@@ -120,25 +49,17 @@ struct Tiler<'a> {
     /// The terrain's extent (world x, z).
     terrain: (Vec2, Vec2),
     ground: Arc<image::RgbaImage>,
-    /// Per species: its shared mesh's buffer file and the mesh.
-    shared: Vec<(String, SharedMesh)>,
+    /// Per species: its parts, and each part's shared buffer file and mesh.
+    parts: Vec<Parts>,
+    shared: Vec<Vec<(String, SharedMesh)>>,
+    /// Node names per species and part.
+    names: Vec<Vec<String>>,
     /// Geometric error of a point `size` metres across.
     error_per_metre: f32,
     bar: indicatif::ProgressBar,
     tiles: AtomicU64,
     instance_bytes: AtomicU64,
     total_bytes: AtomicU64,
-}
-
-/// A stable random number in [0, 1) from a plant's position bits.
-fn position_key(p: Vec3) -> f32 {
-    let mut h = (p.x.to_bits() as u64) << 32 | p.z.to_bits() as u64;
-    h ^= h >> 33;
-    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-    h ^= h >> 33;
-    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
-    h ^= h >> 33;
-    (h >> 40) as f32 / (1u64 << 24) as f32
 }
 
 impl<'a> Tiler<'a> {
@@ -172,9 +93,22 @@ impl<'a> Tiler<'a> {
                 hi: w.center + r,
             });
         }
-        let mut shared = Vec::new();
-        for (k, s) in scene.species.iter().enumerate() {
-            shared.push((format!("species_{k}.bin"), SharedMesh::new(&s.model, &format!("species_{k}"))?));
+        let parts = species_parts(scene);
+        let (mut shared, mut names) = (Vec::new(), Vec::new());
+        for (k, (s, p)) in scene.species.iter().zip(&parts).enumerate() {
+            let models: Vec<(&PlantModel, String, String)> = match p {
+                Parts::Whole => vec![(&s.model, format!("species_{k}"), s.name.clone())],
+                Parts::Split { bole, crown, .. } => vec![
+                    (bole, format!("species_{k}_bole"), s.name.clone()),
+                    (crown, format!("species_{k}_crown"), format!("{} crown", s.name)),
+                ],
+            };
+            let mut meshes = Vec::new();
+            for (m, stem, _) in &models {
+                meshes.push((format!("{stem}.bin"), SharedMesh::new(m, stem)?));
+            }
+            shared.push(meshes);
+            names.push(models.into_iter().map(|m| m.2).collect());
         }
         let polygon_px = scene.lod_species().first().map_or(1.8, |s| s.polygon_px);
         let bar = indicatif::ProgressBar::new(rows.len() as u64);
@@ -193,7 +127,9 @@ impl<'a> Tiler<'a> {
             levels,
             terrain,
             ground: Arc::new(scene.ground.clone()),
+            parts,
             shared,
+            names,
             error_per_metre: VIEWER_SSE_PX / polygon_px,
             bar,
             tiles: AtomicU64::new(0),
@@ -270,24 +206,26 @@ impl<'a> Tiler<'a> {
             mesh: MeshSource::ModelTexturesBeside(&patch, "ground"),
             translation: origin.to_array(),
             instances: None,
-            ground: true,
+            role: Some("ground"),
         }];
         let (instances, points, error);
         if leaf {
             instances = self.instances(plants, origin);
-            for (k, i) in instances.iter().enumerate() {
-                if i.is_empty() {
-                    continue;
+            for (k, rows) in instances.iter().enumerate() {
+                for (part, i) in rows.iter().enumerate() {
+                    if i.is_empty() {
+                        continue;
+                    }
+                    let (uri, mesh) = &self.shared[k][part];
+                    meshes.push(SceneMesh {
+                        name: &self.names[k][part],
+                        mesh: MeshSource::Shared(mesh, uri),
+                        translation: origin.to_array(),
+                        instances: Some(i),
+                        role: (part > 0).then_some("crown"),
+                    });
+                    self.instance_bytes.fetch_add(i.len() as u64 * 40, Ordering::Relaxed);
                 }
-                let (uri, mesh) = &self.shared[k];
-                meshes.push(SceneMesh {
-                    name: &self.scene.species[k].name,
-                    mesh: MeshSource::Shared(mesh, uri),
-                    translation: origin.to_array(),
-                    instances: Some(i),
-                    ground: false,
-                });
-                self.instance_bytes.fetch_add(i.len() as u64 * 40, Ordering::Relaxed);
             }
             error = 0.0;
         } else {
@@ -299,7 +237,7 @@ impl<'a> Tiler<'a> {
                     mesh: MeshSource::Points(&points),
                     translation: origin.to_array(),
                     instances: None,
-                    ground: false,
+                    role: None,
                 });
             }
             error = (size * self.error_per_metre).max(ground_error);
@@ -311,15 +249,12 @@ impl<'a> Tiler<'a> {
         Ok((Tile { lo: bounds.0, hi: bounds.1, error, uri: Some(name), children: Vec::new() }, error))
     }
 
-    /// Each species' instances among `plants`, relative to `origin`.
-    fn instances(&self, plants: &[u32], origin: Vec3) -> Vec<Instances> {
-        let mut out = vec![Instances::default(); self.shared.len()];
+    /// Each species' instances among `plants` (a set per part), relative to `origin`.
+    fn instances(&self, plants: &[u32], origin: Vec3) -> Vec<Vec<Instances>> {
+        let mut out: Vec<Vec<Instances>> = self.parts.iter().map(|p| vec![Instances::default(); p.count()]).collect();
         for &i in plants {
             let r = &self.rows[i as usize];
-            let o = &mut out[r.species as usize];
-            o.translation.push((r.t.position - origin).to_array());
-            o.rotation.push(Quat::from_rotation_y(r.t.yaw).to_array());
-            o.scale.push(r.t.axes().to_array());
+            self.parts[r.species as usize].push(&r.t, origin, &mut out[r.species as usize]);
         }
         out
     }
@@ -426,7 +361,7 @@ pub fn write_tileset(scene: &Scene, dir: &Path, options: TileOptions) -> Result<
     let tiler = Tiler::new(scene, dir, options)?;
     write_png(&scene.ground, &dir.join("ground_0.png"))?;
     let mut shared_bytes = 0;
-    for (uri, mesh) in &tiler.shared {
+    for (uri, mesh) in tiler.shared.iter().flatten() {
         tiler.write(uri, &mesh.bin)?;
         shared_bytes += mesh.bin.len() as u64;
         for (file, png) in &mesh.files {

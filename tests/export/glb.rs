@@ -37,7 +37,10 @@ pub fn npm_tools() -> Option<std::path::PathBuf> {
 
 /// Runs the Khronos validator over `glb`: 0 errors, 0 warnings.
 pub fn validate(glb: &[u8]) {
-    let dir = std::env::temp_dir().join(format!("sylva-export-{}", std::process::id()));
+    // One folder a call: the tests run in parallel.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("sylva-export-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("scene.glb"), glb).unwrap();
     validate_dir(&dir);

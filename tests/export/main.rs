@@ -150,3 +150,64 @@ fn a_points_export_instances_each_species_point_set() {
     assert!(used.contains(&"KHR_materials_unlit") && used.contains(&"EXT_mesh_gpu_instancing"), "{used:?}");
     validate(&glb);
 }
+
+/// Shaped plants (an inventory's measured heights and crowns) export as two instanced parts
+/// cut at the crown base: every vertex of the bole and of the crown lands where Sylva's shape
+/// warp puts it, within the offset a leaf or a branch ring keeps from its anchor; the crown
+/// nodes are marked so that the file reads back as one plant a tree.
+#[test]
+fn shaped_plants_export_as_bole_and_crown() {
+    use sylva::export_cmd::{Parts, species_parts};
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let loaded = sylva::inspect::load(Some(&root.join("data/scenes/irres1/irres1.toml")), 0, 0).unwrap();
+    let scene = &loaded.scene;
+    let parts = species_parts(scene);
+    let rows = sylva::export_cmd::instances(scene, &parts);
+    let mut checked = 0;
+    for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
+        let k = s.0 as usize;
+        let Parts::Split { bole, crown, knee } = &parts[k] else { panic!("{}: not split", scene.species[k].name) };
+        if checked >= 20 {
+            break;
+        }
+        // This plant's rows: found by its base.
+        let i = rows[k][0].translation.iter().position(|p| glam::Vec3::from(*p) == t.position).unwrap();
+        let m = |part: usize| {
+            let r = &rows[k][part];
+            glam::Mat4::from_scale_rotation_translation(
+                r.scale[i].into(),
+                glam::Quat::from_array(r.rotation[i]),
+                r.translation[i].into(),
+            )
+        };
+        let (mb, mc) = (m(0), m(1));
+        let reach = scene.population.species[k].form.reach;
+        let [_, c, w, st] = t.shape.factors();
+        let organ = t.shape.organ_scale();
+        let slack =
+            reach * t.scale * [c, w, st, organ].iter().fold(0.0f32, |a, &f| a.max((f - c).abs().max((f - w).abs())));
+        for (model, m, lift) in [(bole, mb, 0.0), (crown, mc, *knee)] {
+            for p in &model.primitives {
+                let is_organ = p.kind() != sylva_plants::PartKind::Stem;
+                for (v, a) in p.positions.iter().zip(&p.anchors) {
+                    let (v, a) =
+                        (glam::Vec3::from(*v) + glam::Vec3::Y * lift, glam::Vec3::from(*a) + glam::Vec3::Y * lift);
+                    let exact = t.place(glam::Vec3::ZERO, *knee, v, v - a, is_organ);
+                    let got = m.transform_point3(v - glam::Vec3::Y * lift);
+                    assert!(
+                        got.distance(exact) <= slack + 1e-3 * t.scale,
+                        "{}: {got} vs {exact}",
+                        scene.species[k].name
+                    );
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 20);
+    let glb = sylva::export_cmd::scene_to_glb(scene, 8, "shaped.glb").unwrap();
+    let (json, _) = chunks(&glb);
+    let crowns = json["nodes"].as_array().unwrap().iter().filter(|n| n["extras"]["sylva"] == "crown").count();
+    assert_eq!(crowns, scene.species.len());
+    validate(&glb);
+}

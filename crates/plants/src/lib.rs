@@ -39,11 +39,13 @@ pub mod mesh;
 mod model;
 mod optics;
 pub mod species;
+mod split;
 pub mod texture;
 pub mod turtle;
 
 pub use model::{BoundingSphere, Material, PartCounts, PartKind, PlantModel, Primitive};
 pub use optics::{Falloff, LuminanceFit, Optics};
+pub use split::split_at;
 
 /// Errors from building, reading or writing plant models.
 #[derive(Debug, thiserror::Error)]

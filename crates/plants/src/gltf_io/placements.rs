@@ -2,7 +2,8 @@
 //! `EXT_mesh_gpu_instancing` (or once), with its world transform — how a scene planted in
 //! another tool (or exported by Sylva) comes in as an inventory. Read with the same limits and
 //! checks as models: accessors inside their buffers, finite values, plants upright. A node
-//! marked `"extras": {"sylva": "ground"}` (the terrain of Sylva's export) is no plant.
+//! marked `"extras": {"sylva": "ground"}` (the terrain of Sylva's export) or `"crown"` (the
+//! crown part of a shaped plant, whose bole node stands for the plant) is no plant.
 
 use std::path::Path;
 
@@ -56,7 +57,8 @@ fn placements(bytes: &[u8], resolver: &Resolver) -> Result<(Vec<Placement>, serd
         if !m.is_finite() {
             return Err(format!("node {} has a non-finite transform", node.index()));
         }
-        let ground = raw["nodes"][node.index()]["extras"]["sylva"] == "ground";
+        let role = &raw["nodes"][node.index()]["extras"]["sylva"];
+        let ground = role == "ground" || role == "crown";
         if let Some(mesh) = node.mesh().filter(|_| !ground) {
             let name = node.name().or(mesh.name()).map_or_else(|| format!("mesh {}", mesh.index()), str::to_string);
             let ext = &raw["nodes"][node.index()]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"];

@@ -128,9 +128,10 @@ pub struct SceneMesh<'a> {
     pub translation: [f32; 3],
     /// The instances, if instanced.
     pub instances: Option<&'a Instances>,
-    /// The ground, not a plant: its node carries `"extras": {"sylva": "ground"}`, so that
-    /// reading the file back as an inventory leaves it out.
-    pub ground: bool,
+    /// What the node is when it is no plant: `"ground"` (the terrain) or `"crown"` (the
+    /// crown part of a plant whose bole node is the plant), written as `"extras": {"sylva":
+    /// role}`, so that reading the file back as an inventory leaves it out.
+    pub role: Option<&'static str>,
 }
 
 /// Offsets a JSON index by `base`.
@@ -219,8 +220,8 @@ impl GlbBuilder {
                 json!({ "EXT_mesh_gpu_instancing": { "attributes": { "TRANSLATION": t, "ROTATION": r, "SCALE": s } } });
             self.uses("EXT_mesh_gpu_instancing");
         }
-        if m.ground {
-            node["extras"] = json!({ "sylva": "ground" });
+        if let Some(role) = m.role {
+            node["extras"] = json!({ "sylva": role });
         }
         self.nodes.push(node);
         Ok(())

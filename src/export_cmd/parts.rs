@@ -1,0 +1,95 @@
+//! Shaped plants in a format with one scale per instance: a species whose plants are shaped
+//! (bole, crown height, crown width and stem scaled on their own, not only widened) is
+//! exported as two meshes cut at its crown base, each instanced with its own scale: the bole
+//! by (stem, bole, stem), the crown by (width, height, width) from where the shaped bole ends.
+//! Trunks, crown base, crown height and width are then as Sylva draws them; what one scale a
+//! part cannot carry is the shape's finer rule (leaves sized by the crown's volume scale,
+//! branch thickness by the stem's), an error of a leaf's or a branch's size, not a plant's.
+
+use glam::{Quat, Vec3};
+use sylva_plants::PlantModel;
+use sylva_plants::gltf_io::Instances;
+use sylva_population::{SpeciesId, Transform};
+use sylva_scene::Scene;
+
+/// A species' meshes in an export.
+pub enum Parts {
+    /// One mesh, instanced with the plant's per-axis scale (exact for unshaped and widened
+    /// plants).
+    Whole,
+    /// Cut at the crown base.
+    Split {
+        /// What hangs below the crown base.
+        bole: PlantModel,
+        /// The rest, its heights from the crown base.
+        crown: PlantModel,
+        /// The crown base, model metres.
+        knee: f32,
+    },
+}
+
+impl Parts {
+    /// How many meshes (and instance sets) the species has.
+    pub fn count(&self) -> usize {
+        match self {
+            Parts::Whole => 1,
+            Parts::Split { .. } => 2,
+        }
+    }
+
+    /// Adds a plant's instance rows (relative to `origin`), one per part.
+    pub fn push(&self, t: &Transform, origin: Vec3, rows: &mut [Instances]) {
+        let r = Quat::from_rotation_y(t.yaw).to_array();
+        let base = t.position - origin;
+        match self {
+            Parts::Whole => {
+                rows[0].translation.push(base.to_array());
+                rows[0].rotation.push(r);
+                rows[0].scale.push(t.axes().to_array());
+            }
+            Parts::Split { knee, .. } => {
+                let [b, c, w, st] = t.shape.factors();
+                let s = t.scale;
+                rows[0].translation.push(base.to_array());
+                rows[0].rotation.push(r);
+                rows[0].scale.push([s * st, s * b, s * st]);
+                rows[1].translation.push((base + Vec3::Y * (s * knee * b)).to_array());
+                rows[1].rotation.push(r);
+                rows[1].scale.push([s * w, s * c, s * w]);
+            }
+        }
+    }
+}
+
+/// Whether a shape is more than a widening of the whole model.
+fn is_shaped(t: &Transform) -> bool {
+    let [b, c, w, st] = t.shape.factors();
+    b != 1.0 || c != 1.0 || w != st
+}
+
+/// Each species' parts: split where any of its plants is shaped and its model has a crown
+/// base above the ground.
+pub fn species_parts(scene: &Scene) -> Vec<Parts> {
+    let mut shaped = vec![false; scene.species.len()];
+    for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
+        if let Some(f) = shaped.get_mut(s.0 as usize) {
+            *f |= is_shaped(t);
+        }
+    }
+    scene
+        .species
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let knee = scene.population.species.get(k).map_or(0.0, |i| i.form.knee);
+            if !shaped[k] || knee <= 0.0 {
+                return Parts::Whole;
+            }
+            let (bole, crown) = sylva_plants::split_at(&s.model, knee);
+            if bole.primitives.is_empty() || crown.primitives.is_empty() {
+                return Parts::Whole;
+            }
+            Parts::Split { bole, crown, knee }
+        })
+        .collect()
+}

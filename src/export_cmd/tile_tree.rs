@@ -1,0 +1,89 @@
+//! The tileset's quadtree: its options, its squares, and tiles as 3D Tiles JSON.
+
+use glam::Vec3;
+use serde_json::{Value, json};
+
+/// How a tileset is cut.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileOptions {
+    /// Side of a leaf tile, metres.
+    pub leaf: f32,
+    /// Most points in a coarser tile.
+    pub points_per_tile: usize,
+    /// Quads of a tile's terrain patch a side.
+    pub terrain_cells: u32,
+}
+
+impl Default for TileOptions {
+    fn default() -> Self {
+        Self { leaf: 64.0, points_per_tile: 32_768, terrain_cells: 16 }
+    }
+}
+
+/// The screen-space error, in pixels, that 3D Tiles viewers refine at by default.
+pub(super) const VIEWER_SSE_PX: f32 = 16.0;
+
+/// What a tileset export wrote.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TilesReport {
+    /// Tiles with content.
+    pub tiles: u64,
+    /// Levels of the quadtree (the root is one).
+    pub levels: u32,
+    /// Plants instanced in leaf tiles.
+    pub instances: u64,
+    /// Bytes of the instance accessors (translation, rotation, scale).
+    pub instance_bytes: u64,
+    /// Bytes of the shared meshes and textures.
+    pub shared_bytes: u64,
+    /// Bytes of every file written.
+    pub total_bytes: u64,
+}
+
+/// A written tile: its bounding box (world), geometric error, content and children.
+pub(super) struct Tile {
+    pub(super) lo: Vec3,
+    pub(super) hi: Vec3,
+    pub(super) error: f32,
+    pub(super) uri: Option<String>,
+    pub(super) children: Vec<Tile>,
+}
+
+impl Tile {
+    /// The tile as 3D Tiles JSON. Boxes are in the tileset frame (east, north, up): world
+    /// (x, y, z) = (east, up, south), as glTF's y-up content is turned to 3D Tiles' z-up.
+    pub(super) fn json(&self) -> Value {
+        let c = (self.lo + self.hi) * 0.5;
+        let h = ((self.hi - self.lo) * 0.5).max(Vec3::splat(0.01));
+        let mut t = json!({
+            "boundingVolume": { "box": [c.x, -c.z, c.y, h.x, 0.0, 0.0, 0.0, h.z, 0.0, 0.0, 0.0, h.y] },
+            "geometricError": self.error,
+        });
+        if let Some(u) = &self.uri {
+            t["content"] = json!({ "uri": u });
+        }
+        if !self.children.is_empty() {
+            t["children"] = Value::Array(self.children.iter().map(Tile::json).collect());
+        }
+        t
+    }
+}
+
+/// A square of the quadtree: level (0 the root), column and row.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Square {
+    pub(super) level: u32,
+    pub(super) x: u32,
+    pub(super) z: u32,
+}
+
+/// A stable random number in [0, 1) from a plant's position bits.
+pub(super) fn position_key(p: Vec3) -> f32 {
+    let mut h = (p.x.to_bits() as u64) << 32 | p.z.to_bits() as u64;
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    h ^= h >> 33;
+    (h >> 40) as f32 / (1u64 << 24) as f32
+}
