@@ -76,10 +76,14 @@ pub fn instances(scene: &Scene, parts: &[Parts]) -> Vec<Vec<Instances>> {
 
 /// The terrain as a model: a grid of `cells`² quads with the ground texture (repeating).
 fn terrain_model(scene: &Scene, cells: u32) -> PlantModel {
-    let mesh = scene.terrain.mesh(cells);
+    ground_model(scene.terrain.mesh(cells), Arc::new(scene.ground.clone()))
+}
+
+/// A terrain mesh as a model with the ground texture (repeating).
+pub(super) fn ground_model(mesh: sylva_population::TerrainMesh, texture: Arc<image::RgbaImage>) -> PlantModel {
     let ground = Material {
         name: "ground".into(),
-        base_color: Arc::new(scene.ground.clone()),
+        base_color: texture,
         alpha_cutoff: None,
         double_sided: false,
         transmission: None,

@@ -16,7 +16,7 @@ use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::json;
 use sylva_plants::gltf_io::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
-use sylva_plants::{Material, PartKind, PlantModel, Primitive};
+use sylva_plants::{PartKind, PlantModel};
 use sylva_population::{SpeciesId, Transform};
 use sylva_scene::Scene;
 
@@ -333,24 +333,7 @@ impl<'a> Tiler<'a> {
                 (ylo, yhi) = (ylo.min(truth), yhi.max(truth));
             }
         }
-        let ground = Material {
-            name: "ground".into(),
-            base_color: self.ground.clone(),
-            alpha_cutoff: None,
-            double_sided: false,
-            transmission: None,
-            repeat: true,
-        };
-        let primitive = Primitive {
-            part: Some(PartKind::Stem),
-            material: 0,
-            positions: mesh.positions,
-            normals: mesh.normals,
-            uvs: mesh.uvs,
-            indices: mesh.indices,
-            anchors: Vec::new(),
-        };
-        (PlantModel { name: "terrain".into(), primitives: vec![primitive], materials: vec![ground] }, error, (ylo, yhi))
+        (super::ground_model(mesh, self.ground.clone()), error, (ylo, yhi))
     }
 }
 
