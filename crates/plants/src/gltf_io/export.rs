@@ -108,6 +108,13 @@ pub(super) struct GlbBuilder {
     pub(super) external: Vec<Value>,
     pub(super) extensions: Vec<&'static str>,
     pub(super) image_mode: Images,
+    /// Per image, its sampler: 0 mipmapped, 1 without mipmaps.
+    pub(super) image_samplers: Vec<usize>,
+    /// Whether alpha-masked textures are sampled without mipmaps: a viewer that averages a
+    /// leaf texture's alpha into its mipmaps and then tests it against the cutoff erodes
+    /// leaves and needles to nothing at a distance (three.js does); scenes set this, single
+    /// models keep the one mipmapped sampler.
+    pub(super) masks_unmipped: bool,
 }
 
 impl GlbBuilder {
@@ -121,6 +128,8 @@ impl GlbBuilder {
             external: Vec::new(),
             extensions: Vec::new(),
             image_mode,
+            image_samplers: Vec::new(),
+            masks_unmipped: false,
         }
     }
 
@@ -172,6 +181,7 @@ impl GlbBuilder {
                 Images::Named { stem } => json!({ "uri": format!("{stem}_{i}.png"), "mimeType": "image/png" }),
             };
             self.images.push(image);
+            self.image_samplers.push(usize::from(self.masks_unmipped && m.alpha_cutoff.is_some()));
             // Tag by the part of the first primitive using this material.
             let part = model.primitives.iter().find(|p| p.material == i).map(|p| p.kind().tag()).unwrap_or("stem");
             let texture = self.images.len() - 1;
@@ -192,7 +202,8 @@ impl GlbBuilder {
 
     /// The GLB bytes, with `extras` on the asset.
     pub(super) fn finish(mut self, extras: Value) -> Result<Vec<u8>, String> {
-        let textures: Vec<Value> = (0..self.images.len()).map(|i| json!({ "source": i, "sampler": 0 })).collect();
+        let textures: Vec<Value> =
+            self.image_samplers.iter().enumerate().map(|(i, s)| json!({ "source": i, "sampler": s })).collect();
         while !self.w.bin.len().is_multiple_of(4) {
             self.w.bin.push(0);
         }
@@ -218,7 +229,11 @@ impl GlbBuilder {
         if !textures.is_empty() {
             root["textures"] = json!(textures);
             root["images"] = json!(self.images);
-            root["samplers"] = json!([{ "magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497 }]);
+            let mut samplers = vec![json!({ "magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497 })];
+            if self.image_samplers.contains(&1) {
+                samplers.push(json!({ "magFilter": 9729, "minFilter": 9729, "wrapS": 10497, "wrapT": 10497 }));
+            }
+            root["samplers"] = json!(samplers);
         }
         if !self.extensions.is_empty() {
             root["extensionsUsed"] = json!(self.extensions);

@@ -83,6 +83,7 @@ pub struct SharedMesh {
     mesh: Value,
     materials: Vec<Value>,
     images: Vec<Value>,
+    image_samplers: Vec<usize>,
 }
 
 impl SharedMesh {
@@ -90,6 +91,7 @@ impl SharedMesh {
     pub fn new(model: &PlantModel, stem: &str) -> Result<Self, PlantError> {
         let err = |why: String| PlantError::Gltf { file: model.name.clone(), why };
         let mut b = GlbBuilder::new(Images::Files { stem: stem.to_string(), written: Vec::new() });
+        b.masks_unmipped = true;
         b.mesh(model).map_err(err)?;
         let Images::Files { written, .. } = b.image_mode else { unreachable!("built with files") };
         Ok(Self {
@@ -100,6 +102,7 @@ impl SharedMesh {
             mesh: b.meshes.pop().unwrap_or(Value::Null),
             materials: b.materials,
             images: b.images,
+            image_samplers: b.image_samplers,
         })
     }
 }
@@ -160,6 +163,7 @@ impl GlbBuilder {
             self.w.accessors.push(a);
         }
         self.images.extend(m.images.iter().cloned());
+        self.image_samplers.extend(&m.image_samplers);
         for mat in &m.materials {
             let mut mat = mat.clone();
             shift(&mut mat["pbrMetallicRoughness"]["baseColorTexture"]["index"], images);
@@ -235,6 +239,7 @@ impl GlbBuilder {
 pub fn scene_glb(meshes: &[SceneMesh], extras: Value, name: &str) -> Result<Vec<u8>, PlantError> {
     let err = |why: String| PlantError::Gltf { file: name.to_string(), why };
     let mut b = GlbBuilder::new(Images::Embedded);
+    b.masks_unmipped = true;
     for m in meshes {
         let mesh = match m.mesh {
             MeshSource::Model(model) => b.mesh(model).map_err(err)?,
