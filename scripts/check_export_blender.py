@@ -23,8 +23,8 @@ dump = json.load(open(dump_file))
 ox, oy = dump["origin"]
 
 # Blender turns glTF's y-up into z-up: (x, y, z)_gltf = (east, up, south) -> (east, north, up).
-# A shaped species comes as two nodes: the bole (the plant) and `<species> crown` (marked
-# extras.sylva = "crown"); each plant's top is the highest of its parts.
+# A shaped species comes as several nodes: the bole (the plant), `<species> crown` and
+# `<species> axis` (marked extras.sylva = "crown"); each plant's top is the highest of its parts.
 objects = collections.defaultdict(list)
 crowns = collections.defaultdict(dict)
 for o in bpy.context.scene.objects:
@@ -36,8 +36,11 @@ for o in bpy.context.scene.objects:
     name = re.sub(r"\.\d{3,}$", "", named.name)
     loc = o.matrix_world.translation
     top = max((o.matrix_world @ mathutils.Vector(c)).z for c in o.bound_box)
-    if name.endswith(" crown"):
-        crowns[name[: -len(" crown")]][(round(loc.x, 2), round(loc.y, 2))] = top
+    part = next((p for p in (" crown", " axis") if name.endswith(p)), None)
+    if part:
+        at = (round(loc.x, 2), round(loc.y, 2))
+        own = crowns[name[: -len(part)]]
+        own[at] = max(own.get(at, top), top)
     else:
         objects[name].append([loc.x + ox, loc.y + oy, loc.z, top, (round(loc.x, 2), round(loc.y, 2))])
 

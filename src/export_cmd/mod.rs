@@ -114,7 +114,12 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
         ExportLod::Points(_) => scene.species.iter().map(|_| Parts::Whole).collect(),
     };
     let rows = instances(scene, &parts);
-    let crown_names: Vec<String> = scene.species.iter().map(|s| format!("{} crown", s.name)).collect();
+    let names: Vec<Vec<String>> = scene
+        .species
+        .iter()
+        .zip(&parts)
+        .map(|(s, p)| p.models(&s.model).iter().map(|(_, suffix)| format!("{}{suffix}", s.name)).collect())
+        .collect();
     let terrain = (terrain_cells > 0).then(|| terrain_model(scene, terrain_cells));
     let mut meshes = Vec::new();
     if let Some(t) = &terrain {
@@ -135,22 +140,27 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
         if i[0].is_empty() {
             continue;
         }
-        let plant = |mesh| SceneMesh { name: &s.name, mesh, translation: [0.0; 3], instances: Some(&i[0]), role: None };
-        match (&parts[k], points.get(k)) {
-            (_, Some(p)) if p.is_empty() => continue,
-            (_, Some(p)) => meshes.push(plant(MeshSource::Points(p))),
-            (Parts::Whole, None) => meshes.push(plant(MeshSource::Model(&s.model))),
-            (Parts::Split { bole, crown, .. }, None) => {
-                // The bole's node is the plant (what reads back as an inventory).
-                meshes.push(plant(MeshSource::Model(bole)));
+        if let Some(p) = points.get(k) {
+            if !p.is_empty() {
                 meshes.push(SceneMesh {
-                    name: &crown_names[k],
-                    mesh: MeshSource::Model(crown),
+                    name: &s.name,
+                    mesh: MeshSource::Points(p),
                     translation: [0.0; 3],
-                    instances: Some(&i[1]),
-                    role: Some("crown"),
+                    instances: Some(&i[0]),
+                    role: None,
                 });
             }
+            continue;
+        }
+        // The first part's node is the plant (what reads back as an inventory).
+        for (part, (model, _)) in parts[k].models(&s.model).into_iter().enumerate() {
+            meshes.push(SceneMesh {
+                name: &names[k][part],
+                mesh: MeshSource::Model(model),
+                translation: [0.0; 3],
+                instances: Some(&i[part]),
+                role: (part > 0).then_some("crown"),
+            });
         }
     }
     let extras = serde_json::json!({

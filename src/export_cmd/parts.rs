@@ -1,7 +1,8 @@
 //! Shaped plants in a format with one scale per instance: a species whose plants are shaped
 //! (bole, crown height, crown width and stem scaled on their own, not only widened) is
-//! exported as two meshes cut at its crown base, each instanced with its own scale: the bole
-//! by (stem, bole, stem), the crown by (width, height, width) from where the shaped bole ends.
+//! exported as meshes cut at its crown base, each instanced with its own scale: the bole by
+//! (stem, bole, stem), the crown by (width, height, width) from where the shaped bole ends,
+//! the trunk through the crown (stem triangles along the axis) by (stem, height, stem).
 //! Trunks, crown base, crown height and width are then as Sylva draws them; what one scale a
 //! part cannot carry is the shape's finer rule (leaves sized by the crown's volume scale,
 //! branch thickness by the stem's), an error of a leaf's or a branch's size, not a plant's.
@@ -21,8 +22,11 @@ pub enum Parts {
     Split {
         /// What hangs below the crown base.
         bole: PlantModel,
-        /// The rest, its heights from the crown base.
+        /// The rest but the axis, its heights from the crown base.
         crown: PlantModel,
+        /// The stem along the axis above the crown base, its heights from there (`None`:
+        /// the model has none).
+        axis: Option<PlantModel>,
         /// The crown base, model metres.
         knee: f32,
     },
@@ -33,7 +37,20 @@ impl Parts {
     pub fn count(&self) -> usize {
         match self {
             Parts::Whole => 1,
-            Parts::Split { .. } => 2,
+            Parts::Split { axis, .. } => 2 + usize::from(axis.is_some()),
+        }
+    }
+
+    /// The species' meshes with the suffix of their node names (the first, unsuffixed, is
+    /// the plant; the others are marked `crown`: parts that do not read back as plants).
+    pub fn models<'a>(&'a self, whole: &'a PlantModel) -> Vec<(&'a PlantModel, &'static str)> {
+        match self {
+            Parts::Whole => vec![(whole, "")],
+            Parts::Split { bole, crown, axis, .. } => {
+                let mut v = vec![(bole, ""), (crown, " crown")];
+                v.extend(axis.as_ref().map(|a| (a, " axis")));
+                v
+            }
         }
     }
 
@@ -47,7 +64,7 @@ impl Parts {
                 rows[0].rotation.push(r);
                 rows[0].scale.push(t.axes().to_array());
             }
-            Parts::Split { knee, .. } => {
+            Parts::Split { knee, axis, .. } => {
                 let [b, c, w, st] = t.shape.factors();
                 let s = t.scale;
                 rows[0].translation.push(base.to_array());
@@ -56,10 +73,19 @@ impl Parts {
                 rows[1].translation.push((base + Vec3::Y * (s * knee * b)).to_array());
                 rows[1].rotation.push(r);
                 rows[1].scale.push([s * w, s * c, s * w]);
+                if axis.is_some() {
+                    rows[2].translation.push(rows[1].translation[rows[1].translation.len() - 1]);
+                    rows[2].rotation.push(r);
+                    rows[2].scale.push([s * st, s * c, s * st]);
+                }
             }
         }
     }
 }
+
+/// How far from the vertical axis (a share of the model's height) a stem vertex's anchor may
+/// lie and still be the trunk's.
+const AXIS_SHARE: f32 = 0.005;
 
 /// Whether a shape is more than a widening of the whole model.
 fn is_shaped(t: &Transform) -> bool {
@@ -85,11 +111,14 @@ pub fn species_parts(scene: &Scene) -> Vec<Parts> {
             if !shaped[k] || knee <= 0.0 {
                 return Parts::Whole;
             }
-            let (bole, crown) = sylva_plants::split_at(&s.model, knee);
+            // The trunk's ring centres lie on the axis; a branch's leave it at once.
+            let height = scene.population.species.get(k).map_or(1.0, |i| i.form.hi.y);
+            let (bole, crown, axis) = sylva_plants::split_parts(&s.model, knee, AXIS_SHARE * height);
             if bole.primitives.is_empty() || crown.primitives.is_empty() {
                 return Parts::Whole;
             }
-            Parts::Split { bole, crown, knee }
+            let axis = (!axis.primitives.is_empty()).then_some(axis);
+            Parts::Split { bole, crown, axis, knee }
         })
         .collect()
 }

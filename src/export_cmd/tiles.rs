@@ -96,13 +96,15 @@ impl<'a> Tiler<'a> {
         let parts = species_parts(scene);
         let (mut shared, mut names) = (Vec::new(), Vec::new());
         for (k, (s, p)) in scene.species.iter().zip(&parts).enumerate() {
-            let models: Vec<(&PlantModel, String, String)> = match p {
-                Parts::Whole => vec![(&s.model, format!("species_{k}"), s.name.clone())],
-                Parts::Split { bole, crown, .. } => vec![
-                    (bole, format!("species_{k}_bole"), s.name.clone()),
-                    (crown, format!("species_{k}_crown"), format!("{} crown", s.name)),
-                ],
-            };
+            let models: Vec<(&PlantModel, String, String)> = p
+                .models(&s.model)
+                .into_iter()
+                .enumerate()
+                .map(|(i, (m, suffix))| {
+                    let file = if p.count() == 1 { format!("species_{k}") } else { format!("species_{k}_{i}") };
+                    (m, file, format!("{}{suffix}", s.name))
+                })
+                .collect();
             let mut meshes = Vec::new();
             for (m, stem, _) in &models {
                 meshes.push((format!("{stem}.bin"), SharedMesh::new(m, stem)?));

@@ -166,7 +166,7 @@ fn shaped_plants_export_as_bole_and_crown() {
     let mut checked = 0;
     for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
         let k = s.0 as usize;
-        let Parts::Split { bole, crown, knee } = &parts[k] else { panic!("{}: not split", scene.species[k].name) };
+        let Parts::Split { knee, .. } = &parts[k] else { panic!("{}: not split", scene.species[k].name) };
         if checked >= 20 {
             break;
         }
@@ -180,13 +180,14 @@ fn shaped_plants_export_as_bole_and_crown() {
                 r.translation[i].into(),
             )
         };
-        let (mb, mc) = (m(0), m(1));
         let reach = scene.population.species[k].form.reach;
         let [_, c, w, st] = t.shape.factors();
         let organ = t.shape.organ_scale();
         let slack =
             reach * t.scale * [c, w, st, organ].iter().fold(0.0f32, |a, &f| a.max((f - c).abs().max((f - w).abs())));
-        for (model, m, lift) in [(bole, mb, 0.0), (crown, mc, *knee)] {
+        let models = parts[k].models(&scene.species[k].model);
+        for (part, (model, _)) in models.into_iter().enumerate() {
+            let (m, lift) = (m(part), if part == 0 { 0.0 } else { *knee });
             for p in &model.primitives {
                 let is_organ = p.kind() != sylva_plants::PartKind::Stem;
                 for (v, a) in p.positions.iter().zip(&p.anchors) {
@@ -208,6 +209,7 @@ fn shaped_plants_export_as_bole_and_crown() {
     let glb = sylva::export_cmd::scene_to_glb(scene, 8, "shaped.glb").unwrap();
     let (json, _) = chunks(&glb);
     let crowns = json["nodes"].as_array().unwrap().iter().filter(|n| n["extras"]["sylva"] == "crown").count();
-    assert_eq!(crowns, scene.species.len());
+    assert_eq!(crowns, parts.iter().map(|p| p.count() - 1).sum::<usize>());
+    assert!(parts.iter().any(|p| p.count() == 3), "no trunk through a crown");
     validate(&glb);
 }

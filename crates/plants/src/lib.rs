@@ -45,7 +45,7 @@ pub mod turtle;
 
 pub use model::{BoundingSphere, Material, PartCounts, PartKind, PlantModel, Primitive};
 pub use optics::{Falloff, LuminanceFit, Optics};
-pub use split::split_at;
+pub use split::{split_at, split_parts};
 
 /// Errors from building, reading or writing plant models.
 #[derive(Debug, thiserror::Error)]

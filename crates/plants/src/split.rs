@@ -1,6 +1,7 @@
-//! A model cut at a height into the part that hangs below it (the bole) and the part above
-//! (the crown), so that a format with one scale per instance (glTF instancing) can scale each
-//! part on its own as a shaped plant's bole, crown height and width ask.
+//! A model cut at a height into the part that hangs below it (the bole), the stem along its
+//! axis above it (the trunk through the crown) and the rest (the crown), so that a format
+//! with one scale per instance (glTF instancing) can scale each part on its own as a shaped
+//! plant's bole, crown height and width and stem thickness ask.
 
 use crate::model::{PlantModel, Primitive};
 
@@ -10,13 +11,21 @@ use crate::model::{PlantModel, Primitive};
 /// where its anchor height crosses `knee`), so each vertex of either part has its anchor on
 /// its own side. Materials are kept whole in both.
 pub fn split_at(model: &PlantModel, knee: f32) -> (PlantModel, PlantModel) {
-    let mut below =
-        PlantModel { name: format!("{} bole", model.name), primitives: Vec::new(), materials: model.materials.clone() };
-    let mut above = PlantModel {
-        name: format!("{} crown", model.name),
+    let (below, above, _) = split_parts(model, knee, -1.0);
+    (below, above)
+}
+
+/// The three parts of a model cut at `knee`: the bole, the crown without its axis, and the
+/// axis (stem triangles above the cut whose anchors all lie within `axis_radius` of the
+/// vertical axis: the trunk through the crown, which a shape thickens by the stem's factor,
+/// not the crown's width), the last two with heights from `knee`.
+pub fn split_parts(model: &PlantModel, knee: f32, axis_radius: f32) -> (PlantModel, PlantModel, PlantModel) {
+    let named = |part: &str| PlantModel {
+        name: format!("{} {part}", model.name),
         primitives: Vec::new(),
         materials: model.materials.clone(),
     };
+    let (mut below, mut above, mut axis) = (named("bole"), named("crown"), named("axis"));
     for p in &model.primitives {
         let anchor = |i: u32| {
             let i = i as usize;
@@ -48,13 +57,22 @@ pub fn split_at(model: &PlantModel, knee: f32) -> (PlantModel, PlantModel) {
         for v in a.positions.iter_mut().chain(a.anchors.iter_mut()) {
             v[1] -= knee;
         }
-        for (out, prim) in [(&mut below, b), (&mut above, a)] {
+        let on_axis = |v: &[f32; 3]| v[0].hypot(v[2]) <= axis_radius;
+        let mut split = [Part::new(&a), Part::new(&a)];
+        for t in a.indices.chunks_exact(3) {
+            let stem = a.kind() == crate::model::PartKind::Stem;
+            let axial =
+                stem && t.iter().all(|&i| on_axis(a.anchors.get(i as usize).unwrap_or(&a.positions[i as usize])));
+            split[usize::from(axial)].triangle(&a, t);
+        }
+        let [rest, along] = split.map(|part| part.out);
+        for (out, prim) in [(&mut below, b), (&mut above, rest), (&mut axis, along)] {
             if !prim.indices.is_empty() {
                 out.primitives.push(prim);
             }
         }
     }
-    (below, above)
+    (below, above, axis)
 }
 
 /// A triangle corner: a vertex of the source, or a point on the edge between two of them.
