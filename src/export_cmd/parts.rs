@@ -14,6 +14,8 @@ use sylva_population::{SpeciesId, Transform};
 use sylva_scene::Scene;
 
 /// A species' meshes in an export.
+// One a species: the size of the split variant does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Parts {
     /// One mesh, instanced with the plant's per-axis scale (exact for unshaped and widened
     /// plants).
