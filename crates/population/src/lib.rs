@@ -63,7 +63,7 @@ pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, Sp
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{CasterLight, Cells, CullMode, Lod, LodSettings, LodSpecies};
 pub use path::CameraPath;
-pub use shape::{SHAPE_FACTORS, Shape};
+pub use shape::{SHAPE_FACTORS, Shape, Warper};
 pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
 pub use world::{Form, MAX_SPECIES_IDS, Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};

@@ -79,13 +79,40 @@ impl Shape {
     /// scaled by the part's own factor (organs: [`Shape::organ_scale`]; stems: the stem's).
     /// CPU reference of `shape_warp` in `frame.wgsl`.
     pub fn warp(&self, knee: f32, p: Vec3, offset: Vec3, organ: bool) -> Vec3 {
-        if self.is_uniform() {
+        self.warper(knee).warp(p, offset, organ)
+    }
+
+    /// [`Shape::warp`] for many vertices: the factors unpacked and the organ scale taken once.
+    pub fn warper(&self, knee: f32) -> Warper {
+        let [b, c, w, s] = self.factors();
+        Warper { uniform: self.is_uniform(), knee, b, c, w, s, organ: self.organ_scale() }
+    }
+}
+
+/// A shape's warp with its factors unpacked ([`Shape::warper`]): the same arithmetic as
+/// [`Shape::warp`], without converting half floats or taking a cube root per vertex.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Warper {
+    uniform: bool,
+    knee: f32,
+    b: f32,
+    c: f32,
+    w: f32,
+    s: f32,
+    organ: f32,
+}
+
+impl Warper {
+    /// [`Shape::warp`] of one vertex.
+    #[inline]
+    pub fn warp(&self, p: Vec3, offset: Vec3, organ: bool) -> Vec3 {
+        if self.uniform {
             return p;
         }
-        let [_, _, w, s] = self.factors();
         let a = p - offset;
-        let k = if organ { self.organ_scale() } else { s };
-        Vec3::new(a.x * w, self.height_of(knee, a.y), a.z * w) + offset * k
+        let k = if organ { self.organ } else { self.s };
+        let y = if a.y < self.knee { a.y * self.b } else { self.knee * self.b + (a.y - self.knee) * self.c };
+        Vec3::new(a.x * self.w, y, a.z * self.w) + offset * k
     }
 }
 

@@ -163,9 +163,9 @@ impl ModelMeasure {
     /// [`ModelMeasure::measure`] and the lowest organ point unclamped (below the base when
     /// the leaves of a crown reaching the ground hang lower), which the solve steers by.
     fn measure_raw(&self, scale: f32, shape: &Shape) -> (Dimensions, f32) {
-        let k = self.knee;
-        let organ = |h: &Hanging| shape.warp(k, h.0 + h.1, h.1, true);
-        let stem = |h: &Hanging| shape.warp(k, h.0 + h.1, h.1, false);
+        let warp = shape.warper(self.knee);
+        let organ = |h: &Hanging| warp.warp(h.0 + h.1, h.1, true);
+        let stem = |h: &Hanging| warp.warp(h.0 + h.1, h.1, false);
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for p in self.organs.iter().map(organ) {
             lo = lo.min(p);
@@ -187,8 +187,8 @@ impl ModelMeasure {
     /// forks below breast height, just below the fork: a sapling whose crown reaches the
     /// ground still has a stem diameter).
     fn dbh(&self, scale: f32, shape: &Shape) -> f32 {
-        let warped: Vec<[Vec3; 3]> =
-            self.bole.iter().map(|t| t.map(|h| shape.warp(self.knee, h.0 + h.1, h.1, false))).collect();
+        let warp = shape.warper(self.knee);
+        let warped: Vec<[Vec3; 3]> = self.bole.iter().map(|t| t.map(|h| warp.warp(h.0 + h.1, h.1, false))).collect();
         let top = warped.iter().flatten().map(|p| p.y).fold(0.0f32, f32::max);
         let y = (BREAST_HEIGHT / scale).min(top * STEM_TOP);
         let mut pts: Vec<Vec2> = Vec::new();
