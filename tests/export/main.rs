@@ -213,3 +213,66 @@ fn shaped_plants_export_as_bole_and_crown() {
     assert!(parts.iter().any(|p| p.count() == 3), "no trunk through a crown");
     validate(&glb);
 }
+
+/// An instanced glTF from another tool: a grove scattered by Blender 4.2's geometry nodes and
+/// written by its exporter (`scripts/make_instanced_gltf.py`) reads as an inventory, every
+/// instance a plant where Blender's own depsgraph puts it (1 mm, 0.01°, its scale), the tree
+/// named by the instanced mesh (the node is the scattering plane's); a copy whose instance
+/// count runs past its buffer is one error line.
+#[test]
+fn a_blender_geometry_nodes_grove_reads_as_an_inventory() {
+    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/models");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data.join("grove_gn.json")).unwrap()).unwrap();
+    let text = "plants = 0\n[terrain]\nsize = 100\nrelief = 0\n[[inventory]]\nfile = \"grove_gn.glb\"\nunknown_species = \"skip\"\n[[species]]\nname = \"oak\"\nbuiltin = \"broadleaf\"\n";
+    let scene = sylva_scene::parse_scene(text, "grove.toml", &data).unwrap().scene;
+    let want = truth["instances"].as_array().unwrap();
+    assert_eq!(scene.population.len(), want.len());
+    let mut got: Vec<Transform> = scene.population.world.query::<&Transform>().iter().copied().collect();
+    // Blender's (x, y, z), z up, is Sylva's (x, z, −y) metres.
+    let at = |w: &serde_json::Value| {
+        let l: Vec<f32> = w["location"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap() as f32).collect();
+        glam::Vec3::new(l[0], l[2], -l[1])
+    };
+    let key = |p: glam::Vec3| ((p.x * 100.0).round() as i64, (p.z * 100.0).round() as i64);
+    got.sort_by_key(|t| key(t.position));
+    let mut want: Vec<&serde_json::Value> = want.iter().collect();
+    want.sort_by_key(|w| key(at(w)));
+    for (t, w) in got.iter().zip(&want) {
+        assert!(t.position.distance(at(w)) <= 1e-3, "{} vs {}", t.position, at(w));
+        let yaw = (w["yaw_deg"].as_f64().unwrap() as f32).to_radians();
+        let d = (t.yaw - yaw).rem_euclid(std::f32::consts::TAU);
+        assert!(d.min(std::f32::consts::TAU - d).to_degrees() <= 0.01, "yaw {} vs {yaw}", t.yaw);
+        let s = w["scale"][0].as_f64().unwrap() as f32;
+        assert!((t.scale - s).abs() <= 1e-5 * s, "scale {} vs {s}", t.scale);
+    }
+    // Hostile: the instances claim more rows than their buffer holds.
+    let glb = std::fs::read(data.join("grove_gn.glb")).unwrap();
+    let (json, _) = chunks(&glb);
+    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let node = json["nodes"].as_array().unwrap().iter().find(|n| n.get("extensions").is_some()).unwrap();
+    let a = node["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"].as_u64().unwrap() as usize;
+    let mut bad_json = json.clone();
+    bad_json["accessors"][a]["count"] = serde_json::json!(1u64 << 31);
+    let mut text_json = serde_json::to_vec(&bad_json).unwrap();
+    while !text_json.len().is_multiple_of(4) {
+        text_json.push(b' ');
+    }
+    // The GLB again with the new JSON chunk: header, JSON, the BIN chunk as it was.
+    let rest = &glb[20 + json_len..];
+    let mut bad = Vec::new();
+    bad.extend_from_slice(b"glTF");
+    bad.extend_from_slice(&2u32.to_le_bytes());
+    bad.extend_from_slice(&((12 + 8 + text_json.len() + rest.len()) as u32).to_le_bytes());
+    bad.extend_from_slice(&(text_json.len() as u32).to_le_bytes());
+    bad.extend_from_slice(b"JSON");
+    bad.extend_from_slice(&text_json);
+    bad.extend_from_slice(rest);
+    let dir = std::env::temp_dir().join(format!("sylva-grove-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("grove_gn.glb"), &bad).unwrap();
+    let e = format!("{:#}", sylva_scene::parse_scene(text, "grove.toml", &dir).err().unwrap());
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("accessor") || e.contains("buffer") || e.contains("count"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

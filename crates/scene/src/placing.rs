@@ -154,7 +154,8 @@ impl RowPlacer {
     /// The plant of a row, or `None` where the row is skipped (counted in `report`).
     pub(crate) fn place(&mut self, row: &Row, report: &mut SourceReport) -> Result<Option<(Transform, SpeciesId)>> {
         let pl = &*self.placer;
-        let id = match pl.by_name.get(row.species) {
+        let named = pl.by_name.get(row.species).or_else(|| row.species_or.and_then(|m| pl.by_name.get(m)));
+        let id = match named {
             Some(&i) => i,
             None => match self.unknown {
                 Unknown::As(i) => i,

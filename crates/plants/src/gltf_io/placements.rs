@@ -24,6 +24,10 @@ const MAX_TILT_DEG: f64 = 5.0;
 pub struct Placement {
     /// The node's name, else its mesh's, else `mesh N`.
     pub name: String,
+    /// The mesh's name, where it has one: what names the plant when the node's own name
+    /// does not (Blender's geometry nodes export the scattering object as the node, the
+    /// instanced tree as its mesh).
+    pub mesh: Option<String>,
     /// Where the mesh's origin lands, in the file's frame (y up).
     pub translation: [f64; 3],
     /// Turn about the vertical, radians (counter-clockwise seen from above, as glTF's +y).
@@ -69,7 +73,9 @@ fn placements(bytes: &[u8], resolver: &Resolver) -> Result<(Vec<Placement>, serd
             }
             for (k, row) in rows.into_iter().enumerate() {
                 let what = format!("node {} (`{name}`), instance {k}", node.index());
-                out.push(placement(&(m * row), &name).map_err(|e| format!("{what}: {e}"))?);
+                let mut p = placement(&(m * row), &name).map_err(|e| format!("{what}: {e}"))?;
+                p.mesh = mesh.name().map(str::to_string);
+                out.push(p);
             }
         }
         for c in node.children() {
@@ -142,6 +148,7 @@ fn placement(m: &DMat4, name: &str) -> Result<Placement, String> {
     let x = rotation * DVec3::X;
     Ok(Placement {
         name: name.to_string(),
+        mesh: None,
         translation: translation.to_array(),
         yaw: (-x.z).atan2(x.x),
         scale: scale.to_array(),

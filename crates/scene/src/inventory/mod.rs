@@ -94,6 +94,7 @@ fn row_of<'a>(
     let row = Row {
         position: (number_of(req(0), &names[0].1)?, number_of(req(1), &names[1].1)?),
         species: req(2),
+        species_or: None,
         height: number_of(req(3), &names[3].1)?,
         z: opt(4)?,
         crown: opt(5)?,
@@ -112,6 +113,9 @@ pub struct Row<'a> {
     pub position: (f64, f64),
     /// Species name as written.
     pub species: &'a str,
+    /// The species where `species` names none: a glTF node's mesh name (an instanced tree
+    /// under the node of the object that scattered it).
+    pub species_or: Option<&'a str>,
     /// Height, metres.
     pub height: f64,
     /// Base elevation, if given.
@@ -330,6 +334,7 @@ fn read_placed(
         let row = Row {
             position: (origin.0 + x, origin.1 - z),
             species: &p.name,
+            species_or: p.mesh.as_deref(),
             height: 0.0,
             z: Some(y),
             crown: None,
