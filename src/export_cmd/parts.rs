@@ -60,25 +60,21 @@ impl Parts {
     pub fn push(&self, t: &Transform, origin: Vec3, rows: &mut [Instances]) {
         let r = Quat::from_rotation_y(t.yaw).to_array();
         let base = t.position - origin;
+        let mut row = |k: usize, at: Vec3, scale: [f32; 3]| {
+            rows[k].translation.push(at.to_array());
+            rows[k].rotation.push(r);
+            rows[k].scale.push(scale);
+        };
         match self {
-            Parts::Whole => {
-                rows[0].translation.push(base.to_array());
-                rows[0].rotation.push(r);
-                rows[0].scale.push(t.axes().to_array());
-            }
+            Parts::Whole => row(0, base, t.axes().to_array()),
             Parts::Split { knee, axis, .. } => {
-                let [b, c, w, st] = t.shape.factors();
-                let s = t.scale;
-                rows[0].translation.push(base.to_array());
-                rows[0].rotation.push(r);
-                rows[0].scale.push([s * st, s * b, s * st]);
-                rows[1].translation.push((base + Vec3::Y * (s * knee * b)).to_array());
-                rows[1].rotation.push(r);
-                rows[1].scale.push([s * w, s * c, s * w]);
+                let ([b, c, w, st], s) = (t.shape.factors(), t.scale);
+                // The crown and the trunk through it stand where the shaped bole ends.
+                let crown_base = base + Vec3::Y * (s * knee * b);
+                row(0, base, [s * st, s * b, s * st]);
+                row(1, crown_base, [s * w, s * c, s * w]);
                 if axis.is_some() {
-                    rows[2].translation.push(rows[1].translation[rows[1].translation.len() - 1]);
-                    rows[2].rotation.push(r);
-                    rows[2].scale.push([s * st, s * c, s * st]);
+                    row(2, crown_base, [s * st, s * c, s * st]);
                 }
             }
         }

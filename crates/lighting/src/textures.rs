@@ -26,10 +26,7 @@ fn preserve_coverage(img: &mut RgbaImage, cutoff: u8, target: f32) {
 
 /// sRGB 8-bit → linear, by table.
 fn srgb_table() -> [f32; 256] {
-    std::array::from_fn(|i| {
-        let c = i as f32 / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-    })
+    std::array::from_fn(|i| sylva_plants::texture::srgb_to_linear(i as f32 / 255.0))
 }
 
 /// A linear value in 0..1 as an sRGB byte (clamped).

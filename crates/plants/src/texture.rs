@@ -3,6 +3,12 @@
 
 use image::{Rgba, RgbaImage};
 
+/// An sRGB-encoded value in 0..1 as linear light (the IEC 61966-2-1 curve), the one
+/// conversion textures, covers and exported colours share.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
 /// Tileable value noise in [0, 1] on a `period`-cell lattice.
 #[derive(Debug, Clone, Copy)]
 pub struct Noise {

@@ -19,8 +19,7 @@ fn linear(c: [u8; 3]) -> [f32; 3] {
 
 /// A linear value from an sRGB one in 0–255.
 pub(crate) fn srgb_to_linear(v: f32) -> f32 {
-    let x = v / 255.0;
-    if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+    sylva_plants::texture::srgb_to_linear(v / 255.0)
 }
 
 /// A built-in cover type by name.

@@ -58,11 +58,7 @@ impl PointCloud {
 
     /// Adds a point whose colour is in sRGB (as textures and point samples hold it).
     pub fn push_srgb(&mut self, position: [f32; 3], srgb: [u8; 3], size: f32) {
-        let linear = |c: u8| {
-            let c = c as f32 / 255.0;
-            let l = if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
-            (l * 255.0).round() as u8
-        };
+        let linear = |c: u8| (crate::texture::srgb_to_linear(c as f32 / 255.0) * 255.0).round() as u8;
         self.positions.push(position);
         self.colors.push([linear(srgb[0]), linear(srgb[1]), linear(srgb[2]), 255]);
         self.sizes.push(size);
