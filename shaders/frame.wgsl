@@ -55,20 +55,54 @@ struct Frame {
     cover_map: vec4<f32>,
 };
 
-// The cascade that shades a point at view depth `depth` (x, as a float; -1 past the last
-// cascade: no shadow) and the weight of the next one, or of no shadow past the last (y).
-// CPU twin: sylva_lighting::cascades::cascade_blend.
-fn cascade_blend(depth: f32) -> vec2<f32> {
-    let n = min(frame.cascade_count, 4u);
-    for (var k = 0u; k < n; k++) {
-        let far = frame.cascade_far[k];
-        if (depth <= far) {
-            let start = far * (1.0 - frame.cascade_overlap);
-            let t = clamp((depth - start) / max(far - start, 1e-6), 0.0, 1.0);
-            return vec2<f32>(f32(k), t);
-        }
-    }
-    return vec2<f32>(-1.0, 1.0);
+// Weight of cascade `k` (not the last) at view depth `depth`: 1 up to where its blend band
+// begins, falling to 0 at its far bound; the last cascade's is the fade of all shadows.
+// CPU twin: sylva_lighting::cascades::depth_weight.
+fn cascade_depth_weight(k: u32, depth: f32) -> f32 {
+    let far = frame.cascade_far[k];
+    if (!(depth <= far)) { return 0.0; }
+    let start = far * (1.0 - frame.cascade_overlap);
+    return min((far - depth) / max(far - start, 1e-6), 1.0);
+}
+
+// Weight of a cascade's map for a lookup at `clip` in its clip space: 1 inside, falling to
+// 0 over the outer `cascade_overlap` of its half-width, 0 outside.
+// CPU twin: sylva_lighting::cascades::map_weight.
+fn cascade_map_weight(clip: vec3<f32>) -> f32 {
+    let a = abs(clip.xy);
+    if (!(a.x < 1.0 && a.y < 1.0 && clip.z >= 0.0 && clip.z < 1.0)) { return 0.0; }
+    return min((1.0 - max(a.x, a.y)) / max(frame.cascade_overlap, 1e-6), 1.0);
+}
+
+// One step of the cascades' shares: a cascade of weight `w` takes `rest · w` (x) of what
+// the nearer ones left (`rest`), leaving `rest · (1 − w)` (y).
+fn cascade_share_step(rest: f32, w: f32) -> vec2<f32> {
+    return vec2<f32>(rest * w, rest * (1.0 - w));
+}
+
+// Each cascade's share from the weights `w` (nearest first): the nearest takes its weight,
+// each farther one its weight of what is left.
+// CPU twin: sylva_lighting::cascades::cascade_shares.
+fn cascade_shares(w: vec4<f32>) -> vec4<f32> {
+    let a = cascade_share_step(1.0, w.x);
+    let b = cascade_share_step(a.y, w.y);
+    let c = cascade_share_step(b.y, w.z);
+    let d = cascade_share_step(c.y, w.w);
+    return vec4<f32>(a.x, b.x, c.x, d.x);
+}
+
+// Camera-relative `p` in cascade `k`'s clip space, looked up `ns` × its normal offset away.
+fn cascade_clip(k: u32, p: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
+    let sp = frame.cascades[k] * vec4<f32>(p + ns * frame.cascade_offset[k], 1.0);
+    return sp.xyz;
+}
+
+// Cascade `k`'s weight at view depth `depth` for a lookup at `clip` in its map (of `count`
+// cascades): the larger of its depth and map weights, 1 for the last (it takes whatever
+// the nearer ones leave). CPU twin: sylva_lighting::cascades::cascade_weights.
+fn cascade_weight(k: u32, count: u32, depth: f32, clip: vec3<f32>) -> f32 {
+    if (k + 1u >= count) { return 1.0; }
+    return max(cascade_depth_weight(k, depth), cascade_map_weight(clip));
 }
 
 // What the lighting pass shows (DebugView).
@@ -202,17 +236,22 @@ fn shade_params(m: Material, effects: u32, n: vec3<f32>) -> ShadeParams {
     return p;
 }
 
-// The colour of the shadow cascade shading camera-relative `p` (VIEW_CASCADES): red, green,
+// The colour of the shadow cascades shading camera-relative `p` (VIEW_CASCADES): red, green,
 // blue, yellow from the nearest, blended as the cascades are; white past the last.
 fn cascade_tint(p: vec3<f32>) -> vec3<f32> {
-    var colors = array<vec3<f32>, 5>(
+    var colors = array<vec3<f32>, 4>(
         vec3<f32>(1.0, 0.35, 0.35), vec3<f32>(0.35, 1.0, 0.35), vec3<f32>(0.4, 0.5, 1.0),
-        vec3<f32>(1.0, 0.95, 0.3), vec3<f32>(1.0, 1.0, 1.0));
-    let b = cascade_blend(dot(p, frame.cam_forward));
-    if (b.x < 0.0) { return colors[4]; }
-    let k = u32(b.x);
-    let next = select(4u, k + 1u, k + 1u < frame.cascade_count);
-    return mix(colors[k], colors[next], b.y);
+        vec3<f32>(1.0, 0.95, 0.3));
+    let count = clamp(frame.cascade_count, 1u, 4u);
+    let depth = dot(p, frame.cam_forward);
+    var c = vec3<f32>(0.0);
+    var rest = 1.0;
+    for (var k = 0u; k < count && rest > 0.0; k++) {
+        let step = cascade_share_step(rest, cascade_weight(k, count, depth, cascade_clip(k, p, vec3<f32>(0.0))));
+        c += colors[k] * step.x;
+        rest = step.y;
+    }
+    return mix(vec3<f32>(1.0), c, cascade_depth_weight(count - 1u, depth));
 }
 
 // What a debug view (VIEW_*, not VIEW_LIT) multiplies the texture colour by: the shadow

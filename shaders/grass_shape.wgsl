@@ -49,10 +49,10 @@ fn curve_normal(g: Geometry, t: f32) -> vec3<f32> {
 }
 
 // The sun's visibility at point `p` (camera-relative) of a blade facing `n`: one
-// hardware-filtered tap of the cascade covering it.
+// hardware-filtered tap of the cascade of its depth.
 fn blade_shadow(p: vec3<f32>, n: vec3<f32>) -> f32 {
     if ((frame.effects & EFFECT_SHADOWS) == 0u) { return 1.0; }
-    return sun_shadow(p, n, false);
+    return sun_shadow_by_depth(p, n);
 }
 
 // The model's parameters for grass facing `n` (aligned toward the viewer): two-sided and

@@ -10,7 +10,8 @@ struct EvalInput {
     e: vec4<f32>,   // to_eye (xyz), lum (w)
     f: vec4<f32>,   // colour (xyz), shininess (w)
     g: vec4<f32>,   // shape factors (bole, crown height, crown width, stem)
-    h: vec4<f32>,   // two view depths for cascade_blend (xy)
+    h: vec4<f32>,   // a lookup in a cascade's clip space (xyz), a view depth (w)
+    i: vec4<f32>,   // four cascade weights
 };
 
 struct EvalOutput {
@@ -23,7 +24,9 @@ struct EvalOutput {
     sward: vec4<f32>,          // sward_light(lum as depth, diameter as LAI) (x)
     warp_stem: vec4<f32>,      // shape_warp(p, 0.3 normal, material.knee, g, stem) (xyz)
     warp_organ: vec4<f32>,     // the same for an organ (xyz), organ_scale (w)
-    cascade: vec4<f32>,        // cascade_blend of h.x (xy) and of h.y (zw)
+    cascade: vec4<f32>,        // cascade_map_weight of h.xyz (x)
+    depth_weights: vec4<f32>,  // cascade_depth_weight of h.w for cascades 0 to 3
+    shares: vec4<f32>,         // cascade_shares of i
 };
 
 @group(0) @binding(0) var<storage, read> inputs: array<EvalInput>;
@@ -52,6 +55,10 @@ fn eval_model(@builtin(global_invocation_id) id: vec3<u32>) {
     o.sward = vec4<f32>(sward_light(x.e.w, x.a.w), 0.0, 0.0, 0.0);
     o.warp_stem = vec4<f32>(shape_warp(x.a.xyz, x.d.xyz * 0.3, material.knee, x.g, false), 0.0);
     o.warp_organ = vec4<f32>(shape_warp(x.a.xyz, x.d.xyz * 0.3, material.knee, x.g, true), organ_scale(x.g));
-    o.cascade = vec4<f32>(cascade_blend(x.h.x), cascade_blend(x.h.y));
+    o.cascade = vec4<f32>(cascade_map_weight(x.h.xyz), 0.0, 0.0, 0.0);
+    o.depth_weights = vec4<f32>(
+        cascade_depth_weight(0u, x.h.w), cascade_depth_weight(1u, x.h.w),
+        cascade_depth_weight(2u, x.h.w), cascade_depth_weight(3u, x.h.w));
+    o.shares = cascade_shares(x.i);
     outputs[i] = o;
 }

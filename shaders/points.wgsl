@@ -111,7 +111,7 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
 fn lod_lit(rel_pos: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, lum: f32) -> vec3<f32> {
     let effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
-    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = sun_shadow(center, n, false); }
+    if ((effects & EFFECT_SHADOWS) != 0u) { shadow = sun_shadow_by_depth(center, n); }
     if (frame.view != VIEW_LIT) {
         var c = color * debug_view_term(material, shadow, lum);
         if (frame.view == VIEW_CASCADES) { c = c * cascade_tint(rel_pos); }

@@ -97,6 +97,8 @@ struct FrameRow {
     lines: u64,
     ground_blades: u64,
     draw_calls: u32,
+    /// Shadow cascades drawn this frame, bit k for cascade k (0: every map reused).
+    cascade_mask: u32,
 }
 
 /// One column of the report: its name (as in `FrameRow`), its value, and whether it is a
@@ -123,7 +125,7 @@ macro_rules! columns {
 const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
     ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
-    count visible_plants, count triangles, count points, count lines, count ground_blades, count draw_calls,
+    count visible_plants, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
 ];
 
 fn column(r: &FrameRow, name: &str) -> Option<f64> {
@@ -357,6 +359,7 @@ impl Walk<'_> {
                 lines: stats.lines,
                 ground_blades: blade_polygons + blade_lines,
                 draw_calls: stats.draw_calls,
+                cascade_mask: stats.cascade_mask,
             });
             if let Some(r) = rows.last() {
                 files.append_csv(&csv_row(r))?;

@@ -368,6 +368,7 @@ pub fn draw_frame_timed(
             to_sun: settings.to_sun,
             eye_margin: c.caster_margin,
             nearest: c.near,
+            texel: c.fit.texel_world,
         };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &cam, &mut frames.casters[k]);
     }

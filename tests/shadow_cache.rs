@@ -104,7 +104,7 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     assert!(worst < 0.01, "FLIP {worst:.4} between the cached and the per-frame map");
 }
 
-/// Four cascades along a walk of 2.5 m steps: the near cascade (about 15 m of slack) is
+/// Four cascades along a walk of 2.5 m steps: the near cascade (about 13 m of slack) is
 /// drawn again within 30 m, the far one (about 90 m) not, each reused map moved with the
 /// eye, and no frame draws more than one cascade once all are drawn.
 #[test]

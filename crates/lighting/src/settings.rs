@@ -238,6 +238,8 @@ pub struct FrameStats {
     pub shadow_drawn: bool,
     /// Shadow cascades drawn (the others reused their cached maps).
     pub cascades_drawn: u32,
+    /// Which cascades were drawn: bit k for cascade k (nearest is bit 0).
+    pub cascade_mask: u32,
     /// Terrain tiles drawn (a DEM's ground; 0 for a single mesh).
     pub terrain_tiles: u32,
     /// Terrain tile meshes built and uploaded this frame (slot misses).

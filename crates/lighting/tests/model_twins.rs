@@ -4,13 +4,14 @@
 //! alone, random effect subsets, every falloff (the fitted one too), one- and two-sided
 //! parts, materials without a crown, and constant against SH sky ambient. The shape warp
 //! (`shape_warp`, twin of `sylva_population::Shape::warp`) runs over the same cases, and the
-//! choice and blend of shadow cascades (`cascade_blend`) over depths at and around every
-//! split, for one to four cascades and several overlaps.
+//! choice and blend of shadow cascades (each map's weight at and around its edges and blend
+//! bands, each cascade's weight by depth at and around every split, and the shares they
+//! make), for one to four cascades and several overlaps.
 
 use glam::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sylva_lighting::cascades::{CascadeConfig, cascade_blend};
+use sylva_lighting::cascades::{CascadeConfig, cascade_shares, depth_weight, map_weight};
 use sylva_lighting::gpu_types::{FrameUniform, MaterialUniform};
 use sylva_lighting::model::{self, Effects, Falloff, FrameLight, LuminanceFit, MaterialParams, ShadeInput};
 use sylva_lighting::sky::{Sh9, SkyModel};
@@ -20,7 +21,7 @@ use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct EvalInput([[f32; 4]; 8]);
+struct EvalInput([[f32; 4]; 9]);
 
 struct Case {
     p: Vec3,
@@ -36,7 +37,22 @@ struct Case {
     col: Vec3,
     shin: f32,
     shape: Shape,
-    depths: [f32; 2],
+    /// A lookup in a cascade's clip space and a view depth.
+    clip: Vec3,
+    depth: f32,
+    /// Four cascade weights.
+    weights: [f32; 4],
+}
+
+/// Lookups at and around a map's edges, its blend bands (all overlaps) and its depth range.
+fn hard_clips() -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for x in [0.0, 1.0, -1.0, 0.9999, 1.0001, 0.5, 0.8, 0.9, 0.95, -0.9, 1e9] {
+        for (y, z) in [(0.0, 0.5), (0.3, 0.0), (-0.95, 0.9999), (0.2, 1.0), (0.0, -1e-6), (1.0, 0.5)] {
+            out.push(Vec3::new(x, y, z));
+        }
+    }
+    out
 }
 
 /// View depths at and around the splits of the default cascades (and beyond them).
@@ -76,6 +92,7 @@ fn cases() -> Vec<Case> {
         Vec3::new(1.2, -0.1, 0.5),
     ];
     let depths = hard_depths();
+    let clips = hard_clips();
     let mut out = Vec::new();
     for i in 0..4096 {
         let hard = i % 4 == 0;
@@ -109,10 +126,12 @@ fn cases() -> Vec<Case> {
                 let mut f = || rng.random_range(0.05..4.0);
                 Shape::new(f(), f(), f(), f())
             },
-            depths: if hard {
-                [depths[i / 4 % depths.len()], depths[(i / 4 + 7) % depths.len()]]
+            clip: if hard { clips[i / 4 % clips.len()] } else { v3(&mut rng, 1.3) + Vec3::new(0.0, 0.0, 0.5) },
+            depth: if hard { depths[i / 4 % depths.len()] } else { rng.random_range(-5.0..700.0) },
+            weights: if hard {
+                [[0.0, 0.0, 0.0, 1.0], [1.0; 4], [0.5, 1e-7, 1.0, 0.0], [1.0, 0.0, 0.5, 1.0]][i / 4 % 4]
             } else {
-                [rng.random_range(-5.0..700.0), rng.random_range(0.0..50.0)]
+                [rng.random(), rng.random(), rng.random(), 1.0]
             },
         });
     }
@@ -235,7 +254,7 @@ fn evaluate(
     inputs: &[EvalInput],
     frame: &FrameUniform,
     material: &MaterialUniform,
-) -> Vec<[f32; 40]> {
+) -> Vec<[f32; 48]> {
     let dev = &gpu.device;
     let init = |contents: &[u8], usage| {
         dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
@@ -243,7 +262,7 @@ fn evaluate(
     let input_buf = init(bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
     let frame_buf = init(bytemuck::bytes_of(frame), wgpu::BufferUsages::UNIFORM);
     let material_buf = init(bytemuck::bytes_of(material), wgpu::BufferUsages::UNIFORM);
-    let out_size = (inputs.len() * 160) as u64;
+    let out_size = (inputs.len() * 48 * 4) as u64;
     let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
@@ -275,7 +294,7 @@ fn evaluate(
 /// The crown base of the shape twin's cases (model space).
 const KNEE: f32 = 2.0;
 
-const NAMES: [&str; 15] = [
+const NAMES: [&str; 17] = [
     "translucency",
     "luminance",
     "align_normal",
@@ -290,7 +309,9 @@ const NAMES: [&str; 15] = [
     "falloff_select",
     "sward_light",
     "shape_warp",
-    "cascade_blend",
+    "cascade_map_weight",
+    "cascade_depth_weight",
+    "cascade_shares",
 ];
 
 #[test]
@@ -308,7 +329,8 @@ fn wgsl_model_matches_cpu_reference() {
                 c.v.extend(c.lum).to_array(),
                 c.col.extend(c.shin).to_array(),
                 c.shape.factors(),
-                [c.depths[0], c.depths[1], 0.0, 0.0],
+                c.clip.extend(c.depth).to_array(),
+                c.weights,
             ])
         })
         .collect();
@@ -372,15 +394,16 @@ fn wgsl_model_matches_cpu_reference() {
                     .fold((g(8).w - c.shape.organ_scale()).abs() / c.shape.organ_scale().max(1.0), f32::max),
                 {
                     let cc = cascade_config(config);
-                    let cpu = |d: f32| match cascade_blend(d, &cc.fars(), cc.count, cc.overlap) {
-                        Some(b) => (b.index as f32, b.next),
-                        None => (-1.0, 1.0),
-                    };
-                    let ((ia, wa), (ib, wb)) = (cpu(c.depths[0]), cpu(c.depths[1]));
-                    let gc = g(9);
-                    // The index must agree exactly; the weight to 1e-5.
-                    let index: f32 = if gc.x == ia && gc.z == ib { 0.0 } else { 1.0 };
-                    index.max((gc.y - wa).abs()).max((gc.w - wb).abs())
+                    (g(9).x - map_weight(c.clip, cc.overlap)).abs()
+                },
+                {
+                    let (cc, gd) = (cascade_config(config), g(10));
+                    let far = cc.fars();
+                    (0..4).map(|k| (gd[k] - depth_weight(c.depth, far[k], cc.overlap)).abs()).fold(0.0, f32::max)
+                },
+                {
+                    let (gs, cpu) = (g(11), cascade_shares(c.weights));
+                    (0..4).map(|k| (gs[k] - cpu[k]).abs()).fold(0.0, f32::max)
                 },
             ];
             for (w, e) in worst.iter_mut().zip(e) {

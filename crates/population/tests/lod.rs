@@ -3,8 +3,8 @@
 
 use glam::{Vec2, Vec3};
 use sylva_population::{
-    Camera, CasterLight, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, Representation,
-    SpeciesId, SpeciesInfo, Terrain, Transform,
+    Camera, CasterLight, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, PrefixCounts,
+    Representation, SpeciesId, SpeciesInfo, Terrain, Transform,
 };
 
 fn tree() -> SpeciesInfo {
@@ -248,6 +248,18 @@ fn an_impossible_plant_count_is_an_error() {
 }
 
 fn caster(lod: &mut Lod, pop: &Population, index: &PlantIndex, eye: Vec3, to_sun: Vec3, margin: f32) -> Representation {
+    caster_draw(lod, pop, index, eye, to_sun, margin, 0.0).0
+}
+
+fn caster_draw(
+    lod: &mut Lod,
+    pop: &Population,
+    index: &PlantIndex,
+    eye: Vec3,
+    to_sun: Vec3,
+    margin: f32,
+    texel: f32,
+) -> (Representation, PrefixCounts) {
     let cam = Camera { eye, target: eye + Vec3::new(0.0, 0.0, -1.0), ..cam_at(0.0) };
     let mut d = FrameDraws::default();
     let light = Camera { eye: Vec3::new(0.0, 1000.0, 1000.0), target: Vec3::ZERO, fov_y_deg: 90.0, far: 5000.0, ..cam };
@@ -255,11 +267,29 @@ fn caster(lod: &mut Lod, pop: &Population, index: &PlantIndex, eye: Vec3, to_sun
     lod.select_casters(
         pop,
         index,
-        &CasterLight { volume: &volume, to_sun, eye_margin: margin, nearest: 0.0 },
+        &CasterLight { volume: &volume, to_sun, eye_margin: margin, nearest: 0.0, texel },
         &cam,
         &mut d,
     );
-    only(&d).0
+    let (rep, inst) = only(&d);
+    (rep, inst.counts)
+}
+
+/// A map's texels bound a caster's points: a crown a few texels across gets no more points
+/// than a plant as many pixels across on screen, however near its shadow is seen; a fine
+/// map leaves the view's choice alone.
+#[test]
+fn caster_points_are_no_denser_than_the_map_resolves() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    let (to_sun, eye) = (Vec3::Y, Vec3::new(0.0, 1.7, 70.0));
+    let (rep, free) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 0.0, 0.0);
+    assert!(rep > Representation::Polygons, "{rep:?}");
+    let (_, fine) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 0.0, 0.001);
+    assert_eq!(fine, free);
+    let (_, coarse) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 0.0, 2.0);
+    assert!(coarse.organ_points * 4 < free.organ_points, "{coarse:?} against {free:?}");
 }
 
 #[test]

@@ -225,6 +225,7 @@ impl Renderer {
         (stats.shadow_points, stats.shadow_lines) = (points.shadow.points, points.shadow.lines);
         stats.shadow_drawn = !drawn.is_empty();
         stats.cascades_drawn = drawn.len() as u32;
+        stats.cascade_mask = drawn.iter().fold(0, |m, &k| m | 1 << k);
         if let Some(p) = &self.prepass {
             p.record(&mut enc, &self.targets, &self.frame, &geometry, &mut stats);
         }

@@ -3,8 +3,10 @@
 //! per-frame map's texels a side on a world-fixed texel grid (the far cascades at the
 //! per-frame map's texel size, so they shadow as a per-frame map would; the near ones with
 //! coarser texels and more slack, see [`REACH_FROM_LAST`]) and is drawn again only when the
-//! sun, the plants or the settings change or its slice is about to leave it. Redraws that are not yet forced
-//! are spread over frames: at most one a frame, the most urgent first.
+//! sun, the plants or the settings change or its slice is about to leave it. Redraws that
+//! are not yet forced are spread over frames, at most one a frame: each reused map's slack
+//! is used up at a rate measured frame by frame, and a map is drawn early, soonest deadline
+//! first, only when waiting a frame more would leave two maps due on one frame.
 
 use glam::{DVec3, Vec3};
 
@@ -66,6 +68,10 @@ pub(super) struct ShadowCache {
     margin: f64,
     key: ShadowKey,
     pub(super) drawn: bool,
+    /// Share of the slack used up at the last frame that reused the map, and how fast it
+    /// grows (share a frame), for the redraw schedule.
+    used: f64,
+    rate: f64,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
@@ -79,9 +85,18 @@ pub(super) const CACHE_SCALE: f32 = 1.125;
 /// the default view instead of 1.5 cm and 1.9 m (one map to 120 m: 15 cm).
 const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 
-/// Share of a cached map's slack used up at which it is drawn again before it must be, on a
-/// frame that draws no other cascade.
-const EARLY_REDRAW: f64 = 0.5;
+/// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
+/// speed up or turn faster than the last frames showed.
+const SAFETY_FRAMES: f64 = 1.0;
+
+/// The frame's early redraw: given each reused map's frames left before it must be drawn
+/// (`(cascade, frames)`), the one to draw now, if waiting a frame would leave some `i` of
+/// them due within `i` frames (one redraw a frame cannot serve them all in time).
+fn early_redraw(mut left: Vec<(usize, f64)>) -> Option<usize> {
+    left.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let tight = left.iter().enumerate().any(|(i, &(_, f))| f - SAFETY_FRAMES < (i + 1) as f64);
+    if tight { left.first().map(|&(k, _)| k) } else { None }
+}
 
 impl Renderer {
     /// The shadow maps of a frame: each cascade fitted to its slice of the view and drawn
@@ -118,12 +133,12 @@ impl Renderer {
         let eye = c.eye.as_dvec3();
         self.shadow_cache.resize_with(n, || None);
         let mut plans = Vec::with_capacity(n);
-        // The reused cascade nearest to being forced, and how near (share of its slack).
-        let mut most_urgent: Option<(usize, f64)> = None;
+        // Each reused cascade's frames left before its slice would leave its map.
+        let mut left: Vec<(usize, f64)> = Vec::new();
         for k in 0..n {
             let (slice_center, slice_radius) = slice(k);
             let center = eye + slice_center.as_dvec3();
-            if let Some(cache) = &self.shadow_cache[k]
+            if let Some(cache) = &mut self.shadow_cache[k]
                 && cache.drawn
                 && cache.key == key
                 && center.distance(cache.center) + slice_radius as f64 <= cache.radius
@@ -132,9 +147,11 @@ impl Renderer {
                 let slack = (cache.radius - slice_radius as f64).max(1e-9);
                 let used =
                     (center.distance(cache.center) / slack).max(eye.distance(cache.eye) / cache.margin.max(1e-9));
-                if most_urgent.is_none_or(|(_, u)| used > u) {
-                    most_urgent = Some((k, used));
-                }
+                // A turn or a stop changes the rate at once; a faster walk is seen a frame late,
+                // so the rate decays slowly.
+                cache.rate = (used - cache.used).max(cache.rate * 0.7).max(1e-4);
+                cache.used = used;
+                left.push((k, (1.0 - used) / cache.rate));
                 let fit = cache.fit.moved((eye - cache.eye).as_vec3());
                 plans.push(CascadePlan {
                     fit,
@@ -148,8 +165,7 @@ impl Renderer {
             plans.push(self.refit(k, settings, key, (slice_center, slice_radius), (nears[k], fars[k])));
         }
         if !plans.iter().any(|p| p.redraw)
-            && let Some((k, used)) = most_urgent
-            && used >= EARLY_REDRAW
+            && let Some(k) = early_redraw(left)
         {
             let s = slice(k);
             plans[k] = self.refit(k, settings, key, s, (nears[k], fars[k]));
@@ -178,7 +194,27 @@ impl Renderer {
         // Walking straight on, the slice leaves the map when the eye has moved this far.
         let margin = radius - slice_radius as f64;
         let center = eye + slice_center.as_dvec3();
-        self.shadow_cache[k] = Some(ShadowCache { fit, eye, center, radius, margin, key, drawn: false });
+        self.shadow_cache[k] =
+            Some(ShadowCache { fit, eye, center, radius, margin, key, drawn: false, used: 0.0, rate: 0.0 });
         CascadePlan { fit, redraw: true, caster_margin: margin as f32, near, far }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::early_redraw;
+
+    /// Maps far from their deadlines wait; one near its deadline is drawn; several due
+    /// close together are drawn early, soonest first, so that one a frame serves them all.
+    #[test]
+    fn early_redraws_wait_until_one_a_frame_would_no_longer_do() {
+        assert_eq!(early_redraw(vec![]), None);
+        assert_eq!(early_redraw(vec![(0, 10.0), (1, 12.0), (3, 40.0)]), None);
+        // Due within the safety frame.
+        assert_eq!(early_redraw(vec![(2, 30.0), (1, 1.5)]), Some(1));
+        // Three maps due within three frames (with a frame of safety): the soonest now.
+        assert_eq!(early_redraw(vec![(0, 3.5), (3, 3.2), (1, 3.9)]), Some(3));
+        // Spread out as one a frame can serve: wait.
+        assert_eq!(early_redraw(vec![(0, 2.5), (3, 3.5), (1, 4.5)]), None);
     }
 }

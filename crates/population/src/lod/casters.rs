@@ -20,6 +20,9 @@ pub struct CasterLight<'a> {
     /// Casters are chosen as if no nearer than this (metres): where a shadow cascade begins,
     /// since its texels cannot show detail finer than that distance needs (0: the eye).
     pub nearest: f32,
+    /// Metres a texel of the map spans (0: no limit): a caster's points need be no denser
+    /// than the map resolves, however near its shadow is seen.
+    pub texel: f32,
 }
 
 /// Share of the view's point density that shadow casters get.
@@ -43,7 +46,8 @@ impl Lod {
     /// to the segment its shadow sweeps (from the crown's centre away from the sun
     /// down to the plant's base), less the eye margin, the distance the eye may move while
     /// the map is reused (0 for a per-frame map), and no nearer than where the map's cascade
-    /// begins (`light.nearest`). A far tree whose shadow reaches the
+    /// begins (`light.nearest`); the point counts no denser than the map's texels resolve
+    /// (`light.texel`). A far tree whose shadow reaches the
     /// walker's feet is cast with polygons; point splats there would show as blocky holes.
     /// No hysteresis (the choice must not depend on the view's history) and no cells: the
     /// light volume only reaches the shadow distance.
@@ -73,7 +77,10 @@ impl Lod {
             let px = screen_radius(w.radius, dist, px_per_rad);
             let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), None);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
-            let (counts, point_scale) = self.counts(&spec, px * CASTER_DENSITY.sqrt(), rep);
+            // Nor can it show more than one point a texel: a crown `r / texel` texels across
+            // gets the points of a plant that many pixels across on screen.
+            let texels = if light.texel > 0.0 { w.radius / light.texel } else { f32::INFINITY };
+            let (counts, point_scale) = self.counts(&spec, (px * CASTER_DENSITY.sqrt()).min(texels), rep);
             out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
         }
     }
