@@ -109,7 +109,8 @@ impl CascadeConfig {
 /// cascade's slice is inside its map, so this weight alone always finds a map. CPU twin of
 /// `cascade_depth_weight` in `frame.wgsl`.
 pub fn depth_weight(depth: f32, far: f32, overlap: f32) -> f32 {
-    if !(depth <= far) {
+    // Beyond the far bound, and NaN: no weight.
+    if depth.is_nan() || depth > far {
         return 0.0;
     }
     let start = far * (1.0 - overlap);
