@@ -370,7 +370,8 @@ pub fn draw_frame_timed(
             nearest: c.near,
             texel: c.fit.texel_world,
         };
-        frames.lod.select_casters(&scene.population, &frames.index, &light, &cam, &mut frames.casters[k]);
+        let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
+        frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);
     }
     st.casters_ms = ms(t);
     let t = std::time::Instant::now();

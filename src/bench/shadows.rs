@@ -35,7 +35,13 @@ pub struct ShadowsArgs {
     /// Report file.
     #[arg(long, default_value = "bench_shadows.json")]
     pub json: PathBuf,
+    /// Configs to measure, comma-separated (default: all of them); the truth is always drawn.
+    #[arg(long, value_delimiter = ',', value_parser = CONFIGS)]
+    pub configs: Vec<String>,
 }
+
+/// The configs `bench shadows` can measure besides the truth.
+const CONFIGS: [&str; 6] = ["single", "single cached", "csm2", "csm3", "csm4", "default"];
 
 #[derive(Serialize)]
 struct Row {
@@ -72,6 +78,10 @@ pub fn shadows(a: &ShadowsArgs) -> Result<()> {
         ("csm4", CascadeConfig { count: 4, ..default }, false, 2048),
         ("default", default, true, 2048),
     ];
+    let configs: Vec<_> = configs
+        .into_iter()
+        .filter(|(name, ..)| *name == "truth" || a.configs.is_empty() || a.configs.iter().any(|c| c == name))
+        .collect();
     let base = FramesConfig::new(a.walk.width, a.walk.height).cell_size(loaded.cell_size).hdr(false).ground(false);
     let mut frames: Vec<Frames> = configs
         .iter()

@@ -35,7 +35,7 @@ mod readback;
 mod shadow_plan;
 mod uniforms;
 
-use shadow_plan::{CACHE_SCALE, ShadowCache};
+use shadow_plan::{CACHE_SCALE, ShadowCache, SliceMotion};
 pub use shadow_plan::{CascadePlan, ShadowPlan};
 
 /// The renderer: GPU-resident species and terrain, frame targets and the passes.
@@ -62,6 +62,8 @@ pub struct Renderer {
     sky_cache: Option<(SkyModel, Sh9)>,
     /// Each cascade's cached map, when `RendererConfig::shadow_cache` is on.
     shadow_cache: Vec<Option<ShadowCache>>,
+    /// Each cascade's recent motion, for where its next cached map goes.
+    shadow_motion: Vec<SliceMotion>,
     cache_shadows: bool,
     /// How the cascades split the view.
     cascades: CascadeConfig,
@@ -153,6 +155,7 @@ impl Renderer {
             timings: RenderTimings::default(),
             sky_cache: None,
             shadow_cache: Vec::new(),
+            shadow_motion: Vec::new(),
             cache_shadows: config.shadow_cache,
             cascades: config.cascades,
             targets,

@@ -3,7 +3,9 @@
 //! per-frame map's texels a side on a world-fixed texel grid (the far cascades at the
 //! per-frame map's texel size, so they shadow as a per-frame map would; the near ones with
 //! coarser texels and more slack, see [`REACH_FROM_LAST`]) and is drawn again only when the
-//! sun, the plants or the settings change or its slice is about to leave it. Redraws that
+//! sun, the plants or the settings change or its slice is about to leave it. A new map is
+//! placed ahead of its slice along the slice's motion of the last frames ([`LEAD`]), so the
+//! slice crosses it instead of starting at its centre. Redraws that
 //! are not yet forced are spread over frames, at most one a frame: each reused map's slack
 //! is used up at a rate measured frame by frame, and a map is drawn early, soonest deadline
 //! first, only when waiting a frame more would leave two maps due on one frame.
@@ -25,6 +27,9 @@ pub struct CascadePlan {
     /// The eye may move this many metres from where the map is drawn before it is drawn
     /// again: casters must be chosen as fine as any eye within it would need (0: per-frame).
     pub caster_margin: f32,
+    /// Where the eye is expected while the map is reused: casters are chosen for any eye
+    /// within `caster_margin` of it (the frame's eye for a per-frame map).
+    pub caster_eye: Vec3,
     /// View depth where the cascade begins (metres): casters need no finer detail than a
     /// shadow seen from there.
     pub near: f32,
@@ -64,7 +69,9 @@ pub(super) struct ShadowCache {
     /// World centre and radius of the sphere the map covers.
     center: DVec3,
     radius: f64,
-    /// How far the eye may move from `eye` (the plan's `caster_margin`).
+    /// The centre of the eyes the casters were chosen for (the plan's `caster_eye`).
+    caster_eye: DVec3,
+    /// How far the eye may move from `caster_eye` (the plan's `caster_margin`).
     margin: f64,
     key: ShadowKey,
     pub(super) drawn: bool,
@@ -88,6 +95,46 @@ const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 /// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
 /// speed up or turn faster than the last frames showed.
 const SAFETY_FRAMES: f64 = 1.0;
+
+/// Share of a new map's slack it is placed ahead of its slice (and the casters' eye ahead of
+/// the eye) along their motion of the last frames: a walker crosses the map twice as far
+/// before it is drawn again, with room left for a turn the motion did not foretell.
+const LEAD: f64 = 0.7;
+
+/// How the eye and each cascade's slice moved in the last frames (world metres a frame).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SliceMotion {
+    /// Last frame's eye and slice centre.
+    eye: DVec3,
+    center: DVec3,
+    /// Their velocities, smoothed over a few frames.
+    eye_velocity: DVec3,
+    center_velocity: DVec3,
+    seen: bool,
+}
+
+impl SliceMotion {
+    /// Takes this frame's eye and slice centre.
+    fn update(&mut self, eye: DVec3, center: DVec3) {
+        if self.seen {
+            self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
+            self.center_velocity = 0.5 * self.center_velocity + 0.5 * (center - self.center);
+        }
+        (self.eye, self.center, self.seen) = (eye, center, true);
+    }
+}
+
+/// Where to put something `slack` may separate from a point moving at `velocity` (a
+/// frame): ahead by `LEAD` of the slack, or by the motion of `LEAD_FRAMES` frames if less.
+fn lead(velocity: DVec3, slack: f64) -> DVec3 {
+    /// A slow walker needs no lead beyond where it will be within this many frames.
+    const LEAD_FRAMES: f64 = 30.0;
+    let speed = velocity.length();
+    if speed <= 1e-9 || slack <= 0.0 {
+        return DVec3::ZERO;
+    }
+    velocity / speed * (LEAD * slack).min(speed * LEAD_FRAMES)
+}
 
 /// The frame's early redraw: given each reused map's frames left before it must be drawn
 /// (`(cascade, frames)`), the one to draw now, if waiting a frame would leave some `i` of
@@ -117,7 +164,14 @@ impl Renderer {
                 .map(|k| {
                     let (center, radius) = slice(k);
                     let fit = shadow_fit::fit_around(c.eye, center, radius, l, reach, self.shadow.size);
-                    CascadePlan { fit, redraw: true, caster_margin: 0.0, near: nears[k], far: fars[k] }
+                    CascadePlan {
+                        fit,
+                        redraw: true,
+                        caster_margin: 0.0,
+                        caster_eye: c.eye,
+                        near: nears[k],
+                        far: fars[k],
+                    }
                 })
                 .collect();
             return ShadowPlan { cascades };
@@ -132,6 +186,11 @@ impl Renderer {
         };
         let eye = c.eye.as_dvec3();
         self.shadow_cache.resize_with(n, || None);
+        self.shadow_motion.resize_with(n, SliceMotion::default);
+        for k in 0..n {
+            let center = eye + slice(k).0.as_dvec3();
+            self.shadow_motion[k].update(eye, center);
+        }
         let mut plans = Vec::with_capacity(n);
         // Each reused cascade's frames left before its slice would leave its map.
         let mut left: Vec<(usize, f64)> = Vec::new();
@@ -142,21 +201,25 @@ impl Renderer {
                 && cache.drawn
                 && cache.key == key
                 && center.distance(cache.center) + slice_radius as f64 <= cache.radius
-                && eye.distance(cache.eye) <= cache.margin
+                && eye.distance(cache.caster_eye) <= cache.margin
             {
                 let slack = (cache.radius - slice_radius as f64).max(1e-9);
-                let used =
-                    (center.distance(cache.center) / slack).max(eye.distance(cache.eye) / cache.margin.max(1e-9));
+                let used = (center.distance(cache.center) / slack)
+                    .max(eye.distance(cache.caster_eye) / cache.margin.max(1e-9));
                 // A turn or a stop changes the rate at once; a faster walk is seen a frame late,
-                // so the rate decays slowly.
-                cache.rate = (used - cache.used).max(cache.rate * 0.7).max(1e-4);
+                // so the rate decays slowly. A slice still closing on the centre its map was
+                // placed ahead at crosses it before it leaves.
+                let delta = used - cache.used;
+                cache.rate = delta.abs().max(cache.rate * 0.7).max(1e-4);
                 cache.used = used;
-                left.push((k, (1.0 - used) / cache.rate));
+                let to_go = if delta < 0.0 { 1.0 + used } else { 1.0 - used };
+                left.push((k, to_go / cache.rate));
                 let fit = cache.fit.moved((eye - cache.eye).as_vec3());
                 plans.push(CascadePlan {
                     fit,
                     redraw: false,
                     caster_margin: cache.margin as f32,
+                    caster_eye: cache.caster_eye.as_vec3(),
                     near: nears[k],
                     far: fars[k],
                 });
@@ -189,20 +252,57 @@ impl Renderer {
         let from_last = self.cascades.count.saturating_sub(1) as usize - k.min(self.cascades.count as usize - 1);
         let reach = REACH_FROM_LAST[from_last.min(REACH_FROM_LAST.len() - 1)];
         let texel = 2.0 * slice_radius * reach / self.shadow.size as f32;
-        let fit = shadow_fit::fit_texels(c.eye, slice_center, texel, self.shadow.size, l, settings.shadow_reach);
         let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
         // Walking straight on, the slice leaves the map when the eye has moved this far.
         let margin = radius - slice_radius as f64;
-        let center = eye + slice_center.as_dvec3();
-        self.shadow_cache[k] =
-            Some(ShadowCache { fit, eye, center, radius, margin, key, drawn: false, used: 0.0, rate: 0.0 });
-        CascadePlan { fit, redraw: true, caster_margin: margin as f32, near, far }
+        // The map and the casters' eye go ahead of where the slice and the eye are heading.
+        let motion = self.shadow_motion.get(k).copied().unwrap_or_default();
+        let ahead = lead(motion.center_velocity, margin);
+        let caster_eye = eye + lead(motion.eye_velocity, margin);
+        let fit = shadow_fit::fit_texels(
+            c.eye,
+            slice_center + ahead.as_vec3(),
+            texel,
+            self.shadow.size,
+            l,
+            settings.shadow_reach,
+        );
+        let center = eye + slice_center.as_dvec3() + ahead;
+        self.shadow_cache[k] = Some(ShadowCache {
+            fit,
+            eye,
+            center,
+            radius,
+            caster_eye,
+            margin,
+            key,
+            drawn: false,
+            used: (ahead.length() / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
+            rate: 0.0,
+        });
+        CascadePlan { fit, redraw: true, caster_margin: margin as f32, caster_eye: caster_eye.as_vec3(), near, far }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::early_redraw;
+    use super::{LEAD, SliceMotion, early_redraw, lead};
+    use glam::DVec3;
+
+    /// A new map goes ahead along the motion: by `LEAD` of its slack when moving fast, by 30
+    /// frames of motion when slow, not at all when still; the motion is smoothed over frames.
+    #[test]
+    fn maps_lead_along_the_smoothed_motion() {
+        assert_eq!(lead(DVec3::ZERO, 10.0), DVec3::ZERO);
+        assert!((lead(DVec3::new(3.0, 0.0, 0.0), 10.0) - DVec3::new(LEAD * 10.0, 0.0, 0.0)).length() < 1e-9);
+        assert!((lead(DVec3::new(0.0, 0.0, -0.01), 10.0) - DVec3::new(0.0, 0.0, -0.3)).length() < 1e-9);
+        let mut m = SliceMotion::default();
+        m.update(DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0));
+        assert_eq!(m.center_velocity, DVec3::ZERO, "one frame shows no motion");
+        m.update(DVec3::new(0.0, 0.0, 2.0), DVec3::new(5.0, 0.0, 4.0));
+        assert!((m.eye_velocity - DVec3::new(0.0, 0.0, 1.0)).length() < 1e-9);
+        assert!((m.center_velocity - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-9);
+    }
 
     /// Maps far from their deadlines wait; one near its deadline is drawn; several due
     /// close together are drawn early, soonest first, so that one a frame serves them all.
