@@ -292,6 +292,23 @@ fn caster_points_are_no_denser_than_the_map_resolves() {
     assert!(coarse.organ_points * 4 < free.organ_points, "{coarse:?} against {free:?}");
 }
 
+/// The margin makes a caster's representation finer, not its point count: the density is
+/// the camera eye's.
+#[test]
+fn a_margin_keeps_the_point_count_of_the_camera_eye() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    let (to_sun, eye) = (Vec3::Y, Vec3::new(0.0, 1.7, 160.0));
+    let (rep, free) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 0.0, 0.0);
+    let (rep_m, margin) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 20.0, 0.0);
+    assert!(rep > Representation::Polygons && rep_m > Representation::Polygons, "{rep:?}, {rep_m:?}");
+    assert_eq!(margin.organ_points, free.organ_points);
+    // Near enough for the margin to reach polygons: polygons.
+    let near = Vec3::new(0.0, 1.7, 30.0);
+    assert!(caster(&mut lod, &pop, &index, near, to_sun, 25.0) < caster(&mut lod, &pop, &index, near, to_sun, 0.0));
+}
+
 #[test]
 fn a_far_tree_whose_shadow_reaches_the_eye_casts_with_polygons() {
     let (pop, index) = one_plant();

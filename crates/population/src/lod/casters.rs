@@ -15,7 +15,12 @@ pub struct CasterLight<'a> {
     pub volume: &'a crate::camera::Frustum,
     /// Unit direction to the sun.
     pub to_sun: Vec3,
-    /// Metres the eye may move while the map is reused (0 for a map drawn every frame).
+    /// Metres the eye may move from the camera's eye while the map is reused (0 for a map
+    /// drawn every frame): each caster's representation is as fine as any eye within it
+    /// needs (polygons wherever one of them may see the shadow close up); its point count
+    /// is the camera eye's, the map's expected eye: fewer, larger points cast the same
+    /// leaf area, and a density chosen for the nearest eye over-fills the map for all the
+    /// others (measured against a truth in `sylva bench shadows`).
     pub eye_margin: f32,
     /// Casters are chosen as if no nearer than this (metres): where a shadow cascade begins,
     /// since its texels cannot show detail finer than that distance needs (0: the eye).
@@ -44,10 +49,10 @@ impl Lod {
     /// shadow needs where it comes nearest the eye. The representation and point count
     /// follow the plant's size on screen seen from that distance: the distance from the eye
     /// to the segment its shadow sweeps (from the crown's centre away from the sun
-    /// down to the plant's base), less the eye margin, the distance the eye may move while
-    /// the map is reused (0 for a per-frame map), and no nearer than where the map's cascade
-    /// begins (`light.nearest`); the point counts no denser than the map's texels resolve
-    /// (`light.texel`). A far tree whose shadow reaches the
+    /// down to the plant's base), for the representation less the eye margin, the distance
+    /// the eye may move while the map is reused (0 for a per-frame map), and no nearer than
+    /// where the map's cascade begins (`light.nearest`); the point counts no denser than the
+    /// map's texels resolve (`light.texel`). A far tree whose shadow reaches the
     /// walker's feet is cast with polygons; point splats there would show as blocky holes.
     /// No hysteresis (the choice must not depend on the view's history) and no cells: the
     /// light volume only reaches the shadow distance.
@@ -73,9 +78,11 @@ impl Lod {
                 continue;
             }
             let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
-            let dist = (shadow_distance(eye, w, t.position.y, l) - margin).max(light.nearest).max(w.radius.min(1.0));
-            let px = screen_radius(w.radius, dist, px_per_rad);
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), dist, px_per_rad), None);
+            let from = |margin: f32| {
+                (shadow_distance(eye, w, t.position.y, l) - margin).max(light.nearest).max(w.radius.min(1.0))
+            };
+            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), from(margin), px_per_rad), None);
+            let px = screen_radius(w.radius, from(0.0), px_per_rad);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
             // Nor can it show more than one point a texel: a crown `r / texel` texels across
             // gets the points of a plant that many pixels across on screen.
