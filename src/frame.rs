@@ -38,6 +38,8 @@ pub struct Frames {
     pub ground: Option<GroundCover>,
     /// Whether the ground's budget has thinned a frame yet (warned once).
     ground_thinned: bool,
+    /// The plant index generation the renderer's shadow heights were found for.
+    heights_generation: Option<u64>,
 }
 
 /// How frames of a scene are set up: the renderer (size, shadow map, HDR) and the level of
@@ -246,6 +248,7 @@ impl Frames {
             casters: Vec::new(),
             ground,
             ground_thinned: false,
+            heights_generation: None,
         })
     }
 }
@@ -329,6 +332,18 @@ pub fn caster_generation(frames: &Frames) -> u64 {
     h.finish()
 }
 
+/// Ground cover reaches this high above the ground (metres), with room to spare.
+const COVER_TOP: f32 = 2.0;
+
+/// World heights between which the scene has surfaces to shadow: its ground, the ground
+/// cover on it and the plants' tops (their bounding spheres'), half a metre spare.
+pub fn receiver_heights(scene: &Scene) -> (f32, f32) {
+    let (lo, hi) = scene.terrain.height_bounds();
+    let mut q = scene.population.world.query::<&sylva_population::WorldSphere>();
+    let top = q.iter().map(|w| w.center.y + w.radius).fold(hi + COVER_TOP, f32::max);
+    (lo - 0.5, top + 0.5)
+}
+
 /// [`draw_frame`] with the time of each CPU stage (also recorded as tracing spans).
 pub fn draw_frame_timed(
     gpu: &Gpu,
@@ -357,6 +372,10 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
+    if frames.heights_generation != Some(frames.index.generation()) {
+        frames.renderer.set_shadow_heights(Some(receiver_heights(scene)));
+        frames.heights_generation = Some(frames.index.generation());
+    }
     let generation = caster_generation(frames);
     let plan = frames.renderer.plan_shadow(settings, generation);
     frames.casters.resize_with(plan.cascades.len(), FrameDraws::default);

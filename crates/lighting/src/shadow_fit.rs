@@ -22,25 +22,111 @@ impl LightFit {
     }
 }
 
-/// The bounding sphere (centre relative to the eye, radius) of the view between depths
-/// `near` and `far` (each clamped to the camera's own): one cascade's slice.
-pub fn slice_sphere(camera: &Camera, near: f32, far: f32) -> (Vec3, f32) {
+/// The eight corners (relative to the eye) of the view between depths `near` and `far`
+/// (each clamped to the camera's own): near ones first, each face's in the order
+/// (−x −y), (+x −y), (−x +y), (+x +y).
+fn slice_corners(camera: &Camera, near: f32, far: f32) -> [Vec3; 8] {
     let near = near.max(camera.near);
     let far = camera.far.min(far).max(near * 1.001 + 1e-3);
     let f = camera.forward();
     let (right, up) = right_up(f);
     let ty = (camera.fov_y_deg.to_radians() * 0.5).tan();
     let tx = ty * camera.aspect;
-    let mut corners = Vec::with_capacity(8);
-    for d in [near, far] {
-        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
-            corners.push(f * d + right * (sx * tx * d) + up * (sy * ty * d));
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, d) in [near, far].into_iter().enumerate() {
+        for (j, (sx, sy)) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)].into_iter().enumerate() {
+            corners[i * 4 + j] = f * d + right * (sx * tx * d) + up * (sy * ty * d);
         }
     }
+    corners
+}
+
+/// The twelve edges of [`slice_corners`]' box, as corner index pairs.
+const SLICE_EDGES: [(usize, usize); 12] =
+    [(0, 1), (1, 3), (3, 2), (2, 0), (4, 5), (5, 7), (7, 6), (6, 4), (0, 4), (1, 5), (2, 6), (3, 7)];
+
+/// The bounding sphere (centre relative to the eye, radius) of the view between depths
+/// `near` and `far` (each clamped to the camera's own): one cascade's slice.
+pub fn slice_sphere(camera: &Camera, near: f32, far: f32) -> (Vec3, f32) {
+    let corners = slice_corners(camera, near, far);
     // A bounding sphere keeps the map's size fixed as the view turns (no shimmering).
     let center = corners.iter().copied().sum::<Vec3>() / 8.0;
     let radius = corners.iter().map(|c| c.distance(center)).fold(0.0, f32::max).max(1e-3);
     (center, radius)
+}
+
+/// [`slice_sphere`] of only the part of the slice between world heights `heights` (low,
+/// high), where the scene has surfaces to shadow (its ground and plant tops): the view's
+/// slice reaches hundreds of metres into the sky at its far end, which a map around the
+/// whole slice spends a sixth of its texels a side on. The part's corners are bounded by a
+/// vertical cylinder around their smallest enclosing circle seen from above, and the sphere
+/// by that cylinder; never larger than [`slice_sphere`], which it is when the heights miss
+/// the slice. It stays the same as the view turns about the vertical, not as it tilts.
+pub fn receiver_sphere(camera: &Camera, near: f32, far: f32, heights: (f32, f32)) -> (Vec3, f32) {
+    let plain = slice_sphere(camera, near, far);
+    let corners = slice_corners(camera, near, far);
+    let (lo, hi) = (heights.0 - camera.eye.y, heights.1 - camera.eye.y);
+    let mut points: Vec<Vec3> = corners.iter().copied().filter(|c| (lo..=hi).contains(&c.y)).collect();
+    for (a, b) in SLICE_EDGES.map(|(i, j)| (corners[i], corners[j])) {
+        for h in [lo, hi] {
+            if (a.y - h) * (b.y - h) < 0.0 {
+                points.push(a.lerp(b, (h - a.y) / (b.y - a.y)));
+            }
+        }
+    }
+    if points.is_empty() {
+        return plain;
+    }
+    let flat: Vec<glam::DVec2> = points.iter().map(|p| glam::DVec2::new(p.x as f64, p.z as f64)).collect();
+    let (c, r) = enclosing_circle(&flat);
+    let (y0, y1) = points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+    let radius = (r * r + ((y1 - y0) as f64 * 0.5).powi(2)).sqrt() as f32 * (1.0 + 1e-5) + 1e-4;
+    if radius >= plain.1 {
+        return plain;
+    }
+    (Vec3::new(c.x as f32, (y0 + y1) * 0.5, c.y as f32), radius)
+}
+
+/// The smallest circle holding `p` (not empty): the incremental algorithm, exact for the few
+/// points of a slice.
+fn enclosing_circle(p: &[glam::DVec2]) -> (glam::DVec2, f64) {
+    let inside = |c: glam::DVec2, r: f64, q: glam::DVec2| q.distance(c) <= r * (1.0 + 1e-9) + 1e-9;
+    let (mut c, mut r) = (p[0], 0.0);
+    for i in 1..p.len() {
+        if inside(c, r, p[i]) {
+            continue;
+        }
+        (c, r) = (p[i], 0.0);
+        for j in 0..i {
+            if inside(c, r, p[j]) {
+                continue;
+            }
+            (c, r) = ((p[i] + p[j]) * 0.5, p[i].distance(p[j]) * 0.5);
+            for k in 0..j {
+                if !inside(c, r, p[k]) {
+                    (c, r) = circumcircle(p[i], p[j], p[k]);
+                }
+            }
+        }
+    }
+    (c, r)
+}
+
+/// The circle through three points; for (nearly) collinear ones, the one on their widest pair.
+fn circumcircle(a: glam::DVec2, b: glam::DVec2, c: glam::DVec2) -> (glam::DVec2, f64) {
+    let d = 2.0 * (a.x * (b.y - c.y) + b.x * (c.y - a.y) + c.x * (a.y - b.y));
+    let scale = (b - a).length_squared().max((c - a).length_squared());
+    if d.abs() <= 1e-12 * scale.max(1e-30) {
+        let pairs = [(a, b), (a, c), (b, c)];
+        let (p, q) = pairs.into_iter().max_by(|x, y| x.0.distance(x.1).total_cmp(&y.0.distance(y.1))).unwrap_or((a, b));
+        return ((p + q) * 0.5, p.distance(q) * 0.5);
+    }
+    let (a2, b2, c2) = (a.length_squared(), b.length_squared(), c.length_squared());
+    let center = glam::DVec2::new(
+        (a2 * (b.y - c.y) + b2 * (c.y - a.y) + c2 * (a.y - b.y)) / d,
+        (a2 * (c.x - b.x) + b2 * (a.x - c.x) + c2 * (b.x - a.x)) / d,
+    );
+    (center, center.distance(a))
 }
 
 /// Fits a shadow map of `map_size`² texels around the sphere (`center`, relative to `eye`;
@@ -134,6 +220,44 @@ mod tests {
             }
             assert!((fit.texel_world - 2.0 * radius / 2048.0).abs() < 1e-6);
         }
+    }
+
+    /// The receivers' sphere holds every point of the slice between the heights (sampled
+    /// here on a grid through the slice, not from the corners the fit uses), is smaller
+    /// than the whole slice's for a level walker, the same whichever way the walker faces,
+    /// and falls back to the whole slice's when the heights miss the slice.
+    #[test]
+    fn receiver_sphere_holds_the_slice_between_the_heights() {
+        let cam = camera();
+        let heights = (cam.eye.y - 25.0, cam.eye.y + 40.0);
+        let f = cam.forward();
+        let (right, up) = right_up(f);
+        let ty = (cam.fov_y_deg.to_radians() * 0.5).tan();
+        let tx = ty * cam.aspect;
+        for (near, far) in [(0.1, 10.0), (10.0, 39.0), (39.0, 153.0), (153.0, 600.0)] {
+            let (c, r) = receiver_sphere(&cam, near, far, heights);
+            let (_, plain) = slice_sphere(&cam, near, far);
+            assert!(r < plain * 0.97 || near < 1.0, "{near}–{far} m: {r} against {plain}");
+            let mut held = 0;
+            for i in 0..=8 {
+                let d = near + (far - near) * i as f32 / 8.0;
+                for (sx, sy) in (0..=10).flat_map(|a| (0..=10).map(move |b| (a as f32 / 5.0 - 1.0, b as f32 / 5.0 - 1.0))) {
+                    let p = f * d + right * (sx * tx * d) + up * (sy * ty * d);
+                    if (heights.0..=heights.1).contains(&(p.y + cam.eye.y)) {
+                        assert!(p.distance(c) <= r * (1.0 + 1e-4), "{near}–{far} m: {p} outside ({c}, {r})");
+                        held += 1;
+                    }
+                }
+            }
+            assert!(held > 0);
+            // Facing the other way along the ground: the same radius.
+            let back = Camera { target: cam.eye * 2.0 - cam.target, ..cam };
+            let back = Camera { target: Vec3::new(back.target.x, cam.target.y, back.target.z), ..back };
+            assert!((receiver_sphere(&back, near, far, heights).1 - r).abs() < r * 1e-3);
+        }
+        // Heights far above the view: the whole slice's sphere.
+        let sky = (cam.eye.y + 5000.0, cam.eye.y + 6000.0);
+        assert_eq!(receiver_sphere(&cam, 153.0, 600.0, sky), slice_sphere(&cam, 153.0, 600.0));
     }
 
     /// The map's texel grid is fixed in the world: wherever the eye moves (within a texel or

@@ -83,6 +83,15 @@ impl Terrain {
         h * self.relief
     }
 
+    /// Lowest and highest ground (world y): the heightfield's samples, or the hills' bound
+    /// (their waves' amplitudes sum to 1).
+    pub fn height_bounds(&self) -> (f32, f32) {
+        match &self.heightfield {
+            Some(h) => h.range(),
+            None => (-self.relief.abs(), self.relief.abs()),
+        }
+    }
+
     /// Unit normal at world (x, z), by central differences.
     pub fn normal(&self, x: f32, z: f32) -> Vec3 {
         self.local_normal(x - self.center.x, z - self.center.y)

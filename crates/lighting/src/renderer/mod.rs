@@ -64,6 +64,8 @@ pub struct Renderer {
     shadow_cache: Vec<Option<ShadowCache>>,
     /// Each cascade's recent motion, for where its next cached map goes.
     shadow_motion: Vec<SliceMotion>,
+    /// World heights (low, high) between which the scene has surfaces to shadow.
+    shadow_heights: Option<(f32, f32)>,
     cache_shadows: bool,
     /// How the cascades split the view.
     cascades: CascadeConfig,
@@ -156,10 +158,18 @@ impl Renderer {
             sky_cache: None,
             shadow_cache: Vec::new(),
             shadow_motion: Vec::new(),
+            shadow_heights: None,
             cache_shadows: config.shadow_cache,
             cascades: config.cascades,
             targets,
         })
+    }
+
+    /// Tells the renderer the world heights (low, high) between which the scene has
+    /// surfaces to shadow (its ground and plant tops; `None`: anywhere): cached shadow maps
+    /// then cover only that part of each cascade's slice, with finer texels.
+    pub fn set_shadow_heights(&mut self, heights: Option<(f32, f32)>) {
+        self.shadow_heights = heights.filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo <= hi);
     }
 
     /// Frame width and height.

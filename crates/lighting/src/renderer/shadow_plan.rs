@@ -54,6 +54,7 @@ impl ShadowPlan {
 /// What a cached map was drawn for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct ShadowKey {
+    heights: Option<(f32, f32)>,
     to_sun: Vec3,
     reach: f32,
     fov_y_deg: f32,
@@ -176,7 +177,15 @@ impl Renderer {
                 .collect();
             return ShadowPlan { cascades };
         }
+        // A cached map's texel size is fixed for its life, so it may follow the slice's
+        // part between the receivers' heights (which would shimmer in a per-frame map).
+        let heights = self.shadow_heights;
+        let slice = |k: usize| match heights {
+            Some(h) => shadow_fit::receiver_sphere(c, nears[k], fars[k], h),
+            None => slice(k),
+        };
         let key = ShadowKey {
+            heights,
             to_sun: settings.to_sun,
             reach,
             fov_y_deg: c.fov_y_deg,
