@@ -64,6 +64,21 @@ pub fn slice_sphere(camera: &Camera, near: f32, far: f32) -> (Vec3, f32) {
 /// the slice. It stays the same as the view turns about the vertical, not as it tilts.
 pub fn receiver_sphere(camera: &Camera, near: f32, far: f32, heights: (f32, f32)) -> (Vec3, f32) {
     let plain = slice_sphere(camera, near, far);
+    let Some(points) = receiver_points(camera, near, far, heights) else { return plain };
+    let flat: Vec<glam::DVec2> = points.iter().map(|p| glam::DVec2::new(p.x as f64, p.z as f64)).collect();
+    let (c, r) = enclosing_circle(&flat);
+    let (y0, y1) = y_range(&points);
+    let radius = (r * r + ((y1 - y0) as f64 * 0.5).powi(2)).sqrt() as f32 * (1.0 + 1e-5) + 1e-4;
+    if radius >= plain.1 {
+        return plain;
+    }
+    (Vec3::new(c.x as f32, (y0 + y1) * 0.5, c.y as f32), radius)
+}
+
+/// The corners (relative to the eye) of the slice's part between world heights `heights`:
+/// the slice's corners between them and where its edges cross them; `None` when the
+/// heights miss the slice. The part is their convex hull.
+pub fn receiver_points(camera: &Camera, near: f32, far: f32, heights: (f32, f32)) -> Option<Vec<Vec3>> {
     let corners = slice_corners(camera, near, far);
     let (lo, hi) = (heights.0 - camera.eye.y, heights.1 - camera.eye.y);
     let mut points: Vec<Vec3> = corners.iter().copied().filter(|c| (lo..=hi).contains(&c.y)).collect();
@@ -74,17 +89,27 @@ pub fn receiver_sphere(camera: &Camera, near: f32, far: f32, heights: (f32, f32)
             }
         }
     }
-    if points.is_empty() {
-        return plain;
-    }
-    let flat: Vec<glam::DVec2> = points.iter().map(|p| glam::DVec2::new(p.x as f64, p.z as f64)).collect();
-    let (c, r) = enclosing_circle(&flat);
-    let (y0, y1) = points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
-    let radius = (r * r + ((y1 - y0) as f64 * 0.5).powi(2)).sqrt() as f32 * (1.0 + 1e-5) + 1e-4;
-    if radius >= plain.1 {
-        return plain;
-    }
-    (Vec3::new(c.x as f32, (y0 + y1) * 0.5, c.y as f32), radius)
+    (!points.is_empty()).then_some(points)
+}
+
+/// The slice's corners (relative to the eye) as [`receiver_points`] has them, or all eight.
+pub fn slice_points(camera: &Camera, near: f32, far: f32, heights: Option<(f32, f32)>) -> Vec<Vec3> {
+    heights
+        .and_then(|h| receiver_points(camera, near, far, h))
+        .unwrap_or_else(|| slice_corners(camera, near, far).to_vec())
+}
+
+/// The sphere about the vertical through the eye that holds `points` (relative to the eye)
+/// turned to any heading: a map around it outlives any turn of the view.
+pub fn turning_sphere(points: &[Vec3]) -> (Vec3, f32) {
+    let (y0, y1) = y_range(points);
+    let mid = (y0 + y1) * 0.5;
+    let radius = points.iter().map(|p| Vec3::new(p.x, p.y - mid, p.z).length()).fold(1e-3, f32::max);
+    (Vec3::new(0.0, mid, 0.0), radius * (1.0 + 1e-5) + 1e-4)
+}
+
+fn y_range(points: &[Vec3]) -> (f32, f32) {
+    points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)))
 }
 
 /// The smallest circle holding `p` (not empty): the incremental algorithm, exact for the few
@@ -241,7 +266,9 @@ mod tests {
             let mut held = 0;
             for i in 0..=8 {
                 let d = near + (far - near) * i as f32 / 8.0;
-                for (sx, sy) in (0..=10).flat_map(|a| (0..=10).map(move |b| (a as f32 / 5.0 - 1.0, b as f32 / 5.0 - 1.0))) {
+                for (sx, sy) in
+                    (0..=10).flat_map(|a| (0..=10).map(move |b| (a as f32 / 5.0 - 1.0, b as f32 / 5.0 - 1.0)))
+                {
                     let p = f * d + right * (sx * tx * d) + up * (sy * ty * d);
                     if (heights.0..=heights.1).contains(&(p.y + cam.eye.y)) {
                         assert!(p.distance(c) <= r * (1.0 + 1e-4), "{near}–{far} m: {p} outside ({c}, {r})");

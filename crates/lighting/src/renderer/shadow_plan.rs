@@ -67,9 +67,11 @@ pub(super) struct ShadowCache {
     fit: LightFit,
     /// The eye the map was fitted at.
     eye: DVec3,
-    /// World centre and radius of the sphere the map covers.
+    /// World centre and radius of the sphere the map covers, and of the sphere it was
+    /// fitted around (the slack between them is used up as the slice moves).
     center: DVec3,
     radius: f64,
+    inner: f64,
     /// The centre of the eyes the casters were chosen for (the plan's `caster_eye`).
     caster_eye: DVec3,
     /// How far the eye may move from `caster_eye` (the plan's `caster_margin`).
@@ -101,6 +103,10 @@ const SAFETY_FRAMES: f64 = 1.0;
 /// the eye) along their motion of the last frames: a walker crosses the map twice as far
 /// before it is drawn again, with room left for a turn the motion did not foretell.
 const LEAD: f64 = 0.7;
+
+/// A map around the slice that would last fewer frames than this at the slice's speed is
+/// centred on the eye instead, if that lasts twice as long: the view is turning.
+const TURN_FRAMES: f64 = 2.0;
 
 /// How the eye and each cascade's slice moved in the last frames (world metres a frame).
 #[derive(Debug, Clone, Copy, Default)]
@@ -204,16 +210,17 @@ impl Renderer {
         // Each reused cascade's frames left before its slice would leave its map.
         let mut left: Vec<(usize, f64)> = Vec::new();
         for k in 0..n {
-            let (slice_center, slice_radius) = slice(k);
-            let center = eye + slice_center.as_dvec3();
+            let points = shadow_fit::slice_points(c, nears[k], fars[k], heights);
+            // How far the slice's part reaches from a cached map's centre.
+            let reach_from =
+                |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
             if let Some(cache) = &mut self.shadow_cache[k]
                 && cache.drawn
                 && cache.key == key
-                && center.distance(cache.center) + slice_radius as f64 <= cache.radius
+                && reach_from(cache.center) <= cache.radius
                 && eye.distance(cache.caster_eye) <= cache.margin
             {
-                let slack = (cache.radius - slice_radius as f64).max(1e-9);
-                let used = (center.distance(cache.center) / slack)
+                let used = ((reach_from(cache.center) - cache.inner) / (cache.radius - cache.inner).max(1e-9))
                     .max(eye.distance(cache.caster_eye) / cache.margin.max(1e-9));
                 // A turn or a stop changes the rate at once; a faster walk is seen a frame late,
                 // so the rate decays slowly. A slice still closing on the centre its map was
@@ -221,7 +228,7 @@ impl Renderer {
                 let delta = used - cache.used;
                 cache.rate = delta.abs().max(cache.rate * 0.7).max(1e-4);
                 cache.used = used;
-                let to_go = if delta < 0.0 { 1.0 + used } else { 1.0 - used };
+                let to_go = if delta < 0.0 { 1.0 + used.max(0.0) } else { 1.0 - used };
                 left.push((k, to_go / cache.rate));
                 let fit = cache.fit.moved((eye - cache.eye).as_vec3());
                 plans.push(CascadePlan {
@@ -234,25 +241,28 @@ impl Renderer {
                 });
                 continue;
             }
-            plans.push(self.refit(k, settings, key, (slice_center, slice_radius), (nears[k], fars[k])));
+            plans.push(self.refit(k, settings, key, (slice(k), &points), (nears[k], fars[k])));
         }
         if !plans.iter().any(|p| p.redraw)
             && let Some(k) = early_redraw(left)
         {
-            let s = slice(k);
-            plans[k] = self.refit(k, settings, key, s, (nears[k], fars[k]));
+            let points = shadow_fit::slice_points(c, nears[k], fars[k], heights);
+            plans[k] = self.refit(k, settings, key, (slice(k), &points), (nears[k], fars[k]));
         }
         ShadowPlan { cascades: plans }
     }
 
-    /// A new cached map for cascade `k` around its slice (`center` relative to the eye,
-    /// `radius`), drawn this frame.
+    /// A new cached map for cascade `k` around its slice (`sphere`: centre relative to the
+    /// eye, radius; `points`: the corners of its part to shadow), drawn this frame. It goes
+    /// ahead of the slice's motion; while the view turns too fast for a map around the slice
+    /// to last [`TURN_FRAMES`], the map is centred on the eye and holds the slice at any
+    /// heading (coarser texels, drawn again only when the walker has left it).
     fn refit(
         &mut self,
         k: usize,
         settings: &FrameSettings,
         key: ShadowKey,
-        (slice_center, slice_radius): (Vec3, f32),
+        (sphere, points): ((Vec3, f32), &[Vec3]),
         (near, far): (f32, f32),
     ) -> CascadePlan {
         let c = &settings.camera;
@@ -260,13 +270,20 @@ impl Renderer {
         let l = settings.to_sun.normalize_or(Vec3::Y);
         let from_last = self.cascades.count.saturating_sub(1) as usize - k.min(self.cascades.count as usize - 1);
         let reach = REACH_FROM_LAST[from_last.min(REACH_FROM_LAST.len() - 1)];
+        let motion = self.shadow_motion.get(k).copied().unwrap_or_default();
+        // Frames a map around a sphere of `radius` lasts at `speed` (metres a frame).
+        let life = |radius: f32, speed: f64| (1.0 + LEAD) * (radius * (reach - 1.0)) as f64 / speed.max(1e-9);
+        let turning_sphere = shadow_fit::turning_sphere(points);
+        let tight = life(sphere.1, motion.center_velocity.length());
+        let turning = tight < TURN_FRAMES && life(turning_sphere.1, motion.eye_velocity.length()) > 2.0 * tight;
+        let ((slice_center, slice_radius), velocity) =
+            if turning { (turning_sphere, motion.eye_velocity) } else { (sphere, motion.center_velocity) };
         let texel = 2.0 * slice_radius * reach / self.shadow.size as f32;
         let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
         // Walking straight on, the slice leaves the map when the eye has moved this far.
         let margin = radius - slice_radius as f64;
         // The map and the casters' eye go ahead of where the slice and the eye are heading.
-        let motion = self.shadow_motion.get(k).copied().unwrap_or_default();
-        let ahead = lead(motion.center_velocity, margin);
+        let ahead = lead(velocity, margin);
         let caster_eye = eye + lead(motion.eye_velocity, margin);
         let fit = shadow_fit::fit_texels(
             c.eye,
@@ -277,16 +294,19 @@ impl Renderer {
             settings.shadow_reach,
         );
         let center = eye + slice_center.as_dvec3() + ahead;
+        let inner = slice_radius as f64;
+        let reach_now = points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
         self.shadow_cache[k] = Some(ShadowCache {
             fit,
             eye,
             center,
             radius,
+            inner,
             caster_eye,
             margin,
             key,
             drawn: false,
-            used: (ahead.length() / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
+            used: ((reach_now - inner) / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
             rate: 0.0,
         });
         CascadePlan { fit, redraw: true, caster_margin: margin as f32, caster_eye: caster_eye.as_vec3(), near, far }
