@@ -282,6 +282,16 @@ mod tests {
             let back = Camera { target: Vec3::new(back.target.x, cam.target.y, back.target.z), ..back };
             assert!((receiver_sphere(&back, near, far, heights).1 - r).abs() < r * 1e-3);
         }
+        // The eye-centred sphere holds the slice's part turned to any heading.
+        for (near, far) in [(10.0, 39.0), (153.0, 600.0)] {
+            let points = receiver_points(&cam, near, far, heights).unwrap();
+            let (c, r) = turning_sphere(&points);
+            assert!(r >= receiver_sphere(&cam, near, far, heights).1);
+            for a in 0..16 {
+                let turn = glam::Quat::from_rotation_y(a as f32 / 16.0 * std::f32::consts::TAU);
+                assert!(points.iter().all(|&p| (turn * p).distance(c) <= r), "{near}–{far} m turned {a}/16");
+            }
+        }
         // Heights far above the view: the whole slice's sphere.
         let sky = (cam.eye.y + 5000.0, cam.eye.y + 6000.0);
         assert_eq!(receiver_sphere(&cam, 153.0, 600.0, sky), slice_sphere(&cam, 153.0, 600.0));
