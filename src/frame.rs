@@ -40,6 +40,9 @@ pub struct Frames {
     ground_thinned: bool,
     /// The plant index generation the renderer's shadow heights were found for.
     heights_generation: Option<u64>,
+    /// Whether cached shadow maps cover only the slice's part between the scene's lowest
+    /// ground and highest plant top (on by default; off: the whole slice, as a per-frame map).
+    pub fit_shadows_to_heights: bool,
 }
 
 /// How frames of a scene are set up: the renderer (size, shadow map, HDR) and the level of
@@ -249,6 +252,7 @@ impl Frames {
             ground,
             ground_thinned: false,
             heights_generation: None,
+            fit_shadows_to_heights: true,
         })
     }
 }
@@ -372,7 +376,9 @@ pub fn draw_frame_timed(
     }
     st.cull_lod_ms = ms(t);
     let t = std::time::Instant::now();
-    if frames.heights_generation != Some(frames.index.generation()) {
+    if !frames.fit_shadows_to_heights {
+        frames.renderer.set_shadow_heights(None);
+    } else if frames.heights_generation != Some(frames.index.generation()) {
         frames.renderer.set_shadow_heights(Some(receiver_heights(scene)));
         frames.heights_generation = Some(frames.index.generation());
     }

@@ -36,6 +36,9 @@ fn cached_map_is_reused_until_something_changes() {
     let per_frame = polygons();
     let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
+    // The whole slice, as the per-frame map covers it (the fit to the scene's heights is
+    // tested in shadow_fit and measured in `bench shadows`).
+    cached.fit_shadows_to_heights = false;
     let s = settings(&scene, 80.0, 200.0);
     let (a, sa) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
     let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
@@ -86,6 +89,7 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     let per_frame = polygons();
     let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
+    cached.fit_shadows_to_heights = false;
     let steps: Vec<f32> = (0..8).map(|k| 80.0 - 2.5 * k as f32).collect();
     let (mut redraws, mut worst) = (0, 0.0f64);
     for &z in &steps {
