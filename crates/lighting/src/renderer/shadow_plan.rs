@@ -214,13 +214,15 @@ impl Renderer {
             // How far the slice's part reaches from a cached map's centre.
             let reach_from =
                 |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
+            let reached = self.shadow_cache[k].as_ref().map(|cache| reach_from(cache.center));
             if let Some(cache) = &mut self.shadow_cache[k]
+                && let Some(reached) = reached
                 && cache.drawn
                 && cache.key == key
-                && reach_from(cache.center) <= cache.radius
+                && reached <= cache.radius
                 && eye.distance(cache.caster_eye) <= cache.margin
             {
-                let used = ((reach_from(cache.center) - cache.inner) / (cache.radius - cache.inner).max(1e-9))
+                let used = ((reached - cache.inner) / (cache.radius - cache.inner).max(1e-9))
                     .max(eye.distance(cache.caster_eye) / cache.margin.max(1e-9));
                 // A turn or a stop changes the rate at once; a faster walk is seen a frame late,
                 // so the rate decays slowly. A slice still closing on the centre its map was
