@@ -108,6 +108,40 @@ pub fn turning_sphere(points: &[Vec3]) -> (Vec3, f32) {
     (Vec3::new(0.0, mid, 0.0), radius * (1.0 + 1e-5) + 1e-4)
 }
 
+/// The sphere holding `points` (relative to the eye) turned about the vertical through the
+/// eye by every angle from 0 to `angle` (radians, either sign): a map around it outlives a
+/// turn of the view through that angle with finer texels than [`turning_sphere`], which it
+/// is from half a turn on. The turned points are taken every few degrees; the arcs between
+/// them bulge out of their hull by at most the sagitta, which the radius adds.
+pub fn sweep_sphere(points: &[Vec3], angle: f32) -> (Vec3, f32) {
+    /// Largest step between the turned copies of the points.
+    const STEP: f32 = 0.087; // 5°
+    let around = turning_sphere(points);
+    if !angle.is_finite() || angle.abs() >= std::f32::consts::PI || points.is_empty() {
+        return around;
+    }
+    let steps = (angle.abs() / STEP).ceil().max(1.0) as usize;
+    let step = angle / steps as f32;
+    let flat: Vec<glam::DVec2> = (0..=steps)
+        .flat_map(|i| {
+            let turn = glam::Quat::from_rotation_y(step * i as f32);
+            points.iter().map(move |&p| {
+                let q = turn * p;
+                glam::DVec2::new(q.x as f64, q.z as f64)
+            })
+        })
+        .collect();
+    let (c, r) = enclosing_circle(&flat);
+    let widest = points.iter().map(|p| p.x.hypot(p.z)).fold(0.0, f32::max) as f64;
+    let r = r + widest * (1.0 - (step.abs() as f64 * 0.5).cos());
+    let (y0, y1) = y_range(points);
+    let radius = (r * r + ((y1 - y0) as f64 * 0.5).powi(2)).sqrt() as f32 * (1.0 + 1e-5) + 1e-4;
+    if radius >= around.1 {
+        return around;
+    }
+    (Vec3::new(c.x as f32, (y0 + y1) * 0.5, c.y as f32), radius)
+}
+
 fn y_range(points: &[Vec3]) -> (f32, f32) {
     points.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)))
 }
@@ -290,6 +324,28 @@ mod tests {
             for a in 0..16 {
                 let turn = glam::Quat::from_rotation_y(a as f32 / 16.0 * std::f32::consts::TAU);
                 assert!(points.iter().all(|&p| (turn * p).distance(c) <= r), "{near}–{far} m turned {a}/16");
+            }
+        }
+        // The swept sphere holds the part at every heading of its turn (sampled finer than it
+        // samples), is smaller than the eye-centred one for a short turn, and is it from
+        // half a turn on.
+        for (near, far) in [(10.0, 39.0), (153.0, 600.0)] {
+            let points = receiver_points(&cam, near, far, heights).unwrap();
+            for angle in [0.0f32, 0.3, -0.5, 1.2, 3.5] {
+                let (c, r) = sweep_sphere(&points, angle);
+                for a in 0..=97 {
+                    let turn = glam::Quat::from_rotation_y(angle * a as f32 / 97.0);
+                    assert!(
+                        points.iter().all(|&p| (turn * p).distance(c) <= r),
+                        "{near}–{far} m swept {angle} rad, {a}/97"
+                    );
+                }
+                let around = turning_sphere(&points).1;
+                if angle.abs() <= 0.5 {
+                    assert!(r < around * 0.9, "{near}–{far} m swept {angle}: {r} against {around}");
+                } else if angle.abs() >= std::f32::consts::PI {
+                    assert_eq!(r, around);
+                }
             }
         }
         // Heights far above the view: the whole slice's sphere.

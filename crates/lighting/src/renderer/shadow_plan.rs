@@ -105,8 +105,15 @@ const SAFETY_FRAMES: f64 = 1.0;
 const LEAD: f64 = 0.7;
 
 /// A map around the slice that would last fewer frames than this at the slice's speed is
-/// centred on the eye instead, if that lasts twice as long: the view is turning.
+/// fitted to the slice swept through the turn of the next [`SWEEP_FRAMES`] instead, if that
+/// lasts twice as long: the view is turning.
 const TURN_FRAMES: f64 = 2.0;
+
+/// Frames of the view's turn (at its smoothed rate) a map made while turning holds the slice
+/// for (from half a turn on, at any heading): longer lives cost coarser texels. Measured on
+/// the default walk (`bench shadows`, far FLIP against cascades a frame): 3 frames 0.0599 /
+/// 0.71, 4: 0.0630 / 0.54, 6: 0.0644 / 0.58, 10: 0.0650 / 0.58, any heading: 0.0663 / 0.58.
+const SWEEP_FRAMES: f64 = 3.0;
 
 /// How the eye and each cascade's slice moved in the last frames (world metres a frame).
 #[derive(Debug, Clone, Copy, Default)]
@@ -117,17 +124,25 @@ pub(super) struct SliceMotion {
     /// Their velocities, smoothed over a few frames.
     eye_velocity: DVec3,
     center_velocity: DVec3,
+    /// Last frame's heading of the view (radians about the vertical, as
+    /// `Quat::from_rotation_y` turns) and its rate, smoothed.
+    yaw: f64,
+    yaw_velocity: f64,
     seen: bool,
 }
 
 impl SliceMotion {
-    /// Takes this frame's eye and slice centre.
-    fn update(&mut self, eye: DVec3, center: DVec3) {
+    /// Takes this frame's eye, slice centre and view direction.
+    fn update(&mut self, eye: DVec3, center: DVec3, forward: Vec3) {
+        let yaw = (forward.x as f64).atan2(forward.z as f64);
         if self.seen {
             self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
             self.center_velocity = 0.5 * self.center_velocity + 0.5 * (center - self.center);
+            let turned = (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            self.yaw_velocity = 0.5 * self.yaw_velocity + 0.5 * turned;
         }
-        (self.eye, self.center, self.seen) = (eye, center, true);
+        (self.eye, self.center, self.yaw, self.seen) = (eye, center, yaw, true);
     }
 }
 
@@ -204,7 +219,7 @@ impl Renderer {
         self.shadow_motion.resize_with(n, SliceMotion::default);
         for k in 0..n {
             let center = eye + slice(k).0.as_dvec3();
-            self.shadow_motion[k].update(eye, center);
+            self.shadow_motion[k].update(eye, center, c.forward());
         }
         let mut plans = Vec::with_capacity(n);
         // Each reused cascade's frames left before its slice would leave its map.
@@ -257,8 +272,8 @@ impl Renderer {
     /// A new cached map for cascade `k` around its slice (`sphere`: centre relative to the
     /// eye, radius; `points`: the corners of its part to shadow), drawn this frame. It goes
     /// ahead of the slice's motion; while the view turns too fast for a map around the slice
-    /// to last [`TURN_FRAMES`], the map is centred on the eye and holds the slice at any
-    /// heading (coarser texels, drawn again only when the walker has left it).
+    /// to last [`TURN_FRAMES`], the map holds the slice swept through the turn of the next
+    /// [`SWEEP_FRAMES`] (`sweep_sphere`: coarser texels, at any heading from half a turn on).
     fn refit(
         &mut self,
         k: usize,
@@ -275,11 +290,16 @@ impl Renderer {
         let motion = self.shadow_motion.get(k).copied().unwrap_or_default();
         // Frames a map around a sphere of `radius` lasts at `speed` (metres a frame).
         let life = |radius: f32, speed: f64| (1.0 + LEAD) * (radius * (reach - 1.0)) as f64 / speed.max(1e-9);
-        let turning_sphere = shadow_fit::turning_sphere(points);
+        let turn = motion.yaw_velocity * SWEEP_FRAMES;
+        let swept = shadow_fit::sweep_sphere(points, turn as f32);
         let tight = life(sphere.1, motion.center_velocity.length());
-        let turning = tight < TURN_FRAMES && life(turning_sphere.1, motion.eye_velocity.length()) > 2.0 * tight;
+        // A swept map lasts through its turn (any turn from half a turn on) or until the
+        // walker leaves it.
+        let turn_life = if turn.abs() >= std::f64::consts::PI { f64::INFINITY } else { SWEEP_FRAMES };
+        let swept_life = turn_life.min(life(swept.1, motion.eye_velocity.length()));
+        let turning = tight < TURN_FRAMES && swept_life > 2.0 * tight;
         let ((slice_center, slice_radius), velocity) =
-            if turning { (turning_sphere, motion.eye_velocity) } else { (sphere, motion.center_velocity) };
+            if turning { (swept, motion.eye_velocity) } else { (sphere, motion.center_velocity) };
         let texel = 2.0 * slice_radius * reach / self.shadow.size as f32;
         let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
         // Walking straight on, the slice leaves the map when the eye has moved this far.
@@ -328,11 +348,14 @@ mod tests {
         assert!((lead(DVec3::new(3.0, 0.0, 0.0), 10.0) - DVec3::new(LEAD * 10.0, 0.0, 0.0)).length() < 1e-9);
         assert!((lead(DVec3::new(0.0, 0.0, -0.01), 10.0) - DVec3::new(0.0, 0.0, -0.3)).length() < 1e-9);
         let mut m = SliceMotion::default();
-        m.update(DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0));
+        m.update(DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0), glam::Vec3::Z);
         assert_eq!(m.center_velocity, DVec3::ZERO, "one frame shows no motion");
-        m.update(DVec3::new(0.0, 0.0, 2.0), DVec3::new(5.0, 0.0, 4.0));
+        m.update(DVec3::new(0.0, 0.0, 2.0), DVec3::new(5.0, 0.0, 4.0), glam::Vec3::new(-0.1, 0.0, -1.0));
         assert!((m.eye_velocity - DVec3::new(0.0, 0.0, 1.0)).length() < 1e-9);
         assert!((m.center_velocity - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-9);
+        // Turned from +z to nearly −z through −x: the shorter way, half of it in the rate.
+        let turned = (-0.1f64).atan2(-1.0);
+        assert!((m.yaw_velocity - 0.5 * turned).abs() < 1e-9, "{}", m.yaw_velocity);
     }
 
     /// Maps far from their deadlines wait; one near its deadline is drawn; several due
