@@ -161,3 +161,22 @@ fn scene_info_lists_covers_and_bad_covers_are_named() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A scene that streams (past its `[stream] budget`) cannot go into one GLB: the message says
+/// to tile it or raise the budget, and nothing is written.
+#[test]
+fn a_streamed_scene_exported_to_one_glb_says_to_tile_it() {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let text = format!(
+        "seed = 4\n[terrain]\nheightmap = {:?}\n[stream]\nbudget = 10\n[[area]]\nfile = {:?}\n[[species]]\nname = \"Quercus robur\"\nbuiltin = \"broadleaf\"\n[[species]]\nname = \"Corylus avellana\"\nbuiltin = \"bush\"\n",
+        data.join("landscape/dem_i16_lzw.tif").display().to_string(),
+        data.join("vector/stands_25832.gpkg").display().to_string()
+    );
+    let file = scene("streamed-export", &text);
+    let out = std::env::temp_dir().join(format!("sylva-msg-{}-never.glb", std::process::id()));
+    let (code, err) = sylva(&["scene", "export", "--scene", &file, "--out", &out.display().to_string()], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--tiles") && err.contains("[stream] budget"), "{err}");
+    assert!(!out.exists());
+}

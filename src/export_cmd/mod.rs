@@ -9,11 +9,12 @@
 
 mod lod;
 mod parts;
+mod tile_rows;
 mod tile_tree;
 pub mod tiles;
 
 pub use lod::ExportLod;
-pub use parts::{Parts, species_parts};
+pub use parts::{Parts, shaped_species, species_parts};
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -49,7 +50,8 @@ pub struct ExportArgs {
     #[arg(long, default_value = "scene.glb")]
     pub out: PathBuf,
     /// Write a 3D Tiles 1.1 tileset into this folder instead of one GLB (--out and --lod are
-    /// then unused: leaves are polygons, coarser tiles points).
+    /// then unused: leaves are polygons, coarser tiles points). GeoPackage inventories and
+    /// area stands are then read tile by tile, so memory holds a few tiles' plants.
     #[arg(long)]
     pub tiles: Option<PathBuf>,
     /// Side of a leaf tile, metres (with --tiles).
@@ -110,7 +112,7 @@ pub fn scene_to_glb(scene: &Scene, terrain_cells: u32, name: &str) -> Result<Vec
 pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name: &str) -> Result<Vec<u8>> {
     anyhow::ensure!(terrain_cells <= 2048, "--terrain-cells {terrain_cells}: at most 2048");
     let parts: Vec<Parts> = match lod {
-        ExportLod::Full => species_parts(scene),
+        ExportLod::Full => species_parts(scene, Some(&shaped_species(scene))),
         ExportLod::Points(_) => scene.species.iter().map(|_| Parts::Whole).collect(),
     };
     let rows = instances(scene, &parts);
@@ -137,7 +139,7 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
         ExportLod::Points(share) => scene.lod_sets.iter().map(|s| lod::species_points(s, share)).collect(),
     };
     for (k, (s, i)) in scene.species.iter().zip(&rows).enumerate() {
-        if i[0].is_empty() {
+        if i.iter().all(Instances::is_empty) {
             continue;
         }
         if let Some(p) = points.get(k) {
@@ -152,14 +154,17 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
             }
             continue;
         }
-        // The first part's node is the plant (what reads back as an inventory).
+        // The whole and the bole nodes are plants (what reads back as an inventory).
         for (part, (model, _)) in parts[k].models(&s.model).into_iter().enumerate() {
+            if i[part].is_empty() {
+                continue;
+            }
             meshes.push(SceneMesh {
                 name: &names[k][part],
                 mesh: MeshSource::Model(model),
                 translation: [0.0; 3],
                 instances: Some(&i[part]),
-                role: (part > 0).then_some("crown"),
+                role: Parts::role(part),
             });
         }
     }
@@ -175,7 +180,20 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
 
 /// Runs `sylva scene export`.
 pub fn export(a: &ExportArgs) -> Result<()> {
-    let loaded = crate::inspect::load(a.scene.as_deref(), a.plants, a.seed)?;
+    // A tileset streams what can be streamed (its memory is then a few tiles', not the
+    // scene's); one GLB holds every plant, so it takes them resident.
+    let loaded = match (&a.tiles, a.scene.as_deref()) {
+        (Some(_), Some(file)) => {
+            sylva_scene::LoadedScene::load_with(Some(file), a.plants, sylva_scene::StreamMode::On)?
+        }
+        _ => crate::inspect::load(a.scene.as_deref(), a.plants, a.seed)?,
+    };
+    if let (None, Some(sources)) = (&a.tiles, &loaded.stream) {
+        anyhow::bail!(
+            "the scene streams about {} plants (more than its [stream] budget): export it as tiles (--tiles DIR), or raise [stream] budget to hold it in one GLB",
+            sources.estimate
+        );
+    }
     if let Some(dir) = &a.tiles {
         let started = std::time::Instant::now();
         let options = tiles::TileOptions {
@@ -183,7 +201,8 @@ pub fn export(a: &ExportArgs) -> Result<()> {
             points_per_tile: a.tile_points,
             terrain_cells: a.tile_terrain_cells,
         };
-        let r = tiles::write_tileset(&loaded.scene, dir, options).with_context(|| dir.display().to_string())?;
+        let r = tiles::write_tileset(&loaded.scene, loaded.stream.as_ref(), dir, options)
+            .with_context(|| dir.display().to_string())?;
         eprintln!(
             "wrote {}: {} tiles in {} levels, {} plants instanced ({:.1} B a plant), shared meshes {} bytes, {} bytes in all, {:.2} s",
             dir.join("tileset.json").display(),

@@ -1,11 +1,13 @@
-//! Shaped plants in a format with one scale per instance: a species whose plants are shaped
+//! Shaped plants in a format with one scale per instance: a species with shaped plants
 //! (bole, crown height, crown width and stem scaled on their own, not only widened) is
-//! exported as meshes cut at its crown base, each instanced with its own scale: the bole by
-//! (stem, bole, stem), the crown by (width, height, width) from where the shaped bole ends,
-//! the trunk through the crown (stem triangles along the axis) by (stem, height, stem).
-//! Trunks, crown base, crown height and width are then as Sylva draws them; what one scale a
-//! part cannot carry is the shape's finer rule (leaves sized by the crown's volume scale,
-//! branch thickness by the stem's), an error of a leaf's or a branch's size, not a plant's.
+//! exported as meshes cut at its crown base besides its whole mesh; each shaped plant is
+//! instanced once per part with its own scale: the bole by (stem, bole, stem), the crown by
+//! (width, height, width) from where the shaped bole ends, the trunk through the crown (stem
+//! triangles along the axis) by (stem, height, stem). Trunks, crown base, crown height and
+//! width are then as Sylva draws them; what one scale a part cannot carry is the shape's
+//! finer rule (leaves sized by the crown's volume scale, branch thickness by the stem's), an
+//! error of a leaf's or a branch's size, not a plant's. The species' other plants are
+//! instances of its whole mesh (one row each).
 
 use glam::{Quat, Vec3};
 use sylva_plants::PlantModel;
@@ -20,7 +22,7 @@ pub enum Parts {
     /// One mesh, instanced with the plant's per-axis scale (exact for unshaped and widened
     /// plants).
     Whole,
-    /// Cut at the crown base.
+    /// The whole mesh for unshaped plants, and the mesh cut at the crown base for shaped ones.
     Split {
         /// What hangs below the crown base.
         bole: PlantModel,
@@ -39,24 +41,31 @@ impl Parts {
     pub fn count(&self) -> usize {
         match self {
             Parts::Whole => 1,
-            Parts::Split { axis, .. } => 2 + usize::from(axis.is_some()),
+            Parts::Split { axis, .. } => 3 + usize::from(axis.is_some()),
         }
     }
 
-    /// The species' meshes with the suffix of their node names (the first, unsuffixed, is
-    /// the plant; the others are marked `crown`: parts that do not read back as plants).
+    /// The species' meshes with the suffix of their node names: the whole plant and the
+    /// bole (unsuffixed: what reads back as a plant), then the parts marked `crown`.
     pub fn models<'a>(&'a self, whole: &'a PlantModel) -> Vec<(&'a PlantModel, &'static str)> {
         match self {
             Parts::Whole => vec![(whole, "")],
             Parts::Split { bole, crown, axis, .. } => {
-                let mut v = vec![(bole, ""), (crown, " crown")];
+                let mut v = vec![(whole, ""), (bole, ""), (crown, " crown")];
                 v.extend(axis.as_ref().map(|a| (a, " axis")));
                 v
             }
         }
     }
 
-    /// Adds a plant's instance rows (relative to `origin`), one per part.
+    /// The node role of a mesh of [`Parts::models`]: `crown` for the parts that do not
+    /// stand for a plant when the file is read back.
+    pub fn role(part: usize) -> Option<&'static str> {
+        (part > 1).then_some("crown")
+    }
+
+    /// Adds a plant's instance rows (relative to `origin`): one of the whole mesh, or one
+    /// per part when it is shaped and the species is split.
     pub fn push(&self, t: &Transform, origin: Vec3, rows: &mut [Instances]) {
         let r = Quat::from_rotation_y(t.yaw).to_array();
         let base = t.position - origin;
@@ -66,17 +75,17 @@ impl Parts {
             rows[k].scale.push(scale);
         };
         match self {
-            Parts::Whole => row(0, base, t.axes().to_array()),
-            Parts::Split { knee, axis, .. } => {
+            Parts::Split { knee, axis, .. } if is_shaped(t) => {
                 let ([b, c, w, st], s) = (t.shape.factors(), t.scale);
                 // The crown and the trunk through it stand where the shaped bole ends.
                 let crown_base = base + Vec3::Y * (s * knee * b);
-                row(0, base, [s * st, s * b, s * st]);
-                row(1, crown_base, [s * w, s * c, s * w]);
+                row(1, base, [s * st, s * b, s * st]);
+                row(2, crown_base, [s * w, s * c, s * w]);
                 if axis.is_some() {
-                    row(2, crown_base, [s * st, s * c, s * st]);
+                    row(3, crown_base, [s * st, s * c, s * st]);
                 }
             }
+            _ => row(0, base, t.axes().to_array()),
         }
     }
 }
@@ -91,22 +100,17 @@ fn is_shaped(t: &Transform) -> bool {
     b != 1.0 || c != 1.0 || w != st
 }
 
-/// Each species' parts: split where any of its plants is shaped and its model has a crown
-/// base above the ground.
-pub fn species_parts(scene: &Scene) -> Vec<Parts> {
-    let mut shaped = vec![false; scene.species.len()];
-    for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
-        if let Some(f) = shaped.get_mut(s.0 as usize) {
-            *f |= is_shaped(t);
-        }
-    }
+/// Each species' parts: split where any of its plants is shaped (`shaped`: per species;
+/// `None`: where any may be, as for plants streamed in later) and its model has a crown base
+/// above the ground.
+pub fn species_parts(scene: &Scene, shaped: Option<&[bool]>) -> Vec<Parts> {
     scene
         .species
         .iter()
         .enumerate()
         .map(|(k, s)| {
             let knee = scene.population.species.get(k).map_or(0.0, |i| i.form.knee);
-            if !shaped[k] || knee <= 0.0 {
+            if !shaped.is_none_or(|v| v.get(k).copied().unwrap_or(false)) || knee <= 0.0 {
                 return Parts::Whole;
             }
             // The trunk's ring centres lie on the axis; a branch's leave it at once.
@@ -119,4 +123,15 @@ pub fn species_parts(scene: &Scene) -> Vec<Parts> {
             Parts::Split { bole, crown, axis, knee }
         })
         .collect()
+}
+
+/// Per species, whether any of the scene's resident plants is shaped.
+pub fn shaped_species(scene: &Scene) -> Vec<bool> {
+    let mut shaped = vec![false; scene.species.len()];
+    for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
+        if let Some(f) = shaped.get_mut(s.0 as usize) {
+            *f |= is_shaped(t);
+        }
+    }
+    shaped
 }

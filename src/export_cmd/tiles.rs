@@ -7,6 +7,10 @@
 //! prefix of each of its children's), and each tile its own patch of terrain. A viewer
 //! refines (`REPLACE`) by the tiles' geometric errors, which are the sizes at which Sylva's LOD
 //! would leave points for polygons, scaled to the customary 16-pixel screen-space error.
+//! Tiles are written leaves first: a leaf takes its plants from [`LeafRows`] (resident, or
+//! loaded from the streamed sources cell by cell), and a coarser tile's points come from the
+//! plants its children kept (a plant with no point at a child's share has none at the
+//! parent's), so the tiler holds a few tiles' plants, never the scene's.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -17,29 +21,17 @@ use glam::{Vec2, Vec3};
 use serde_json::json;
 use sylva_plants::gltf_io::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
 use sylva_plants::{PartKind, PlantModel};
-use sylva_population::{SpeciesId, Transform};
-use sylva_scene::Scene;
+use sylva_scene::{Scene, StreamSources};
 
-use super::parts::{Parts, species_parts};
-use super::tile_tree::{Square, Tile, VIEWER_SSE_PX, position_key};
+use super::parts::{Parts, shaped_species, species_parts};
+use super::tile_rows::{LeafRows, Row, leaf_grid};
+use super::tile_tree::{Square, Tile, VIEWER_SSE_PX};
 pub use super::tile_tree::{TileOptions, TilesReport};
 use crate::output::{write_bytes, write_png};
 
-/// A plant as the tiler sees it.
-struct Row {
-    t: Transform,
-    species: u16,
-    /// Fair random number in [0, 1) from the plant's position: which plants a tile that
-    /// thins below one point a plant keeps.
-    key: f32,
-    /// World bounding box.
-    lo: Vec3,
-    hi: Vec3,
-}
-
 struct Tiler<'a> {
     scene: &'a Scene,
-    rows: Vec<Row>,
+    leaves: LeafRows,
     dir: PathBuf,
     options: TileOptions,
     /// Root square's lowest corner (world x, z) and side.
@@ -58,12 +50,26 @@ struct Tiler<'a> {
     error_per_metre: f32,
     bar: indicatif::ProgressBar,
     tiles: AtomicU64,
+    instances: AtomicU64,
     instance_bytes: AtomicU64,
     total_bytes: AtomicU64,
 }
 
+/// A written tile and what its parent needs of the plants below it.
+struct Built {
+    tile: Tile,
+    /// The plants with a point at `share` (every plant in a leaf): the only ones that can
+    /// have one in the parent's tile.
+    kept: Vec<Row>,
+    /// Share of each plant's point set the tile shows (1 in a leaf).
+    share: f32,
+    /// Points of every plant below the tile at share 1, and the plants.
+    total_points: f64,
+    plants: u64,
+}
+
 impl<'a> Tiler<'a> {
-    fn new(scene: &'a Scene, dir: &Path, options: TileOptions) -> Result<Self> {
+    fn new(scene: &'a Scene, dir: &Path, options: TileOptions, stream: Option<&Arc<StreamSources>>) -> Result<Self> {
         anyhow::ensure!(
             options.leaf.is_finite() && (4.0..=4096.0).contains(&options.leaf),
             "--tile-size {}: 4..4096 m",
@@ -73,27 +79,14 @@ impl<'a> Tiler<'a> {
         anyhow::ensure!((64..=4_000_000).contains(&options.points_per_tile), "--tile-points: 64..4000000");
         let half = scene.terrain.half_extent();
         let terrain = (scene.terrain.center - half, scene.terrain.center + half);
-        let mut levels = 1;
-        let mut side = options.leaf;
-        while side < 2.0 * half.max_element() && levels < 16 {
-            side *= 2.0;
-            levels += 1;
-        }
-        let corner = scene.terrain.center - Vec2::splat(side * 0.5);
-        let mut rows = Vec::with_capacity(scene.population.len());
-        for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
-            let Some(info) = scene.population.species.get(s.0 as usize) else { continue };
-            let w = info.world_sphere(t);
-            let r = Vec3::splat(w.radius);
-            rows.push(Row {
-                t: *t,
-                species: s.0,
-                key: position_key(t.position),
-                lo: (w.center - r).min(t.position),
-                hi: w.center + r,
-            });
-        }
-        let parts = species_parts(scene);
+        let (grid, aligned) = leaf_grid(terrain, options.leaf, stream.map(|s| (&**s, &scene.frame)));
+        let levels = grid.count.trailing_zeros() + 1;
+        let (corner, side) = (grid.corner, grid.count as f32 * grid.leaf);
+        let leaves = LeafRows::new(scene, &grid, stream.zip(aligned));
+        // Streamed plants are not known before they are read: a species that may be shaped
+        // gets its parts besides its whole mesh.
+        let shaped = stream.is_none().then(|| shaped_species(scene));
+        let parts = species_parts(scene, shaped.as_deref());
         let (mut shared, mut names) = (Vec::new(), Vec::new());
         for (k, (s, p)) in scene.species.iter().zip(&parts).enumerate() {
             let models: Vec<(&PlantModel, String, String)> = p
@@ -113,7 +106,7 @@ impl<'a> Tiler<'a> {
             names.push(models.into_iter().map(|m| m.2).collect());
         }
         let polygon_px = scene.lod_species().first().map_or(1.8, |s| s.polygon_px);
-        let bar = indicatif::ProgressBar::new(rows.len() as u64);
+        let bar = indicatif::ProgressBar::new(leaves.estimate());
         bar.set_style(
             indicatif::ProgressStyle::with_template("{spinner} tiling [{bar:40}] {pos}/{len} plants, eta {eta}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
@@ -121,7 +114,7 @@ impl<'a> Tiler<'a> {
         );
         Ok(Self {
             scene,
-            rows,
+            leaves,
             dir: dir.to_path_buf(),
             options,
             corner,
@@ -135,6 +128,7 @@ impl<'a> Tiler<'a> {
             error_per_metre: VIEWER_SSE_PX / polygon_px,
             bar,
             tiles: AtomicU64::new(0),
+            instances: AtomicU64::new(0),
             instance_bytes: AtomicU64::new(0),
             total_bytes: AtomicU64::new(0),
         })
@@ -154,154 +148,177 @@ impl<'a> Tiler<'a> {
         (hi.x > lo.x && hi.y > lo.y).then_some((lo, hi))
     }
 
-    /// Writes the square's tile and those below it; `plants` index the rows standing in it.
-    fn build(&self, s: Square, plants: Vec<u32>) -> Result<Option<Tile>> {
+    /// Writes the square's tile and those below it, leaves first.
+    fn build(&self, s: Square) -> Result<Option<Built>> {
         let Some((lo, hi)) = self.rect(s) else { return Ok(None) };
-        let leaf = s.level + 1 == self.levels;
-        let mut children = Vec::new();
-        if !leaf {
-            let side = self.side / (1u32 << (s.level + 1)) as f32;
-            let mut quarters: [Vec<u32>; 4] = Default::default();
-            for &i in &plants {
-                let p = self.rows[i as usize].t.position;
-                let cx = ((p.x - self.corner.x) / side).floor() as i64 - 2 * s.x as i64;
-                let cz = ((p.z - self.corner.y) / side).floor() as i64 - 2 * s.z as i64;
-                quarters[(cx.clamp(0, 1) + 2 * cz.clamp(0, 1)) as usize].push(i);
-            }
-            let [q0, q1, q2, q3] = quarters;
-            let sub = |k: u32| Square { level: s.level + 1, x: 2 * s.x + (k & 1), z: 2 * s.z + (k >> 1) };
-            let ((a, b), (c, d)) = rayon::join(
-                || rayon::join(|| self.build(sub(0), q0), || self.build(sub(1), q1)),
-                || rayon::join(|| self.build(sub(2), q2), || self.build(sub(3), q3)),
-            );
-            children = [a?, b?, c?, d?].into_iter().flatten().collect();
+        if s.level + 1 == self.levels {
+            let rows = self.leaves.take(self.scene, s.x, s.z)?;
+            let tile = self.content(s, lo, hi, &rows, Vec::new())?;
+            self.bar.inc(rows.len() as u64);
+            self.instances.fetch_add(rows.len() as u64, Ordering::Relaxed);
+            let total_points = rows.iter().map(|r| self.set(r.species).0.len() as f64).sum();
+            let plants = rows.len() as u64;
+            return Ok(Some(Built { tile, kept: rows, share: 1.0, total_points, plants }));
         }
-        let (tile, error) = self.content(s, lo, hi, &plants, leaf)?;
-        if leaf {
-            self.bar.inc(plants.len() as u64);
+        let sub = |k: u32| Square { level: s.level + 1, x: 2 * s.x + (k & 1), z: 2 * s.z + (k >> 1) };
+        let ((a, b), (c, d)) = rayon::join(
+            || rayon::join(|| self.build(sub(0)), || self.build(sub(1))),
+            || rayon::join(|| self.build(sub(2)), || self.build(sub(3))),
+        );
+        let children: Vec<Built> = [a?, b?, c?, d?].into_iter().flatten().collect();
+        let total_points = children.iter().map(|c| c.total_points).sum::<f64>();
+        let plants = children.iter().map(|c| c.plants).sum::<u64>();
+        // No finer than any child's share, so that every plant with a point here kept one there.
+        let most = children.iter().map(|c| c.share).fold(1.0f32, f32::min);
+        let share = ((self.options.points_per_tile as f64 / total_points.max(1.0)) as f32).min(most);
+        let mut rows = Vec::new();
+        let mut tiles = Vec::new();
+        for c in children {
+            rows.extend(c.kept);
+            tiles.push(c.tile);
         }
-        let mut tile = tile;
-        for c in &children {
+        let (counts, share) = self.counts(&rows, share);
+        let mut tile = self.content_points(s, (lo, hi), (&rows, &counts, share), plants, tiles)?;
+        for c in &tile.children {
             tile.lo = tile.lo.min(c.lo);
             tile.hi = tile.hi.max(c.hi);
         }
-        // A tile's error is never below its children's (viewers refine top-down).
-        tile.error = children.iter().map(|c| c.error * 1.001).fold(error, f32::max);
-        tile.children = children;
-        Ok(Some(tile))
+        let kept = rows.into_iter().zip(&counts).filter(|(_, n)| **n > 0).map(|(r, _)| r).collect();
+        Ok(Some(Built { tile, kept, share, total_points, plants }))
     }
 
-    /// Writes one tile's GLB: its terrain patch and its plants (instanced in a leaf, points
-    /// above); gives the tile without children and its own geometric error.
-    fn content(&self, s: Square, lo: Vec2, hi: Vec2, plants: &[u32], leaf: bool) -> Result<(Tile, f32)> {
-        let centre = (lo + hi) * 0.5;
-        let origin = Vec3::new(centre.x, 0.0, centre.y);
-        let (patch, ground_error, (ylo, yhi)) = self.patch(lo, hi);
-        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
-        for &i in plants {
-            let r = &self.rows[i as usize];
-            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
-        }
-        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
-        let mut meshes = vec![SceneMesh {
-            name: "terrain",
-            mesh: MeshSource::ModelTexturesBeside(&patch, "ground"),
-            translation: origin.to_array(),
-            instances: None,
-            role: Some("ground"),
-        }];
-        let (instances, points, error);
-        if leaf {
-            instances = self.instances(plants, origin);
-            for (k, rows) in instances.iter().enumerate() {
-                for (part, i) in rows.iter().enumerate() {
-                    if i.is_empty() {
-                        continue;
-                    }
-                    let (uri, mesh) = &self.shared[k][part];
-                    meshes.push(SceneMesh {
-                        name: &self.names[k][part],
-                        mesh: MeshSource::Shared(mesh, uri),
-                        translation: origin.to_array(),
-                        instances: Some(i),
-                        role: (part > 0).then_some("crown"),
-                    });
-                    self.instance_bytes.fetch_add(i.len() as u64 * 40, Ordering::Relaxed);
-                }
-            }
-            error = 0.0;
+    /// A species' randomly ordered point set and its points' side.
+    fn set(&self, k: u16) -> (&[sylva_plants::lod_sets::LodPoint], f32) {
+        let s = &self.scene.lod_sets[k as usize];
+        if s.organ_points.is_empty() {
+            (&s.stem_points, s.stem_point_size)
         } else {
-            let (p, size) = self.points(plants, origin);
-            points = p;
-            if !points.is_empty() {
-                meshes.push(SceneMesh {
-                    name: "plants",
-                    mesh: MeshSource::Points(&points),
-                    translation: origin.to_array(),
-                    instances: None,
-                    role: None,
-                });
-            }
-            error = (size * self.error_per_metre).max(ground_error);
+            (&s.organ_points, s.organ_point_size)
         }
-        let extras = json!({ "tile": [s.level, s.x, s.z], "plants": plants.len() });
-        let glb = scene_glb(&meshes, extras, &name)?;
-        self.write(&name, &glb)?;
-        self.tiles.fetch_add(1, Ordering::Relaxed);
-        Ok((Tile { lo: bounds.0, hi: bounds.1, error, uri: Some(name), children: Vec::new() }, error))
     }
 
-    /// Each species' instances among `plants` (a set per part), relative to `origin`.
-    fn instances(&self, plants: &[u32], origin: Vec3) -> Vec<Vec<Instances>> {
-        let mut out: Vec<Vec<Instances>> = self.parts.iter().map(|p| vec![Instances::default(); p.count()]).collect();
-        for &i in plants {
-            let r = &self.rows[i as usize];
-            self.parts[r.species as usize].push(&r.t, origin, &mut out[r.species as usize]);
-        }
-        out
-    }
-
-    /// The plants as points: every plant the same share of its species' randomly ordered
-    /// set (at most the tile's budget in all), a plant whose share is a fraction of a point
-    /// kept by its key; gives the points and the largest point's side (metres).
-    fn points(&self, plants: &[u32], origin: Vec3) -> (PointCloud, f32) {
-        let set = |k: u16| {
-            let s = &self.scene.lod_sets[k as usize];
-            if s.organ_points.is_empty() {
-                (&s.stem_points, s.stem_point_size)
-            } else {
-                (&s.organ_points, s.organ_point_size)
-            }
-        };
-        let total: f64 = plants.iter().map(|&i| set(self.rows[i as usize].species).0.len() as f64).sum();
+    /// Each plant's points at `share` of its species' set (a plant whose share is a fraction
+    /// of a point kept by its key), the share cut until they fit the tile's budget (a smaller
+    /// share still gives a prefix of what the children show), and that share.
+    fn counts(&self, rows: &[Row], mut share: f32) -> (Vec<usize>, f32) {
         let budget = self.options.points_per_tile;
-        let mut share = (budget as f64 / total.max(1.0)).min(1.0) as f32;
-        // Plants kept for a fraction of a point can overshoot the budget: cut the share (a
-        // smaller share still gives a prefix of what the children show) until it holds.
-        let counts = loop {
-            let counts: Vec<usize> = plants
+        loop {
+            let counts: Vec<usize> = rows
                 .iter()
-                .map(|&i| {
-                    let r = &self.rows[i as usize];
-                    let len = set(r.species).0.len();
+                .map(|r| {
+                    let len = self.set(r.species).0.len();
                     let want = share * len as f32;
                     (want.floor() as usize + usize::from(r.key < want.fract())).min(len)
                 })
                 .collect();
             let n: usize = counts.iter().sum();
             if n <= budget {
-                break counts;
+                return (counts, share);
             }
             share *= budget as f32 / n as f32 * 0.999;
-        };
+        }
+    }
+
+    /// Writes a leaf's GLB: its terrain patch and its plants instanced.
+    fn content(&self, s: Square, lo: Vec2, hi: Vec2, rows: &[Row], children: Vec<Tile>) -> Result<Tile> {
+        let centre = (lo + hi) * 0.5;
+        let origin = Vec3::new(centre.x, 0.0, centre.y);
+        let (patch, _, (ylo, yhi)) = self.patch(lo, hi);
+        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
+        for r in rows {
+            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
+        }
+        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
+        let mut meshes = vec![self.terrain_mesh(&patch, origin)];
+        let instances = self.instances(rows, origin);
+        for (k, sets) in instances.iter().enumerate() {
+            for (part, i) in sets.iter().enumerate() {
+                if i.is_empty() {
+                    continue;
+                }
+                let (uri, mesh) = &self.shared[k][part];
+                meshes.push(SceneMesh {
+                    name: &self.names[k][part],
+                    mesh: MeshSource::Shared(mesh, uri),
+                    translation: origin.to_array(),
+                    instances: Some(i),
+                    role: Parts::role(part),
+                });
+                self.instance_bytes.fetch_add(i.len() as u64 * 40, Ordering::Relaxed);
+            }
+        }
+        let extras = json!({ "tile": [s.level, s.x, s.z], "plants": rows.len() });
+        self.write(&name, &scene_glb(&meshes, extras, &name)?)?;
+        self.tiles.fetch_add(1, Ordering::Relaxed);
+        Ok(Tile { lo: bounds.0, hi: bounds.1, error: 0.0, uri: Some(name), children })
+    }
+
+    /// Writes a coarser tile's GLB: its terrain patch and the points of `rows` (`counts` of
+    /// each at `share`); its error is never below its children's (viewers refine top-down).
+    fn content_points(
+        &self,
+        s: Square,
+        (lo, hi): (Vec2, Vec2),
+        (rows, counts, share): (&[Row], &[usize], f32),
+        plants: u64,
+        children: Vec<Tile>,
+    ) -> Result<Tile> {
+        let centre = (lo + hi) * 0.5;
+        let origin = Vec3::new(centre.x, 0.0, centre.y);
+        let (patch, ground_error, (ylo, yhi)) = self.patch(lo, hi);
+        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
+        for (r, _) in rows.iter().zip(counts).filter(|(_, n)| **n > 0) {
+            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
+        }
+        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
+        let mut meshes = vec![self.terrain_mesh(&patch, origin)];
+        let (points, size) = self.points(rows, counts, share, origin);
+        if !points.is_empty() {
+            meshes.push(SceneMesh {
+                name: "plants",
+                mesh: MeshSource::Points(&points),
+                translation: origin.to_array(),
+                instances: None,
+                role: None,
+            });
+        }
+        let own = (size * self.error_per_metre).max(ground_error);
+        let error = children.iter().map(|c| c.error * 1.001).fold(own, f32::max);
+        let extras = json!({ "tile": [s.level, s.x, s.z], "plants": plants });
+        self.write(&name, &scene_glb(&meshes, extras, &name)?)?;
+        self.tiles.fetch_add(1, Ordering::Relaxed);
+        Ok(Tile { lo: bounds.0, hi: bounds.1, error, uri: Some(name), children })
+    }
+
+    fn terrain_mesh<'m>(&self, patch: &'m PlantModel, origin: Vec3) -> SceneMesh<'m> {
+        SceneMesh {
+            name: "terrain",
+            mesh: MeshSource::ModelTexturesBeside(patch, "ground"),
+            translation: origin.to_array(),
+            instances: None,
+            role: Some("ground"),
+        }
+    }
+
+    /// Each species' instances among `rows` (a set per part), relative to `origin`.
+    fn instances(&self, rows: &[Row], origin: Vec3) -> Vec<Vec<Instances>> {
+        let mut out: Vec<Vec<Instances>> = self.parts.iter().map(|p| vec![Instances::default(); p.count()]).collect();
+        for r in rows {
+            self.parts[r.species as usize].push(&r.t, origin, &mut out[r.species as usize]);
+        }
+        out
+    }
+
+    /// The first `counts` of each plant's point set; gives the points and the largest
+    /// point's side (metres): a set cut to `share` stands for the whole with larger points.
+    fn points(&self, rows: &[Row], counts: &[usize], share: f32, origin: Vec3) -> (PointCloud, f32) {
         let mut cloud = PointCloud::default();
         let mut largest = 0.0f32;
-        for (&i, &n) in plants.iter().zip(&counts) {
+        for (r, &n) in rows.iter().zip(counts) {
             if n == 0 {
                 continue;
             }
-            let r = &self.rows[i as usize];
-            let (points, size) = set(r.species);
+            let (points, size) = self.set(r.species);
             let side = size * r.t.mean_scale() / share.sqrt();
             largest = largest.max(side);
             let knee = self.scene.population.species[r.species as usize].form.knee;
@@ -341,9 +358,16 @@ impl<'a> Tiler<'a> {
 
 /// Writes the scene as a 3D Tiles 1.1 tileset into `dir`: `tileset.json`, a GLB per tile,
 /// each species' mesh buffer and textures, and the ground texture.
-pub fn write_tileset(scene: &Scene, dir: &Path, options: TileOptions) -> Result<TilesReport> {
+/// With `stream`, the streamed sources' plants are loaded leaf by leaf besides the scene's
+/// resident ones.
+pub fn write_tileset(
+    scene: &Scene,
+    stream: Option<&Arc<StreamSources>>,
+    dir: &Path,
+    options: TileOptions,
+) -> Result<TilesReport> {
     std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
-    let tiler = Tiler::new(scene, dir, options)?;
+    let tiler = Tiler::new(scene, dir, options, stream)?;
     write_png(&scene.ground, &dir.join("ground_0.png"))?;
     let mut shared_bytes = 0;
     for (uri, mesh) in tiler.shared.iter().flatten() {
@@ -354,15 +378,16 @@ pub fn write_tileset(scene: &Scene, dir: &Path, options: TileOptions) -> Result<
             shared_bytes += png.len() as u64;
         }
     }
-    let all: Vec<u32> = (0..tiler.rows.len() as u32).collect();
-    let root = tiler.build(Square { level: 0, x: 0, z: 0 }, all)?.context("the terrain has no extent to tile")?;
+    let root = tiler.build(Square { level: 0, x: 0, z: 0 })?.context("the terrain has no extent to tile")?;
+    let plants = root.plants;
+    let root = root.tile;
     tiler.bar.finish_and_clear();
     let mut root_json = root.json();
     root_json["refine"] = json!("REPLACE");
     let mut asset_extras = json!({
         "crs": scene.frame.crs,
         "origin": [scene.frame.origin.0, scene.frame.origin.1],
-        "plants": tiler.rows.len(),
+        "plants": plants,
         "heights": "the scene's heights taken as ellipsoidal (no geoid model is applied)",
         "species": scene.species.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
     });
@@ -386,7 +411,7 @@ pub fn write_tileset(scene: &Scene, dir: &Path, options: TileOptions) -> Result<
     Ok(TilesReport {
         tiles: tiler.tiles.load(Ordering::Relaxed),
         levels: tiler.levels,
-        instances: tiler.rows.len() as u64,
+        instances: tiler.instances.load(Ordering::Relaxed),
         instance_bytes: tiler.instance_bytes.load(Ordering::Relaxed),
         shared_bytes,
         total_bytes: tiler.total_bytes.load(Ordering::Relaxed),

@@ -157,11 +157,11 @@ fn a_points_export_instances_each_species_point_set() {
 /// nodes are marked so that the file reads back as one plant a tree.
 #[test]
 fn shaped_plants_export_as_bole_and_crown() {
-    use sylva::export_cmd::{Parts, species_parts};
+    use sylva::export_cmd::{Parts, shaped_species, species_parts};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let loaded = sylva::inspect::load(Some(&root.join("data/scenes/irres1/irres1.toml")), 0, 0).unwrap();
     let scene = &loaded.scene;
-    let parts = species_parts(scene);
+    let parts = species_parts(scene, Some(&shaped_species(scene)));
     let rows = sylva::export_cmd::instances(scene, &parts);
     let mut checked = 0;
     for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
@@ -170,8 +170,14 @@ fn shaped_plants_export_as_bole_and_crown() {
         if checked >= 20 {
             break;
         }
-        // This plant's rows: found by its base.
-        let i = rows[k][0].translation.iter().position(|p| glam::Vec3::from(*p) == t.position).unwrap();
+        // This plant's rows (a shaped plant's in the parts after the whole mesh): found by
+        // its base.
+        let at = |part: usize| rows[k][part].translation.iter().position(|p| glam::Vec3::from(*p) == t.position);
+        let Some(i) = at(1) else {
+            assert!(at(0).is_some(), "{}: a plant in no instance set", scene.species[k].name);
+            continue;
+        };
+        assert!(at(0).is_none(), "a plant both whole and in parts");
         let m = |part: usize| {
             let r = &rows[k][part];
             glam::Mat4::from_scale_rotation_translation(
@@ -186,8 +192,8 @@ fn shaped_plants_export_as_bole_and_crown() {
         let slack =
             reach * t.scale * [c, w, st, organ].iter().fold(0.0f32, |a, &f| a.max((f - c).abs().max((f - w).abs())));
         let models = parts[k].models(&scene.species[k].model);
-        for (part, (model, _)) in models.into_iter().enumerate() {
-            let (m, lift) = (m(part), if part == 0 { 0.0 } else { *knee });
+        for (part, (model, _)) in models.into_iter().enumerate().skip(1) {
+            let (m, lift) = (m(part), if part == 1 { 0.0 } else { *knee });
             for p in &model.primitives {
                 let is_organ = p.kind() != sylva_plants::PartKind::Stem;
                 for (v, a) in p.positions.iter().zip(&p.anchors) {
@@ -209,8 +215,10 @@ fn shaped_plants_export_as_bole_and_crown() {
     let glb = sylva::export_cmd::scene_to_glb(scene, 8, "shaped.glb").unwrap();
     let (json, _) = chunks(&glb);
     let crowns = json["nodes"].as_array().unwrap().iter().filter(|n| n["extras"]["sylva"] == "crown").count();
-    assert_eq!(crowns, parts.iter().map(|p| p.count() - 1).sum::<usize>());
-    assert!(parts.iter().any(|p| p.count() == 3), "no trunk through a crown");
+    // The whole meshes have no instances: not in the file.
+    assert_eq!(crowns, parts.iter().map(|p| p.count() - 2).sum::<usize>());
+    assert_eq!(json["nodes"].as_array().unwrap().len(), 1 + parts.iter().map(|p| p.count() - 1).sum::<usize>());
+    assert!(parts.iter().any(|p| p.count() == 4), "no trunk through a crown");
     validate(&glb);
 }
 

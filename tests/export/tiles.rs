@@ -148,7 +148,7 @@ fn a_tileset_holds_every_plant_once_and_every_box_its_content() {
     let dir = std::env::temp_dir().join(format!("sylva-tiles-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let options = TileOptions { leaf: 32.0, points_per_tile: 4096, terrain_cells: 8 };
-    let report = write_tileset(scene, &dir, options).unwrap();
+    let report = write_tileset(scene, None, &dir, options).unwrap();
     assert!(report.levels >= 3, "{report:?}");
     assert_eq!(report.instances as usize, scene.population.len());
     let ts: Value = serde_json::from_slice(&std::fs::read(dir.join("tileset.json")).unwrap()).unwrap();
@@ -220,7 +220,7 @@ fn a_scene_without_a_crs_tiles_in_local_metres() {
     let scene = sylva_scene::Scene::default_scene(300, 2).unwrap();
     let dir = std::env::temp_dir().join(format!("sylva-tiles-local-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let r = write_tileset(&scene, &dir, TileOptions::default()).unwrap();
+    let r = write_tileset(&scene, None, &dir, TileOptions::default()).unwrap();
     assert_eq!(r.instances, 300);
     let ts: Value = serde_json::from_slice(&std::fs::read(dir.join("tileset.json")).unwrap()).unwrap();
     assert!(ts["root"].get("transform").is_none());
@@ -228,8 +228,74 @@ fn a_scene_without_a_crs_tiles_in_local_metres() {
         TileOptions { leaf: 0.5, ..TileOptions::default() },
         TileOptions { terrain_cells: 0, ..TileOptions::default() },
     ] {
-        let e = format!("{:#}", write_tileset(&scene, &dir, bad).unwrap_err());
+        let e = format!("{:#}", write_tileset(&scene, None, &dir, bad).unwrap_err());
         assert_eq!(e.lines().count(), 1, "{e}");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A scene whose GeoPackage inventory and stands stream tiles the same plants as the same
+/// scene resident: the leaves are loaded cell by cell (aligned with the stream cells, so each
+/// once), every plant is instanced once with its transform, and every tile keeps the rules
+/// the walk checks (boxes, errors, point prefixes, budget).
+#[test]
+fn a_streamed_scene_tiles_the_same_plants_as_resident() {
+    use sylva_scene::{StreamMode, parse_scene_with};
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let body = format!(
+        r#"seed = 4
+[terrain]
+heightmap = {:?}
+[[inventory]]
+file = "trees_25832.gpkg"
+columns = {{ species = "Baumart", height = "Hoehe_m", crown = "Krone_m" }}
+[[area]]
+file = "stands_25832.gpkg"
+[[species]]
+name = "Quercus robur"
+builtin = "broadleaf"
+[[species]]
+name = "Fagus sylvatica"
+builtin = "conifer"
+[[species]]
+name = "Corylus avellana"
+builtin = "bush"
+"#,
+        data.join("landscape/dem_i16_lzw.tif").display().to_string()
+    );
+    let load = |mode| parse_scene_with(&body, "test.toml", &data.join("vector"), mode).unwrap();
+    let (resident, streamed) = (load(StreamMode::Off), load(StreamMode::On));
+    assert_eq!(streamed.scene.population.len(), 0, "every source streams");
+    let options = TileOptions { leaf: 64.0, points_per_tile: 2048, terrain_cells: 4 };
+    let mut shown = Vec::new();
+    for (loaded, what) in [(&resident, "resident"), (&streamed, "streamed")] {
+        let dir = std::env::temp_dir().join(format!("sylva-tiles-{what}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let report = write_tileset(&loaded.scene, loaded.stream.as_ref(), &dir, options).unwrap();
+        let ts: Value = serde_json::from_slice(&std::fs::read(dir.join("tileset.json")).unwrap()).unwrap();
+        let mut seen = Seen::default();
+        walk(&dir, &ts["root"], None, options.points_per_tile, &mut seen);
+        assert_eq!(seen.tiles as u64, report.tiles, "{what}");
+        let mut rows: Vec<(String, Vec3, f32)> = seen
+            .instances
+            .into_iter()
+            // A shaped plant's crown and axis rows stand where its bole's do.
+            .filter(|(name, _)| !name.ends_with(" crown") && !name.ends_with(" axis"))
+            .flat_map(|(name, v)| v.into_iter().map(move |(p, _, s)| (name.clone(), p, s.y)))
+            .collect();
+        rows.sort_by(|a, b| (&a.0, a.1.x, a.1.z).partial_cmp(&(&b.0, b.1.x, b.1.z)).unwrap());
+        assert_eq!(rows.len() as u64, report.instances, "{what}");
+        assert_eq!(ts["asset"]["extras"]["plants"].as_u64(), Some(report.instances), "{what}");
+        shown.push(rows);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+    assert_eq!(shown[0].len(), resident.scene.population.len());
+    assert!(shown[0].len() > 300, "{} plants", shown[0].len());
+    assert_eq!(shown[0].len(), shown[1].len());
+    for (a, b) in shown[0].iter().zip(&shown[1]) {
+        assert!(
+            a.0 == b.0 && a.1.distance(b.1) <= 1e-3 && (a.2 - b.2).abs() <= 1e-5 * a.2,
+            "resident {a:?}, streamed {b:?}"
+        );
+    }
 }

@@ -138,8 +138,8 @@ impl SliceMotion {
         if self.seen {
             self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
             self.center_velocity = 0.5 * self.center_velocity + 0.5 * (center - self.center);
-            let turned = (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
+            let turned =
+                (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             self.yaw_velocity = 0.5 * self.yaw_velocity + 0.5 * turned;
         }
         (self.eye, self.center, self.yaw, self.seen) = (eye, center, yaw, true);
