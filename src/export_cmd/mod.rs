@@ -42,8 +42,10 @@ pub struct ExportArgs {
     /// Quads of the terrain grid a side (1..2048; 0: no terrain).
     #[arg(long, default_value_t = 256)]
     pub terrain_cells: u32,
-    /// What a species' mesh is: `full` (its polygons) or `points[:SHARE]` (the first SHARE,
-    /// 0..1, of its randomly ordered point set, as a POINTS primitive with colours and sizes).
+    /// What a species' mesh is: `full` (its polygons), `mixed[:SHARE]` (its stem polygons and
+    /// the first SHARE, 0..1, of its randomly ordered leaf points: Sylva's middle level of
+    /// detail) or `points[:SHARE]` (the first SHARE of its randomly ordered point sets, as a
+    /// POINTS primitive with colours and sizes).
     #[arg(long, default_value = "full")]
     pub lod: ExportLod,
     /// Output GLB.
@@ -113,7 +115,7 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
     anyhow::ensure!(terrain_cells <= 2048, "--terrain-cells {terrain_cells}: at most 2048");
     let parts: Vec<Parts> = match lod {
         ExportLod::Full => species_parts(scene, Some(&shaped_species(scene))),
-        ExportLod::Points(_) => scene.species.iter().map(|_| Parts::Whole).collect(),
+        ExportLod::Mixed(_) | ExportLod::Points(_) => scene.species.iter().map(|_| Parts::Whole).collect(),
     };
     let rows = instances(scene, &parts);
     let names: Vec<Vec<String>> = scene
@@ -136,20 +138,38 @@ pub fn scene_to_glb_with(scene: &Scene, terrain_cells: u32, lod: ExportLod, name
     }
     let points: Vec<_> = match lod {
         ExportLod::Full => Vec::new(),
+        ExportLod::Mixed(share) => scene.lod_sets.iter().map(|s| lod::organ_points(s, share)).collect(),
         ExportLod::Points(share) => scene.lod_sets.iter().map(|s| lod::species_points(s, share)).collect(),
     };
+    // With `mixed`, each species' stem polygons and its leaf points, as two nodes of the same
+    // instances: the first is the plant, the other marked as a part of it.
+    let stems: Vec<Option<PlantModel>> = match lod {
+        ExportLod::Mixed(_) => scene.species.iter().map(|s| lod::stem_model(&s.model)).collect(),
+        _ => Vec::new(),
+    };
+    let leaf_names: Vec<String> = scene.species.iter().map(|s| format!("{} leaves", s.name)).collect();
     for (k, (s, i)) in scene.species.iter().zip(&rows).enumerate() {
         if i.iter().all(Instances::is_empty) {
             continue;
         }
         if let Some(p) = points.get(k) {
-            if !p.is_empty() {
+            let stem = stems.get(k).and_then(Option::as_ref);
+            if let Some(stem) = stem {
                 meshes.push(SceneMesh {
                     name: &s.name,
-                    mesh: MeshSource::Points(p),
+                    mesh: MeshSource::Model(stem),
                     translation: [0.0; 3],
                     instances: Some(&i[0]),
                     role: None,
+                });
+            }
+            if !p.is_empty() {
+                meshes.push(SceneMesh {
+                    name: if stem.is_some() { &leaf_names[k] } else { &s.name },
+                    mesh: MeshSource::Points(p),
+                    translation: [0.0; 3],
+                    instances: Some(&i[0]),
+                    role: stem.is_some().then_some("crown"),
                 });
             }
             continue;

@@ -151,6 +151,61 @@ fn a_points_export_instances_each_species_point_set() {
     validate(&glb);
 }
 
+/// `--lod mixed:SHARE`: each species' stem triangles (exactly the model's) and the first
+/// SHARE of its leaf points, two nodes of the same instances; the file passes the validator
+/// and reads back as one plant a plant.
+#[test]
+fn a_mixed_export_has_stem_polygons_and_leaf_points() {
+    use sylva::export_cmd::ExportLod;
+    let scene = Scene::default_scene(300, 5).unwrap();
+    let glb = sylva::export_cmd::scene_to_glb_with(&scene, 8, ExportLod::Mixed(0.5), "mixed.glb").unwrap();
+    let (json, bin) = chunks(&glb);
+    let (mut plants, mut leaf_nodes) = (0, 0);
+    for node in json["nodes"].as_array().unwrap() {
+        let Some(ext) = node.get("extensions") else { continue };
+        let name = node["name"].as_str().unwrap();
+        let count = |a: &str| {
+            let i = ext["EXT_mesh_gpu_instancing"]["attributes"][a].as_u64().unwrap() as usize;
+            json["accessors"][i]["count"].as_u64().unwrap() as usize
+        };
+        let mesh = &json["meshes"][node["mesh"].as_u64().unwrap() as usize];
+        let prims = mesh["primitives"].as_array().unwrap();
+        if let Some(base) = name.strip_suffix(" leaves") {
+            let k = scene.species.iter().position(|s| s.name == base).unwrap();
+            assert_eq!(node["extras"]["sylva"], "crown", "{name}: a part, not a plant");
+            assert_eq!(prims[0]["mode"], 0, "{name}");
+            let pos: Vec<[f32; 3]> = floats(&json, bin, prims[0]["attributes"]["POSITION"].as_u64().unwrap() as usize);
+            let set = &scene.lod_sets[k].organ_points;
+            assert_eq!(pos.len(), ((set.len() as f32 * 0.5).ceil() as usize).clamp(1, set.len()), "{name}");
+            assert_eq!(pos[0], set[0].position, "{name}: the prefix");
+            leaf_nodes += 1;
+            continue;
+        }
+        let k = scene.species.iter().position(|s| s.name == name).unwrap();
+        let model = &scene.species[k].model;
+        let stem_triangles: usize =
+            model.primitives.iter().filter(|p| p.kind() == sylva_plants::PartKind::Stem).map(|p| p.triangles()).sum();
+        let got: usize = prims
+            .iter()
+            .filter(|p| p.get("mode").is_none_or(|m| m == 4))
+            .map(|p| json["accessors"][p["indices"].as_u64().unwrap() as usize]["count"].as_u64().unwrap() as usize / 3)
+            .sum();
+        if stem_triangles > 0 {
+            assert_eq!(got, stem_triangles, "{name}: the stem polygons");
+        }
+        plants += count("TRANSLATION");
+    }
+    assert_eq!(plants, scene.population.len());
+    assert!(leaf_nodes > 0);
+    validate(&glb);
+    let path = std::env::temp_dir().join(format!("sylva-mixed-{}.glb", std::process::id()));
+    std::fs::write(&path, &glb).unwrap();
+    let (read, _) =
+        sylva_plants::gltf_io::read_placements(&path, &sylva_plants::gltf_io::LoadLimits::default()).unwrap();
+    assert_eq!(read.len(), scene.population.len(), "one plant a plant read back");
+    std::fs::remove_file(&path).ok();
+}
+
 /// Shaped plants (an inventory's measured heights and crowns) export as two instanced parts
 /// cut at the crown base: every vertex of the bole and of the crown lands where Sylva's shape
 /// warp puts it, within the offset a leaf or a branch ring keeps from its anchor; the crown
