@@ -1,6 +1,7 @@
 //! The tileset's quadtree: its options, its squares, and tiles as 3D Tiles JSON.
 
 use glam::Vec3;
+use serde::ser::{Serialize, SerializeMap, SerializeSeq, Serializer};
 use serde_json::{Value, json};
 
 /// How a tileset is cut.
@@ -50,23 +51,61 @@ pub(super) struct Tile {
 }
 
 impl Tile {
-    /// The tile as 3D Tiles JSON. Boxes are in the tileset frame (east, north, up): world
-    /// (x, y, z) = (east, up, south), as glTF's y-up content is turned to 3D Tiles' z-up.
-    pub(super) fn json(&self) -> Value {
+    /// The tile's bounding box in the tileset frame (east, north, up): world (x, y, z) =
+    /// (east, up, south), as glTF's y-up content is turned to 3D Tiles' z-up.
+    fn bounding_box(&self) -> [f32; 12] {
         let c = (self.lo + self.hi) * 0.5;
         let h = ((self.hi - self.lo) * 0.5).max(Vec3::splat(0.01));
-        let mut t = json!({
-            "boundingVolume": { "box": [c.x, -c.z, c.y, h.x, 0.0, 0.0, 0.0, h.z, 0.0, 0.0, 0.0, h.y] },
-            "geometricError": self.error,
-        });
-        if let Some(u) = &self.uri {
-            t["content"] = json!({ "uri": u });
-        }
-        if !self.children.is_empty() {
-            t["children"] = Value::Array(self.children.iter().map(Tile::json).collect());
-        }
-        t
+        [c.x, -c.z, c.y, h.x, 0.0, 0.0, 0.0, h.z, 0.0, 0.0, 0.0, h.y]
     }
+}
+
+/// A tile as 3D Tiles JSON, with `extra` members (the root's refinement and transform),
+/// serialized as it is written: a tileset of 60,000 tiles as a JSON value tree would take
+/// hundreds of megabytes.
+pub(super) struct TileJson<'a> {
+    pub(super) tile: &'a Tile,
+    pub(super) extra: Vec<(&'static str, Value)>,
+}
+
+impl Serialize for TileJson<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let t = self.tile;
+        let mut m = s.serialize_map(None)?;
+        m.serialize_entry("boundingVolume", &json!({ "box": t.bounding_box() }))?;
+        m.serialize_entry("geometricError", &t.error)?;
+        if let Some(u) = &t.uri {
+            m.serialize_entry("content", &json!({ "uri": u }))?;
+        }
+        for (k, v) in &self.extra {
+            m.serialize_entry(k, v)?;
+        }
+        if !t.children.is_empty() {
+            m.serialize_entry("children", &Children(&t.children))?;
+        }
+        m.end()
+    }
+}
+
+struct Children<'a>(&'a [Tile]);
+
+impl Serialize for Children<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(self.0.len()))?;
+        for tile in self.0 {
+            seq.serialize_element(&TileJson { tile, extra: Vec::new() })?;
+        }
+        seq.end()
+    }
+}
+
+/// `tileset.json`.
+#[derive(serde::Serialize)]
+pub(super) struct TilesetJson<'a> {
+    pub(super) asset: Value,
+    #[serde(rename = "geometricError")]
+    pub(super) geometric_error: f32,
+    pub(super) root: TileJson<'a>,
 }
 
 /// A square of the quadtree: level (0 the root), column and row.

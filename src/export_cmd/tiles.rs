@@ -25,7 +25,7 @@ use sylva_scene::{Scene, StreamSources};
 
 use super::parts::{Parts, shaped_species, species_parts};
 use super::tile_rows::{LeafRows, Row, leaf_grid};
-use super::tile_tree::{Square, Tile, VIEWER_SSE_PX};
+use super::tile_tree::{Square, Tile, TileJson, TilesetJson, VIEWER_SSE_PX};
 pub use super::tile_tree::{TileOptions, TilesReport};
 use crate::output::{write_bytes, write_png};
 
@@ -382,8 +382,7 @@ pub fn write_tileset(
     let plants = root.plants;
     let root = root.tile;
     tiler.bar.finish_and_clear();
-    let mut root_json = root.json();
-    root_json["refine"] = json!("REPLACE");
+    let mut extra = vec![("refine", json!("REPLACE"))];
     let mut asset_extras = json!({
         "crs": scene.frame.crs,
         "origin": [scene.frame.origin.0, scene.frame.origin.1],
@@ -393,7 +392,7 @@ pub fn write_tileset(
     });
     match scene.frame.placement() {
         Ok(p) => {
-            root_json["transform"] = json!(p.to_ecef.to_vec());
+            extra.push(("transform", json!(p.to_ecef.to_vec())));
             asset_extras["lon_lat"] = json!([p.lon_lat.0, p.lon_lat.1]);
             asset_extras["convergence_deg"] = json!(p.convergence_deg);
             asset_extras["scale_factor"] = json!(p.scale_factor);
@@ -402,12 +401,13 @@ pub fn write_tileset(
             eprintln!("note: {e:#}; the tileset stays in local metres (no root transform)");
         }
     }
-    let tileset = json!({
-        "asset": { "version": "1.1", "generator": "sylva", "extras": asset_extras },
-        "geometricError": (root.error * 2.0).max(tiler.side),
-        "root": root_json,
-    });
-    tiler.write("tileset.json", &serde_json::to_vec_pretty(&tileset)?)?;
+    let tileset = TilesetJson {
+        asset: json!({ "version": "1.1", "generator": "sylva", "extras": asset_extras }),
+        geometric_error: (root.error * 2.0).max(tiler.side),
+        root: TileJson { tile: &root, extra },
+    };
+    // Compact: a large tileset's JSON is tens of megabytes.
+    tiler.write("tileset.json", &serde_json::to_vec(&tileset)?)?;
     Ok(TilesReport {
         tiles: tiler.tiles.load(Ordering::Relaxed),
         levels: tiler.levels,
