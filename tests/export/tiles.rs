@@ -240,30 +240,9 @@ fn a_scene_without_a_crs_tiles_in_local_metres() {
 /// the walk checks (boxes, errors, point prefixes, budget).
 #[test]
 fn a_streamed_scene_tiles_the_same_plants_as_resident() {
-    use sylva_scene::{StreamMode, parse_scene_with};
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let body = format!(
-        r#"seed = 4
-[terrain]
-heightmap = {:?}
-[[inventory]]
-file = "trees_25832.gpkg"
-columns = {{ species = "Baumart", height = "Hoehe_m", crown = "Krone_m" }}
-[[area]]
-file = "stands_25832.gpkg"
-[[species]]
-name = "Quercus robur"
-builtin = "broadleaf"
-[[species]]
-name = "Fagus sylvatica"
-builtin = "conifer"
-[[species]]
-name = "Corylus avellana"
-builtin = "bush"
-"#,
-        data.join("landscape/dem_i16_lzw.tif").display().to_string()
-    );
-    let load = |mode| parse_scene_with(&body, "test.toml", &data.join("vector"), mode).unwrap();
+    use sylva_scene::{StreamMode, load_scene_file_with};
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/vector/park_streamed.toml");
+    let load = |mode| load_scene_file_with(&file, mode).unwrap();
     let (resident, streamed) = (load(StreamMode::Off), load(StreamMode::On));
     assert_eq!(streamed.scene.population.len(), 0, "every source streams");
     let options = TileOptions { leaf: 64.0, points_per_tile: 2048, terrain_cells: 4 };

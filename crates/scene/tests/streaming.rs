@@ -148,28 +148,7 @@ fn cells_filled_in_any_order_are_the_whole_stand_seamless() {
 }
 
 fn park(mode: StreamMode) -> LoadedScene {
-    let body = format!(
-        r#"seed = 4
-[terrain]
-heightmap = {:?}
-[[inventory]]
-file = "trees_25832.gpkg"
-columns = {{ species = "Baumart", height = "Hoehe_m", crown = "Krone_m" }}
-[[area]]
-file = "stands_25832.gpkg"
-[[species]]
-name = "Quercus robur"
-builtin = "broadleaf"
-[[species]]
-name = "Fagus sylvatica"
-builtin = "conifer"
-[[species]]
-name = "Corylus avellana"
-builtin = "bush"
-"#,
-        dem()
-    );
-    parse_scene_with(&body, "test.toml", &vector(""), mode).unwrap()
+    sylva_scene::load_scene_file_with(&vector("park_streamed.toml"), mode).unwrap()
 }
 
 fn sorted(mut v: Vec<(Transform, SpeciesId)>) -> Vec<(Transform, SpeciesId)> {
