@@ -82,6 +82,22 @@ impl<'a> Tiler<'a> {
         let (grid, aligned) = leaf_grid(terrain, options.leaf, stream.map(|s| (&**s, &scene.frame)));
         let levels = grid.count.trailing_zeros() + 1;
         let (corner, side) = (grid.corner, grid.count as f32 * grid.leaf);
+        // (A grid exactly the terrain's side may end a rounding short of it.)
+        let (far_x, far_z) = (corner.x + side + 1e-3 * grid.leaf, corner.y + side + 1e-3 * grid.leaf);
+        anyhow::ensure!(
+            far_x >= terrain.1.x && far_z >= terrain.1.y,
+            "--tile-size {}: over {} leaves a side would be needed for the terrain; choose larger tiles",
+            options.leaf,
+            grid.count
+        );
+        if (grid.leaf - options.leaf).abs() > 1e-3 {
+            eprintln!(
+                "note: leaf tiles of {} m, a whole number of the scene's {} m stream cells (--tile-size {})",
+                grid.leaf,
+                stream.map_or(0.0, |s| s.cell_size()),
+                options.leaf
+            );
+        }
         let leaves = LeafRows::new(scene, &grid, stream.zip(aligned));
         // Streamed plants are not known before they are read: a species that may be shaped
         // gets its parts besides its whole mesh.
