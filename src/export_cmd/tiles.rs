@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
 use serde_json::json;
-use sylva_plants::gltf_io::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
+use sylva_plants::gltf_io::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, instance_bytes, scene_glb};
 use sylva_plants::{PartKind, PlantModel};
 use sylva_scene::{Scene, StreamSources};
 
@@ -247,6 +247,8 @@ impl<'a> Tiler<'a> {
         let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
         let mut meshes = vec![self.terrain_mesh(&patch, origin)];
         let instances = self.instances(rows, origin);
+        let sets: Vec<&Instances> = instances.iter().flatten().filter(|i| !i.is_empty()).collect();
+        self.instance_bytes.fetch_add(instance_bytes(&sets), Ordering::Relaxed);
         for (k, sets) in instances.iter().enumerate() {
             for (part, i) in sets.iter().enumerate() {
                 if i.is_empty() {
@@ -260,7 +262,6 @@ impl<'a> Tiler<'a> {
                     instances: Some(i),
                     role: Parts::role(part),
                 });
-                self.instance_bytes.fetch_add(i.len() as u64 * 40, Ordering::Relaxed);
             }
         }
         let extras = json!({ "tile": [s.level, s.x, s.z], "plants": rows.len() });

@@ -270,6 +270,20 @@ fn shaped_plants_export_as_bole_and_crown() {
     let glb = sylva::export_cmd::scene_to_glb(scene, 8, "shaped.glb").unwrap();
     let (json, _) = chunks(&glb);
     let crowns = json["nodes"].as_array().unwrap().iter().filter(|n| n["extras"]["sylva"] == "crown").count();
+    // A shaped plant's parts share their rotation rows, its crown and axis their
+    // translations: one accessor each.
+    let attr = |n: &serde_json::Value, a: &str| n["extensions"]["EXT_mesh_gpu_instancing"]["attributes"][a].as_u64();
+    let nodes = json["nodes"].as_array().unwrap();
+    for crown in nodes.iter().filter(|n| n["name"].as_str().is_some_and(|s| s.ends_with(" crown"))) {
+        let species = crown["name"].as_str().unwrap().trim_end_matches(" crown");
+        let bole = nodes.iter().find(|n| n["name"] == species && n.get("extensions").is_some()).unwrap();
+        assert_eq!(attr(crown, "ROTATION"), attr(bole, "ROTATION"), "{species}");
+        assert_ne!(attr(crown, "SCALE"), attr(bole, "SCALE"), "{species}");
+        if let Some(axis) = nodes.iter().find(|n| n["name"] == format!("{species} axis")) {
+            assert_eq!(attr(axis, "TRANSLATION"), attr(crown, "TRANSLATION"), "{species}");
+            assert_eq!(attr(axis, "ROTATION"), attr(bole, "ROTATION"), "{species}");
+        }
+    }
     // The whole meshes have no instances: not in the file.
     assert_eq!(crowns, parts.iter().map(|p| p.count() - 2).sum::<usize>());
     assert_eq!(json["nodes"].as_array().unwrap().len(), 1 + parts.iter().map(|p| p.count() - 1).sum::<usize>());

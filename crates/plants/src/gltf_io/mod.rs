@@ -18,7 +18,7 @@ pub use extensions::{Extensions, IGNORED, SUPPORTED};
 pub use import::{load_gltf, load_gltf_slice, load_gltf_with};
 pub use material::check_part_map;
 pub use placements::{Placement, read_placements};
-pub use scene_glb::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, scene_glb};
+pub use scene_glb::{Instances, MeshSource, PointCloud, SceneMesh, SharedMesh, instance_bytes, scene_glb};
 
 use crate::model::PartKind;
 

@@ -140,6 +140,26 @@ fn shift(v: &mut Value, base: usize) {
     }
 }
 
+/// Instance attribute arrays written into one GLB so far: (type, with bounds), the rows, the
+/// accessor. Nodes whose rows are equal share one accessor: a shaped plant's parts share
+/// their rotations, its crown and the trunk through it their translations.
+type Written = Vec<((&'static str, bool), Vec<f32>, usize)>;
+
+/// Bytes of instance attributes [`scene_glb`] writes for these sets in one GLB: each set's
+/// translation (12 B a row), rotation (16 B) and scale (12 B), an array equal to an earlier
+/// one's of the same attribute written once.
+pub fn instance_bytes(sets: &[&Instances]) -> u64 {
+    let mut bytes = 0u64;
+    for (k, i) in sets.iter().enumerate() {
+        let before = &sets[..k];
+        let n = i.len() as u64;
+        bytes += 12 * n * u64::from(!before.iter().any(|b| b.translation == i.translation));
+        bytes += 16 * n * u64::from(!before.iter().any(|b| b.rotation == i.rotation));
+        bytes += 12 * n * u64::from(!before.iter().any(|b| b.scale == i.scale));
+    }
+    bytes
+}
+
 impl GlbBuilder {
     /// Adds a shared mesh read from `uri`: its views on a buffer of their own, its
     /// accessors, materials and images renumbered after this GLB's.
@@ -202,8 +222,26 @@ impl GlbBuilder {
         Ok(self.meshes.len() - 1)
     }
 
+    /// An instance attribute's accessor: the one already written when an earlier node of
+    /// this GLB had the same rows (`written`), else a new one.
+    fn instance_accessor<const N: usize>(
+        &mut self,
+        written: &mut Written,
+        data: &[[f32; N]],
+        kind: &'static str,
+        bounds: bool,
+    ) -> usize {
+        let flat = data.as_flattened();
+        if let Some(&(_, _, a)) = written.iter().find(|(k, d, _)| *k == (kind, bounds) && d.as_slice() == flat) {
+            return a;
+        }
+        let a = self.w.floats(data, kind, bounds, None);
+        written.push(((kind, bounds), flat.to_vec(), a));
+        a
+    }
+
     /// A node showing `mesh` at `translation`, instanced when `instances` are given.
-    fn node(&mut self, mesh: usize, m: &SceneMesh) -> Result<(), String> {
+    fn node(&mut self, mesh: usize, m: &SceneMesh, written: &mut Written) -> Result<(), String> {
         let mut node = json!({ "mesh": mesh, "name": m.name });
         if m.translation != [0.0; 3] {
             node["translation"] = json!(m.translation.to_vec());
@@ -213,9 +251,9 @@ impl GlbBuilder {
             if i.rotation.len() != n || i.scale.len() != n || n == 0 {
                 return Err(format!("{}: instance rows differ in length or are none", m.name));
             }
-            let t = self.w.floats(&i.translation, "VEC3", true, None);
-            let r = self.w.floats(&i.rotation, "VEC4", false, None);
-            let s = self.w.floats(&i.scale, "VEC3", false, None);
+            let t = self.instance_accessor(written, &i.translation, "VEC3", true);
+            let r = self.instance_accessor(written, &i.rotation, "VEC4", false);
+            let s = self.instance_accessor(written, &i.scale, "VEC3", false);
             node["extensions"] =
                 json!({ "EXT_mesh_gpu_instancing": { "attributes": { "TRANSLATION": t, "ROTATION": r, "SCALE": s } } });
             self.uses("EXT_mesh_gpu_instancing");
@@ -236,6 +274,7 @@ pub fn scene_glb(meshes: &[SceneMesh], extras: Value, name: &str) -> Result<Vec<
     let err = |why: String| PlantError::Gltf { file: name.to_string(), why };
     let mut b = GlbBuilder::new(Images::Embedded);
     b.masks_unmipped = true;
+    let mut written = Vec::new();
     for m in meshes {
         let mesh = match m.mesh {
             MeshSource::Model(model) => b.mesh(model).map_err(err)?,
@@ -248,7 +287,7 @@ pub fn scene_glb(meshes: &[SceneMesh], extras: Value, name: &str) -> Result<Vec<
             }
             MeshSource::Points(points) => b.points(m.name, points).map_err(err)?,
         };
-        b.node(mesh, m).map_err(err)?;
+        b.node(mesh, m, &mut written).map_err(err)?;
     }
     b.finish(extras).map_err(err)
 }
