@@ -224,8 +224,10 @@ impl Renderer {
         let mut plans = Vec::with_capacity(n);
         // Each reused cascade's frames left before its slice would leave its map.
         let mut left: Vec<(usize, f64)> = Vec::new();
+        let all_points: Vec<Vec<Vec3>> =
+            (0..n).map(|k| shadow_fit::slice_points(c, nears[k], fars[k], heights)).collect();
         for k in 0..n {
-            let points = shadow_fit::slice_points(c, nears[k], fars[k], heights);
+            let points = &all_points[k];
             // How far the slice's part reaches from a cached map's centre.
             let reach_from =
                 |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
@@ -258,13 +260,12 @@ impl Renderer {
                 });
                 continue;
             }
-            plans.push(self.refit(k, settings, key, (slice(k), &points), (nears[k], fars[k])));
+            plans.push(self.refit(k, settings, key, (slice(k), points), (nears[k], fars[k])));
         }
         if !plans.iter().any(|p| p.redraw)
             && let Some(k) = early_redraw(left)
         {
-            let points = shadow_fit::slice_points(c, nears[k], fars[k], heights);
-            plans[k] = self.refit(k, settings, key, (slice(k), &points), (nears[k], fars[k]));
+            plans[k] = self.refit(k, settings, key, (slice(k), &all_points[k]), (nears[k], fars[k]));
         }
         ShadowPlan { cascades: plans }
     }
@@ -290,16 +291,21 @@ impl Renderer {
         let motion = self.shadow_motion.get(k).copied().unwrap_or_default();
         // Frames a map around a sphere of `radius` lasts at `speed` (metres a frame).
         let life = |radius: f32, speed: f64| (1.0 + LEAD) * (radius * (reach - 1.0)) as f64 / speed.max(1e-9);
-        let turn = motion.yaw_velocity * SWEEP_FRAMES;
-        let swept = shadow_fit::sweep_sphere(points, turn as f32);
         let tight = life(sphere.1, motion.center_velocity.length());
-        // A swept map lasts through its turn (any turn from half a turn on) or until the
-        // walker leaves it.
-        let turn_life = if turn.abs() >= std::f64::consts::PI { f64::INFINITY } else { SWEEP_FRAMES };
-        let swept_life = turn_life.min(life(swept.1, motion.eye_velocity.length()));
-        let turning = tight < TURN_FRAMES && swept_life > 2.0 * tight;
-        let ((slice_center, slice_radius), velocity) =
-            if turning { (swept, motion.eye_velocity) } else { (sphere, motion.center_velocity) };
+        // A map that would outlive TURN_FRAMES needs no sweep. A swept map lasts through its
+        // turn (any turn from half a turn on) or until the walker leaves it.
+        let swept = (tight < TURN_FRAMES)
+            .then(|| {
+                let turn = motion.yaw_velocity * SWEEP_FRAMES;
+                let swept = shadow_fit::sweep_sphere(points, turn as f32);
+                let turn_life = if turn.abs() >= std::f64::consts::PI { f64::INFINITY } else { SWEEP_FRAMES };
+                (swept, turn_life.min(life(swept.1, motion.eye_velocity.length())))
+            })
+            .filter(|&(_, swept_life)| swept_life > 2.0 * tight);
+        let ((slice_center, slice_radius), velocity) = match swept {
+            Some((swept, _)) => (swept, motion.eye_velocity),
+            None => (sphere, motion.center_velocity),
+        };
         let texel = 2.0 * slice_radius * reach / self.shadow.size as f32;
         let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
         // Walking straight on, the slice leaves the map when the eye has moved this far.
