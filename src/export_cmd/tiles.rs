@@ -194,11 +194,7 @@ impl<'a> Tiler<'a> {
             tiles.push(c.tile);
         }
         let (counts, share) = self.counts(&rows, share);
-        let mut tile = self.content_points(s, (lo, hi), (&rows, &counts, share), plants, tiles)?;
-        for c in &tile.children {
-            tile.lo = tile.lo.min(c.lo);
-            tile.hi = tile.hi.max(c.hi);
-        }
+        let tile = self.content_points(s, (lo, hi), (&rows, &counts, share), plants, tiles)?;
         let kept = rows.into_iter().zip(&counts).filter(|(_, n)| **n > 0).map(|(r, _)| r).collect();
         Ok(Some(Built { tile, kept, share, total_points, plants }))
     }
@@ -237,14 +233,7 @@ impl<'a> Tiler<'a> {
 
     /// Writes a leaf's GLB: its terrain patch and its plants instanced.
     fn content(&self, s: Square, lo: Vec2, hi: Vec2, rows: &[Row], children: Vec<Tile>) -> Result<Tile> {
-        let centre = (lo + hi) * 0.5;
-        let origin = Vec3::new(centre.x, 0.0, centre.y);
-        let (patch, _, (ylo, yhi)) = self.patch(lo, hi);
-        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
-        for r in rows {
-            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
-        }
-        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
+        let (origin, patch, _, bounds) = self.tile_base(lo, hi, rows.iter());
         let mut meshes = vec![self.terrain_mesh(&patch, origin)];
         let instances = self.instances(rows, origin);
         let sets: Vec<&Instances> = instances.iter().flatten().filter(|i| !i.is_empty()).collect();
@@ -264,10 +253,7 @@ impl<'a> Tiler<'a> {
                 });
             }
         }
-        let extras = json!({ "tile": [s.level, s.x, s.z], "plants": rows.len() });
-        self.write(&name, &scene_glb(&meshes, extras, &name)?)?;
-        self.tiles.fetch_add(1, Ordering::Relaxed);
-        Ok(Tile { lo: bounds.0, hi: bounds.1, error: 0.0, uri: Some(name), children })
+        self.write_tile(s, &meshes, rows.len() as u64, (bounds, 0.0), children)
     }
 
     /// Writes a coarser tile's GLB: its terrain patch and the points of `rows` (`counts` of
@@ -280,14 +266,8 @@ impl<'a> Tiler<'a> {
         plants: u64,
         children: Vec<Tile>,
     ) -> Result<Tile> {
-        let centre = (lo + hi) * 0.5;
-        let origin = Vec3::new(centre.x, 0.0, centre.y);
-        let (patch, ground_error, (ylo, yhi)) = self.patch(lo, hi);
-        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
-        for (r, _) in rows.iter().zip(counts).filter(|(_, n)| **n > 0) {
-            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
-        }
-        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
+        let shown = rows.iter().zip(counts).filter(|(_, n)| **n > 0).map(|(r, _)| r);
+        let (origin, patch, ground_error, bounds) = self.tile_base(lo, hi, shown);
         let mut meshes = vec![self.terrain_mesh(&patch, origin)];
         let (points, size) = self.points(rows, counts, share, origin);
         if !points.is_empty() {
@@ -301,10 +281,43 @@ impl<'a> Tiler<'a> {
         }
         let own = (size * self.error_per_metre).max(ground_error);
         let error = children.iter().map(|c| c.error * 1.001).fold(own, f32::max);
+        self.write_tile(s, &meshes, plants, (bounds, error), children)
+    }
+
+    /// What a tile's GLB starts from: its origin (the rectangle's centre on the ground), its
+    /// terrain patch, the patch's height error, and a box holding the patch and the `shown`
+    /// plants.
+    fn tile_base<'r>(
+        &self,
+        lo: Vec2,
+        hi: Vec2,
+        shown: impl Iterator<Item = &'r Row>,
+    ) -> (Vec3, PlantModel, f32, (Vec3, Vec3)) {
+        let centre = (lo + hi) * 0.5;
+        let (patch, ground_error, (ylo, yhi)) = self.patch(lo, hi);
+        let mut bounds = (Vec3::new(lo.x, ylo, lo.y), Vec3::new(hi.x, yhi, hi.y));
+        for r in shown {
+            bounds = (bounds.0.min(r.lo), bounds.1.max(r.hi));
+        }
+        (Vec3::new(centre.x, 0.0, centre.y), patch, ground_error, bounds)
+    }
+
+    /// Writes a tile's GLB, named after its square; gives the tile, its box grown to hold
+    /// its children's.
+    fn write_tile(
+        &self,
+        s: Square,
+        meshes: &[SceneMesh],
+        plants: u64,
+        ((lo, hi), error): ((Vec3, Vec3), f32),
+        children: Vec<Tile>,
+    ) -> Result<Tile> {
+        let name = format!("t{}_{}_{}.glb", s.level, s.x, s.z);
         let extras = json!({ "tile": [s.level, s.x, s.z], "plants": plants });
-        self.write(&name, &scene_glb(&meshes, extras, &name)?)?;
+        self.write(&name, &scene_glb(meshes, extras, &name)?)?;
         self.tiles.fetch_add(1, Ordering::Relaxed);
-        Ok(Tile { lo: bounds.0, hi: bounds.1, error, uri: Some(name), children })
+        let (lo, hi) = children.iter().fold((lo, hi), |(a, b), c| (a.min(c.lo), b.max(c.hi)));
+        Ok(Tile { lo, hi, error, uri: Some(name), children })
     }
 
     fn terrain_mesh<'m>(&self, patch: &'m PlantModel, origin: Vec3) -> SceneMesh<'m> {
