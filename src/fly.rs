@@ -58,6 +58,11 @@ pub struct FlyArgs {
     /// draw it every frame; see `bench frame`).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub shadow_cache: crate::Switch,
+    /// Leave out plants hidden behind the crowns and trunks in front of them, in the view
+    /// and the shadow maps, and thin plants partly outside the frame (`auto`: where the
+    /// scene streams; see `bench lod --occlusion`).
+    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
+    pub occlusion: crate::Occlusion,
     /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
     #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
     pub aa: crate::Aa,
@@ -211,7 +216,12 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     }
     let mut loaded = LoadedScene::load_with(a.scene.as_deref(), a.plants, a.stream.mode())?;
     let gpu = Gpu::headless()?;
-    let lod = LodSettings { quality: a.quality, viewport_height: a.height as f32, ..Default::default() };
+    let lod = LodSettings {
+        quality: a.quality,
+        viewport_height: a.height as f32,
+        occlusion: a.occlusion.resolve(loaded.stream.is_some()),
+        ..Default::default()
+    };
     let config = FramesConfig::new(a.width, a.height)
         .lod(lod)
         .hdr(a.hdr.on())

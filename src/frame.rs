@@ -12,7 +12,7 @@ use sylva_lighting::{
 };
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
-    CasterLight, FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform,
+    CasterLight, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector, SpeciesId, TerrainTiles, Transform,
 };
 
 use sylva_scene::Scene;
@@ -394,6 +394,8 @@ pub fn draw_frame_timed(
             eye_margin: c.caster_margin,
             nearest: c.near,
             texel: c.fit.texel_world,
+            // The map's matrix takes positions relative to this frame's eye.
+            projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);

@@ -51,6 +51,29 @@ impl Switch {
     }
 }
 
+/// Occlusion by coverage (`LodSettings::occlusion`), for `--occlusion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Occlusion {
+    /// On where the scene streams (a landscape's dense forests), off for a resident scene.
+    Auto,
+    /// Leave out plants hidden behind the crowns and trunks in front of them, in the view and
+    /// the shadow maps, and thin plants partly outside the frame.
+    On,
+    /// Draw every plant in the frustum with the points its size asks for.
+    Off,
+}
+
+impl Occlusion {
+    /// Whether occlusion is on for a scene that streams (`streamed`) or not.
+    pub fn resolve(self, streamed: bool) -> bool {
+        match self {
+            Occlusion::Auto => streamed,
+            Occlusion::On => true,
+            Occlusion::Off => false,
+        }
+    }
+}
+
 /// Streaming of a scene's sources, for `--stream`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum StreamChoice {

@@ -56,6 +56,10 @@ pub struct RenderArgs {
     /// Draw every visible plant with full polygons (the LOD reference).
     #[arg(long)]
     pub no_lod: bool,
+    /// Leave out plants hidden behind the crowns and trunks in front of them and thin
+    /// plants partly outside the frame (`auto`: off, as a still's scene is resident).
+    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
+    pub occlusion: crate::Occlusion,
     /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub hdr: crate::Switch,
@@ -193,7 +197,12 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
     settings.effects = effects;
     settings.falloff_override = falloff;
-    let lod = LodSettings { quality: a.quality, enabled: !a.no_lod, ..Default::default() };
+    let lod = LodSettings {
+        quality: a.quality,
+        enabled: !a.no_lod,
+        occlusion: a.occlusion.resolve(false),
+        ..Default::default()
+    };
     settings.exposure = exposure;
     settings.view = a.view.debug_view();
     let mut config =

@@ -18,6 +18,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         no_frames: false,
         hdr: sylva::Switch::On,
         shadow_cache: sylva::Switch::On,
+        occlusion: sylva::Occlusion::Auto,
         aa: sylva::Aa::None,
         ground: sylva::Switch::On,
         video: None,

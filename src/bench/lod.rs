@@ -64,6 +64,10 @@ pub struct LodArgs {
     /// `bench ground` measures the grass).
     #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
     pub ground: crate::Switch,
+    /// Leave out plants hidden behind others and thin plants partly outside the frame
+    /// (`auto`: off, the default scene is resident).
+    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
+    pub occlusion: crate::Occlusion,
 }
 
 #[derive(Serialize, Clone)]
@@ -194,7 +198,8 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let gpu = Gpu::headless()?;
     let aspect = a.width as f32 / a.height as f32;
     let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
-    let base = LodSettings { viewport_height: a.height as f32, ..Default::default() };
+    let base =
+        LodSettings { viewport_height: a.height as f32, occlusion: a.occlusion.resolve(false), ..Default::default() };
     let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).aa(a.aa);
     let mut frames = Frames::new(&gpu, &scene, &config)?;
     let dir = a.json.with_extension("");
@@ -298,6 +303,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         "height": a.height,
         "timing": "wall time of cull + LOD + render + submit + device wait, median",
         "aa": a.aa,
+        "occlusion": a.occlusion.resolve(false),
         "settings": &settings,
         "popping": {
             "frames": a.path_frames,

@@ -40,6 +40,10 @@ pub struct StreamArgs {
     /// Views of the walk compared with the resident render (sizes up to 2 M plants).
     #[arg(long, default_value_t = 4)]
     pub compare_views: usize,
+    /// Occlusion by coverage in every row (the reference's and the resident comparison's
+    /// too, so that each row draws with the same settings).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub occlusion: crate::Switch,
     /// Report file.
     #[arg(long, default_value = "bench_stream.json")]
     pub json: PathBuf,
@@ -123,6 +127,7 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
             .args(["--frames", &a.frames.to_string(), "--width", &a.width.to_string()])
             .args(["--height", &a.height.to_string()])
             .args(["--compare-views", &a.compare_views.to_string()])
+            .args(["--occlusion", if a.occlusion.on() { "on" } else { "off" }])
             .stderr(std::process::Stdio::inherit())
             .output()
             .context("running a landscape in its own process")?;
@@ -138,7 +143,8 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
         rows.push(row);
     }
     let gpu = Gpu::headless()?;
-    write_report(&a.json, &gpu.describe(), &rows, serde_json::json!({ "frames": a.frames }))?;
+    let extra = serde_json::json!({ "frames": a.frames, "occlusion": a.occlusion.on() });
+    write_report(&a.json, &gpu.describe(), &rows, extra)?;
     eprintln!("wrote {}", a.json.display());
     Ok(())
 }
@@ -155,7 +161,12 @@ fn camera(loaded: &LoadedScene, a: &StreamArgs, i: usize, reach: Option<f64>) ->
 }
 
 fn config(loaded: &LoadedScene, a: &StreamArgs) -> FramesConfig {
-    FramesConfig::new(a.width, a.height).cell_size(loaded.cell_size).shadows(&loaded.shadows).shadow_cache(true)
+    let lod = sylva_population::LodSettings { occlusion: a.occlusion.on(), ..Default::default() };
+    FramesConfig::new(a.width, a.height)
+        .lod(lod)
+        .cell_size(loaded.cell_size)
+        .shadows(&loaded.shadows)
+        .shadow_cache(true)
 }
 
 /// One landscape in this process: loaded streamed (the reference resident), flown, measured.

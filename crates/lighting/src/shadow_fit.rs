@@ -240,6 +240,11 @@ mod tests {
         assert!(!fit.frustum.intersects_sphere(p - l * 200.0, 0.0));
         let clip = fit.view_proj_rel * (p - cam.eye).extend(1.0);
         assert!(clip.x.abs() <= 1.0 && clip.y.abs() <= 1.0 && (0.0..=1.0).contains(&clip.z));
+        // Depth grows away from the sun (the casters' occlusion orders by it, nearest the
+        // sun first), and the map is orthographic (w = 1).
+        let lifted = fit.view_proj_rel * (p + l * 20.0 - cam.eye).extend(1.0);
+        assert!(lifted.z < clip.z, "{} !< {}", lifted.z, clip.z);
+        assert!((clip.w - 1.0).abs() < 1e-6);
     }
 
     fn camera() -> Camera {

@@ -118,6 +118,10 @@ pub struct FrameDraws {
     pub cells: Vec<CellDraw>,
     /// Ground vegetation tiles (empty without a ground cover, and in the shadow pass).
     pub ground: crate::ground::GroundDraws,
+    /// Plants in view (or in the light's volume) left out as hidden behind others.
+    pub hidden: usize,
+    /// Far cells in view left out as hidden.
+    pub hidden_cells: usize,
 }
 
 impl FrameDraws {
@@ -141,6 +145,8 @@ impl FrameDraws {
         }
         self.cells.clear();
         self.ground.tiles.clear();
+        self.hidden = 0;
+        self.hidden_cells = 0;
     }
 }
 

@@ -61,7 +61,10 @@ pub use corridor::Corridor;
 pub use cull::PlantIndex;
 pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible};
 pub use heightfield::{Heightfield, MAX_SAMPLES};
-pub use lod::{CasterLight, Cells, CullMode, Lod, LodSettings, LodSpecies};
+pub use lod::{
+    CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode, HIDDEN_BELOW, Lod, LodSettings, LodSpecies, NdcRect,
+    Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
+};
 pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};
 pub use terrain::{Terrain, TerrainMesh};

@@ -9,8 +9,12 @@ use crate::world::{Population, SpeciesId, Transform, WorldSphere};
 
 mod casters;
 mod cells;
+mod coverage;
 pub use casters::CasterLight;
 pub use cells::Cells;
+pub use coverage::{
+    CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
+};
 
 /// What LOD selection needs to know of a species.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +59,11 @@ pub struct LodSettings {
     pub hysteresis: f32,
     /// Set to false to draw every visible plant with full polygons (the reference).
     pub enabled: bool,
+    /// Plants and far cells hidden behind the crowns and trunks in front of them (front to
+    /// back, by the coverage of a coarse grid: [`CoverageGrid`]) are not drawn, in the view
+    /// and in the shadow maps, and a plant partly outside the frame gets the points of its
+    /// crown's part inside. Off by default (every plant in the frustum, its whole count).
+    pub occlusion: bool,
 }
 
 impl Default for LodSettings {
@@ -66,6 +75,7 @@ impl Default for LodSettings {
             cell_distance: 220.0,
             hysteresis: 0.12,
             enabled: true,
+            occlusion: false,
         }
     }
 }
@@ -92,6 +102,9 @@ pub struct Lod {
     prev: Vec<u8>,
     far_cells: Vec<bool>,
     visible: Vec<u32>,
+    /// The visible slots with their depth, front to back when occlusion is on.
+    order: Vec<(f32, u32)>,
+    coverage: CoverageGrid,
 }
 
 /// Screen radius in pixels of a sphere at a distance.
@@ -117,6 +130,8 @@ impl Lod {
             prev: Vec::new(),
             far_cells: Vec::new(),
             visible: Vec::new(),
+            order: Vec::new(),
+            coverage: CoverageGrid::default(),
         }
     }
 
@@ -252,14 +267,31 @@ impl Lod {
         if self.prev.len() < self.cells.slot_cell.len() {
             self.prev.resize(self.cells.slot_cell.len(), u8::MAX);
         }
-        let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
-        let view = q.view();
+        let occlusion = self.settings.occlusion && !brute;
+        let proj = Projector { clip: camera.projection() * camera.view_rotation(), origin: eye, ortho: false };
+        self.order.clear();
         for &slot in &self.visible {
             let cell = self.cells.slot_cell.get(slot as usize).copied().unwrap_or(u32::MAX);
             if cell != u32::MAX && self.far_cells[cell as usize] {
                 continue;
             }
+            let depth = if occlusion { index.sphere(slot).truncate().distance(eye) } else { 0.0 };
+            self.order.push((depth, slot));
+        }
+        if occlusion {
+            // Nearest first: each plant is tested against the crowns in front of it.
+            self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            self.coverage.reset(camera.aspect);
+        }
+        let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
+        let view = q.view();
+        for k in 0..self.order.len() {
+            let slot = self.order[k].1;
             let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
+            if occlusion && self.hidden(pop, *sid, t, w, &proj) {
+                out.hidden += 1;
+                continue;
+            }
             let Some(spec) = self.species.get(sid.0 as usize).copied() else { continue };
             let dist = w.center.distance(eye);
             let px = screen_radius(w.radius, dist, px_per_rad);
@@ -268,9 +300,57 @@ impl Lod {
             if let Some(p) = self.prev.get_mut(slot as usize) {
                 *p = rep as u8;
             }
-            let (counts, point_scale) = self.counts(&spec, px, rep);
+            // A plant partly outside the frame gets the points of its part inside, larger (a
+            // share of at least one sample in 64: a crown seen at all keeps some points).
+            let share = if occlusion { self.crown_share(pop, *sid, t, w, &proj).max(1.0 / 64.0) } else { 1.0 };
+            let (counts, point_scale) = self.counts(&spec, px * share.sqrt(), rep);
             let inst = Instance { transform: *t, sphere: *w, counts, point_scale };
             out.species[sid.0 as usize].list_mut(rep).push(inst);
+            if occlusion {
+                self.occlude(pop, *sid, t, &proj);
+            }
+        }
+        if occlusion {
+            // Far cells lie behind the near plants; each is tested against them.
+            let (cells, coverage) = (&self.cells, &self.coverage);
+            let before = out.cells.len();
+            out.cells.retain(|c| {
+                let (lo, hi) = cells.bounds(c.cell);
+                !proj.aabb(lo, hi).is_some_and(|r| coverage.hidden(&r))
+            });
+            out.hidden_cells += before - out.cells.len();
+        }
+    }
+
+    /// Whether a plant's box is hidden by the crowns and trunks drawn so far.
+    fn hidden(&self, pop: &Population, sid: SpeciesId, t: &Transform, w: &WorldSphere, proj: &Projector) -> bool {
+        let Some(info) = pop.species.get(sid.0 as usize) else { return false };
+        let (lo, hi) = plant_box(&info.form, t, w.center.extend(w.radius));
+        proj.aabb(lo, hi).is_some_and(|r| self.coverage.hidden(&r))
+    }
+
+    /// The share of a plant's crown (where its organ points lie) inside the frame.
+    fn crown_share(&self, pop: &Population, sid: SpeciesId, t: &Transform, w: &WorldSphere, proj: &Projector) -> f32 {
+        let Some(info) = pop.species.get(sid.0 as usize) else { return 1.0 };
+        let (mut lo, hi) = plant_box(&info.form, t, w.center.extend(w.radius));
+        if info.form.hi.y > info.form.lo.y {
+            lo.y = lo.y.max(t.position.y + t.shape.height_of(info.form.knee, info.form.knee) * t.scale);
+        }
+        proj.share_inside(lo, hi)
+    }
+
+    /// Adds a drawn plant's crown and trunk to the coverage grid.
+    fn occlude(&mut self, pop: &Population, sid: SpeciesId, t: &Transform, proj: &Projector) {
+        let Some(info) = pop.species.get(sid.0 as usize) else { return };
+        if let Some((bottom, top, half)) = crown_core(&info.form, t)
+            && let Some(r) = proj.core(bottom, top, half)
+        {
+            self.coverage.cover(&r, CROWN_OPACITY);
+        }
+        if let Some((bottom, top, half)) = trunk_core(&info.form, t)
+            && let Some(r) = proj.core(bottom, top, half)
+        {
+            self.coverage.cover(&r, TRUNK_OPACITY);
         }
     }
 }

@@ -94,6 +94,8 @@ pub struct Form {
     /// The model's bounding-sphere radius over its box's half diagonal (≤ 1): how round it
     /// fills its box, kept by a shaped plant's sphere.
     pub fill: f32,
+    /// Radius of the trunk at its base (0: no trunk, as a flower's).
+    pub trunk: f32,
 }
 
 impl Form {

@@ -267,7 +267,7 @@ fn caster_draw(
     lod.select_casters(
         pop,
         index,
-        &CasterLight { volume: &volume, to_sun, eye_margin: margin, nearest: 0.0, texel },
+        &CasterLight { volume: &volume, to_sun, eye_margin: margin, nearest: 0.0, texel, projector: None },
         &cam,
         &mut d,
     );

@@ -274,5 +274,6 @@ pub fn form_of(model: &sylva_plants::PlantModel) -> sylva_population::Form {
         hi,
         reach: sylva_plants::anchors::max_offset(&model.primitives),
         fill,
+        trunk: crate::covers::trunk_radius(model),
     }
 }

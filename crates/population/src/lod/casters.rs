@@ -28,6 +28,9 @@ pub struct CasterLight<'a> {
     /// Metres a texel of the map spans (0: no limit): a caster's points need be no denser
     /// than the map resolves, however near its shadow is seen.
     pub texel: f32,
+    /// The map's projection (orthographic), for leaving out casters hidden from the sun by
+    /// others; `None`: every caster in the volume is drawn.
+    pub projector: Option<super::Projector>,
 }
 
 /// Share of the view's point density that shadow casters get.
@@ -52,7 +55,10 @@ impl Lod {
     /// down to the plant's base), for the representation less the eye margin, the distance
     /// the eye may move while the map is reused (0 for a per-frame map), and no nearer than
     /// where the map's cascade begins (`light.nearest`); the point counts no denser than the
-    /// map's texels resolve (`light.texel`). A far tree whose shadow reaches the
+    /// map's texels resolve (`light.texel`). With occlusion on and the map's projection
+    /// given (`light.projector`), casters are taken nearest the sun first and one hidden
+    /// behind the crowns between it and the sun is left out: it would not change the map's
+    /// depths. A far tree whose shadow reaches the
     /// walker's feet is cast with polygons; point splats there would show as blocky holes.
     /// No hysteresis (the choice must not depend on the view's history) and no cells: the
     /// light volume only reaches the shadow distance.
@@ -69,10 +75,28 @@ impl Lod {
         out.clear(pop.species.len());
         let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
         index.cull(light.volume, &mut self.visible);
+        let projector = light.projector.filter(|_| self.settings.occlusion && self.settings.enabled);
+        self.order.clear();
+        for &slot in &self.visible {
+            let depth = projector.map_or(0.0, |p| p.depth(index.sphere(slot).truncate()));
+            self.order.push((depth, slot));
+        }
+        if projector.is_some() {
+            // Nearest the sun first.
+            self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            self.coverage.reset(1.0);
+        }
         let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
         let view = q.view();
-        for &slot in &self.visible {
+        for k in 0..self.order.len() {
+            let slot = self.order[k].1;
             let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
+            if let Some(p) = &projector
+                && self.hidden(pop, *sid, t, w, p)
+            {
+                out.hidden += 1;
+                continue;
+            }
             if !self.settings.enabled {
                 out.species[sid.0 as usize].polygons.push(Instance::full(*t, *w));
                 continue;
@@ -89,6 +113,9 @@ impl Lod {
             let texels = if light.texel > 0.0 { w.radius / light.texel } else { f32::INFINITY };
             let (counts, point_scale) = self.counts(&spec, (px * CASTER_DENSITY.sqrt()).min(texels), rep);
             out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
+            if let Some(p) = &projector {
+                self.occlude(pop, *sid, t, p);
+            }
         }
     }
 }

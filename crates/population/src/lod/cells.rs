@@ -15,6 +15,8 @@ pub struct Cells {
     members: Vec<Vec<u32>>,
     /// Cell → bounding sphere of its plants.
     spheres: Vec<Vec4>,
+    /// Cell → box (lowest, highest corner) of its plants' spheres.
+    boxes: Vec<(Vec3, Vec3)>,
     /// Cell → Σ r² of its plants (for projected area).
     pub(super) sum_r2: Vec<f32>,
     /// Slot → cell.
@@ -63,6 +65,7 @@ impl Cells {
             nz,
             members: vec![Vec::new(); n],
             spheres: vec![Vec4::ZERO; n],
+            boxes: vec![(Vec3::ZERO, Vec3::ZERO); n],
             sum_r2: vec![0.0; n],
             slot_cell: Vec::new(),
         }
@@ -85,6 +88,9 @@ impl Cells {
         let was_empty = self.members[c as usize].is_empty();
         self.members[c as usize].push(slot);
         self.sum_r2[c as usize] += s.w * s.w;
+        let (lo, hi) = (s.truncate() - s.w, s.truncate() + s.w);
+        let b = &mut self.boxes[c as usize];
+        *b = if was_empty { (lo, hi) } else { (b.0.min(lo), b.1.max(hi)) };
         let cs = self.spheres[c as usize];
         self.spheres[c as usize] = if was_empty {
             // The first plant of a cell is its sphere.
@@ -115,6 +121,7 @@ impl Cells {
         for (c, m) in self.members.iter().enumerate() {
             if m.is_empty() {
                 self.spheres[c] = Vec4::ZERO;
+                self.boxes[c] = (Vec3::ZERO, Vec3::ZERO);
                 continue;
             }
             let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -123,6 +130,7 @@ impl Cells {
                 lo = lo.min(p.truncate() - p.w);
                 hi = hi.max(p.truncate() + p.w);
             }
+            self.boxes[c] = (lo, hi);
             let center = (lo + hi) * 0.5;
             let r = m.iter().map(|&s| index.sphere(s)).map(|p| p.truncate().distance(center) + p.w).fold(0.0, f32::max);
             self.spheres[c] = center.extend(r);
@@ -166,6 +174,12 @@ impl Cells {
     /// A cell's bounding sphere.
     pub fn sphere(&self, cell: u32) -> Vec4 {
         self.spheres[cell as usize]
+    }
+
+    /// A cell's box (lowest, highest corner) holding its plants' spheres (a felled plant's
+    /// stays until the spheres are refreshed).
+    pub fn bounds(&self, cell: u32) -> (Vec3, Vec3) {
+        self.boxes[cell as usize]
     }
 
     /// The cell of a slot (`u32::MAX` if none).

@@ -1,0 +1,135 @@
+//! Occlusion by coverage: a plant behind a dense stand is left out of the view and of the
+//! sun's casters, one beside it is drawn, and a plant partly outside the frame gets the
+//! points of its part inside.
+
+use glam::{Mat4, Vec3};
+use sylva_population::{
+    Camera, CasterLight, FrameDraws, Frustum, Lod, LodSettings, LodSpecies, PlantIndex, Population, Projector,
+    Representation, Shape, SpeciesId, SpeciesInfo, Transform,
+};
+
+/// A 10 m tree: bole to 2 m, crown 4 m across, trunk 0.3 m thick.
+fn tree(height: f32, width: f32) -> SpeciesInfo {
+    SpeciesInfo {
+        name: "tree".into(),
+        sphere_center: Vec3::new(0.0, height * 0.5, 0.0),
+        sphere_radius: height * 0.5 + 0.5,
+        weight: 1.0,
+        scale_range: (1.0, 1.0),
+        form: sylva_population::Form {
+            knee: height * 0.2,
+            lo: Vec3::new(-width * 0.5, 0.0, -width * 0.5),
+            hi: Vec3::new(width * 0.5, height, width * 0.5),
+            reach: 0.1,
+            fill: 1.0,
+            trunk: 0.15,
+        },
+    }
+}
+
+fn plant(pop: &mut Population, s: u16, x: f32, z: f32) -> hecs::Entity {
+    pop.plant(SpeciesId(s), Transform { position: Vec3::new(x, 0.0, z), yaw: 0.0, scale: 1.0, shape: Shape::UNIFORM })
+        .unwrap()
+}
+
+fn camera(target: Vec3) -> Camera {
+    Camera { eye: Vec3::new(0.0, 5.0, 0.0), target, fov_y_deg: 60.0, aspect: 1.5, near: 0.1, far: 2000.0 }
+}
+
+fn settings(occlusion: bool) -> LodSettings {
+    LodSettings { cell_distance: 1e9, viewport_height: 180.0, occlusion, ..Default::default() }
+}
+
+/// Every drawn instance's position.
+fn drawn(d: &FrameDraws) -> Vec<Vec3> {
+    d.species
+        .iter()
+        .flat_map(|s| Representation::ALL.into_iter().flat_map(move |r| s.list(r)))
+        .map(|i| i.transform.position)
+        .collect()
+}
+
+#[test]
+fn a_plant_behind_a_dense_stand_is_left_out_and_one_beside_it_drawn() {
+    let mut pop = Population::new(vec![tree(10.0, 4.0)]);
+    // Ten rows of 21 trees a metre apart, 20 to 29 m ahead: crowns and trunks overlap.
+    for row in 0..10 {
+        for k in -10..=10 {
+            plant(&mut pop, 0, k as f32, -20.0 - row as f32);
+        }
+    }
+    let behind = Vec3::new(0.0, 0.0, -100.0);
+    let beside = Vec3::new(75.0, 0.0, -100.0);
+    plant(&mut pop, 0, behind.x, behind.z);
+    plant(&mut pop, 0, beside.x, beside.z);
+    let index = PlantIndex::build(&pop);
+    let sp = LodSpecies::new(4000, 500, 100, 0.1);
+    let cam = camera(Vec3::new(0.0, 5.0, -100.0));
+    for occlusion in [true, false] {
+        let mut lod = Lod::new(vec![sp], settings(occlusion), &index, index.len() as u32, 32.0);
+        let mut d = FrameDraws::default();
+        lod.select(&pop, &index, &cam, &mut d);
+        let seen = drawn(&d);
+        assert!(seen.contains(&beside), "the plant beside the stand must be drawn");
+        assert_eq!(seen.contains(&behind), !occlusion, "occlusion {occlusion}: the plant behind the stand");
+        // The stand's first row is never hidden.
+        assert!(seen.contains(&Vec3::new(0.0, 0.0, -20.0)));
+        assert_eq!(d.hidden > 0, occlusion);
+        assert_eq!(seen.len() + d.hidden, 212);
+    }
+}
+
+#[test]
+fn a_plant_partly_outside_the_frame_gets_the_points_of_its_part_inside() {
+    let mut pop = Population::new(vec![tree(10.0, 4.0)]);
+    plant(&mut pop, 0, 0.0, -40.0);
+    let index = PlantIndex::build(&pop);
+    let sp = LodSpecies::new(100_000, 500, 100, 0.1);
+    // Looking at the plant, then turned so that it stands at the frame's edge.
+    let centred = camera(Vec3::new(0.0, 5.0, -40.0));
+    let edge = camera(Vec3::new(40.0 * (42f32.to_radians()).tan(), 5.0, -40.0));
+    let count = |cam: &Camera, occlusion: bool| {
+        let mut lod = Lod::new(vec![sp], settings(occlusion), &index, 1, 32.0);
+        let mut d = FrameDraws::default();
+        lod.select(&pop, &index, cam, &mut d);
+        let i = d.species[0].points.first().or(d.species[0].lines_points.first()).expect("drawn with points");
+        (i.counts.organ_points, i.point_scale)
+    };
+    let (full, _) = count(&centred, true);
+    assert_eq!(full, count(&centred, false).0, "a plant wholly inside keeps its count");
+    let (part, scale) = count(&edge, true);
+    assert!(part * 3 < full * 2 && part * 8 > full, "{part} of {full} points at the frame's edge");
+    assert!((scale - (100_000.0 / part as f32).sqrt()).abs() < 1e-3, "larger points cover the same area");
+    assert_eq!(count(&edge, false).0, full, "without occlusion the count follows the size alone");
+}
+
+#[test]
+fn a_caster_under_a_canopy_is_left_out_of_the_sun_map() {
+    let mut pop = Population::new(vec![tree(20.0, 8.0), tree(1.5, 1.0)]);
+    // A shrub under five crowns, the sun straight above; another shrub in the open.
+    for _ in 0..5 {
+        plant(&mut pop, 0, 0.0, 0.0);
+    }
+    let (under, open) = (Vec3::new(0.5, 0.0, 0.0), Vec3::new(30.0, 0.0, 0.0));
+    plant(&mut pop, 1, under.x, under.z);
+    plant(&mut pop, 1, open.x, open.z);
+    let index = PlantIndex::build(&pop);
+    let sps = vec![LodSpecies::new(4000, 500, 100, 0.1), LodSpecies::new(400, 50, 10, 0.02)];
+    let origin = Vec3::new(0.0, 0.0, 0.0);
+    let clip: Mat4 = glam::camera::rh::proj::directx::orthographic(-50.0, 50.0, -50.0, 50.0, 0.0, 200.0)
+        * glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 100.0, 0.0), Vec3::ZERO, Vec3::NEG_Z);
+    let volume = Frustum::from_view_projection(clip);
+    let cam = camera(Vec3::new(0.0, 5.0, -10.0));
+    for with in [true, false] {
+        let mut lod = Lod::new(sps.clone(), settings(true), &index, index.len() as u32, 32.0);
+        let projector = with.then_some(Projector { clip, origin, ortho: true });
+        let light =
+            CasterLight { volume: &volume, to_sun: Vec3::Y, eye_margin: 0.0, nearest: 0.0, texel: 0.0, projector };
+        let mut d = FrameDraws::default();
+        lod.select_casters(&pop, &index, &light, &cam, &mut d);
+        let cast = drawn(&d);
+        assert!(cast.contains(&open));
+        assert_eq!(cast.contains(&under), !with, "with the map's projection {with}: the shrub under the crowns");
+        assert_eq!(cast.iter().filter(|p| **p == Vec3::ZERO).count(), 5, "the crowns are never hidden by themselves");
+    }
+}
