@@ -97,6 +97,10 @@ struct FrameRow {
     gpu_ground_ms: Option<f64>,
     readback_ms: f64,
     visible_plants: u64,
+    /// Plants in the frustum left out as hidden behind others (`--occlusion`).
+    hidden_plants: u64,
+    /// Far cells in view left out as hidden.
+    hidden_cells: u64,
     triangles: u64,
     points: u64,
     lines: u64,
@@ -130,7 +134,7 @@ macro_rules! columns {
 const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
     ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
-    count visible_plants, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
+    count visible_plants, count hidden_plants, count hidden_cells, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
 ];
 
 fn column(r: &FrameRow, name: &str) -> Option<f64> {
@@ -364,6 +368,8 @@ impl Walk<'_> {
                 gpu_ground_ms: passes.map(|p| p.ground_ms),
                 readback_ms: tr.elapsed().as_secs_f64() * 1e3,
                 visible_plants: stats.instances,
+                hidden_plants: frames.visible.hidden as u64,
+                hidden_cells: frames.visible.hidden_cells as u64,
                 triangles: stats.triangles,
                 points: stats.points,
                 lines: stats.lines,
