@@ -98,22 +98,33 @@ builtin = "bush"
         data.join("vector/stands_25832.gpkg")
     );
     std::fs::write(&scene, text).unwrap();
-    let mut frames = Vec::new();
-    for (name, stream) in [("resident", sylva::StreamChoice::Off), ("streamed", sylva::StreamChoice::On)] {
-        let out = dir.join(name);
-        let mut a = args(out.clone(), Some(scene.clone()));
-        a.stream = stream;
-        fly(&a).unwrap();
-        let report: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-        assert!(report["frames"][0]["visible_plants"].as_u64().unwrap() > 50, "{name}");
-        frames.push(
-            (0..4).map(|i| image::open(out.join(format!("frames/{i:04}.png"))).unwrap().to_rgba8()).collect::<Vec<_>>(),
-        );
-    }
-    for (i, (a, b)) in frames[0].iter().zip(&frames[1]).enumerate() {
-        let flip = sylva::image_metrics::flip_mean(a, b);
-        assert!(flip <= 0.01, "frame {i}: FLIP {flip} between the resident and the streamed fly");
+    // Streamed and resident draw the same frames with occlusion off and on (`auto` turns it
+    // on for the streamed one only, so both are named).
+    for occlusion in [sylva::Occlusion::Off, sylva::Occlusion::On] {
+        let mut frames = Vec::new();
+        for (name, stream) in [("resident", sylva::StreamChoice::Off), ("streamed", sylva::StreamChoice::On)] {
+            let out = dir.join(format!("{name}-{occlusion:?}"));
+            let mut a = args(out.clone(), Some(scene.clone()));
+            a.stream = stream;
+            a.occlusion = occlusion;
+            fly(&a).unwrap();
+            let report: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+            assert!(report["frames"][0]["visible_plants"].as_u64().unwrap() > 50, "{name}");
+            frames.push(
+                (0..4)
+                    .map(|i| image::open(out.join(format!("frames/{i:04}.png"))).unwrap().to_rgba8())
+                    .collect::<Vec<_>>(),
+            );
+        }
+        for (i, (a, b)) in frames[0].iter().zip(&frames[1]).enumerate() {
+            let flip = sylva::image_metrics::flip_mean(a, b);
+            eprintln!("occlusion {occlusion:?}, frame {i}: FLIP {flip:.4} resident against streamed");
+            assert!(
+                flip <= 0.01,
+                "occlusion {occlusion:?}, frame {i}: FLIP {flip} between the resident and the streamed fly"
+            );
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }

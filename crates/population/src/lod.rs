@@ -107,6 +107,9 @@ pub struct Lod {
     coverage: CoverageGrid,
 }
 
+/// The least share of its points a plant partly outside the frame keeps (with occlusion).
+const MIN_SHARE: f32 = 0.5;
+
 /// Screen radius in pixels of a sphere at a distance.
 #[inline]
 fn screen_radius(radius: f32, dist: f32, px_per_rad: f32) -> f32 {
@@ -300,9 +303,10 @@ impl Lod {
             if let Some(p) = self.prev.get_mut(slot as usize) {
                 *p = rep as u8;
             }
-            // A plant partly outside the frame gets the points of its part inside, larger (a
-            // share of at least one sample in 64: a crown seen at all keeps some points).
-            let share = if occlusion { self.crown_share(pop, *sid, t, w, &proj).max(1.0 / 64.0) } else { 1.0 };
+            // A plant partly outside the frame gets the points of its part inside, larger,
+            // but never fewer than half its count: points more than √2 as large show as
+            // blobs on a near crown at the frame's edge.
+            let share = if occlusion { self.crown_share(pop, *sid, t, w, &proj).max(MIN_SHARE) } else { 1.0 };
             let (counts, point_scale) = self.counts(&spec, px * share.sqrt(), rep);
             let inst = Instance { transform: *t, sphere: *w, counts, point_scale };
             out.species[sid.0 as usize].list_mut(rep).push(inst);

@@ -98,7 +98,7 @@ fn a_plant_partly_outside_the_frame_gets_the_points_of_its_part_inside() {
     let (full, _) = count(&centred, true);
     assert_eq!(full, count(&centred, false).0, "a plant wholly inside keeps its count");
     let (part, scale) = count(&edge, true);
-    assert!(part * 3 < full * 2 && part * 8 > full, "{part} of {full} points at the frame's edge");
+    assert!(part * 10 < full * 9 && part * 2 + 2 >= full, "{part} of {full} points at the frame's edge");
     assert!((scale - (100_000.0 / part as f32).sqrt()).abs() < 1e-3, "larger points cover the same area");
     assert_eq!(count(&edge, false).0, full, "without occlusion the count follows the size alone");
 }
