@@ -2,6 +2,8 @@
 //! counts from its projected size, and far terrain cells drawn whole from merged point sets,
 //! so that the CPU cost of distant regions is per cell, not per plant.
 
+use glam::Vec3;
+
 use crate::camera::Camera;
 use crate::cull::PlantIndex;
 use crate::draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation};
@@ -291,7 +293,11 @@ impl Lod {
         for k in 0..self.order.len() {
             let slot = self.order[k].1;
             let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
-            if occlusion && self.hidden(pop, *sid, t, w, &proj) {
+            // The plant's box, once: tested against the cover, then its crown's share inside.
+            let bounds = occlusion.then(|| self.plant_bounds(pop, *sid, t, w));
+            if let Some(b) = &bounds
+                && self.hidden(b, &proj)
+            {
                 out.hidden += 1;
                 continue;
             }
@@ -306,7 +312,7 @@ impl Lod {
             // A plant partly outside the frame gets the points of its part inside, larger,
             // but never fewer than half its count: points more than √2 as large show as
             // blobs on a near crown at the frame's edge.
-            let share = if occlusion { self.crown_share(pop, *sid, t, w, &proj).max(MIN_SHARE) } else { 1.0 };
+            let share = bounds.map_or(1.0, |b| self.crown_share(pop, *sid, t, b, &proj).max(MIN_SHARE));
             let (counts, point_scale) = self.counts(&spec, px * share.sqrt(), rep);
             let inst = Instance { transform: *t, sphere: *w, counts, point_scale };
             out.species[sid.0 as usize].list_mut(rep).push(inst);
@@ -326,18 +332,33 @@ impl Lod {
         }
     }
 
+    /// A plant's box (lowest, highest corner) from its species' form.
+    fn plant_bounds(&self, pop: &Population, sid: SpeciesId, t: &Transform, w: &WorldSphere) -> (Vec3, Vec3) {
+        let sphere = w.center.extend(w.radius);
+        match pop.species.get(sid.0 as usize) {
+            Some(info) => plant_box(&info.form, t, sphere),
+            None => (sphere.truncate() - sphere.w, sphere.truncate() + sphere.w),
+        }
+    }
+
     /// Whether a plant's box is hidden by the crowns and trunks drawn so far.
-    fn hidden(&self, pop: &Population, sid: SpeciesId, t: &Transform, w: &WorldSphere, proj: &Projector) -> bool {
-        let Some(info) = pop.species.get(sid.0 as usize) else { return false };
-        let (lo, hi) = plant_box(&info.form, t, w.center.extend(w.radius));
+    fn hidden(&self, &(lo, hi): &(Vec3, Vec3), proj: &Projector) -> bool {
         proj.aabb(lo, hi).is_some_and(|r| self.coverage.hidden(&r))
     }
 
-    /// The share of a plant's crown (where its organ points lie) inside the frame.
-    fn crown_share(&self, pop: &Population, sid: SpeciesId, t: &Transform, w: &WorldSphere, proj: &Projector) -> f32 {
-        let Some(info) = pop.species.get(sid.0 as usize) else { return 1.0 };
-        let (mut lo, hi) = plant_box(&info.form, t, w.center.extend(w.radius));
-        if info.form.hi.y > info.form.lo.y {
+    /// The share of a plant's crown (its box above the crown base, where its organ points
+    /// lie) inside the frame.
+    fn crown_share(
+        &self,
+        pop: &Population,
+        sid: SpeciesId,
+        t: &Transform,
+        (mut lo, hi): (Vec3, Vec3),
+        proj: &Projector,
+    ) -> f32 {
+        if let Some(info) = pop.species.get(sid.0 as usize)
+            && info.form.hi.y > info.form.lo.y
+        {
             lo.y = lo.y.max(t.position.y + t.shape.height_of(info.form.knee, info.form.knee) * t.scale);
         }
         proj.share_inside(lo, hi)

@@ -92,7 +92,7 @@ impl Lod {
             let slot = self.order[k].1;
             let Some((t, sid, w)) = view.get(index.entity(slot)) else { continue };
             if let Some(p) = &projector
-                && self.hidden(pop, *sid, t, w, p)
+                && self.hidden(&self.plant_bounds(pop, *sid, t, w), p)
             {
                 out.hidden += 1;
                 continue;
