@@ -8,13 +8,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use serde::Serialize;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::LodSettings;
 use tracing_subscriber::layer::SubscriberExt;
 
 use crate::fly_output::{FlyFiles, Interrupted, SharedBuf, Signals};
+use crate::fly_rows::{FrameRow, column, csv_header, csv_row, csv_summary, summary};
 use crate::frame::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::write_png;
 use crate::plot::{Series, plot};
@@ -79,130 +79,10 @@ pub struct FlyArgs {
     /// `[stream] budget`).
     #[arg(long, value_enum, default_value_t = crate::StreamChoice::Auto)]
     pub stream: crate::StreamChoice,
-}
-
-#[derive(Serialize, Clone, Default)]
-struct FrameRow {
-    frame: usize,
-    total_ms: f64,
-    cull_lod_ms: f64,
-    casters_ms: f64,
-    cells_ms: f64,
-    upload_ms: f64,
-    encode_ms: f64,
-    submit_ms: f64,
-    wait_ms: f64,
-    gpu_shadow_ms: Option<f64>,
-    gpu_lighting_ms: Option<f64>,
-    gpu_ground_ms: Option<f64>,
-    readback_ms: f64,
-    visible_plants: u64,
-    /// Plants in the frustum left out as hidden behind others (`--occlusion`).
-    hidden_plants: u64,
-    /// Far cells in view left out as hidden.
-    hidden_cells: u64,
-    triangles: u64,
-    points: u64,
-    lines: u64,
-    ground_blades: u64,
-    draw_calls: u32,
-    /// Shadow cascades drawn this frame, bit k for cascade k (0: every map reused).
-    cascade_mask: u32,
-}
-
-/// One column of the report: its name (as in `FrameRow`), its value, and whether it is a
-/// time (times get summary rows; counts do not).
-struct Column {
-    name: &'static str,
-    value: fn(&FrameRow) -> Option<f64>,
-    time: bool,
-}
-
-macro_rules! columns {
-    ($($kind:ident $field:ident),* $(,)?) => {
-        &[$(Column { name: stringify!($field), value: |r| columns!(@get $kind r.$field), time: columns!(@time $kind) }),*]
-    };
-    (@get ms $v:expr) => { Some($v) };
-    (@get opt $v:expr) => { $v };
-    (@get count $v:expr) => { Some($v as f64) };
-    (@time count) => { false };
-    (@time $k:ident) => { true };
-}
-
-/// Every column of the CSV after `frame`, in order; the JSON rows are `FrameRow` itself (a
-/// test holds the two together).
-const COLUMNS: &[Column] = columns![
-    ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
-    ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
-    count visible_plants, count hidden_plants, count hidden_cells, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
-];
-
-fn column(r: &FrameRow, name: &str) -> Option<f64> {
-    COLUMNS.iter().find(|c| c.name == name).and_then(|c| (c.value)(r))
-}
-
-fn times() -> impl Iterator<Item = &'static Column> {
-    COLUMNS.iter().filter(|c| c.time)
-}
-
-fn summary(rows: &[FrameRow]) -> serde_json::Value {
-    let mut out = serde_json::Map::new();
-    for c in times() {
-        let mut v: Vec<f64> = rows.iter().filter_map(c.value).collect();
-        if v.is_empty() {
-            continue;
-        }
-        v.sort_by(f64::total_cmp);
-        out.insert(
-            c.name.into(),
-            serde_json::json!({
-                "median": percentile(&v, 50.0), "p95": percentile(&v, 95.0),
-                "p99": percentile(&v, 99.0), "max": v[v.len() - 1],
-            }),
-        );
-    }
-    serde_json::Value::Object(out)
-}
-
-fn csv_header() -> String {
-    let mut s = String::from("frame");
-    for c in COLUMNS {
-        s += ",";
-        s += c.name;
-    }
-    s + "\n"
-}
-
-fn csv_row(r: &FrameRow) -> String {
-    let mut s = r.frame.to_string();
-    for c in COLUMNS {
-        s += &match ((c.value)(r), c.time) {
-            (None, _) => ",".to_string(),
-            (Some(v), true) => format!(",{v:.3}"),
-            (Some(v), false) => format!(",{v}"),
-        };
-    }
-    s + "\n"
-}
-
-/// Summary rows of the times: the frame column names the statistic.
-fn csv_summary(rows: &[FrameRow]) -> String {
-    let mut s = String::new();
-    for (name, p) in [("median", 50.0), ("p95", 95.0), ("p99", 99.0), ("max", 100.0)] {
-        s += name;
-        for c in COLUMNS {
-            let mut v: Vec<f64> = if c.time { rows.iter().filter_map(c.value).collect() } else { Vec::new() };
-            v.sort_by(f64::total_cmp);
-            s += &if v.is_empty() { ",".to_string() } else { format!(",{:.3}", percentile(&v, p)) };
-        }
-        s += "\n";
-    }
-    s
-}
-
-#[cfg(test)]
-fn csv(rows: &[FrameRow]) -> String {
-    csv_header() + &rows.iter().map(csv_row).collect::<String>() + &csv_summary(rows)
+    /// A streamed scene's plants beyond its reach drawn to `[stream] far` from the far-field
+    /// cache beside the scene (built at the first start, or by `sylva scene pack`).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub far: crate::Switch,
 }
 
 /// Runs `sylva fly`. Everything that can fail (arguments, scene, models, adapter, frame
@@ -235,7 +115,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .aa(a.aa)
         .ground(a.ground.on());
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
-    let mut streamer = crate::stream::start_stream(&loaded, &mut frames)?;
+    let mut streamer = crate::stream::start_stream(&loaded, &mut frames, a.scene.as_deref(), a.far.on())?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
     // The trace goes to memory and is written whole at the end: complete or absent.
@@ -289,9 +169,10 @@ impl Walk<'_> {
         mut video: Option<&mut crate::video::Video>,
     ) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
         let (a, gpu, sun) = (self.a, self.gpu, loaded.sun);
+        let far_field = frames.lod.far.is_some();
         let camera = |loaded: &LoadedScene, t: f32| {
             let c = loaded.path.camera(&loaded.scene.terrain, t, sylva_population::DEFAULT_FOV_DEG, aspect_of(a));
-            crate::stream::stream_camera(loaded, c)
+            crate::stream::stream_camera(loaded, far_field, c)
         };
         let eye = |c: &sylva_population::Camera| glam::Vec2::new(c.eye.x, c.eye.z);
         if let Some(s) = streamer.as_mut() {

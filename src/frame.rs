@@ -12,7 +12,8 @@ use sylva_lighting::{
 };
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
-    CasterLight, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector, SpeciesId, TerrainTiles, Transform,
+    CasterLight, FAR_NODE, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector, SpeciesId, TerrainTiles,
+    Transform,
 };
 
 use sylva_scene::Scene;
@@ -40,6 +41,8 @@ pub struct Frames {
     ground_thinned: bool,
     /// The plant index generation the renderer's shadow heights were found for.
     heights_generation: Option<u64>,
+    /// A streamed scene's far-field cache, where [`Lod::far`]'s nodes read their points.
+    pub far_pack: Option<crate::far_pack::FarPack>,
     /// Whether cached shadow maps cover only the slice's part between the scene's lowest
     /// ground and highest plant top (on by default; off: the whole slice, as a per-frame map).
     pub fit_shadows_to_heights: bool,
@@ -252,6 +255,7 @@ impl Frames {
             ground,
             ground_thinned: false,
             heights_generation: None,
+            far_pack: None,
             fit_shadows_to_heights: true,
         })
     }
@@ -406,7 +410,10 @@ pub fn draw_frame_timed(
         let _s = tracing::info_span!("cells").entered();
         for c in frames.visible.cells.iter().map(|c| c.cell).collect::<Vec<_>>() {
             if frames.renderer.needs_cell(c) {
-                let (origin, pts) = cell_points(scene, frames, c);
+                let (origin, pts) = match &frames.far_pack {
+                    Some(pack) if sylva_population::is_far_node(c) => pack.points((c & !FAR_NODE) as usize)?,
+                    _ => cell_points(scene, frames, c),
+                };
                 frames.renderer.upload_cell(gpu, c, origin, &pts);
             }
         }

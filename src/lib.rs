@@ -7,9 +7,11 @@
 pub mod bench;
 pub mod check_model;
 pub mod export_cmd;
+pub mod far_pack;
 pub mod figures;
 pub mod fly;
 pub mod fly_output;
+mod fly_rows;
 pub mod frame;
 pub mod ground;
 pub mod image_metrics;

@@ -122,6 +122,16 @@ enum SceneCommand {
     },
     /// Write the planted landscape as one glTF: terrain, species meshes, plants as instances.
     Export(sylva::export_cmd::ExportArgs),
+    /// Build a streamed scene's far-field cache (SCENE.sylva-far beside it) now, with a
+    /// progress bar: every streamed plant read once (a start builds it when missing or stale).
+    Pack {
+        /// Scene file (one that streams its sources).
+        #[arg(long)]
+        scene: PathBuf,
+        /// Build it even when the cache matches the scene and its sources.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -209,6 +219,7 @@ fn run(cli: Cli) -> Result<()> {
             sylva::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
         }
         Command::Scene { command: SceneCommand::Export(a) } => sylva::export_cmd::export(&a),
+        Command::Scene { command: SceneCommand::Pack { scene, force } } => sylva::far_pack::pack(&scene, force),
         Command::Scene { command: SceneCommand::Info { scene, plants } } => {
             sylva::inspect::scene_info(scene.as_deref(), plants)
         }

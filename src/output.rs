@@ -146,6 +146,68 @@ fn replace(bytes: &[u8], target: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A large regular file written in pieces and then put in place as [`write_bytes`] puts a
+/// regular file: into a temporary file beside the target, synced and renamed over it by
+/// [`ReplacingFile::commit`]; dropped without a commit (an error, a signal's unwinding) the
+/// temporary file is removed and the target left as it was.
+pub struct ReplacingFile {
+    file: Option<std::fs::File>,
+    tmp: PathBuf,
+    target: PathBuf,
+}
+
+impl ReplacingFile {
+    /// Starts replacing `path` (a regular file or a new one; its folder is made).
+    pub fn create(path: &Path) -> Result<ReplacingFile> {
+        let name = path.display().to_string();
+        let target = match std::fs::metadata(path) {
+            Ok(m) if m.is_file() => std::fs::canonicalize(path).with_context(|| name.clone())?,
+            Ok(_) => bail!("{name}: not a regular file; not replaced"),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => resolve(path).with_context(|| name.clone())?,
+            Err(e) => return Err(e).with_context(|| name.clone()),
+        };
+        if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        }
+        let file_name = target.file_name().with_context(|| format!("{name}: no file name"))?;
+        let tmp = target.with_file_name(format!(".{}.{}.tmp", file_name.to_string_lossy(), std::process::id()));
+        let file = std::fs::File::create(&tmp).map_err(|e| write_error(&target, e))?;
+        Ok(ReplacingFile { file: Some(file), tmp, target })
+    }
+
+    /// The temporary file, to write and seek in.
+    pub fn file(&mut self) -> &mut std::fs::File {
+        self.file.as_mut().expect("a replacing file is open until committed")
+    }
+
+    /// Syncs the temporary file and renames it over the target.
+    pub fn commit(mut self) -> Result<()> {
+        let file = self.file.take().expect("a replacing file is open until committed");
+        let result = file.sync_all().and_then(|()| std::fs::rename(&self.tmp, &self.target));
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        result.map_err(|e| write_error(&self.target, e))
+    }
+}
+
+impl Write for ReplacingFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file().write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file().flush()
+    }
+}
+
+impl Drop for ReplacingFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

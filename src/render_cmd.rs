@@ -82,6 +82,13 @@ pub struct RenderArgs {
     /// What the frame shows: the lit frame, or a debug view of one term.
     #[arg(long, value_enum, default_value_t = ViewArg::Lit)]
     pub view: ViewArg,
+    /// Stream the scene's sources by cells around the eye (`auto`: past the scene's
+    /// `[stream] budget`): the cells within reach loaded before the frame.
+    #[arg(long, value_enum, default_value_t = crate::StreamChoice::Auto)]
+    pub stream: crate::StreamChoice,
+    /// A streamed scene's plants beyond its reach, from the far-field cache (see `fly --far`).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub far: crate::Switch,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
     pub out: PathBuf,
@@ -155,13 +162,20 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         bail!("--exposure {}: applies to the HDR path only; drop it or use --hdr on", a.exposure);
     }
     let aspect = a.width as f32 / a.height as f32;
-    let (scene, walk, scene_sun, shadows) = match (&a.single, &a.scene) {
-        (Some(name), _) => (Scene::single(name)?, None, None, Default::default()),
+    // A scene file's scene stays in its `LoadedScene` (its stream needs both).
+    let (mut loaded, own, walk, scene_sun, shadows) = match (&a.single, &a.scene) {
+        (Some(name), _) => (None, Some(Scene::single(name)?), None, None, Default::default()),
         (None, Some(file)) => {
-            let l = LoadedScene::load(Some(file), 0)?;
-            (l.scene, Some(l.path), Some(l.sun), l.shadows)
+            let l = LoadedScene::load_with(Some(file), 0, a.stream.mode())?;
+            let (path, sun, shadows) = (l.path.clone(), l.sun, l.shadows);
+            (Some(l), None, Some(path), Some(sun), shadows)
         }
-        (None, None) => (Scene::default_scene(a.plants, a.seed)?, None, None, Default::default()),
+        (None, None) => (None, Some(Scene::default_scene(a.plants, a.seed)?), None, None, Default::default()),
+    };
+    let scene = match (&loaded, &own) {
+        (Some(l), _) => &l.scene,
+        (None, Some(s)) => s,
+        (None, None) => bail!("no scene"),
     };
     let (default_eye, default_target, far) = match &walk {
         Some(path) => {
@@ -194,23 +208,35 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     let gpu = Gpu::headless()?;
     eprintln!("adapter: {}", gpu.describe());
     let camera = Camera { eye, target, fov_y_deg: a.fov, aspect, near: DEFAULT_NEAR, far };
-    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
-    settings.effects = effects;
-    settings.falloff_override = falloff;
     let lod = LodSettings {
         quality: a.quality,
         enabled: !a.no_lod,
-        occlusion: a.occlusion.resolve(false),
+        occlusion: a.occlusion.resolve(loaded.as_ref().is_some_and(|l| l.stream.is_some())),
         ..Default::default()
     };
-    settings.exposure = exposure;
-    settings.view = a.view.debug_view();
     let mut config =
         FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa).ground(a.ground.on()).shadows(&shadows);
     if let Some(n) = a.cascades {
         config = config.cascades(cascades_arg(n)?);
     }
-    let mut frames = Frames::new(&gpu, &scene, &config)?;
+    let mut frames = Frames::new(&gpu, scene, &config)?;
+    let mut camera = camera;
+    if let Some(l) = &mut loaded
+        && let Some(mut s) = crate::stream::start_stream(l, &mut frames, a.scene.as_deref(), a.far.on())?
+    {
+        camera = crate::stream::stream_camera(l, frames.lod.far.is_some(), camera);
+        s.fill(&mut frames, &mut l.scene.population, glam::Vec2::new(eye.x, eye.z))?;
+    }
+    let scene = match (&loaded, &own) {
+        (Some(l), _) => &l.scene,
+        (None, Some(s)) => s,
+        (None, None) => bail!("no scene"),
+    };
+    let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
+    settings.effects = effects;
+    settings.falloff_override = falloff;
+    settings.exposure = exposure;
+    settings.view = a.view.debug_view();
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {
         crate::frame::draw_frame(&gpu, &mut frames, &scene, &settings)?;

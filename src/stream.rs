@@ -58,20 +58,37 @@ pub fn stream_threads() -> usize {
     std::thread::available_parallelism().map_or(2, |n| n.get().saturating_sub(1).clamp(2, 8))
 }
 
-/// A streamed scene's camera: its view ends at the stream's reach (nothing is loaded past
-/// it); a resident scene's as it is.
-pub fn stream_camera(loaded: &sylva_scene::LoadedScene, mut cam: sylva_population::Camera) -> sylva_population::Camera {
+/// A streamed scene's camera: its view ends where its far field does (`far_field`), else at
+/// the stream's reach (nothing is loaded past it); a resident scene's as it is.
+pub fn stream_camera(
+    loaded: &sylva_scene::LoadedScene,
+    far_field: bool,
+    mut cam: sylva_population::Camera,
+) -> sylva_population::Camera {
     if let Some(s) = &loaded.stream {
-        cam.far = cam.far.min(s.reach() as f32);
+        cam.far = if far_field { s.far() as f32 } else { cam.far.min(s.reach() as f32) };
     }
     cam
 }
 
-/// For a streamed scene: its LOD cells laid over the terrain and a [`Streamer`] started
-/// (nothing loaded yet); `None` for a resident scene.
-pub fn start_stream(loaded: &sylva_scene::LoadedScene, frames: &mut Frames) -> Result<Option<Streamer>> {
+/// For a streamed scene: its LOD cells laid over the terrain, its far field (with `far`, where
+/// the scene has one: the cache beside `scene_file` opened, or built when missing or stale)
+/// and a [`Streamer`] started (nothing loaded yet); `None` for a resident scene.
+pub fn start_stream(
+    loaded: &sylva_scene::LoadedScene,
+    frames: &mut Frames,
+    scene_file: Option<&std::path::Path>,
+    far: bool,
+) -> Result<Option<Streamer>> {
     let Some(sources) = loaded.stream.clone() else { return Ok(None) };
     frames.lod.cells = stream_cells(&loaded.scene, loaded.cell_size);
+    if far
+        && let Some(file) = scene_file
+        && let Some((pack, field)) = crate::far_pack::open_or_build(file, loaded)?
+    {
+        frames.lod.far = Some(field);
+        frames.far_pack = Some(pack);
+    }
     let reach = sources.reach();
     Ok(Some(Streamer::start(sources, loaded.scene.frame.clone(), reach, stream_threads())?))
 }

@@ -44,6 +44,10 @@ pub struct StreamArgs {
     /// too, so that each row draws with the same settings).
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub occlusion: crate::Switch,
+    /// The far field beyond the reach (its cache built first by `sylva scene pack`, timed as
+    /// the row's `pack_s`; the comparison with the resident render leaves it out).
+    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
+    pub far: crate::Switch,
     /// Report file.
     #[arg(long, default_value = "bench_stream.json")]
     pub json: PathBuf,
@@ -58,8 +62,10 @@ struct Row {
     config: String,
     plants: u64,
     reference: bool,
-    /// Building a pack cache: none is built (the GeoPackage's R-tree is the index read).
+    /// `sylva scene pack` before the run, seconds (`None`: no far field); whether it built
+    /// the cache (false: the cache matched the sources and was kept).
     pack_s: Option<f64>,
+    pack_built: Option<bool>,
     /// Process start → first frame drawn (every cell within reach planted).
     start_s: f64,
     /// The process's peak resident set (VmHWM), MB.
@@ -68,6 +74,8 @@ struct Row {
     p99_ms: f64,
     cells_loaded: u64,
     cells_released: u64,
+    /// Far-field nodes drawn a frame (median).
+    far_nodes: f64,
     /// Plants resident at the end of the walk.
     resident: usize,
     /// Mean FLIP of streamed frames against the same views rendered resident (`None`: not
@@ -122,12 +130,14 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
     let mut rows = Vec::new();
     for s in &scenes {
         eprintln!("bench stream: {s}");
+        let pack = if a.far.on() && s != "reference" { Some(pack(&exe, s)?) } else { None };
         let out = std::process::Command::new(&exe)
             .args(["bench", "stream", "--one", s])
             .args(["--frames", &a.frames.to_string(), "--width", &a.width.to_string()])
             .args(["--height", &a.height.to_string()])
             .args(["--compare-views", &a.compare_views.to_string()])
             .args(["--occlusion", if a.occlusion.on() { "on" } else { "off" }])
+            .args(["--far", if a.far.on() { "on" } else { "off" }])
             .stderr(std::process::Stdio::inherit())
             .output()
             .context("running a landscape in its own process")?;
@@ -135,7 +145,8 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
             bail!("{s}: the run failed ({})", out.status);
         }
         let text = String::from_utf8_lossy(&out.stdout);
-        let row: Row = serde_json::from_str(text.lines().last().unwrap_or("")).context("reading a run's row")?;
+        let mut row: Row = serde_json::from_str(text.lines().last().unwrap_or("")).context("reading a run's row")?;
+        (row.pack_s, row.pack_built) = (pack.map(|p| p.0), pack.map(|p| p.1));
         eprintln!(
             "  {} plants: start {:.2} s, peak RSS {:.0} MB, median {:.1} ms, p99 {:.1} ms, {} cells loaded, {} released",
             row.plants, row.start_s, row.peak_rss_mb, row.median_ms, row.p99_ms, row.cells_loaded, row.cells_released
@@ -143,21 +154,34 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
         rows.push(row);
     }
     let gpu = Gpu::headless()?;
-    let extra = serde_json::json!({ "frames": a.frames, "occlusion": a.occlusion.on() });
+    let extra = serde_json::json!({ "frames": a.frames, "occlusion": a.occlusion.on(), "far": a.far.on() });
     write_report(&a.json, &gpu.describe(), &rows, extra)?;
     eprintln!("wrote {}", a.json.display());
     Ok(())
 }
 
-/// The camera of frame `i` of `frames` along the scene's walk (a streamed scene's view ends
-/// at the stream's reach).
-fn camera(loaded: &LoadedScene, a: &StreamArgs, i: usize, reach: Option<f64>) -> Camera {
-    let t = i as f32 / a.frames as f32;
-    let mut c = loaded.path.camera(&loaded.scene.terrain, t, DEFAULT_FOV_DEG, a.width as f32 / a.height as f32);
-    if let Some(r) = reach {
-        c.far = c.far.min(r as f32);
+/// `sylva scene pack` on a landscape in a process of its own: seconds, and whether it built.
+fn pack(exe: &Path, scene: &str) -> Result<(f64, bool)> {
+    let t = Instant::now();
+    let out = std::process::Command::new(exe)
+        .args(["scene", "pack", "--scene", scene])
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .context("running sylva scene pack")?;
+    if !out.status.success() {
+        bail!("{scene}: sylva scene pack failed ({})", out.status);
     }
-    c
+    let text = String::from_utf8_lossy(&out.stdout);
+    eprintln!("  {}", text.trim());
+    Ok((t.elapsed().as_secs_f64(), !text.contains("not rebuilt")))
+}
+
+/// The camera of frame `i` of `frames` along the scene's walk (a streamed scene's view ends
+/// at its far field's end with `far_field`, else at the stream's reach).
+fn camera(loaded: &LoadedScene, a: &StreamArgs, i: usize, far_field: bool) -> Camera {
+    let t = i as f32 / a.frames as f32;
+    let c = loaded.path.camera(&loaded.scene.terrain, t, DEFAULT_FOV_DEG, a.width as f32 / a.height as f32);
+    crate::stream::stream_camera(loaded, far_field, c)
 }
 
 fn config(loaded: &LoadedScene, a: &StreamArgs) -> FramesConfig {
@@ -183,14 +207,16 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
     let mut frames = Frames::new(&gpu, &loaded.scene, &cfg)?;
     eprintln!("  renderer ready after {:.2} s (peak RSS {:.0} MB)", process_age_s(), peak_rss_mb());
     let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
+    let scene_file = (!reference).then(|| Path::new(which));
+    let mut streamer = crate::stream::start_stream(&loaded, &mut frames, scene_file, a.far.on())?;
+    let far_field = frames.lod.far.is_some();
     let reach = loaded.stream.as_ref().map(|s| s.reach());
-    let mut streamer = crate::stream::start_stream(&loaded, &mut frames)?;
     let plants = match &loaded.stream {
         Some(s) => s.estimate,
         None => loaded.scene.population.len() as u64,
     };
     let eye = |c: &Camera| glam::Vec2::new(c.eye.x, c.eye.z);
-    let first = camera(&loaded, a, 0, reach);
+    let first = camera(&loaded, a, 0, far_field);
     if let Some(s) = &mut streamer {
         s.fill(&mut frames, &mut loaded.scene.population, eye(&first))?;
         eprintln!("  cells within reach planted after {:.2} s (peak RSS {:.0} MB)", process_age_s(), peak_rss_mb());
@@ -209,9 +235,10 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
         Vec::new()
     };
     let mut times = Vec::with_capacity(a.frames);
+    let mut far_nodes = Vec::with_capacity(a.frames);
     let mut streamed_views = Vec::new();
     for i in 0..a.frames {
-        let cam = camera(&loaded, a, i, reach);
+        let cam = camera(&loaded, a, i, far_field);
         let t = Instant::now();
         if let Some(s) = &mut streamer {
             s.update(&mut frames, &mut loaded.scene.population, eye(&cam))?;
@@ -219,6 +246,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
         draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         gpu.wait()?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
+        far_nodes.push(frames.visible.cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as f64);
         if i % 10 == 0 {
             eprintln!("  frame {i}: {:.1} ms, {} plants resident", times[i], frames.index.len());
         }
@@ -230,11 +258,16 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
             // Drawn as a fresh view, as the resident one is: shadows of every plant now
             // planted (a stream's arrivals leave the cached cascades as they were), no LOD
             // hysteresis from the walk.
+            // The near field only, as far as the resident scene's plants are loaded.
             frames.index.touch();
             frames.lod.reset_history();
+            let far = frames.lod.far.take();
+            let cam = camera(&loaded, a, i, false);
             draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             streamed_views.push((i, img));
+            frames.lod.far = far;
+            frames.index.touch();
         }
     }
     let counts = streamer.as_ref().map(|s| s.counts()).unwrap_or_default();
@@ -247,12 +280,14 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
         plants,
         reference,
         pack_s: None,
+        pack_built: None,
         start_s,
         peak_rss_mb: peak,
         median_ms: median(&times),
         p99_ms: percentile(&times, 99.0),
         cells_loaded: counts.cells_loaded,
         cells_released: counts.cells_released,
+        far_nodes: median(&far_nodes),
         resident: frames.index.len(),
         mean_flip,
     })
@@ -273,7 +308,10 @@ fn compare_resident(
     let mut flips = Vec::new();
     for (i, img) in views {
         // The same view as the streamed walk's: ending at the stream's reach.
-        let cam = camera(&loaded, a, *i, reach);
+        let mut cam = camera(&loaded, a, *i, false);
+        if let Some(r) = reach {
+            cam.far = cam.far.min(r as f32);
+        }
         // Two frames: the first draws the cached shadows, as the streamed walk had.
         draw_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         let (resident, _) = render_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;

@@ -62,8 +62,9 @@ pub use cull::PlantIndex;
 pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible};
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{
-    CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode, HIDDEN_BELOW, Lod, LodSettings, LodSpecies, NdcRect,
-    Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
+    CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField,
+    FarFieldError, FarNode, FarPoint, HIDDEN_BELOW, Lod, LodSettings, LodSpecies, NdcRect, Projector, TRUNK_OPACITY,
+    crown_core, is_far_node, merge_points, plant_box, trunk_core,
 };
 pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};

@@ -12,10 +12,14 @@ use crate::world::{Population, SpeciesId, Transform, WorldSphere};
 mod casters;
 mod cells;
 mod coverage;
+mod far_field;
 pub use casters::CasterLight;
 pub use cells::Cells;
 pub use coverage::{
     CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
+};
+pub use far_field::{
+    FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, is_far_node, merge_points,
 };
 
 /// What LOD selection needs to know of a species.
@@ -101,6 +105,9 @@ pub struct Lod {
     pub cells: Cells,
     /// Merged points per plant in a cell's set (the app builds the sets with this many).
     pub cell_points_per_plant: u32,
+    /// A streamed scene's plants beyond its reach, drawn from merged point sets (`None`:
+    /// nothing is drawn past the loaded plants).
+    pub far: Option<FarField>,
     prev: Vec<u8>,
     far_cells: Vec<bool>,
     visible: Vec<u32>,
@@ -132,6 +139,7 @@ impl Lod {
             settings,
             cells: Cells::build(index, slots, cell_size),
             cell_points_per_plant: 16,
+            far: None,
             prev: Vec::new(),
             far_cells: Vec::new(),
             visible: Vec::new(),
@@ -262,6 +270,15 @@ impl Lod {
                 max_near = max_near.max(s.truncate().distance(eye) + s.w);
             }
         }
+        let proj = Projector { clip: camera.projection() * camera.view_rotation(), origin: eye, ortho: false };
+        if let Some(far) = &self.far
+            && !brute
+        {
+            let density = self.settings.points_per_px2 * self.settings.quality;
+            let viewport =
+                glam::Vec2::new(self.settings.viewport_height * camera.aspect, self.settings.viewport_height);
+            far.select(eye, (&frustum, &proj), camera.far, (px_per_rad, viewport), density, &mut out.cells);
+        }
         // Near plants: BVH cull within the near cells' reach, skipping plants of far cells.
         if brute {
             index.cull_brute_parallel(&frustum, &mut self.visible);
@@ -273,7 +290,6 @@ impl Lod {
             self.prev.resize(self.cells.slot_cell.len(), u8::MAX);
         }
         let occlusion = self.settings.occlusion && !brute;
-        let proj = Projector { clip: camera.projection() * camera.view_rotation(), origin: eye, ortho: false };
         self.order.clear();
         for &slot in &self.visible {
             let cell = self.cells.slot_cell.get(slot as usize).copied().unwrap_or(u32::MAX);
@@ -322,10 +338,13 @@ impl Lod {
         }
         if occlusion {
             // Far cells lie behind the near plants; each is tested against them.
-            let (cells, coverage) = (&self.cells, &self.coverage);
+            let (cells, far, coverage) = (&self.cells, &self.far, &self.coverage);
             let before = out.cells.len();
             out.cells.retain(|c| {
-                let (lo, hi) = cells.bounds(c.cell);
+                let (lo, hi) = match far.as_ref().and_then(|f| f.node(c.cell)) {
+                    Some(n) => n.bounds,
+                    None => cells.bounds(c.cell),
+                };
                 !proj.aabb(lo, hi).is_some_and(|r| coverage.hidden(&r))
             });
             out.hidden_cells += before - out.cells.len();

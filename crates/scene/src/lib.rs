@@ -44,7 +44,7 @@ pub use scene_file::{
     parse_scene_with,
 };
 pub use shaper::shaped_limit;
-pub use stream::{CellLoader, STREAM_CELL, STREAM_REACH, StreamMode, StreamSources};
+pub use stream::{CellLoader, STREAM_CELL, STREAM_FAR, STREAM_REACH, StreamMode, StreamSources};
 pub use vector::Bbox;
 
 /// Most `[[species]]` entries in a scene: checked before any model is built (each species

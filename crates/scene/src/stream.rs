@@ -37,6 +37,10 @@ pub const STREAM_CELL: f64 = 64.0;
 /// built-in scene's far plane). The view of a streamed scene ends there.
 pub const STREAM_REACH: f64 = 600.0;
 
+/// Where the far field ends by default, metres: plants beyond the reach are drawn from the
+/// far-field cache's merged point sets out to here.
+pub const STREAM_FAR: f64 = 5000.0;
+
 /// Most cells a box may span in the stands' index (a stand larger is indexed by its
 /// clipped box only where cells are asked for).
 const MAX_INDEX_CELLS: u64 = 1 << 22;
@@ -60,6 +64,9 @@ pub struct StreamSources {
     stand_cells: HashMap<(i64, i64), Vec<(u32, u32)>>,
     cell: f64,
     reach: f64,
+    far: f64,
+    /// The files the streamed plants come from (inventories, then areas).
+    inputs: Vec<PathBuf>,
     /// Plants the sources hold (rows of the inventories, density × area of the stands).
     pub estimate: u64,
 }
@@ -69,7 +76,8 @@ impl StreamSources {
         placer: Arc<Placer>,
         inventories: Vec<StreamedInventory>,
         areas: Vec<Arc<AreaPlanter>>,
-        (cell, reach): (f64, f64),
+        inputs: Vec<PathBuf>,
+        (cell, reach, far): (f64, f64, f64),
         estimate: u64,
     ) -> Result<StreamSources> {
         let mut stand_cells: HashMap<(i64, i64), Vec<(u32, u32)>> = HashMap::new();
@@ -90,7 +98,7 @@ impl StreamSources {
                 }
             }
         }
-        Ok(StreamSources { placer, inventories, areas, stand_cells, cell, reach, estimate })
+        Ok(StreamSources { placer, inventories, areas, stand_cells, cell, reach, far, inputs, estimate })
     }
 
     /// Side of a cell, metres.
@@ -101,6 +109,16 @@ impl StreamSources {
     /// How far from the eye plants are loaded (`[stream] reach`), metres.
     pub fn reach(&self) -> f64 {
         self.reach
+    }
+
+    /// Where the far field ends (`[stream] far`; 0: no far field), metres.
+    pub fn far(&self) -> f64 {
+        self.far
+    }
+
+    /// The files the streamed plants come from (what a far-field cache is keyed by).
+    pub fn inputs(&self) -> &[PathBuf] {
+        &self.inputs
     }
 
     /// The cell holding scene coordinates (east, north).

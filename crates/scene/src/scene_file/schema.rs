@@ -45,6 +45,7 @@ pub(super) struct StreamSpec {
     pub(super) budget: Option<u64>,
     pub(super) cell: Option<f64>,
     pub(super) reach: Option<f64>,
+    pub(super) far: Option<f64>,
 }
 
 /// `[shadows]`: how the sun's shadow maps cover the view.

@@ -13,7 +13,7 @@ use crate::landscape::{AreaInput, InventoryInput, place_inventory, place_stands,
 use crate::placing::{AreaPlanter, Placer};
 use crate::report::{SceneReport, SourceReport};
 use crate::scene::{MAX_PLANTS, Scene};
-use crate::stream::{STREAM_CELL, STREAM_REACH, StreamMode, StreamSources, StreamedInventory};
+use crate::stream::{STREAM_CELL, STREAM_FAR, STREAM_REACH, StreamMode, StreamSources, StreamedInventory};
 
 /// `[stream]` checked: the budget of source plants past which a scene streams, the cell
 /// side and the reach.
@@ -27,7 +27,14 @@ pub(super) fn stream_of(spec: Option<&StreamSpec>, ctx: &dyn Fn(&str) -> String)
     if !(reach.is_finite() && (cell..=20_000.0).contains(&reach)) {
         bail!("{}: {reach} m must lie in {cell}..20000 (a cell to 20 km)", ctx("stream.reach"));
     }
-    Ok(StreamSettings { budget, cell, reach })
+    let far = spec.and_then(|s| s.far).unwrap_or(STREAM_FAR);
+    if !(far.is_finite() && (far == 0.0 || (reach..=100_000.0).contains(&far))) {
+        bail!(
+            "{}: {far} m must be 0 (no far field) or lie in {reach}..100000 (the reach to 100 km)",
+            ctx("stream.far")
+        );
+    }
+    Ok(StreamSettings { budget, cell, reach, far })
 }
 
 /// `[stream]`'s values.
@@ -36,6 +43,7 @@ pub(super) struct StreamSettings {
     pub(super) budget: u64,
     pub(super) cell: f64,
     pub(super) reach: f64,
+    pub(super) far: f64,
 }
 
 /// Each area's stands, by the area's index (what the ground's covers read).
@@ -48,7 +56,7 @@ pub(super) fn place_sources(
     inventories: &[InventoryInput],
     areas: &[AreaInput],
     mode: StreamMode,
-    StreamSettings { budget, cell, reach }: StreamSettings,
+    StreamSettings { budget, cell, reach, far }: StreamSettings,
     ctx: &dyn Fn(&str) -> String,
     report: &mut SceneReport,
 ) -> Result<(AreaStands, Option<Arc<StreamSources>>)> {
@@ -123,6 +131,9 @@ pub(super) fn place_sources(
         r.stands = s.iter().map(|s| (s.name.clone(), s.target(), 0, s.area())).collect();
         report.sources.push(r);
     }
-    let sources = StreamSources::new(placer, streamed, planters, (cell, reach), estimate).context(ctx("stream"))?;
+    let mut inputs: Vec<_> = streamed.iter().map(|i| i.file.clone()).collect();
+    inputs.extend(areas.iter().map(|a| a.file.clone()));
+    let sources =
+        StreamSources::new(placer, streamed, planters, inputs, (cell, reach, far), estimate).context(ctx("stream"))?;
     Ok((stands, Some(Arc::new(sources))))
 }

@@ -1,0 +1,340 @@
+//! The far-field cache of a streamed scene: a file beside the scene (`NAME.sylva-far`)
+//! holding the merged point sets of a quadtree over its stream cells (built once by reading
+//! every plant of the streamed sources: [`build`], `sylva scene pack`), keyed by the
+//! content of the scene file, of every file its streamed plants come from and of its
+//! species' point sets, so that a changed source or species builds it again.
+//!
+//! Layout (little-endian): a header ([`Header`]), the points (16 B each, quantised to their
+//! node's box), the node index (one [`NodeRecord`] a node), and the key's file memo (JSON:
+//! each file's length, modification time and content hash, so a start does not hash a
+//! 10 GB source whose length and time are unchanged).
+
+mod build;
+mod key;
+
+use std::fs::File;
+use std::os::unix::fs::FileExt;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use bytemuck::{Pod, Zeroable};
+use glam::{Vec2, Vec3};
+use sylva_lighting::gpu_types::GpuPoint;
+use sylva_population::{FarField, FarNode, FarPoint};
+use sylva_scene::{LoadedScene, SceneFrame, StreamSources};
+
+pub use build::build;
+pub use key::{FileMemo, pack_key};
+
+/// The file's first bytes.
+const MAGIC: &[u8; 8] = b"SYLVAFAR";
+/// The layout's version (a file of another is built again).
+const VERSION: u32 = 1;
+/// Points a node keeps (a stream cell's, after merging its plants'; a coarser node's after
+/// merging its children's): a node drawn at 8 times its side spans at most 1/8 radian, 48
+/// pixels in a 360-pixel-high frame, whose 2,300 pixels² take 1,400 points at 0.6 a pixel²
+/// seen from straight above, a third of that from a walker's eye.
+pub const NODE_POINTS: usize = 1024;
+/// Most nodes a cache may index (a 100 km landscape of 64 m cells has 3.3 M).
+const MAX_NODES: u64 = 1 << 26;
+/// Largest file memo read back.
+const MAX_MEMO: u64 = 1 << 20;
+/// Deepest level: nodes of 2³⁰ cells a side reach past any Earth-sized landscape.
+const MAX_LEVEL: u32 = 30;
+
+/// The fixed-size start of a cache file.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug)]
+struct Header {
+    magic: [u8; 8],
+    version: u32,
+    budget: u32,
+    key: [u8; 32],
+    nodes: u64,
+    index_offset: u64,
+    memo_offset: u64,
+    memo_len: u64,
+}
+
+/// One node in the index.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
+struct NodeRecord {
+    /// Column and row of the node's square at its level (stream cells ≫ level).
+    i: i64,
+    j: i64,
+    /// Its first point (index into the points).
+    first: u64,
+    lo: [f32; 3],
+    level: u32,
+    hi: [f32; 3],
+    count: u32,
+    sum_r2: f32,
+    plants: u32,
+}
+
+/// A point as stored: position quantised to its node's box, size as a half float, the
+/// colour, the normal in signed bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable, Debug)]
+struct StoredPoint {
+    q: [u16; 3],
+    size: u16,
+    color: u32,
+    normal: [i8; 4],
+}
+
+impl StoredPoint {
+    fn encode(p: &FarPoint, lo: Vec3, span: Vec3) -> StoredPoint {
+        let t = ((p.position - lo) / span.max(Vec3::splat(1e-6))).clamp(Vec3::ZERO, Vec3::ONE) * 65535.0;
+        let n = (p.normal.normalize_or(Vec3::Y) * 127.0).round();
+        StoredPoint {
+            q: [t.x.round() as u16, t.y.round() as u16, t.z.round() as u16],
+            size: half::f16::from_f32(p.size).to_bits(),
+            color: p.color,
+            normal: [n.x as i8, n.y as i8, n.z as i8, 0],
+        }
+    }
+
+    fn decode(&self, lo: Vec3, span: Vec3) -> GpuPoint {
+        let t = Vec3::new(self.q[0] as f32, self.q[1] as f32, self.q[2] as f32) / 65535.0;
+        let n = Vec3::new(self.normal[0] as f32, self.normal[1] as f32, self.normal[2] as f32).normalize_or(Vec3::Y);
+        let size = half::f16::from_bits(self.size).to_f32();
+        GpuPoint {
+            position: (lo + t * span).to_array(),
+            size: if size.is_finite() { size.max(0.0) } else { 0.0 },
+            normal: n.to_array(),
+            color: self.color,
+        }
+    }
+}
+
+/// Where a scene's far-field cache lies: beside the scene file, named after it.
+pub fn pack_path(scene: &Path) -> PathBuf {
+    let stem = scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    scene.with_file_name(format!("{stem}.sylva-far"))
+}
+
+/// An open far-field cache: its nodes, and the file their points are read from.
+pub struct FarPack {
+    file: File,
+    name: String,
+    records: Vec<NodeRecord>,
+    points_at: u64,
+}
+
+impl FarPack {
+    /// Opens a cache and checks it against `key`. `Ok(None)`: missing, of another layout or
+    /// key (to be built again); an error: damaged.
+    pub fn open(path: &Path, key: &[u8; 32]) -> Result<Option<FarPack>> {
+        let name = path.display().to_string();
+        let Some((file, header, _)) = read_header(path)? else { return Ok(None) };
+        if header.key != *key || header.budget as usize != NODE_POINTS {
+            return Ok(None);
+        }
+        let len = file.metadata().with_context(|| name.clone())?.len();
+        let points_at = std::mem::size_of::<Header>() as u64;
+        let index_bytes = header.nodes.checked_mul(std::mem::size_of::<NodeRecord>() as u64);
+        let index_end = index_bytes.and_then(|b| header.index_offset.checked_add(b));
+        if header.nodes > MAX_NODES
+            || header.index_offset < points_at
+            || index_end.is_none_or(|e| e > header.memo_offset || e > len)
+        {
+            bail!(
+                "{name}: the node index ({} nodes at byte {}) does not fit the file",
+                header.nodes,
+                header.index_offset
+            );
+        }
+        let mut bytes = vec![0u8; (header.nodes as usize) * std::mem::size_of::<NodeRecord>()];
+        file.read_exact_at(&mut bytes, header.index_offset).with_context(|| name.clone())?;
+        let records: Vec<NodeRecord> = bytemuck::pod_collect_to_vec(&bytes);
+        let stored = (header.index_offset - points_at) / std::mem::size_of::<StoredPoint>() as u64;
+        for (k, r) in records.iter().enumerate() {
+            let finite = r.lo.iter().chain(&r.hi).chain([&r.sum_r2]).all(|v| v.is_finite());
+            let fits = r.first.checked_add(r.count as u64).is_some_and(|e| e <= stored);
+            if !finite || !fits || r.level > MAX_LEVEL || r.count as usize > NODE_POINTS {
+                bail!("{name}: node {k} is damaged (level {}, points {}..+{})", r.level, r.first, r.count);
+            }
+        }
+        Ok(Some(FarPack { file, name, records, points_at }))
+    }
+
+    /// Nodes in the cache.
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    /// Whether the cache holds no node (no plant in the streamed sources).
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    /// Plants under the cache's root nodes (every streamed plant).
+    pub fn plants(&self) -> u64 {
+        let top = self.records.iter().map(|r| r.level).max().unwrap_or(0);
+        self.records.iter().filter(|r| r.level == top).map(|r| r.plants as u64).sum()
+    }
+
+    /// The far field over the cache's nodes, their squares in the scene's world frame.
+    pub fn far_field(&self, frame: &SceneFrame, cell: f64, reach: f32) -> Result<FarField> {
+        let key = |r: &NodeRecord| (r.level, r.i, r.j);
+        let at: std::collections::HashMap<(u32, i64, i64), u32> =
+            self.records.iter().enumerate().map(|(k, r)| (key(r), k as u32)).collect();
+        if at.len() != self.records.len() {
+            bail!("{}: a node is indexed twice", self.name);
+        }
+        let mut nodes = Vec::with_capacity(self.records.len());
+        let mut children = Vec::with_capacity(self.records.len());
+        for r in &self.records {
+            nodes.push(FarNode {
+                level: r.level as u8,
+                footprint: node_square(frame, cell, r.level, r.i, r.j),
+                bounds: (Vec3::from(r.lo), Vec3::from(r.hi)),
+                sum_r2: r.sum_r2,
+                points: r.count,
+            });
+            let mut c = [u32::MAX; 4];
+            if r.level > 0 {
+                for (q, slot) in c.iter_mut().enumerate() {
+                    let (di, dj) = ((q & 1) as i64, (q >> 1) as i64);
+                    *slot = at.get(&(r.level - 1, 2 * r.i + di, 2 * r.j + dj)).copied().unwrap_or(u32::MAX);
+                }
+            }
+            children.push(c);
+        }
+        FarField::new(nodes, children, reach).with_context(|| self.name.clone())
+    }
+
+    /// A node's points, relative to its box's centre, as the renderer draws them.
+    pub fn points(&self, node: usize) -> Result<(Vec3, Vec<GpuPoint>)> {
+        let r = self.records.get(node).with_context(|| format!("{}: no node {node}", self.name))?;
+        let (lo, hi) = (Vec3::from(r.lo), Vec3::from(r.hi));
+        let origin = (lo + hi) * 0.5;
+        let mut bytes = vec![0u8; r.count as usize * std::mem::size_of::<StoredPoint>()];
+        let at = self.points_at + r.first * std::mem::size_of::<StoredPoint>() as u64;
+        self.file.read_exact_at(&mut bytes, at).with_context(|| self.name.clone())?;
+        let stored: Vec<StoredPoint> = bytemuck::pod_collect_to_vec(&bytes);
+        Ok((origin, stored.iter().map(|p| p.decode(lo - origin, hi - lo)).collect()))
+    }
+}
+
+/// The header and memo of a cache file (`None`: missing, or not this layout).
+fn read_header(path: &Path) -> Result<Option<(File, Header, Vec<FileMemo>)>> {
+    let name = path.display().to_string();
+    let file = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e).with_context(|| name.clone()),
+    };
+    let meta = file.metadata().with_context(|| name.clone())?;
+    if !meta.is_file() {
+        bail!("{name}: not a regular file");
+    }
+    let mut bytes = [0u8; std::mem::size_of::<Header>()];
+    if meta.len() < bytes.len() as u64 {
+        return Ok(None);
+    }
+    file.read_exact_at(&mut bytes, 0).with_context(|| name.clone())?;
+    let header: Header = bytemuck::pod_read_unaligned(&bytes);
+    if &header.magic != MAGIC || header.version != VERSION {
+        return Ok(None);
+    }
+    let end = header.memo_offset.checked_add(header.memo_len);
+    if header.memo_len > MAX_MEMO || end.is_none_or(|e| e > meta.len()) {
+        bail!("{name}: the file memo ({} bytes at {}) does not fit the file", header.memo_len, header.memo_offset);
+    }
+    let mut memo = vec![0u8; header.memo_len as usize];
+    file.read_exact_at(&mut memo, header.memo_offset).with_context(|| name.clone())?;
+    let memo: Vec<FileMemo> = serde_json::from_slice(&memo).with_context(|| format!("{name}: the file memo"))?;
+    Ok(Some((file, header, memo)))
+}
+
+/// A streamed scene's far field: its cache opened, or built first when missing, stale or
+/// damaged (a line says so; `sylva scene pack` builds it ahead). `None` where the scene
+/// draws no far field (`[stream] far = 0`, or nothing streamed).
+pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(FarPack, FarField)>> {
+    let Some(sources) = &loaded.stream else { return Ok(None) };
+    if sources.far() <= 0.0 {
+        return Ok(None);
+    }
+    let path = pack_path(scene_file);
+    let old = match read_header(&path) {
+        Ok(h) => h.map(|h| h.2).unwrap_or_default(),
+        Err(e) => {
+            eprintln!("warning: {e:#}: building the far field again");
+            Vec::new()
+        }
+    };
+    let (key, memo) = pack_key(scene_file, loaded, &old)?;
+    let pack = match FarPack::open(&path, &key) {
+        Ok(Some(p)) => p,
+        Ok(None) | Err(_) => {
+            eprintln!(
+                "building the far field of {} into {} (once; `sylva scene pack` builds it ahead)",
+                scene_file.display(),
+                path.display()
+            );
+            build(&path, loaded, &key, &memo)?;
+            FarPack::open(&path, &key)?
+                .with_context(|| format!("{}: not readable after building it", path.display()))?
+        }
+    };
+    let field = pack.far_field(&loaded.scene.frame, sources.cell_size(), sources.reach() as f32)?;
+    Ok(Some((pack, field)))
+}
+
+/// `sylva scene pack`: builds the far-field cache of a streamed scene (when stale, or always
+/// with `force`) and prints what it holds.
+pub fn pack(scene_file: &Path, force: bool) -> Result<()> {
+    let t = std::time::Instant::now();
+    let loaded = LoadedScene::load_with(Some(scene_file), 0, sylva_scene::StreamMode::On)?;
+    let Some(sources) = &loaded.stream else {
+        bail!(
+            "{}: streams nothing (no GeoPackage inventory with an R-tree, no area): no far field",
+            scene_file.display()
+        );
+    };
+    if sources.far() <= 0.0 {
+        bail!("{}: [stream] far = 0 turns the far field off: nothing to build", scene_file.display());
+    }
+    let path = pack_path(scene_file);
+    let old = read_header(&path).ok().flatten().map(|h| h.2).unwrap_or_default();
+    let (key, memo) = pack_key(scene_file, &loaded, &old)?;
+    let current = !force && matches!(FarPack::open(&path, &key), Ok(Some(_)));
+    if !current {
+        build(&path, &loaded, &key, &memo)?;
+    }
+    let p =
+        FarPack::open(&path, &key)?.with_context(|| format!("{}: not readable after building it", path.display()))?;
+    let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+    crate::outln!(
+        "{}: {} nodes, {} plants, {:.1} MB{} in {:.1} s",
+        path.display(),
+        p.len(),
+        p.plants(),
+        bytes as f64 / 1e6,
+        if current { " (up to date, not rebuilt)" } else { "" },
+        t.elapsed().as_secs_f64()
+    )?;
+    Ok(())
+}
+
+/// The stream cells of the terrain (column and row ranges, inclusive) of `sources`.
+fn terrain_cells(loaded: &LoadedScene, sources: &StreamSources) -> ((i64, i64), (i64, i64)) {
+    let t = &loaded.scene.terrain;
+    let (c, h) = (t.center, t.half_extent());
+    let (a, b) = (loaded.scene.frame.to_scene(c.x - h.x, c.y - h.y), loaded.scene.frame.to_scene(c.x + h.x, c.y + h.y));
+    let (lo, hi) = (sources.cell_of(a.0.min(b.0), a.1.min(b.1)), sources.cell_of(a.0.max(b.0), a.1.max(b.1)));
+    (lo, hi)
+}
+
+/// A node's square on the ground, world x and z (lowest and highest corner).
+pub fn node_square(frame: &SceneFrame, cell: f64, level: u32, i: i64, j: i64) -> (Vec2, Vec2) {
+    let side = cell * (1u64 << level) as f64;
+    let (a, b) = (
+        frame.to_world(i as f64 * side, j as f64 * side),
+        frame.to_world((i + 1) as f64 * side, (j + 1) as f64 * side),
+    );
+    (a.min(b), a.max(b))
+}
