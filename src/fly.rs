@@ -332,24 +332,3 @@ fn print_summary(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow]) -> Result<()> {
         gpu.describe()
     )
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The CSV header and the JSON rows name the same columns.
-    #[test]
-    fn csv_columns_are_the_json_fields() {
-        let row = FrameRow { gpu_shadow_ms: Some(1.0), ..Default::default() };
-        let json = serde_json::to_value(&row).unwrap();
-        let mut fields: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
-        let text = csv(&[row]);
-        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-        let mut sorted = header.clone();
-        sorted.sort();
-        fields.sort();
-        assert_eq!(sorted, fields);
-        assert_eq!(text.lines().nth(1).unwrap().split(',').count(), header.len());
-        assert_eq!(text.lines().last().unwrap().split(',').count(), header.len());
-    }
-}

@@ -239,9 +239,9 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     settings.view = a.view.debug_view();
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {
-        crate::frame::draw_frame(&gpu, &mut frames, &scene, &settings)?;
+        crate::frame::draw_frame(&gpu, &mut frames, scene, &settings)?;
     }
-    let (img, stats) = render_frame(&gpu, &mut frames, &scene, &settings)?;
+    let (img, stats) = render_frame(&gpu, &mut frames, scene, &settings)?;
     write_png(&img, &a.out)?;
     let (blade_polygons, blade_lines) = frames.renderer.ground_blades(&gpu)?;
     eprintln!(

@@ -24,6 +24,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         video: None,
         fps: 30,
         stream: sylva::StreamChoice::Auto,
+        far: sylva::Switch::On,
     }
 }
 
@@ -107,6 +108,8 @@ builtin = "bush"
             let mut a = args(out.clone(), Some(scene.clone()));
             a.stream = stream;
             a.occlusion = occlusion;
+            // The near field compared: the resident view ends at the reach as well.
+            a.far = sylva::Switch::Off;
             fly(&a).unwrap();
             let report: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();

@@ -17,9 +17,12 @@ use sylva_scene::{CellLoader, LoadedScene, Scene};
 use super::{FileMemo, Header, MAGIC, MAX_LEVEL, NODE_POINTS, NodeRecord, StoredPoint, VERSION, terrain_cells};
 use crate::output::ReplacingFile;
 
-/// Points a plant gives its stream cell's set before the merge cuts it to the budget (as a
-/// far LOD cell's merged set takes).
-const POINTS_PER_PLANT: usize = 16;
+/// Points a plant gives its stream cell's set before the merge cuts it to the budget: twice
+/// the budget shared among the cell's plants, at least as many as a far LOD cell's merged
+/// set takes of each (a sparse cell's few plants are drawn from finer points, not larger).
+fn points_per_plant(plants: usize) -> usize {
+    (2 * NODE_POINTS / plants.max(1)).clamp(16, 256)
+}
 
 /// Levels below the top built by one thread as a whole (up to 4⁴ subtrees to share).
 const SUBTREE_SPLIT: u32 = 4;
@@ -99,14 +102,15 @@ fn leaf(
         return Ok(None);
     }
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    let (mut sum_r2, mut points) = (0.0f32, Vec::with_capacity(buf.len() * POINTS_PER_PLANT));
+    let per_plant = points_per_plant(buf.len());
+    let (mut sum_r2, mut points) = (0.0f32, Vec::with_capacity(buf.len() * per_plant));
     for (t, sid) in buf.iter() {
         let Some(info) = scene.population.species.get(sid.0 as usize) else { continue };
         let s = info.world_sphere(t);
         (lo, hi) = (lo.min(s.center - s.radius), hi.max(s.center + s.radius));
         sum_r2 += s.radius * s.radius;
         let Some(sets) = scene.lod_sets.get(sid.0 as usize) else { continue };
-        let n = sets.organ_points.len().min(POINTS_PER_PLANT);
+        let n = sets.organ_points.len().min(per_plant);
         if n == 0 {
             continue;
         }
@@ -305,6 +309,7 @@ fn finish(path: &Path, w: Writer, key: &[u8; 32], memo: &[FileMemo], plants: u64
         index_offset,
         memo_offset,
         memo_len: memo_bytes.len() as u64,
+        check: *blake3::hash(bytemuck::cast_slice(&records)).as_bytes(),
     };
     let bytes = memo_offset + memo_bytes.len() as u64;
     let f = file.file();

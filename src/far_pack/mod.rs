@@ -28,8 +28,8 @@ pub use key::{FileMemo, pack_key};
 
 /// The file's first bytes.
 const MAGIC: &[u8; 8] = b"SYLVAFAR";
-/// The layout's version (a file of another is built again).
-const VERSION: u32 = 1;
+/// The version of the layout and of how nodes are made (a file of another is built again).
+const VERSION: u32 = 2;
 /// Points a node keeps (a stream cell's, after merging its plants'; a coarser node's after
 /// merging its children's): a node drawn at 8 times its side spans at most 1/8 radian, 48
 /// pixels in a 360-pixel-high frame, whose 2,300 pixels² take 1,400 points at 0.6 a pixel²
@@ -54,6 +54,8 @@ struct Header {
     index_offset: u64,
     memo_offset: u64,
     memo_len: u64,
+    /// BLAKE3 of the node index: a damaged index is found before it is trusted.
+    check: [u8; 32],
 }
 
 /// One node in the index.
@@ -148,6 +150,9 @@ impl FarPack {
         }
         let mut bytes = vec![0u8; (header.nodes as usize) * std::mem::size_of::<NodeRecord>()];
         file.read_exact_at(&mut bytes, header.index_offset).with_context(|| name.clone())?;
+        if *blake3::hash(&bytes).as_bytes() != header.check {
+            bail!("{name}: the node index is damaged (its check sum differs)");
+        }
         let records: Vec<NodeRecord> = bytemuck::pod_collect_to_vec(&bytes);
         let stored = (header.index_offset - points_at) / std::mem::size_of::<StoredPoint>() as u64;
         for (k, r) in records.iter().enumerate() {
@@ -267,21 +272,24 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
         }
     };
     let (key, memo) = pack_key(scene_file, loaded, &old)?;
-    let pack = match FarPack::open(&path, &key) {
-        Ok(Some(p)) => p,
-        Ok(None) | Err(_) => {
-            eprintln!(
-                "building the far field of {} into {} (once; `sylva scene pack` builds it ahead)",
-                scene_file.display(),
-                path.display()
-            );
-            build(&path, loaded, &key, &memo)?;
-            FarPack::open(&path, &key)?
-                .with_context(|| format!("{}: not readable after building it", path.display()))?
-        }
+    let (cell, reach) = (sources.cell_size(), sources.reach() as f32);
+    let open = || -> Result<Option<(FarPack, FarField)>> {
+        let Some(pack) = FarPack::open(&path, &key)? else { return Ok(None) };
+        let field = pack.far_field(&loaded.scene.frame, cell, reach)?;
+        Ok(Some((pack, field)))
     };
-    let field = pack.far_field(&loaded.scene.frame, sources.cell_size(), sources.reach() as f32)?;
-    Ok(Some((pack, field)))
+    match open() {
+        Ok(Some(opened)) => return Ok(Some(opened)),
+        Ok(None) => {}
+        Err(e) => eprintln!("warning: {e:#}: building the far field again"),
+    }
+    eprintln!(
+        "building the far field of {} into {} (once; `sylva scene pack` builds it ahead)",
+        scene_file.display(),
+        path.display()
+    );
+    build(&path, loaded, &key, &memo)?;
+    open()?.map(Some).with_context(|| format!("{}: not readable after building it", path.display()))
 }
 
 /// `sylva scene pack`: builds the far-field cache of a streamed scene (when stale, or always
