@@ -170,7 +170,9 @@ impl ReplacingFile {
             std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
         }
         let file_name = target.file_name().with_context(|| format!("{name}: no file name"))?;
-        let tmp = target.with_file_name(format!(".{}.{}.tmp", file_name.to_string_lossy(), std::process::id()));
+        let prefix = format!(".{}.", file_name.to_string_lossy());
+        remove_orphans(&target, &prefix);
+        let tmp = target.with_file_name(format!("{prefix}{}.tmp", std::process::id()));
         let file = std::fs::File::create(&tmp).map_err(|e| write_error(&target, e))?;
         Ok(ReplacingFile { file: Some(file), tmp, target })
     }
@@ -188,6 +190,25 @@ impl ReplacingFile {
             let _ = std::fs::remove_file(&self.tmp);
         }
         result.map_err(|e| write_error(&self.target, e))
+    }
+}
+
+/// Removes the temporary files a killed process left beside `target` (`PREFIX<pid>.tmp` of a
+/// process no longer running): a large file written in pieces is not lost to a kill, but
+/// its half must not stay.
+fn remove_orphans(target: &Path, prefix: &str) {
+    let Some(dir) = target.parent() else { return };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let pid = name.strip_prefix(prefix).and_then(|r| r.strip_suffix(".tmp")).and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
     }
 }
 
@@ -211,6 +232,30 @@ impl Drop for ReplacingFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A file written in pieces appears whole on commit, not at all when dropped, and the
+    /// half-written file of a process that was killed is removed by the next writer.
+    #[test]
+    fn a_replacing_file_appears_whole_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("sylva-replacing-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("cache.bin");
+        std::fs::write(&target, b"old").unwrap();
+        let orphan = dir.join(".cache.bin.4294967.tmp");
+        std::fs::write(&orphan, b"half").unwrap();
+        let mut f = ReplacingFile::create(&target).unwrap();
+        assert!(!orphan.exists(), "a dead process's temporary file stays");
+        f.write_all(b"new ").unwrap();
+        drop(f);
+        assert_eq!(std::fs::read(&target).unwrap(), b"old");
+        let mut f = ReplacingFile::create(&target).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"new");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "a temporary file is left");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     /// A refused write names the folder (as root the case cannot be made on disk).
     #[test]

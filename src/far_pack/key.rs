@@ -47,9 +47,30 @@ fn memo_of(path: &Path, old: &[FileMemo]) -> Result<FileMemo> {
     if let Some(m) = old.iter().find(|m| m.path == name && m.len == meta.len() && m.mtime_ns == mtime_ns) {
         return Ok(m.clone());
     }
-    let mut h = blake3::Hasher::new();
-    h.update_mmap_rayon(path).with_context(|| format!("{name}: hashing it"))?;
-    Ok(FileMemo { path: name, len: meta.len(), mtime_ns, blake3: h.finalize().to_hex().to_string() })
+    let blake3 = hash_file(path).with_context(|| format!("{name}: hashing it"))?;
+    Ok(FileMemo { path: name, len: meta.len(), mtime_ns, blake3 })
+}
+
+/// A file's BLAKE3 (hex), read in pieces of 64 MiB hashed on every core: memory holds one
+/// piece, not the file (a mapped 10 GB source would count in the resident set).
+fn hash_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    const PIECE: usize = 64 << 20;
+    let mut f = std::fs::File::open(path)?;
+    let (mut h, mut buf) = (blake3::Hasher::new(), vec![0u8; PIECE]);
+    loop {
+        let mut n = 0;
+        while n < PIECE {
+            match f.read(&mut buf[n..])? {
+                0 => break,
+                k => n += k,
+            }
+        }
+        h.update_rayon(&buf[..n]);
+        if n < PIECE {
+            return Ok(h.finalize().to_hex().to_string());
+        }
+    }
 }
 
 /// The key of a scene's far-field cache and the memo of its input files.
