@@ -201,6 +201,9 @@ impl Streamer {
                 frames.fell_streamed(pop, e);
             }
             self.counts.cells_released += 1;
+            if let Some(f) = frames.lod.far.as_mut() {
+                f.set_loaded(cell, false);
+            }
         }
         self.counts.resident = frames.index.len();
         Ok(missing)
@@ -233,6 +236,9 @@ impl Streamer {
         for (cell, n) in counts {
             self.loaded.insert(cell, entities.by_ref().take(n).collect());
             self.counts.cells_loaded += 1;
+            if let Some(f) = frames.lod.far.as_mut() {
+                f.set_loaded(cell, true);
+            }
         }
         Ok(())
     }

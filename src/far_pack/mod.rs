@@ -182,7 +182,7 @@ impl FarPack {
     }
 
     /// The far field over the cache's nodes, their squares in the scene's world frame.
-    pub fn far_field(&self, frame: &SceneFrame, cell: f64, reach: f32) -> Result<FarField> {
+    pub fn far_field(&self, frame: &SceneFrame, cell: f64) -> Result<FarField> {
         let key = |r: &NodeRecord| (r.level, r.i, r.j);
         let at: std::collections::HashMap<(u32, i64, i64), u32> =
             self.records.iter().enumerate().map(|(k, r)| (key(r), k as u32)).collect();
@@ -194,6 +194,7 @@ impl FarPack {
         for r in &self.records {
             nodes.push(FarNode {
                 level: r.level as u8,
+                cell: (r.i, r.j),
                 footprint: node_square(frame, cell, r.level, r.i, r.j),
                 bounds: (Vec3::from(r.lo), Vec3::from(r.hi)),
                 sum_r2: r.sum_r2,
@@ -208,7 +209,7 @@ impl FarPack {
             }
             children.push(c);
         }
-        FarField::new(nodes, children, reach).with_context(|| self.name.clone())
+        FarField::new(nodes, children).with_context(|| self.name.clone())
     }
 
     /// A node's points, relative to its box's centre, as the renderer draws them.
@@ -272,10 +273,10 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
         }
     };
     let (key, memo) = pack_key(scene_file, loaded, &old)?;
-    let (cell, reach) = (sources.cell_size(), sources.reach() as f32);
+    let cell = sources.cell_size();
     let open = || -> Result<Option<(FarPack, FarField)>> {
         let Some(pack) = FarPack::open(&path, &key)? else { return Ok(None) };
-        let field = pack.far_field(&loaded.scene.frame, cell, reach)?;
+        let field = pack.far_field(&loaded.scene.frame, cell)?;
         Ok(Some((pack, field)))
     };
     match open() {

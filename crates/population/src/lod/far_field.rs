@@ -2,8 +2,10 @@
 //! merged point sets of a quadtree over the stream cells (Deussen et al. 2002: a coarser
 //! node's points are a random prefix of its children's, so any prefix of any node is a
 //! uniform sample of the plants under it). Each node is drawn as one far cell; which nodes
-//! a frame draws is a cut through the tree: the stream cells beyond the reach, merged into
-//! coarser nodes as their distance grows, never a node that holds a cell within reach.
+//! a frame draws is a cut through the tree: the stream cells not loaded (the near field
+//! draws those that are), merged into coarser nodes as their distance grows, never a node
+//! that holds a loaded cell. So the far field is the exact complement of what streams in:
+//! no gap at the reach, nothing drawn twice where cells wait to be released.
 
 use glam::{Vec2, Vec3};
 use rand::SeedableRng;
@@ -44,6 +46,8 @@ pub struct FarPoint {
 pub struct FarNode {
     /// Level: 0 for a stream cell, each level up twice the side.
     pub level: u8,
+    /// Column and row of its square at its level (a stream cell's ≫ level).
+    pub cell: (i64, i64),
     /// The node's square on the ground (world x, z; lowest and highest corner).
     pub footprint: (Vec2, Vec2),
     /// Box (lowest, highest corner) of its plants' bounding spheres.
@@ -67,14 +71,18 @@ impl FarNode {
     }
 }
 
-/// A quadtree of far-field nodes and the distance its cut starts at.
+/// A quadtree of far-field nodes and which of its stream cells are loaded.
 pub struct FarField {
     nodes: Vec<FarNode>,
     /// Per node, its children's indices (`u32::MAX`: none).
     children: Vec<[u32; 4]>,
+    /// Per node, its parent (`u32::MAX`: a root).
+    parent: Vec<u32>,
     roots: Vec<u32>,
-    /// Cells whose square lies within this distance of the eye are the near field's.
-    reach: f32,
+    /// Stream cell → its node.
+    leaves: std::collections::HashMap<(i64, i64), u32>,
+    /// Per node, its loaded stream cells.
+    loaded_below: Vec<u32>,
 }
 
 /// Why a set of nodes is not a quadtree.
@@ -90,25 +98,52 @@ pub struct FarFieldError {
 impl FarField {
     /// A far field from its nodes and each node's children (indices into `nodes`, a child one
     /// level below its parent; `u32::MAX` for none); roots are the nodes no node names.
-    pub fn new(nodes: Vec<FarNode>, children: Vec<[u32; 4]>, reach: f32) -> Result<FarField, FarFieldError> {
+    pub fn new(nodes: Vec<FarNode>, children: Vec<[u32; 4]>) -> Result<FarField, FarFieldError> {
         let bad = |node: usize, why: String| FarFieldError { node, why };
         if children.len() != nodes.len() {
             return Err(bad(0, format!("{} child lists for {} nodes", children.len(), nodes.len())));
         }
-        let mut named = vec![false; nodes.len()];
+        let mut parent = vec![u32::MAX; nodes.len()];
         for (k, c) in children.iter().enumerate() {
             for &c in c.iter().filter(|&&c| c != u32::MAX) {
                 let Some(child) = nodes.get(c as usize) else {
                     return Err(bad(k, format!("names child {c} of {} nodes", nodes.len())));
                 };
-                if child.level + 1 != nodes[k].level || named[c as usize] {
+                if child.level + 1 != nodes[k].level || parent[c as usize] != u32::MAX {
                     return Err(bad(k, format!("child {c} is not one level below it, or has two parents")));
                 }
-                named[c as usize] = true;
+                parent[c as usize] = k as u32;
             }
         }
-        let roots = (0..nodes.len() as u32).filter(|&k| !named[k as usize]).collect();
-        Ok(FarField { nodes, children, roots, reach })
+        let roots = (0..nodes.len() as u32).filter(|&k| parent[k as usize] == u32::MAX).collect();
+        let mut leaves = std::collections::HashMap::new();
+        for (k, n) in nodes.iter().enumerate().filter(|(_, n)| n.level == 0) {
+            if leaves.insert(n.cell, k as u32).is_some() {
+                return Err(bad(k, format!("stream cell {:?} twice", n.cell)));
+            }
+        }
+        let loaded_below = vec![0; nodes.len()];
+        Ok(FarField { nodes, children, parent, roots, leaves, loaded_below })
+    }
+
+    /// Marks a stream cell loaded (its plants now drawn by the near field) or released; a
+    /// cell without plants is not in the tree and changes nothing.
+    pub fn set_loaded(&mut self, cell: (i64, i64), loaded: bool) {
+        let Some(&leaf) = self.leaves.get(&cell) else { return };
+        if (self.loaded_below[leaf as usize] > 0) == loaded {
+            return;
+        }
+        let mut k = leaf;
+        while k != u32::MAX {
+            let c = &mut self.loaded_below[k as usize];
+            *c = if loaded { *c + 1 } else { c.saturating_sub(1) };
+            k = self.parent[k as usize];
+        }
+    }
+
+    /// Whether a stream cell is marked loaded.
+    pub fn is_loaded(&self, cell: (i64, i64)) -> bool {
+        self.leaves.get(&cell).is_some_and(|&k| self.loaded_below[k as usize] > 0)
     }
 
     /// The nodes.
@@ -116,13 +151,8 @@ impl FarField {
         &self.nodes
     }
 
-    /// Where the far field starts (the stream's reach), metres.
-    pub fn reach(&self) -> f32 {
-        self.reach
-    }
-
-    /// Appends the nodes to draw for an eye to `out`: the cut through the tree beyond the
-    /// reach and within `far` (metres, horizontally), in the frustum, each with a prefix of
+    /// Appends the nodes to draw for an eye to `out`: the cut through the tree holding no
+    /// loaded cell, within `far` (metres, horizontally), in the frustum, each with a prefix of
     /// its points by its projected area (`points_per_px2` points a pixel²): its plants'
     /// (Σ πr², at `px_per_rad`), at most its box's rectangle on the frame (`proj`, a
     /// `viewport` of pixels), which a dense stand's overlapping crowns fill.
@@ -150,7 +180,12 @@ impl FarField {
                 continue;
             }
             let side = n.footprint.1.x - n.footprint.0.x;
-            if d > self.reach && (n.level == 0 || side <= d * FAR_SIDE_PER_DISTANCE) {
+            if self.loaded_below[k as usize] > 0 {
+                // The near field draws the loaded cells; the rest of this node, finer.
+                if n.level > 0 {
+                    stack.extend(self.children[k as usize].iter().copied().filter(|&c| c != u32::MAX));
+                }
+            } else if n.level == 0 || side <= d * FAR_SIDE_PER_DISTANCE {
                 let dist = c.distance(eye).max(1.0);
                 let crowns = n.sum_r2 / (dist * dist) * px_per_rad * px_per_rad * std::f32::consts::PI;
                 // The box's whole rectangle, not its part inside the frame: a node at the
@@ -164,7 +199,7 @@ impl FarField {
                 let count = ((px2 * points_per_px2).ceil() as u32).clamp(1, n.points);
                 let point_scale = (n.points as f32 / count as f32).sqrt();
                 out.push(CellDraw { cell: FAR_NODE | k, count, point_scale });
-            } else if n.level > 0 {
+            } else {
                 stack.extend(self.children[k as usize].iter().copied().filter(|&c| c != u32::MAX));
             }
         }
@@ -207,7 +242,7 @@ mod tests {
     use crate::camera::Camera;
 
     /// A 32 × 32 grid of 64 m cells (world x, z from 0) with every parent up to one root.
-    fn grid(reach: f32) -> FarField {
+    fn grid() -> FarField {
         let (n, side) = (32i64, 64.0f32);
         let mut nodes = Vec::new();
         let mut children = Vec::new();
@@ -230,6 +265,7 @@ mod tests {
                     let plants = (1u32 << (2 * level as u32)) as f32;
                     nodes.push(FarNode {
                         level,
+                        cell: (i, j),
                         footprint: (lo, hi),
                         bounds: (Vec3::new(lo.x, 0.0, lo.y), Vec3::new(hi.x, 25.0, hi.y)),
                         sum_r2: 25.0 * plants * 60.0,
@@ -244,16 +280,27 @@ mod tests {
             count /= 2;
             level += 1;
         }
-        FarField::new(nodes, children, reach).unwrap()
+        FarField::new(nodes, children).unwrap()
     }
 
-    /// The cut covers every cell beyond the reach in view exactly once, and none within it,
-    /// with nodes growing with their distance.
+    /// The cut covers every cell not loaded in view exactly once, and no loaded cell, with
+    /// nodes growing with their distance; released cells come back.
     #[test]
-    fn the_cut_covers_the_cells_beyond_the_reach_once() {
-        let field = grid(300.0);
+    fn the_cut_covers_the_cells_not_loaded_once() {
+        let mut field = grid();
         assert_eq!(field.roots.len(), 1);
         let eye = Vec3::new(700.0, 1.7, 1100.0);
+        let p = Vec2::new(eye.x, eye.z);
+        // Loaded: the cells within 300 m, and two beyond (waiting to be released); one
+        // within is not loaded yet (in flight).
+        let cells: Vec<FarNode> = field.nodes().iter().filter(|n| n.level == 0).copied().collect();
+        let waiting = [(5, 17), (19, 17)];
+        for n in &cells {
+            let d = n.distance(p);
+            field.set_loaded(n.cell, (d <= 300.0 && n.cell != (12, 17)) || waiting.contains(&n.cell));
+        }
+        field.set_loaded((12, 17), false);
+        assert!(!field.is_loaded((12, 17)) && field.is_loaded((5, 17)) && field.is_loaded((11, 17)));
         for target in [Vec3::new(1500.0, 1.7, 1900.0), Vec3::new(0.0, 1.7, 1100.0), Vec3::new(700.0, 1.7, 0.0)] {
             let cam = Camera { eye, target, fov_y_deg: 60.0, aspect: 16.0 / 9.0, near: 0.3, far: 5000.0 };
             let frustum = cam.frustum();
@@ -263,8 +310,7 @@ mod tests {
             assert!(!out.is_empty());
             let drawn: Vec<&FarNode> = out.iter().map(|c| field.node(c.cell).unwrap()).collect();
             for (c, n) in out.iter().zip(&drawn) {
-                let d = n.distance(Vec2::new(eye.x, eye.z));
-                assert!(d > 300.0, "a node within the reach drawn ({d} m)");
+                let d = n.distance(p);
                 let side = n.footprint.1.x - n.footprint.0.x;
                 assert!(n.level == 0 || side <= d * FAR_SIDE_PER_DISTANCE, "a node of {side} m at {d} m");
                 assert!(c.count >= 1 && c.count <= n.points);
@@ -273,10 +319,10 @@ mod tests {
                 let centre = (cell.footprint.0 + cell.footprint.1) * 0.5;
                 let covering =
                     drawn.iter().filter(|n| (n.footprint.0.cmple(centre) & centre.cmplt(n.footprint.1)).all()).count();
-                let d = cell.distance(Vec2::new(eye.x, eye.z));
+                let d = cell.distance(p);
                 let seen = frustum.intersects_sphere(Vec3::new(centre.x, 12.5, centre.y), 0.0);
-                if d <= 300.0 {
-                    assert_eq!(covering, 0, "a cell within reach covered");
+                if field.is_loaded(cell.cell) {
+                    assert_eq!(covering, 0, "a loaded cell covered");
                 } else if seen {
                     assert_eq!(covering, 1, "cell at {centre} ({d} m) covered {covering} times");
                 } else {
@@ -313,16 +359,21 @@ mod tests {
     fn a_broken_tree_is_refused() {
         let n = FarNode {
             level: 0,
+            cell: (0, 0),
             footprint: (Vec2::ZERO, Vec2::ONE),
             bounds: (Vec3::ZERO, Vec3::ONE),
             sum_r2: 1.0,
             points: 1,
         };
         let p = FarNode { level: 1, ..n };
-        assert!(
-            FarField::new(vec![n, p, p], vec![[u32::MAX; 4], [0, u32::MAX, u32::MAX, u32::MAX], [0; 4]], 1.0).is_err()
-        );
-        assert!(FarField::new(vec![n, n], vec![[u32::MAX; 4], [0, u32::MAX, u32::MAX, u32::MAX]], 1.0).is_err());
-        assert!(FarField::new(vec![n], vec![[7, u32::MAX, u32::MAX, u32::MAX]], 1.0).is_err());
+        let none = [u32::MAX; 4];
+        let first = [0, u32::MAX, u32::MAX, u32::MAX];
+        // A child named by two parents; a child on its parent's level; a child past the nodes.
+        assert!(FarField::new(vec![n, p, p], vec![none, first, [0; 4]]).is_err());
+        assert!(FarField::new(vec![n, n], vec![none, first]).is_err());
+        assert!(FarField::new(vec![n], vec![[7, u32::MAX, u32::MAX, u32::MAX]]).is_err());
+        // The same stream cell twice.
+        assert!(FarField::new(vec![n, n], vec![none, none]).is_err());
+        assert!(FarField::new(vec![n, p], vec![none, first]).is_ok());
     }
 }
