@@ -251,6 +251,7 @@ impl Walk<'_> {
                 visible_plants: stats.instances,
                 hidden_plants: frames.visible.hidden as u64,
                 hidden_cells: frames.visible.hidden_cells as u64,
+                far_nodes: frames.visible.cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as u64,
                 triangles: stats.triangles,
                 points: stats.points,
                 lines: stats.lines,

@@ -26,6 +26,8 @@ pub(crate) struct FrameRow {
     pub(crate) hidden_plants: u64,
     /// Far cells in view left out as hidden.
     pub(crate) hidden_cells: u64,
+    /// Far-field nodes drawn (a streamed scene's plants beyond the loaded cells).
+    pub(crate) far_nodes: u64,
     pub(crate) triangles: u64,
     pub(crate) points: u64,
     pub(crate) lines: u64,
@@ -59,7 +61,7 @@ macro_rules! columns {
 pub(crate) const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
     ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
-    count visible_plants, count hidden_plants, count hidden_cells, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
+    count visible_plants, count hidden_plants, count hidden_cells, count far_nodes, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
 ];
 
 pub(crate) fn column(r: &FrameRow, name: &str) -> Option<f64> {

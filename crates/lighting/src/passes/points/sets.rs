@@ -13,6 +13,11 @@ use crate::settings::FrameSettings;
 
 /// Most far cells kept on the GPU.
 const MAX_CELLS: usize = 4096;
+/// Most bytes of far cells' points kept on the GPU: a walk's view draws a few hundred cells
+/// (a streamed forest's near cells of 4,000 points and far-field nodes of 1,024, 25 MB), and
+/// the cells it left behind go first once this is passed (a software adapter's buffers are
+/// the process's memory).
+const MAX_CELL_BYTES: usize = 64 << 20;
 
 fn gpu_line(l: &LodLine) -> GpuLine {
     GpuLine { a: l.a, width: l.width, b: l.b, color: pack_rgb(l.color) }
@@ -66,6 +71,8 @@ struct CellGpu {
     set: SetGpu,
     origin: Vec3,
     last_used: u64,
+    /// Bytes of its points.
+    bytes: usize,
 }
 
 /// Every species' sets and the far cells.
@@ -75,6 +82,8 @@ pub(crate) struct LodSetsGpu {
     dummy: wgpu::Buffer,
     cell_material: wgpu::Buffer,
     cells: HashMap<u32, CellGpu>,
+    /// Bytes of the cells' points.
+    cell_bytes: usize,
 }
 
 impl LodSetsGpu {
@@ -142,7 +151,7 @@ impl LodSetsGpu {
             bytemuck::bytes_of(&MaterialUniform::lod_set(None, true)),
             wgpu::BufferUsages::UNIFORM,
         );
-        Self { layout: layout.clone(), species, dummy, cell_material, cells: HashMap::new() }
+        Self { layout: layout.clone(), species, dummy, cell_material, cells: HashMap::new(), cell_bytes: 0 }
     }
 
     /// Applies a frame's falloff override and shift to the species sets' materials (far
@@ -175,10 +184,15 @@ impl LodSetsGpu {
         if points.is_empty() {
             return;
         }
-        if self.cells.len() >= MAX_CELLS
-            && let Some((&old, _)) = self.cells.iter().min_by_key(|(_, c)| c.last_used)
-        {
-            self.cells.remove(&old);
+        let bytes = std::mem::size_of_val(points);
+        // Least recently drawn first, never one drawn in the last frame (this frame's are
+        // marked after the uploads): past the budget then, rather than uploading every frame.
+        while self.cells.len() >= MAX_CELLS || self.cell_bytes + bytes > MAX_CELL_BYTES {
+            let Some((&old, c)) = self.cells.iter().min_by_key(|(_, c)| c.last_used) else { break };
+            if c.last_used + 1 >= frame && self.cells.len() < MAX_CELLS {
+                break;
+            }
+            self.forget_cell(old);
         }
         let data = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("cell points"),
@@ -187,12 +201,17 @@ impl LodSetsGpu {
         });
         let bind = bind(device, &self.layout, &self.cell_material, &data, &self.dummy, "cell");
         let set = SetGpu { bind, len: points.len() as u32, material: None };
-        self.cells.insert(cell, CellGpu { set, origin, last_used: frame });
+        self.cell_bytes += bytes;
+        if let Some(old) = self.cells.insert(cell, CellGpu { set, origin, last_used: frame, bytes }) {
+            self.cell_bytes -= old.bytes;
+        }
     }
 
     /// Drops a cell's merged set (its plants changed); it is built again when next seen.
     pub(crate) fn forget_cell(&mut self, cell: u32) {
-        self.cells.remove(&cell);
+        if let Some(c) = self.cells.remove(&cell) {
+            self.cell_bytes -= c.bytes;
+        }
     }
 
     /// A cell's set and origin, marked as used in `frame`.
