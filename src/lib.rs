@@ -183,3 +183,9 @@ fn parse_numbers(s: &str) -> Result<Vec<f32>, String> {
         s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
     if v.iter().all(|x| x.is_finite()) { Ok(v) } else { Err(format!("`{s}`: numbers must be finite")) }
 }
+
+/// Threads loading stream cells (in `fly`, the benches and the far field's build): one core
+/// is the frame loop's and the software rasteriser's.
+pub fn stream_threads() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get().saturating_sub(1).clamp(2, 8))
+}

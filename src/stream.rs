@@ -52,12 +52,6 @@ pub struct Streamer {
     counts: StreamCounts,
 }
 
-/// Threads loading cells in `fly` and the benches: one core is the frame loop's and the
-/// software rasteriser's.
-pub fn stream_threads() -> usize {
-    std::thread::available_parallelism().map_or(2, |n| n.get().saturating_sub(1).clamp(2, 8))
-}
-
 /// A streamed scene's camera: its view ends where its far field does (`far_field`), else at
 /// the stream's reach (nothing is loaded past it); a resident scene's as it is.
 pub fn stream_camera(
@@ -90,7 +84,7 @@ pub fn start_stream(
         frames.far_pack = Some(pack);
     }
     let reach = sources.reach();
-    Ok(Some(Streamer::start(sources, loaded.scene.frame.clone(), reach, stream_threads())?))
+    Ok(Some(Streamer::start(sources, loaded.scene.frame.clone(), reach, crate::stream_threads())?))
 }
 
 /// The LOD cells for a streamed scene: over the whole terrain, empty, so that the grid is

@@ -231,7 +231,7 @@ pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo
     }
     let queue = Mutex::new(tasks.clone());
     let built: Mutex<std::collections::HashMap<(i64, i64), Built>> = Mutex::default();
-    let threads = crate::stream::stream_threads();
+    let threads = crate::stream_threads();
     std::thread::scope(|s| -> Result<()> {
         let mut handles = Vec::new();
         for _ in 0..threads {
