@@ -21,35 +21,15 @@ fn scene_in(dir: &Path, comment: &str) -> PathBuf {
         std::fs::copy(data.join("landscape/dem_i16_lzw.tif"), &dem).unwrap();
     }
     let scene = dir.join("far.toml");
-    let text = format!(
-        r#"# {comment}
-seed = 4
-[terrain]
-heightmap = "dem.tif"
-[camera]
-clearance = 0.0
-[stream]
-cell = 16.0
-reach = 40.0
-far = 1000.0
-[[inventory]]
-file = {:?}
-columns = {{ species = "Baumart", height = "Hoehe_m", crown = "Krone_m" }}
-[[area]]
-file = {:?}
-[[species]]
-name = "Quercus robur"
-builtin = "broadleaf"
-[[species]]
-name = "Fagus sylvatica"
-builtin = "conifer"
-[[species]]
-name = "Corylus avellana"
-builtin = "bush"
-"#,
-        data.join("vector/trees_25832.gpkg"),
-        data.join("vector/stands_25832.gpkg")
-    );
+    // The park fixture's scene with its sources named from here, cells of 16 m loaded within
+    // 40 m and a far field to 1 km.
+    let name = |f: &str| format!("{:?}", data.join("vector").join(f));
+    let park = std::fs::read_to_string(data.join("vector/park_streamed.toml")).unwrap();
+    let text = park
+        .replace("\"../landscape/dem_i16_lzw.tif\"", "\"dem.tif\"")
+        .replace("\"trees_25832.gpkg\"", &name("trees_25832.gpkg"))
+        .replace("\"stands_25832.gpkg\"", &name("stands_25832.gpkg"));
+    let text = format!("# {comment}\n{text}\n[stream]\ncell = 16.0\nreach = 40.0\nfar = 1000.0\n");
     std::fs::write(&scene, text).unwrap();
     scene
 }
@@ -118,16 +98,23 @@ fn the_cache_is_built_again_when_the_scene_or_a_source_changes() {
     let _ = std::fs::remove_dir_all(&dir);
     let scene = scene_in(&dir, "first");
     open_or_build(&scene, &load(&scene)).unwrap().unwrap();
-    let (key, built) = (stored_key(&scene), std::fs::metadata(pack_path(&scene)).unwrap().modified().unwrap());
+    // A build puts a new file in place (a new inode); a kept cache is the same file.
+    let inode = || std::os::unix::fs::MetadataExt::ino(&std::fs::metadata(pack_path(&scene)).unwrap());
+    let (key, built) = (stored_key(&scene), inode());
     // Opened again: the same file.
     open_or_build(&scene, &load(&scene)).unwrap().unwrap();
-    assert_eq!(std::fs::metadata(pack_path(&scene)).unwrap().modified().unwrap(), built, "rebuilt unchanged");
+    assert_eq!(inode(), built, "rebuilt unchanged");
     // The DEM touched, its bytes the same: hashed again, the same key, kept.
     let dem = dir.join("dem.tif");
     let later = std::time::SystemTime::now() + std::time::Duration::from_secs(5);
     std::fs::File::options().write(true).open(&dem).unwrap().set_modified(later).unwrap();
     open_or_build(&scene, &load(&scene)).unwrap().unwrap();
-    assert_eq!(std::fs::metadata(pack_path(&scene)).unwrap().modified().unwrap(), built, "rebuilt for a touch");
+    assert_eq!(inode(), built, "rebuilt for a touch");
+    let kept = std::fs::read(pack_path(&scene)).unwrap();
+    assert_eq!(kept[16..48].to_vec(), key);
+    // Its memo now holds the DEM's new time: the next start does not hash it again.
+    let ns = later.duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos().to_string();
+    assert!(kept.windows(ns.len()).any(|w| w == ns.as_bytes()), "the memo was not brought up to date");
     // The DEM's bytes changed (the same heights written tiled): a new key, built again.
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/landscape");
     std::fs::copy(data.join("dem_i16_lzw_tiled_predictor.tif"), &dem).unwrap();
@@ -136,6 +123,7 @@ fn the_cache_is_built_again_when_the_scene_or_a_source_changes() {
     assert_ne!(new_key.to_vec(), key);
     open_or_build(&scene, &loaded).unwrap().unwrap();
     assert_eq!(stored_key(&scene), new_key.to_vec());
+    assert_ne!(inode(), built, "not rebuilt for new bytes");
     // The scene file changed: built again.
     let scene = scene_in(&dir, "second");
     open_or_build(&scene, &load(&scene)).unwrap().unwrap();

@@ -280,7 +280,14 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
         Ok(Some((pack, field)))
     };
     match open() {
-        Ok(Some(opened)) => return Ok(Some(opened)),
+        Ok(Some(opened)) => {
+            if memo != old
+                && let Err(e) = rewrite_memo(&path, &memo)
+            {
+                eprintln!("warning: {e:#}: its sources will be hashed again at the next start");
+            }
+            return Ok(Some(opened));
+        }
         Ok(None) => {}
         Err(e) => eprintln!("warning: {e:#}: building the far field again"),
     }
@@ -291,6 +298,20 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
     );
     build(&path, loaded, &key, &memo)?;
     open()?.map(Some).with_context(|| format!("{}: not readable after building it", path.display()))
+}
+
+/// Writes a cache's file memo anew, in place: the key matched (the sources' bytes are the
+/// same) but a file's length or time changed, so the next start need not hash it again. Cut
+/// short, the memo no longer fits the file and the next start builds the cache again.
+fn rewrite_memo(path: &Path, memo: &[FileMemo]) -> Result<()> {
+    let name = path.display().to_string();
+    let (_, mut header, _) = read_header(path)?.with_context(|| format!("{name}: not a far-field cache"))?;
+    let bytes = serde_json::to_vec(memo)?;
+    let f = std::fs::OpenOptions::new().write(true).open(path).with_context(|| name.clone())?;
+    f.set_len(header.memo_offset).with_context(|| name.clone())?;
+    f.write_all_at(&bytes, header.memo_offset).with_context(|| name.clone())?;
+    header.memo_len = bytes.len() as u64;
+    f.write_all_at(bytemuck::bytes_of(&header), 0).and_then(|()| f.sync_all()).with_context(|| name.clone())
 }
 
 /// `sylva scene pack`: builds the far-field cache of a streamed scene (when stale, or always
