@@ -131,6 +131,9 @@ enum SceneCommand {
         /// Build it even when the cache matches the scene and its sources.
         #[arg(long)]
         force: bool,
+        /// Whether the scene streams (as `fly --stream`: `auto` past its `[stream] budget`).
+        #[arg(long, value_enum, default_value_t = sylva::StreamChoice::Auto)]
+        stream: sylva::StreamChoice,
     },
 }
 
@@ -219,7 +222,9 @@ fn run(cli: Cli) -> Result<()> {
             sylva::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
         }
         Command::Scene { command: SceneCommand::Export(a) } => sylva::export_cmd::export(&a),
-        Command::Scene { command: SceneCommand::Pack { scene, force } } => sylva::far_pack::pack(&scene, force),
+        Command::Scene { command: SceneCommand::Pack { scene, force, stream } } => {
+            sylva::far_pack::pack(&scene, force, stream.mode())
+        }
         Command::Scene { command: SceneCommand::Info { scene, plants } } => {
             sylva::inspect::scene_info(scene.as_deref(), plants)
         }

@@ -180,3 +180,31 @@ fn a_streamed_scene_exported_to_one_glb_says_to_tile_it() {
     assert!(err.contains("--tiles") && err.contains("[stream] budget"), "{err}");
     assert!(!out.exists());
 }
+
+/// `scene pack` on a scene that streams nothing, or whose far field is off, says so in one
+/// line and writes nothing; a bad `[stream] far` names the field.
+#[test]
+fn scene_pack_without_a_far_field_says_why() {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let base = |stream: &str| {
+        format!(
+            "seed = 4\n[terrain]\nheightmap = {:?}\n{stream}[[area]]\nfile = {:?}\n[[species]]\nname = \"Quercus robur\"\nbuiltin = \"broadleaf\"\n[[species]]\nname = \"Corylus avellana\"\nbuiltin = \"bush\"\n",
+            data.join("landscape/dem_i16_lzw.tif").display().to_string(),
+            data.join("vector/stands_25832.gpkg").display().to_string()
+        )
+    };
+    let resident = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/meadow.toml");
+    let (code, err) = sylva(&["scene", "pack", "--scene", &resident.display().to_string()], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("streams nothing"), "{err}");
+    let off = scene("pack-off", &base("[stream]\nfar = 0.0\n"));
+    let (code, err) = sylva(&["scene", "pack", "--stream", "on", "--scene", &off], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("far = 0"), "{err}");
+    assert!(!std::path::Path::new(&off.replace(".toml", ".sylva-far")).exists());
+    let bad = scene("pack-bad", &base("[stream]\nreach = 600.0\nfar = 100.0\n"));
+    let (code, err) = sylva(&["scene", "pack", "--stream", "on", "--scene", &bad], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("stream.far") && err.contains("100 m"), "{err}");
+}

@@ -164,7 +164,7 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
 fn pack(exe: &Path, scene: &str) -> Result<(f64, bool)> {
     let t = Instant::now();
     let out = std::process::Command::new(exe)
-        .args(["scene", "pack", "--scene", scene])
+        .args(["scene", "pack", "--stream", "on", "--scene", scene])
         .stderr(std::process::Stdio::inherit())
         .output()
         .context("running sylva scene pack")?;

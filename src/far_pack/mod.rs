@@ -316,12 +316,12 @@ fn rewrite_memo(path: &Path, memo: &[FileMemo]) -> Result<()> {
 
 /// `sylva scene pack`: builds the far-field cache of a streamed scene (when stale, or always
 /// with `force`) and prints what it holds.
-pub fn pack(scene_file: &Path, force: bool) -> Result<()> {
+pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Result<()> {
     let t = std::time::Instant::now();
-    let loaded = LoadedScene::load_with(Some(scene_file), 0, sylva_scene::StreamMode::On)?;
+    let loaded = LoadedScene::load_with(Some(scene_file), 0, mode)?;
     let Some(sources) = &loaded.stream else {
         bail!(
-            "{}: streams nothing (no GeoPackage inventory with an R-tree, no area): no far field",
+            "{}: streams nothing (its sources fit [stream] budget, or none can stream: a GeoPackage inventory with an R-tree, an area), so it has no far field; --stream on streams it",
             scene_file.display()
         );
     };
