@@ -131,20 +131,31 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
     for s in &scenes {
         eprintln!("bench stream: {s}");
         let pack = if a.far.on() && s != "reference" { Some(pack(&exe, s)?) } else { None };
-        let out = std::process::Command::new(&exe)
-            .args(["bench", "stream", "--one", s])
-            .args(["--frames", &a.frames.to_string(), "--width", &a.width.to_string()])
-            .args(["--height", &a.height.to_string()])
-            .args(["--compare-views", &a.compare_views.to_string()])
-            .args(["--occlusion", if a.occlusion.on() { "on" } else { "off" }])
-            .args(["--far", if a.far.on() { "on" } else { "off" }])
-            .stderr(std::process::Stdio::inherit())
-            .output()
-            .context("running a landscape in its own process")?;
-        if !out.status.success() {
-            bail!("{s}: the run failed ({})", out.status);
-        }
-        let text = String::from_utf8_lossy(&out.stdout);
+        let on_off = |b: bool| if b { "on" } else { "off" };
+        let (frames, width, height) = (a.frames.to_string(), a.width.to_string(), a.height.to_string());
+        let views = a.compare_views.to_string();
+        let text = child(
+            &exe,
+            &[
+                "bench",
+                "stream",
+                "--one",
+                s,
+                "--frames",
+                &frames,
+                "--width",
+                &width,
+                "--height",
+                &height,
+                "--compare-views",
+                &views,
+                "--occlusion",
+                on_off(a.occlusion.on()),
+                "--far",
+                on_off(a.far.on()),
+            ],
+        )
+        .with_context(|| format!("{s}: the run in its own process"))?;
         let mut row: Row = serde_json::from_str(text.lines().last().unwrap_or("")).context("reading a run's row")?;
         (row.pack_s, row.pack_built) = (pack.map(|p| p.0), pack.map(|p| p.1));
         eprintln!(
@@ -160,18 +171,24 @@ pub fn stream(a: &StreamArgs) -> Result<()> {
     Ok(())
 }
 
+/// Runs this program with `args` in a process of its own (its stderr shown); its stdout.
+fn child(exe: &Path, args: &[&str]) -> Result<String> {
+    let out = std::process::Command::new(exe)
+        .args(args)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .context("starting it")?;
+    if !out.status.success() {
+        bail!("it failed ({})", out.status);
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
 /// `sylva scene pack` on a landscape in a process of its own: seconds, and whether it built.
 fn pack(exe: &Path, scene: &str) -> Result<(f64, bool)> {
     let t = Instant::now();
-    let out = std::process::Command::new(exe)
-        .args(["scene", "pack", "--stream", "on", "--scene", scene])
-        .stderr(std::process::Stdio::inherit())
-        .output()
-        .context("running sylva scene pack")?;
-    if !out.status.success() {
-        bail!("{scene}: sylva scene pack failed ({})", out.status);
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = child(exe, &["scene", "pack", "--stream", "on", "--scene", scene])
+        .with_context(|| format!("{scene}: sylva scene pack"))?;
     eprintln!("  {}", text.trim());
     Ok((t.elapsed().as_secs_f64(), !text.contains("not rebuilt")))
 }
