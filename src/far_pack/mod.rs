@@ -296,7 +296,7 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
         scene_file.display(),
         path.display()
     );
-    build(&path, loaded, &key, &memo)?;
+    build(&path, loaded, &key, &memo).context("building the far field (--far off draws without it)")?;
     open()?.map(Some).with_context(|| format!("{}: not readable after building it", path.display()))
 }
 
