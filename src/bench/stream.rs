@@ -284,7 +284,6 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
             let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             streamed_views.push((i, img));
             frames.lod.far = far;
-            frames.index.touch();
         }
     }
     let counts = streamer.as_ref().map(|s| s.counts()).unwrap_or_default();

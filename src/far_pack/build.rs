@@ -12,9 +12,9 @@ use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use sylva_lighting::gpu_types::GpuPoint;
 use sylva_population::{FarPoint, SpeciesId, Transform, merge_points};
-use sylva_scene::{CellLoader, LoadedScene, Scene};
+use sylva_scene::{CellLoader, LoadedScene, Scene, StreamSources};
 
-use super::{FileMemo, Header, MAGIC, MAX_LEVEL, NODE_POINTS, NodeRecord, StoredPoint, VERSION, terrain_cells};
+use super::{FileMemo, Header, MAGIC, MAX_LEVEL, NODE_POINTS, NodeRecord, StoredPoint, VERSION};
 use crate::output::ReplacingFile;
 
 /// Points a plant gives its stream cell's set before the merge cuts it to the budget: twice
@@ -202,6 +202,15 @@ impl Job<'_> {
     }
 }
 
+/// The stream cells of the terrain (column and row ranges, inclusive) of `sources`.
+fn terrain_cells(loaded: &LoadedScene, sources: &StreamSources) -> ((i64, i64), (i64, i64)) {
+    let t = &loaded.scene.terrain;
+    let (c, h) = (t.center, t.half_extent());
+    let (a, b) = (loaded.scene.frame.to_scene(c.x - h.x, c.y - h.y), loaded.scene.frame.to_scene(c.x + h.x, c.y + h.y));
+    let (lo, hi) = (sources.cell_of(a.0.min(b.0), a.1.min(b.1)), sources.cell_of(a.0.max(b.0), a.1.max(b.1)));
+    (lo, hi)
+}
+
 /// Builds the far-field cache of a streamed scene into `path`, with a progress bar over its
 /// stream cells.
 pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo]) -> Result<BuildStats> {
@@ -229,7 +238,7 @@ pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo
             tasks.push((i, j));
         }
     }
-    let queue = Mutex::new(tasks.clone());
+    let queue = Mutex::new(tasks);
     let built: Mutex<std::collections::HashMap<(i64, i64), Built>> = Mutex::default();
     let threads = crate::stream_threads();
     std::thread::scope(|s| -> Result<()> {

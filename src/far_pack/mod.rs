@@ -264,6 +264,19 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
     if sources.far() <= 0.0 {
         return Ok(None);
     }
+    let (pack, field, _) =
+        ensure(scene_file, loaded, sources, false).context("building the far field (--far off draws without it)")?;
+    Ok(Some((pack, field)))
+}
+
+/// The far field of a streamed scene's cache: opened when it matches the scene (its memo
+/// brought up to date) unless `force`, else built first. Returns whether it was built.
+fn ensure(
+    scene_file: &Path,
+    loaded: &LoadedScene,
+    sources: &StreamSources,
+    force: bool,
+) -> Result<(FarPack, FarField, bool)> {
     let path = pack_path(scene_file);
     let old = match read_header(&path) {
         Ok(h) => h.map(|h| h.2).unwrap_or_default(),
@@ -279,25 +292,28 @@ pub fn open_or_build(scene_file: &Path, loaded: &LoadedScene) -> Result<Option<(
         let field = pack.far_field(&loaded.scene.frame, cell)?;
         Ok(Some((pack, field)))
     };
-    match open() {
-        Ok(Some(opened)) => {
-            if memo != old
-                && let Err(e) = rewrite_memo(&path, &memo)
-            {
-                eprintln!("warning: {e:#}: its sources will be hashed again at the next start");
+    if !force {
+        match open() {
+            Ok(Some((pack, field))) => {
+                if memo != old
+                    && let Err(e) = rewrite_memo(&path, &memo)
+                {
+                    eprintln!("warning: {e:#}: its sources will be hashed again at the next start");
+                }
+                return Ok((pack, field, false));
             }
-            return Ok(Some(opened));
+            Ok(None) => {}
+            Err(e) => eprintln!("warning: {e:#}: building the far field again"),
         }
-        Ok(None) => {}
-        Err(e) => eprintln!("warning: {e:#}: building the far field again"),
+        eprintln!(
+            "building the far field of {} into {} (once; `sylva scene pack` builds it ahead)",
+            scene_file.display(),
+            path.display()
+        );
     }
-    eprintln!(
-        "building the far field of {} into {} (once; `sylva scene pack` builds it ahead)",
-        scene_file.display(),
-        path.display()
-    );
-    build(&path, loaded, &key, &memo).context("building the far field (--far off draws without it)")?;
-    open()?.map(Some).with_context(|| format!("{}: not readable after building it", path.display()))
+    build(&path, loaded, &key, &memo)?;
+    let (pack, field) = open()?.with_context(|| format!("{}: not readable after building it", path.display()))?;
+    Ok((pack, field, true))
 }
 
 /// Writes a cache's file memo anew, in place: the key matched (the sources' bytes are the
@@ -328,15 +344,8 @@ pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Re
     if sources.far() <= 0.0 {
         bail!("{}: [stream] far = 0 turns the far field off: nothing to build", scene_file.display());
     }
+    let (p, _, built) = ensure(scene_file, &loaded, sources, force)?;
     let path = pack_path(scene_file);
-    let old = read_header(&path).ok().flatten().map(|h| h.2).unwrap_or_default();
-    let (key, memo) = pack_key(scene_file, &loaded, &old)?;
-    let current = !force && matches!(FarPack::open(&path, &key), Ok(Some(_)));
-    if !current {
-        build(&path, &loaded, &key, &memo)?;
-    }
-    let p =
-        FarPack::open(&path, &key)?.with_context(|| format!("{}: not readable after building it", path.display()))?;
     let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
     crate::outln!(
         "{}: {} nodes, {} plants, {:.1} MB{} in {:.1} s",
@@ -344,19 +353,10 @@ pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Re
         p.len(),
         p.plants(),
         bytes as f64 / 1e6,
-        if current { " (up to date, not rebuilt)" } else { "" },
+        if built { "" } else { " (up to date, not rebuilt)" },
         t.elapsed().as_secs_f64()
     )?;
     Ok(())
-}
-
-/// The stream cells of the terrain (column and row ranges, inclusive) of `sources`.
-fn terrain_cells(loaded: &LoadedScene, sources: &StreamSources) -> ((i64, i64), (i64, i64)) {
-    let t = &loaded.scene.terrain;
-    let (c, h) = (t.center, t.half_extent());
-    let (a, b) = (loaded.scene.frame.to_scene(c.x - h.x, c.y - h.y), loaded.scene.frame.to_scene(c.x + h.x, c.y + h.y));
-    let (lo, hi) = (sources.cell_of(a.0.min(b.0), a.1.min(b.1)), sources.cell_of(a.0.max(b.0), a.1.max(b.1)));
-    (lo, hi)
 }
 
 /// A node's square on the ground, world x and z (lowest and highest corner).
