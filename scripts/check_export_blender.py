@@ -1,7 +1,8 @@
 """Opens a `sylva scene export` GLB in Blender's own glTF importer and checks it against
 `sylva scene dump`: every plant is an object of its species' mesh (instances kept), standing
-where the dump puts it (within 1 mm, after the asset's origin), as tall as the dump says (its highest part's top
-over its base, within 5 %: a shaped plant's crown is a part of its own).
+where the dump puts it (within 1 mm, after the asset's origin), turned as the dump says (its
+yaw within 0.01°), as tall as the dump says (its highest part's top over its base, within 5 %:
+a shaped plant's crown is a part of its own).
 
     pip install bpy==4.2.0   # Blender 4.2 LTS as a Python module (or run inside `blender -b --python`)
     sylva scene export --scene S --out x.glb && sylva scene dump --scene S --json x.json
@@ -9,6 +10,7 @@ over its base, within 5 %: a shaped plant's crown is a part of its own).
 """
 import collections
 import json
+import math
 import os
 import re
 import sys
@@ -35,6 +37,8 @@ for o in bpy.context.scene.objects:
     named = o.parent if o.parent is not None and o.parent.type == "EMPTY" else o
     name = re.sub(r"\.\d{3,}$", "", named.name)
     loc = o.matrix_world.translation
+    # glTF's rotation about +y (east toward north) is Blender's about +z.
+    yaw = math.degrees(o.matrix_world.to_euler("XYZ").z)
     top = max((o.matrix_world @ mathutils.Vector(c)).z for c in o.bound_box)
     part = next((p for p in (" crown", " axis") if name.endswith(p)), None)
     if part:
@@ -42,7 +46,7 @@ for o in bpy.context.scene.objects:
         own = crowns[name[: -len(part)]]
         own[at] = max(own.get(at, top), top)
     else:
-        objects[name].append([loc.x + ox, loc.y + oy, loc.z, top, (round(loc.x, 2), round(loc.y, 2))])
+        objects[name].append([loc.x + ox, loc.y + oy, loc.z, top, (round(loc.x, 2), round(loc.y, 2)), yaw])
 
 plants = collections.defaultdict(list)
 for p in dump["plants"]:
@@ -58,10 +62,12 @@ for name, want in plants.items():
     key = lambda v: (round(v[0], 2), round(v[1], 2))
     got.sort(key=key)
     want.sort(key=lambda p: (round(p["position"][0], 2), round(p["position"][1], 2)))
-    worst, height_error = 0.0, 0.0
+    worst, height_error, worst_yaw = 0.0, 0.0, 0.0
     for g, w in zip(got, want):
         d = sum((a - b) ** 2 for a, b in zip(g[:3], w["position"])) ** 0.5
         worst = max(worst, d)
+        turn = (g[5] - w["yaw_deg"]) % 360.0
+        worst_yaw = max(worst_yaw, min(turn, 360.0 - turn))
         top = max(g[3], crowns.get(name, {}).get(g[4], g[3]))
         if w["height"] > 0:
             height_error = max(height_error, abs((top - g[2]) - w["height"]) / w["height"])
@@ -69,10 +75,13 @@ for name, want in plants.items():
         "objects": len(got),
         "split": name in crowns,
         "worst_mm": worst * 1000.0,
+        "worst_yaw_deg": worst_yaw,
         "worst_height_error": height_error,
     }
     if worst > 1e-3:
         failures.append(f"{name}: a plant {worst * 1000:.2f} mm from the dump")
+    if worst_yaw > 0.01:
+        failures.append(f"{name}: a plant turned {worst_yaw:.4f}° off the dump's yaw")
     if height_error > 0.05:
         failures.append(f"{name}: a plant's height {height_error:.1%} off the dump's")
 report["failures"] = failures

@@ -20,6 +20,9 @@ struct PlantRow {
     species: String,
     /// Base of the plant: east, north, elevation in the scene's CRS.
     position: [f64; 3],
+    /// Rotation about the vertical: degrees counter-clockwise seen from above (east toward
+    /// north), the angle about glTF's +y an export's instances carry.
+    yaw_deg: f32,
     /// Height, crown diameter, crown base and DBH (metres) as the shaped geometry measures
     /// them (`sylva_scene::shaping::Dimensions`).
     #[serde(flatten)]
@@ -69,6 +72,7 @@ pub fn scene_dump(file: Option<&Path>, plants: usize, seed: u64, json: &Path) ->
                 id: plant_id(*e),
                 species: scene.species[s.0 as usize].name.clone(),
                 position: [east, north, t.position.y as f64],
+                yaw_deg: t.yaw.to_degrees(),
                 drawn: measures[s.0 as usize].measure(t.scale, &t.shape),
                 shape: t.shape.factors(),
                 center: w.center.to_array(),

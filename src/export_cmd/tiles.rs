@@ -187,7 +187,7 @@ impl<'a> Tiler<'a> {
         // No finer than any child's share, so that every plant with a point here kept one there.
         let most = children.iter().map(|c| c.share).fold(1.0f32, f32::min);
         let share = ((self.options.points_per_tile as f64 / total_points.max(1.0)) as f32).min(most);
-        let mut rows = Vec::new();
+        let mut rows = Vec::with_capacity(children.iter().map(|c| c.kept.len()).sum());
         let mut tiles = Vec::new();
         for c in children {
             rows.extend(c.kept);
@@ -195,7 +195,10 @@ impl<'a> Tiler<'a> {
         }
         let (counts, share) = self.counts(&rows, share);
         let tile = self.content_points(s, (lo, hi), (&rows, &counts, share), plants, tiles)?;
-        let kept = rows.into_iter().zip(&counts).filter(|(_, n)| **n > 0).map(|(r, _)| r).collect();
+        // A vector of its own: collected in place, the kept rows would hold on to the
+        // children's whole allocation until the parent is built.
+        let mut kept = Vec::with_capacity(counts.iter().filter(|n| **n > 0).count());
+        kept.extend(rows.iter().zip(&counts).filter(|(_, n)| **n > 0).map(|(r, _)| *r));
         Ok(Some(Built { tile, kept, share, total_points, plants }))
     }
 

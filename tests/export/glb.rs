@@ -12,16 +12,43 @@ pub fn chunks(glb: &[u8]) -> (serde_json::Value, &[u8]) {
     (json, &glb[bin_at + 8..bin_at + 8 + bin_len])
 }
 
-/// The float vectors of accessor `a`.
+/// The GLB with its JSON chunk replaced by `json` (padded with spaces, lengths rewritten).
+pub fn with_json(glb: &[u8], json: &serde_json::Value) -> Vec<u8> {
+    let (_, bin) = chunks(glb);
+    let mut text = serde_json::to_vec(json).unwrap();
+    while !text.len().is_multiple_of(4) {
+        text.push(b' ');
+    }
+    let total = 12 + 8 + text.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out
+}
+
+/// The vectors of accessor `a` as floats (stored as floats, or as normalized shorts as the
+/// instance rotations are).
 pub fn floats<const N: usize>(json: &serde_json::Value, bin: &[u8], a: usize) -> Vec<[f32; N]> {
     let acc = &json["accessors"][a];
     let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
-    assert_eq!(acc["componentType"], 5126);
     let start = view["byteOffset"].as_u64().unwrap() as usize;
     let n = acc["count"].as_u64().unwrap() as usize;
-    (0..n)
-        .map(|i| std::array::from_fn(|k| f32::from_le_bytes(bin[start + (i * N + k) * 4..][..4].try_into().unwrap())))
-        .collect()
+    let value = |i: usize, k: usize| match acc["componentType"].as_u64() {
+        Some(5126) => f32::from_le_bytes(bin[start + (i * N + k) * 4..][..4].try_into().unwrap()),
+        Some(5122) => {
+            assert_eq!(acc["normalized"], true);
+            (i16::from_le_bytes(bin[start + (i * N + k) * 2..][..2].try_into().unwrap()) as f32 / 32767.0).max(-1.0)
+        }
+        other => panic!("accessor {a}: component type {other:?}"),
+    };
+    (0..n).map(|i| std::array::from_fn(|k| value(i, k))).collect()
 }
 
 /// The folder with `node_modules/gltf-validator` and loaders.gl (`SYLVA_GLTF_VALIDATOR`;

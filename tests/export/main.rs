@@ -110,6 +110,15 @@ fn an_export_read_back_as_an_inventory_gives_the_same_plants() {
     let e = format!("{:#}", sylva_scene::parse_scene(&text, "roundtrip.toml", &dir).err().unwrap());
     assert!(e.contains(&format!("node {node}")) && e.contains("instance 0") && e.contains("non-finite"), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
+    // Rotations in shorts that do not say they are normalized: one error naming the accessor.
+    let (mut json, _) = chunks(&glb);
+    let rot = json["nodes"][node]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["ROTATION"].as_u64().unwrap();
+    assert_eq!(json["accessors"][rot as usize]["componentType"], 5122, "rotations are normalized shorts");
+    json["accessors"][rot as usize]["normalized"] = serde_json::json!(false);
+    std::fs::write(dir.join("a.glb"), glb::with_json(&glb, &json)).unwrap();
+    let e = format!("{:#}", sylva_scene::parse_scene(&text, "roundtrip.toml", &dir).err().unwrap());
+    assert!(e.contains(&format!("node {node}")) && e.contains("ROTATION") && e.contains("not normalized"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

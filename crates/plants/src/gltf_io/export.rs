@@ -70,6 +70,18 @@ impl BinWriter {
     }
 
     /// A vertex attribute of normalised unsigned bytes, four a vertex (a colour).
+    /// An accessor of unit quaternions as normalized 16-bit integers (8 B an element instead
+    /// of 16: `EXT_mesh_gpu_instancing` allows them for `ROTATION`, no extension needed). A
+    /// component is off by at most 1/65534, a rotation by under 0.004°.
+    pub(super) fn snorm16x4(&mut self, data: &[[f32; 4]]) -> usize {
+        let bytes: Vec<u8> = data.iter().flatten().flat_map(|&f| (snorm16(f)).to_le_bytes()).collect();
+        let view = self.view(&bytes, None);
+        self.accessors.push(json!({
+            "bufferView": view, "componentType": 5122, "normalized": true, "count": data.len(), "type": "VEC4"
+        }));
+        self.accessors.len() - 1
+    }
+
     pub(super) fn unorm8x4(&mut self, data: &[[u8; 4]]) -> usize {
         let view = self.view(data.as_flattened(), Some(VERTICES));
         self.accessors.push(json!({
@@ -85,6 +97,11 @@ impl BinWriter {
             .push(json!({ "bufferView": view, "componentType": 5125, "count": data.len(), "type": "SCALAR" }));
         self.accessors.len() - 1
     }
+}
+
+/// A value in [-1, 1] as glTF's normalized signed short (`c / 32767`, never -32768).
+pub(super) fn snorm16(f: f32) -> i16 {
+    (f.clamp(-1.0, 1.0) * 32767.0).round() as i16
 }
 
 /// Where a mesh's textures go: into the GLB's own buffer, or beside it as PNG files named

@@ -85,7 +85,8 @@ fn placements(bytes: &[u8], resolver: &Resolver) -> Result<(Vec<Placement>, serd
     Ok((out, raw["asset"]["extras"].clone()))
 }
 
-/// The instance matrices of a node's `EXT_mesh_gpu_instancing` attributes (float only).
+/// The instance matrices of a node's `EXT_mesh_gpu_instancing` attributes (floats; rotations
+/// also normalized bytes or shorts).
 fn instance_rows(
     doc: &gltf::Document,
     buffers: &[Vec<u8>],
@@ -97,7 +98,13 @@ fn instance_rows(
         let index = index.as_u64().ok_or_else(|| format!("node {node}: {key} is not an accessor index"))? as usize;
         let acc =
             doc.accessors().nth(index).ok_or_else(|| format!("node {node}: {key} accessor {index} does not exist"))?;
-        check_accessor(&acc, key, &[DataType::F32], dims)?;
+        // Rotations may be normalized bytes or shorts (as the extension allows), the rest floats.
+        let types: &[DataType] =
+            if key == "ROTATION" { &[DataType::F32, DataType::I8, DataType::I16] } else { &[DataType::F32] };
+        check_accessor(&acc, key, types, dims)?;
+        if acc.data_type() != DataType::F32 && !acc.normalized() {
+            return Err(format!("node {node}: {key} accessor {index} holds integers that are not normalized"));
+        }
         let n = if dims == Dimensions::Vec4 { 4 } else { 3 };
         Ok(Some(match n {
             4 => super::primitive::read_floats::<4>(&acc, buffers).into_iter().map(|v| v.to_vec()).collect(),
@@ -106,6 +113,12 @@ fn instance_rows(
     };
     let t = read("TRANSLATION", Dimensions::Vec3)?;
     let r = read("ROTATION", Dimensions::Vec4)?;
+    // A unit quaternion in normalized bytes is off its length by up to 2 · 0.5/127.
+    let accessor = |i: &serde_json::Value| i.as_u64().and_then(|i| doc.accessors().nth(i as usize));
+    let unit_tolerance = match attributes.get("ROTATION").and_then(accessor).map(|a| a.data_type()) {
+        Some(DataType::I8) => 1e-2,
+        _ => 1e-3,
+    };
     let s = read("SCALE", Dimensions::Vec3)?;
     let counts: Vec<usize> = [&t, &r, &s].iter().filter_map(|a| a.as_ref().map(Vec::len)).collect();
     let n = *counts.first().ok_or_else(|| format!("node {node}: EXT_mesh_gpu_instancing without attributes"))?;
@@ -122,7 +135,7 @@ fn instance_rows(
                 return Err(format!("node {node}: instance {i} has a non-finite value"));
             }
             let q = DQuat::from_xyzw(r[0], r[1], r[2], r[3]);
-            if (q.length() - 1.0).abs() > 1e-3 {
+            if (q.length() - 1.0).abs() > unit_tolerance {
                 return Err(format!("node {node}: instance {i}'s rotation is not a unit quaternion"));
             }
             Ok(DMat4::from_scale_rotation_translation(

@@ -4,7 +4,7 @@
 
 use serde_json::{Value, json};
 
-use super::export::{GlbBuilder, Images};
+use super::export::{BinWriter, GlbBuilder, Images};
 use crate::PlantError;
 use crate::model::PlantModel;
 
@@ -140,21 +140,21 @@ fn shift(v: &mut Value, base: usize) {
     }
 }
 
-/// Instance attribute arrays written into one GLB so far: (type, with bounds), the rows, the
+/// Instance attribute arrays written into one GLB so far: the attribute, its rows, the
 /// accessor. Nodes whose rows are equal share one accessor: a shaped plant's parts share
 /// their rotations, its crown and the trunk through it their translations.
-type Written = Vec<((&'static str, bool), Vec<f32>, usize)>;
+type Written = Vec<(&'static str, Vec<f32>, usize)>;
 
 /// Bytes of instance attributes [`scene_glb`] writes for these sets in one GLB: each set's
-/// translation (12 B a row), rotation (16 B) and scale (12 B), an array equal to an earlier
-/// one's of the same attribute written once.
+/// translation (12 B a row), rotation (8 B: normalized shorts) and scale (12 B), an array
+/// equal to an earlier one's of the same attribute written once.
 pub fn instance_bytes(sets: &[&Instances]) -> u64 {
     let mut bytes = 0u64;
     for (k, i) in sets.iter().enumerate() {
         let before = &sets[..k];
         let n = i.len() as u64;
         bytes += 12 * n * u64::from(!before.iter().any(|b| b.translation == i.translation));
-        bytes += 16 * n * u64::from(!before.iter().any(|b| b.rotation == i.rotation));
+        bytes += 8 * n * u64::from(!before.iter().any(|b| b.rotation == i.rotation));
         bytes += 12 * n * u64::from(!before.iter().any(|b| b.scale == i.scale));
     }
     bytes
@@ -223,20 +223,21 @@ impl GlbBuilder {
     }
 
     /// An instance attribute's accessor: the one already written when an earlier node of
-    /// this GLB had the same rows (`written`), else a new one.
+    /// this GLB had the same rows of the same attribute (`written`), else a new one that
+    /// `write` encodes.
     fn instance_accessor<const N: usize>(
         &mut self,
         written: &mut Written,
         data: &[[f32; N]],
-        kind: &'static str,
-        bounds: bool,
+        attribute: &'static str,
+        write: impl FnOnce(&mut BinWriter, &[[f32; N]]) -> usize,
     ) -> usize {
         let flat = data.as_flattened();
-        if let Some(&(_, _, a)) = written.iter().find(|(k, d, _)| *k == (kind, bounds) && d.as_slice() == flat) {
+        if let Some(&(_, _, a)) = written.iter().find(|(k, d, _)| *k == attribute && d.as_slice() == flat) {
             return a;
         }
-        let a = self.w.floats(data, kind, bounds, None);
-        written.push(((kind, bounds), flat.to_vec(), a));
+        let a = write(&mut self.w, data);
+        written.push((attribute, flat.to_vec(), a));
         a
     }
 
@@ -251,9 +252,10 @@ impl GlbBuilder {
             if i.rotation.len() != n || i.scale.len() != n || n == 0 {
                 return Err(format!("{}: instance rows differ in length or are none", m.name));
             }
-            let t = self.instance_accessor(written, &i.translation, "VEC3", true);
-            let r = self.instance_accessor(written, &i.rotation, "VEC4", false);
-            let s = self.instance_accessor(written, &i.scale, "VEC3", false);
+            let t =
+                self.instance_accessor(written, &i.translation, "TRANSLATION", |w, d| w.floats(d, "VEC3", true, None));
+            let r = self.instance_accessor(written, &i.rotation, "ROTATION", |w, d| w.snorm16x4(d));
+            let s = self.instance_accessor(written, &i.scale, "SCALE", |w, d| w.floats(d, "VEC3", false, None));
             node["extensions"] =
                 json!({ "EXT_mesh_gpu_instancing": { "attributes": { "TRANSLATION": t, "ROTATION": r, "SCALE": s } } });
             self.uses("EXT_mesh_gpu_instancing");
