@@ -27,7 +27,7 @@ use super::parts::{Parts, shaped_species, species_parts};
 use super::tile_rows::{LeafRows, Row, leaf_grid};
 use super::tile_tree::{Square, Tile, TileJson, TilesetJson, VIEWER_SSE_PX};
 pub use super::tile_tree::{TileOptions, TilesReport};
-use crate::output::{write_bytes, write_png};
+use crate::output::{ReplacingFile, write_bytes, write_png};
 
 struct Tiler<'a> {
     scene: &'a Scene,
@@ -439,8 +439,13 @@ pub fn write_tileset(
         geometric_error: (root.error * 2.0).max(tiler.side),
         root: TileJson { tile: &root, extra },
     };
-    // Compact: a large tileset's JSON is tens of megabytes.
-    tiler.write("tileset.json", &serde_json::to_vec(&tileset)?)?;
+    // Compact and streamed to the file: a large tileset's JSON is tens of megabytes.
+    let path = dir.join("tileset.json");
+    let mut file = std::io::BufWriter::new(ReplacingFile::create(&path)?);
+    serde_json::to_writer(&mut file, &tileset).with_context(|| path.display().to_string())?;
+    let mut file = file.into_inner().map_err(|e| e.into_error()).with_context(|| path.display().to_string())?;
+    tiler.total_bytes.fetch_add(file.file().metadata().map_or(0, |m| m.len()), Ordering::Relaxed);
+    file.commit()?;
     Ok(TilesReport {
         tiles: tiler.tiles.load(Ordering::Relaxed),
         levels: tiler.levels,
