@@ -13,7 +13,7 @@ use sylva_lighting::{
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
     CasterLight, FAR_NODE, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector, SpeciesId, TerrainTiles,
-    Transform,
+    Transform, caster_points_for_map,
 };
 
 use sylva_scene::Scene;
@@ -400,6 +400,7 @@ pub fn draw_frame_timed(
             texel: c.fit.texel_world,
             // The map's matrix takes positions relative to this frame's eye.
             projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
+            max_points: caster_points_for_map(frames.renderer.shadow_map_size()),
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);

@@ -1,8 +1,10 @@
 //! The renderer's frames stay what they were: the default frame at 320×180 and the lighting
 //! model's figure sequence at 180² are compared with golden images rendered before the
-//! renderer was split into passes (`tests/golden/`, made on the adapter named in
-//! `tests/golden/ADAPTER.txt`). On that adapter they must be identical; elsewhere (another
-//! rasteriser rounds differently) mean FLIP must stay under 0.02.
+//! renderer was split into passes (`tests/golden/`, made on the adapter and CPU named in
+//! `tests/golden/ADAPTER.txt`). On that adapter and CPU they must be identical; elsewhere
+//! (another rasteriser rounds differently, and a software one's JIT code follows the host
+//! CPU: lavapipe on an AMD EPYC differs from the same lavapipe on an Intel Xeon by mean FLIP
+//! 0.002–0.004) mean FLIP must stay under 0.02.
 //! `SYLVA_BLESS=1 cargo test --test frames_unchanged` rewrites the goldens.
 
 use std::path::{Path, PathBuf};
@@ -64,7 +66,9 @@ fn compare(images: &[(String, RgbaImage)], same_adapter: bool) -> Vec<String> {
 #[test]
 fn default_frame_and_figures_match_the_goldens() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let adapter = gpu.describe();
+    // A software rasteriser's output follows the CPU its JIT compiles for.
+    let cpu = sylva::bench::machine()["cpu"].as_str().unwrap_or("unknown CPU").to_string();
+    let adapter = format!("{} on {cpu}", gpu.describe().trim());
     let mut images = vec![("default_320x180.png".to_string(), default_frame(&gpu))];
     let dir = std::env::temp_dir().join(format!("sylva-figures-{}", std::process::id()));
     for file in sylva::figures::render_figures(&dir, "broadleaf", FIGURE_SIZE).unwrap() {
@@ -81,7 +85,7 @@ fn default_frame_and_figures_match_the_goldens() {
     }
     let made_on = std::fs::read_to_string(golden_dir().join("ADAPTER.txt")).unwrap_or_default();
     let same_adapter = made_on.trim() == adapter.trim();
-    eprintln!("adapter: {adapter} (goldens made on {}; exact match required: {same_adapter})", made_on.trim());
+    eprintln!("rasteriser: {adapter} (goldens made on {}; exact match required: {same_adapter})", made_on.trim());
     let failures = compare(&images, same_adapter);
     assert!(failures.is_empty(), "frames changed:\n{}", failures.join("\n"));
     assert_eq!(images.len(), 21, "the default frame and 20 figures");

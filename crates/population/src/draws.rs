@@ -122,6 +122,9 @@ pub struct FrameDraws {
     pub hidden: usize,
     /// Far cells in view left out as hidden.
     pub hidden_cells: usize,
+    /// Share of its points every plant kept under a point budget (`None`: none was cut;
+    /// see [`FrameDraws::thin_points`]).
+    pub thinned: Option<f32>,
 }
 
 impl FrameDraws {
@@ -147,8 +150,48 @@ impl FrameDraws {
         self.ground.tiles.clear();
         self.hidden = 0;
         self.hidden_cells = 0;
+        self.thinned = None;
+    }
+
+    /// Leaf and stem points over every instance.
+    pub fn points(&self) -> u64 {
+        let per = |i: &Instance| u64::from(i.counts.organ_points) + u64::from(i.counts.stem_points);
+        self.species.iter().flat_map(|s| Representation::ALL.map(|r| s.list(r))).flatten().map(per).sum()
+    }
+
+    /// Holds the instances' points to `max_points` (0: no limit): over it, every plant keeps
+    /// the same share of its prefix (at least [`MIN_THINNED_POINTS`] of it), each point grown
+    /// by √(kept before / kept) to cover the same area, so that the budget costs detail evenly
+    /// and no plant's coverage changes. Deu02's prefixes make any count a valid subset.
+    pub fn thin_points(&mut self, max_points: u64) {
+        let total = self.points();
+        if max_points == 0 || total <= max_points {
+            return;
+        }
+        let share = max_points as f32 / total as f32;
+        let cut = |n: u32| if n == 0 { 0 } else { ((n as f32 * share).ceil() as u32).max(MIN_THINNED_POINTS.min(n)) };
+        for s in &mut self.species {
+            for r in Representation::ALL {
+                for i in s.list_mut(r) {
+                    let c = &mut i.counts;
+                    let (organ, stem) = (cut(c.organ_points), cut(c.stem_points));
+                    // The scale follows the leaves, or the stem points of a leafless plant.
+                    let (before, after) =
+                        if c.organ_points > 0 { (c.organ_points, organ) } else { (c.stem_points, stem) };
+                    if after > 0 {
+                        i.point_scale *= (before as f32 / after as f32).sqrt();
+                    }
+                    (c.organ_points, c.stem_points) = (organ, stem);
+                }
+            }
+        }
+        self.thinned = Some(share);
     }
 }
+
+/// Points a plant keeps however far a budget thins the rest ([`FrameDraws::thin_points`]):
+/// the floor the LOD gives a plant of any size.
+pub const MIN_THINNED_POINTS: u32 = 4;
 
 /// Collects every plant whose sphere meets the frustum (or every plant, with `None`).
 pub fn collect_visible(pop: &Population, frustum: Option<&Frustum>) -> FrameDraws {
@@ -161,4 +204,61 @@ pub fn collect_visible(pop: &Population, frustum: Option<&Frustum>) -> FrameDraw
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn draws(points: &[(u32, u32)]) -> FrameDraws {
+        let sphere = WorldSphere { center: Vec3::ZERO, radius: 1.0 };
+        let mut d = FrameDraws { species: vec![SpeciesDraws::default()], ..Default::default() };
+        for &(organ_points, stem_points) in points {
+            let counts = PrefixCounts { organ_points, stem_points, lines: 3 };
+            d.species[0].points.push(Instance {
+                transform: Transform::uniform(Vec3::ZERO, 0.0, 1.0),
+                sphere,
+                counts,
+                point_scale: 1.5,
+            });
+        }
+        d
+    }
+
+    #[test]
+    fn a_budget_thins_every_plant_by_the_same_share_and_grows_its_points() {
+        let mut d = draws(&[(1000, 200), (400, 0), (0, 80)]);
+        assert_eq!(d.points(), 1680);
+        d.thin_points(420);
+        let share = d.thinned.expect("over budget");
+        assert!((share - 0.25).abs() < 1e-6, "{share}");
+        let got: Vec<_> = d.species[0].points.iter().map(|i| (i.counts.organ_points, i.counts.stem_points)).collect();
+        assert_eq!(got, [(250, 50), (100, 0), (0, 20)]);
+        assert!(d.points() <= 420 + 3, "rounding up costs at most a point a part");
+        for i in &d.species[0].points {
+            // Four times fewer points, each twice as wide: the same area; lines untouched.
+            assert!((i.point_scale - 3.0).abs() < 1e-5, "{}", i.point_scale);
+            assert_eq!(i.counts.lines, 3);
+        }
+    }
+
+    #[test]
+    fn under_budget_or_unlimited_nothing_changes() {
+        let before = draws(&[(1000, 200), (7, 1)]);
+        for budget in [0, 1208, 5000] {
+            let mut d = before.clone();
+            d.thin_points(budget);
+            assert_eq!(d, before, "budget {budget}");
+        }
+    }
+
+    #[test]
+    fn a_thinned_plant_keeps_its_floor() {
+        let mut d = draws(&[(100_000, 0), (10, 0), (2, 0)]);
+        d.thin_points(1000);
+        let got: Vec<_> = d.species[0].points.iter().map(|i| i.counts.organ_points).collect();
+        assert_eq!(got, [1000, MIN_THINNED_POINTS, 2], "the floor, or all of a smaller plant");
+        assert!((d.species[0].points[2].point_scale - 1.5).abs() < 1e-6);
+    }
 }

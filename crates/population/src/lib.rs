@@ -59,12 +59,15 @@ mod world;
 pub use camera::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, Frustum, WALKER_FAR, right_up, up_hint};
 pub use corridor::Corridor;
 pub use cull::PlantIndex;
-pub use draws::{CellDraw, FrameDraws, Instance, PrefixCounts, Representation, SpeciesDraws, collect_visible};
+pub use draws::{
+    CellDraw, FrameDraws, Instance, MIN_THINNED_POINTS, PrefixCounts, Representation, SpeciesDraws, collect_visible,
+};
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{
-    CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField,
-    FarFieldError, FarNode, FarPoint, HIDDEN_BELOW, Lod, LodSettings, LodSpecies, NdcRect, Projector, TRUNK_OPACITY,
-    crown_core, is_far_node, merge_points, plant_box, trunk_core,
+    CASTER_POINTS_PER_TEXEL, CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode, FAR_NODE,
+    FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW, Lod, LodSettings, LodSpecies,
+    NdcRect, Projector, TRUNK_OPACITY, caster_points_for_map, crown_core, is_far_node, merge_points, plant_box,
+    trunk_core,
 };
 pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};

@@ -13,7 +13,7 @@ mod casters;
 mod cells;
 mod coverage;
 mod far_field;
-pub use casters::CasterLight;
+pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map};
 pub use cells::Cells;
 pub use coverage::{
     CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,

@@ -267,7 +267,15 @@ fn caster_draw(
     lod.select_casters(
         pop,
         index,
-        &CasterLight { volume: &volume, to_sun, eye_margin: margin, nearest: 0.0, texel, projector: None },
+        &CasterLight {
+            volume: &volume,
+            to_sun,
+            eye_margin: margin,
+            nearest: 0.0,
+            texel,
+            projector: None,
+            max_points: 0,
+        },
         &cam,
         &mut d,
     );
@@ -341,6 +349,61 @@ fn casters_with_a_margin_are_as_fine_as_any_eye_within_it_needs() {
             let moved = eye + Vec3::new(dx, 0.0, dz) * margin;
             let per_frame = caster(&mut lod, &pop, &index, moved, to_sun, 0.0);
             assert!(cached <= per_frame, "eye {eye}: {cached:?} with the margin, {per_frame:?} from {moved}");
+        }
+    }
+}
+
+/// A crowded light volume holds its casters to the map's point budget: every caster is
+/// still drawn, each with the same share of its points, larger; an unlimited map keeps
+/// the counts the LOD chose.
+#[test]
+fn a_caster_budget_thins_a_crowded_map_without_dropping_a_caster() {
+    let mut pop = Population::new(vec![tree()]);
+    for k in 0..400 {
+        let position = Vec3::new((k % 20) as f32 * 6.0 - 60.0, 0.0, -((k / 20) as f32) * 6.0 - 20.0);
+        pop.plant(SpeciesId(0), Transform { position, yaw: 0.0, scale: 1.0, shape: sylva_population::Shape::UNIFORM })
+            .unwrap();
+    }
+    let index = PlantIndex::build(&pop);
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    let cam = Camera { eye: Vec3::new(0.0, 1.7, 0.0), target: Vec3::new(0.0, 1.7, -1.0), ..cam_at(0.0) };
+    let light = Camera { eye: Vec3::new(0.0, 1000.0, 1000.0), target: Vec3::ZERO, fov_y_deg: 90.0, far: 5000.0, ..cam };
+    let volume = light.frustum();
+    let mut draw = |max_points| {
+        let light = CasterLight {
+            volume: &volume,
+            to_sun: Vec3::Y,
+            eye_margin: 0.0,
+            nearest: 0.0,
+            texel: 0.0,
+            projector: None,
+            max_points,
+        };
+        let mut d = FrameDraws::default();
+        lod.select_casters(&pop, &index, &light, &cam, &mut d);
+        d
+    };
+    let free = draw(0);
+    assert_eq!(free.thinned, None);
+    let total = free.points();
+    assert!(total > 40_000, "{total}");
+    let budget = total / 5;
+    let thin = draw(budget);
+    let share = thin.thinned.expect("over budget");
+    assert!((share - 0.2).abs() < 1e-3, "{share}");
+    assert!(thin.points() <= budget + 2 * 400, "{} against {budget}", thin.points());
+    let (a, b) = (&free.species[0], &thin.species[0]);
+    assert_eq!(a.len(), b.len(), "every caster kept");
+    for r in Representation::ALL {
+        for (x, y) in a.list(r).iter().zip(b.list(r)) {
+            assert_eq!(x.transform.position, y.transform.position);
+            assert!(y.counts.organ_points <= x.counts.organ_points);
+            if y.counts.organ_points > 0 && y.counts.organ_points < x.counts.organ_points {
+                let grown = y.point_scale / x.point_scale;
+                let want = (x.counts.organ_points as f32 / y.counts.organ_points as f32).sqrt();
+                assert!((grown - want).abs() < 1e-4, "{grown} against {want}");
+            }
         }
     }
 }

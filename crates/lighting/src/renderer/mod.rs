@@ -328,6 +328,11 @@ impl Renderer {
         self.tonemap.is_some()
     }
 
+    /// Texels a side of each cascade's shadow map.
+    pub fn shadow_map_size(&self) -> u32 {
+        self.shadow.size
+    }
+
     /// CPU stage times of the last [`Renderer::render`].
     pub fn timings(&self) -> RenderTimings {
         self.timings

@@ -31,6 +31,23 @@ pub struct CasterLight<'a> {
     /// The map's projection (orthographic), for leaving out casters hidden from the sun by
     /// others; `None`: every caster in the volume is drawn.
     pub projector: Option<super::Projector>,
+    /// Most leaf and stem points the map's casters get together (0: no limit; see
+    /// [`caster_points_for_map`]): over it every caster keeps the same share, its points
+    /// grown to cast as much ([`FrameDraws::thin_points`]).
+    pub max_points: u64,
+}
+
+/// Caster points a map texel may cost. A shadow map records coverage, not the leaves' look,
+/// so a dense forest's casters need no more points than the map has texels to fill: past
+/// this, points are thinned evenly and grown. Caster counts follow the view's resolution:
+/// the default scene's busiest cascade costs 0.10 a texel at 800×450 (the fly's frame), so
+/// the budget binds only where plants crowd the light's volume (a forest's last cascade,
+/// 155–600 m, holds 100,000–270,000 trees).
+pub const CASTER_POINTS_PER_TEXEL: f64 = 0.125;
+
+/// The caster point budget of a map `size`² texels.
+pub fn caster_points_for_map(size: u32) -> u64 {
+    (CASTER_POINTS_PER_TEXEL * f64::from(size) * f64::from(size)) as u64
 }
 
 /// Share of the view's point density that shadow casters get.
@@ -117,5 +134,6 @@ impl Lod {
                 self.occlude(pop, *sid, t, p);
             }
         }
+        out.thin_points(light.max_points);
     }
 }
