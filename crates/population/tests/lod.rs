@@ -371,15 +371,7 @@ fn a_caster_budget_thins_a_crowded_map_without_dropping_a_caster() {
     let light = Camera { eye: Vec3::new(0.0, 1000.0, 1000.0), target: Vec3::ZERO, fov_y_deg: 90.0, far: 5000.0, ..cam };
     let volume = light.frustum();
     let mut draw = |max_points| {
-        let light = CasterLight {
-            volume: &volume,
-            to_sun: Vec3::Y,
-            eye_margin: 0.0,
-            nearest: 0.0,
-            texel: 0.0,
-            projector: None,
-            max_points,
-        };
+        let light = CasterLight { max_points, ..CasterLight::new(&volume, Vec3::Y) };
         let mut d = FrameDraws::default();
         lod.select_casters(&pop, &index, &light, &cam, &mut d);
         d

@@ -123,15 +123,7 @@ fn a_caster_under_a_canopy_is_left_out_of_the_sun_map() {
     for with in [true, false] {
         let mut lod = Lod::new(sps.clone(), settings(true), &index, index.len() as u32, 32.0);
         let projector = with.then_some(Projector { clip, origin, ortho: true });
-        let light = CasterLight {
-            volume: &volume,
-            to_sun: Vec3::Y,
-            eye_margin: 0.0,
-            nearest: 0.0,
-            texel: 0.0,
-            projector,
-            max_points: 0,
-        };
+        let light = CasterLight { projector, ..CasterLight::new(&volume, Vec3::Y) };
         let mut d = FrameDraws::default();
         lod.select_casters(&pop, &index, &light, &cam, &mut d);
         let cast = drawn(&d);

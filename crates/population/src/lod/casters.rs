@@ -37,6 +37,14 @@ pub struct CasterLight<'a> {
     pub max_points: u64,
 }
 
+impl<'a> CasterLight<'a> {
+    /// A light over `volume` from `to_sun` with nothing else asked of it: a map drawn every
+    /// frame (no eye margin), no cascade bound, no texel or point limit, no occlusion.
+    pub fn new(volume: &'a crate::camera::Frustum, to_sun: Vec3) -> Self {
+        CasterLight { volume, to_sun, eye_margin: 0.0, nearest: 0.0, texel: 0.0, projector: None, max_points: 0 }
+    }
+}
+
 /// Caster points a map texel may cost. A shadow map records coverage, not the leaves' look,
 /// so a dense forest's casters need no more points than the map has texels to fill: past
 /// this, points are thinned evenly and grown. Caster counts follow the view's resolution:
