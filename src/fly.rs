@@ -258,6 +258,7 @@ impl Walk<'_> {
                 ground_blades: blade_polygons + blade_lines,
                 draw_calls: stats.draw_calls,
                 cascade_mask: stats.cascade_mask,
+                caster_share: crate::fly_rows::caster_share(&frames.casters, stats.cascade_mask),
             });
             if let Some(r) = rows.last() {
                 files.append_csv(&csv_row(r))?;

@@ -35,6 +35,9 @@ pub(crate) struct FrameRow {
     pub(crate) draw_calls: u32,
     /// Shadow cascades drawn this frame, bit k for cascade k (0: every map reused).
     pub(crate) cascade_mask: u32,
+    /// Least share of their points the casters of a cascade drawn this frame kept under the
+    /// map's point budget (1: none thinned; empty when no cascade was drawn).
+    pub(crate) caster_share: Option<f32>,
 }
 
 /// One column of the report: its name (as in `FrameRow`), its value, and whether it is a
@@ -52,7 +55,9 @@ macro_rules! columns {
     (@get ms $v:expr) => { Some($v) };
     (@get opt $v:expr) => { $v };
     (@get count $v:expr) => { Some($v as f64) };
+    (@get share $v:expr) => { $v.map(f64::from) };
     (@time count) => { false };
+    (@time share) => { false };
     (@time $k:ident) => { true };
 }
 
@@ -62,6 +67,7 @@ pub(crate) const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
     ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
     count visible_plants, count hidden_plants, count hidden_cells, count far_nodes, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
+    share caster_share,
 ];
 
 pub(crate) fn column(r: &FrameRow, name: &str) -> Option<f64> {
@@ -127,6 +133,13 @@ pub(crate) fn csv_summary(rows: &[FrameRow]) -> String {
     s
 }
 
+/// The least share of its points any cascade drawn this frame (bit k of `mask`: cascade k)
+/// kept under its map's point budget: 1 when none was thinned, `None` when none was drawn.
+pub(crate) fn caster_share(casters: &[sylva_population::FrameDraws], mask: u32) -> Option<f32> {
+    let drawn = casters.iter().enumerate().filter(|(k, _)| *k < 32 && mask & (1 << k) != 0);
+    drawn.map(|(_, c)| c.thinned.unwrap_or(1.0)).reduce(f32::min)
+}
+
 #[cfg(test)]
 pub(crate) fn csv(rows: &[FrameRow]) -> String {
     csv_header() + &rows.iter().map(csv_row).collect::<String>() + &csv_summary(rows)
@@ -150,5 +163,17 @@ mod tests {
         assert_eq!(sorted, fields);
         assert_eq!(text.lines().nth(1).unwrap().split(',').count(), header.len());
         assert_eq!(text.lines().last().unwrap().split(',').count(), header.len());
+    }
+
+    /// Only the cascades drawn this frame count; a reused map's thinning is an older frame's.
+    #[test]
+    fn the_caster_share_is_the_least_of_the_cascades_drawn() {
+        use sylva_population::FrameDraws;
+        let with = |t: Option<f32>| FrameDraws { thinned: t, ..Default::default() };
+        let casters = [with(None), with(Some(0.5)), with(Some(0.25)), with(None)];
+        assert_eq!(caster_share(&casters, 0), None);
+        assert_eq!(caster_share(&casters, 0b1001), Some(1.0));
+        assert_eq!(caster_share(&casters, 0b0011), Some(0.5));
+        assert_eq!(caster_share(&casters, 0b0111), Some(0.25));
     }
 }
