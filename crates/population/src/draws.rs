@@ -189,8 +189,9 @@ impl FrameDraws {
     }
 }
 
-/// Points a plant keeps however far a budget thins the rest ([`FrameDraws::thin_points`]):
-/// the floor the LOD gives a plant of any size.
+/// Leaf (and stem) points a plant keeps however far a budget thins the rest
+/// ([`FrameDraws::thin_points`]): fewer would draw a crown as one or two squares. A floor
+/// of 1 instead saves only 5–10 % of a forest's shadow pass (docs/PERFORMANCE.md).
 pub const MIN_THINNED_POINTS: u32 = 4;
 
 /// Collects every plant whose sphere meets the frustum (or every plant, with `None`).
