@@ -35,6 +35,8 @@ pub struct Frames {
     pub visible: FrameDraws,
     /// This frame's shadow casters, per cascade (only the cascades drawn are refreshed).
     pub casters: Vec<FrameDraws>,
+    /// The last frame's shadow maps: which were drawn, and how (`None` before the first).
+    pub shadow_plan: Option<sylva_lighting::ShadowPlan>,
     /// Ground vegetation (`None`: bare ground).
     pub ground: Option<GroundCover>,
     /// Whether the ground's budget has thinned a frame yet (warned once).
@@ -252,6 +254,7 @@ impl Frames {
             lod,
             visible: FrameDraws::default(),
             casters: Vec::new(),
+            shadow_plan: None,
             ground,
             ground_thinned: false,
             heights_generation: None,
@@ -400,7 +403,7 @@ pub fn draw_frame_timed(
             texel: c.fit.texel_world,
             // The map's matrix takes positions relative to this frame's eye.
             projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
-            max_points: caster_points_for_map(frames.renderer.shadow_map_size()),
+            max_points: caster_points_for_map(c.texels),
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);
@@ -424,6 +427,7 @@ pub fn draw_frame_timed(
         let _s = tracing::info_span!("render").entered();
         frames.renderer.render(gpu, settings, &frames.visible, &frames.casters, &plan)?
     };
+    frames.shadow_plan = Some(plan);
     let r = frames.renderer.timings();
     (st.upload_ms, st.encode_ms, st.submit_ms) = (r.upload_ms, r.encode_ms, r.submit_ms);
     Ok((stats, st))

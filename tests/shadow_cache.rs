@@ -140,3 +140,63 @@ fn far_cascades_outlive_a_walk_through_their_margin() {
     assert!(drawn[0] >= 2, "the near cascade was drawn {} times in 30 m", drawn[0]);
     assert_eq!(drawn[3], 1, "the far cascade was drawn again within its margin");
 }
+
+/// A walker that outruns a cascade's slack (15 m a frame: the nearest map's 13 m of slack
+/// is used up by the next frame) gets that cascade's map fitted tight around its slice, at
+/// the slack map's texel size on the same world-fixed grid, in part of its layer; the frame
+/// is the one a slack map drawn there gives, up to the receivers beyond the slice that the
+/// slack map also covers. Walking slowly again, the map goes back to its slack.
+#[test]
+fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
+    let scene = Scene::default_scene(600, 5).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    // Every plant with polygons, so the casters do not depend on the map's margin.
+    let config = polygons().cascades(CascadeConfig::default()).shadow_cache(true);
+    let mut frames = Frames::new(&gpu, &scene, &config).unwrap();
+    let size = frames.renderer.shadow_map_size();
+    let plan_at = |frames: &mut Frames, s: &FrameSettings| {
+        render_frame(&gpu, frames, &scene, s).unwrap();
+        frames.shadow_plan.clone().unwrap()
+    };
+    let first = plan_at(&mut frames, &settings(&scene, 100.0, 200.0));
+    assert!(first.cascades.iter().all(|c| c.texels == size), "a first map has the whole layer");
+    let mut z = 100.0;
+    let mut tight = None;
+    for step in 1..6 {
+        z -= 15.0;
+        let s = settings(&scene, z, 200.0);
+        let plan = plan_at(&mut frames, &s);
+        let c = plan.cascades[0];
+        eprintln!(
+            "step {step}: cascade 0 drawn {}, {} texels a side, texel {:.4} m, margin {:.2} m (first {:.2} m)",
+            c.redraw, c.texels, c.fit.texel_world, c.caster_margin, first.cascades[0].caster_margin
+        );
+        if c.texels < size {
+            // Its slack is the band a lookup blends into the next cascade, not the slack
+            // map's.
+            assert!(c.redraw && c.caster_margin < 0.3 * first.cascades[0].caster_margin);
+            assert!((c.fit.texel_world / first.cascades[0].fit.texel_world - 1.0).abs() < 1e-3);
+            // The nearest cascade's slack map covers its slice twice over; the tight one
+            // holds it within the band where lookups take the map whole (overlap 0.2).
+            let want = (size as f32 / 2.0 / 0.8).ceil() as u32;
+            assert_eq!(c.texels, want.div_ceil(16) * 16);
+            tight = Some(s);
+        }
+    }
+    let s = tight.expect("the nearest cascade was drawn tight");
+    // The frame against a slack map's at the same eye.
+    let tight_img = frames.renderer.read_frame(&gpu).unwrap();
+    let mut fresh = Frames::new(&gpu, &scene, &config).unwrap();
+    let (slack_img, _) = render_frame(&gpu, &mut fresh, &scene, &s).unwrap();
+    let flip = sylva::image_metrics::flip_mean(&tight_img, &slack_img);
+    eprintln!("tight against slack map: FLIP {flip:.4}");
+    assert!(flip < 0.01, "FLIP {flip:.4}");
+    // Slow steps: back to slack once the tight map is left (its slack is 3 m).
+    let mut back = false;
+    for _ in 0..12 {
+        z -= 0.5;
+        let plan = plan_at(&mut frames, &settings(&scene, z, 200.0));
+        back |= plan.cascades[0].texels == size;
+    }
+    assert!(back, "the nearest map stayed tight at 0.5 m a frame");
+}

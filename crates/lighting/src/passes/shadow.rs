@@ -69,18 +69,21 @@ impl ShadowPass {
         Self { view, layers, size, opaque: pipeline(false, "shadow opaque"), masked: pipeline(true, "shadow masked") }
     }
 
-    /// Records cascade `k`'s pass: clears its map and draws its casters (slot `slot` of
-    /// this frame's caster runs).
+    /// Records cascade `k`'s pass: clears its layer and draws its casters (slot `slot` of
+    /// this frame's caster runs) into the square of `side` texels at the layer's first
+    /// texel (the whole layer, or a tight map's part of it).
     pub(crate) fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
-        (k, slot): (usize, usize),
+        (k, slot, side): (usize, usize, u32),
         frame: &FrameBindings,
         (geometry, points): (&Geometry, &PointsPass),
         timestamps: Option<wgpu::RenderPassTimestampWrites>,
         stats: &mut FrameStats,
     ) {
         let mut pass = begin_depth_pass(enc, "shadow", &self.layers[k], timestamps);
+        let side = side.clamp(1, self.size) as f32;
+        pass.set_viewport(0.0, 0.0, side, side, 0.0, 1.0);
         pass.set_bind_group(0, &frame.cascades[k].1, &[]);
         let g = geometry;
         draw_part(&mut pass, &self.opaque, g.terrain, g.instances, TERRAIN, stats);

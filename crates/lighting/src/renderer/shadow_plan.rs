@@ -35,6 +35,11 @@ pub struct CascadePlan {
     pub near: f32,
     /// View depth where it ends.
     pub far: f32,
+    /// Texels a side of the square of its layer the map fills, from the layer's first
+    /// texel: the layer's size, or less for a map fitted tight around a slice that
+    /// outruns any slack (a cascade redrawn every frame anyway); the rest of the layer is
+    /// cleared.
+    pub texels: u32,
 }
 
 /// The shadow maps of a frame, one per cascade.
@@ -82,6 +87,12 @@ pub(super) struct ShadowCache {
     /// grows (share a frame), for the redraw schedule.
     used: f64,
     rate: f64,
+    /// Frames the map has served, the one it was drawn for included.
+    frames: u32,
+    /// Whether it was fitted tight around its slice (no slack, part of its layer).
+    tight: bool,
+    /// Texels a side of the part of its layer it fills.
+    side: u32,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
@@ -94,6 +105,20 @@ pub(super) const CACHE_SCALE: f32 = 1.125;
 /// crosses them in a few frames: the nearest then has 2.7 cm texels and 15 m of slack in
 /// the default view instead of 1.5 cm and 1.9 m (one map to 120 m: 15 cm).
 const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
+
+/// A cascade whose map served no more frames than this (the slice left its slack by the
+/// next frame) is next fitted tight around its slice, at the texel size the slack map would
+/// have, into the part of its layer that takes (the slice within the band where lookups
+/// take the map whole): a map drawn every frame anyway costs its slack's texels in fill
+/// for nothing (a forest's casters cover each texel of a near map tens of times over). A
+/// tight map is a per-frame map: no lead, casters chosen for this frame's eye, reused only
+/// while the eye stands still. It goes back to slack once the slice's speed would leave a
+/// slack map lasting at least `REACH_FROM_LAST`² frames (the ratio of their texels),
+/// counted without the lead.
+pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
+
+/// Texels a tight map's side is rounded up to (and its least side).
+const TIGHT_STEP: u32 = 16;
 
 /// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
 /// speed up or turn faster than the last frames showed.
@@ -193,6 +218,7 @@ impl Renderer {
                         caster_eye: c.eye,
                         near: nears[k],
                         far: fars[k],
+                        texels: self.shadow.size,
                     }
                 })
                 .collect();
@@ -249,6 +275,7 @@ impl Renderer {
                 cache.used = used;
                 let to_go = if delta < 0.0 { 1.0 + used.max(0.0) } else { 1.0 - used };
                 left.push((k, to_go / cache.rate));
+                cache.frames += 1;
                 let fit = cache.fit.moved((eye - cache.eye).as_vec3());
                 plans.push(CascadePlan {
                     fit,
@@ -257,6 +284,7 @@ impl Renderer {
                     caster_eye: cache.caster_eye.as_vec3(),
                     near: nears[k],
                     far: fars[k],
+                    texels: cache.side,
                 });
                 continue;
             }
@@ -306,21 +334,31 @@ impl Renderer {
             Some((swept, _)) => (swept, motion.eye_velocity),
             None => (sphere, motion.center_velocity),
         };
-        let texel = 2.0 * slice_radius * reach / self.shadow.size as f32;
-        let radius = (texel * self.shadow.size as f32 * 0.5) as f64;
-        // Walking straight on, the slice leaves the map when the eye has moved this far.
-        let margin = radius - slice_radius as f64;
+        let size = self.shadow.size;
+        let texel = 2.0 * slice_radius * reach / size as f32;
+        // A tight map holds its slice inside the band where lookups take it whole (the
+        // outer `overlap` of its half-width blends into the next cascade).
+        let tight_side = ((size as f32 / reach / (1.0 - self.cascades.overlap).max(0.5)).ceil() as u32)
+            .div_ceil(TIGHT_STEP)
+            * TIGHT_STEP;
+        let prev = self.shadow_cache[k].as_ref().filter(|p| p.key == key && p.drawn);
+        let tight = swept.is_none()
+            && tight_side < size
+            && prev.is_some_and(|p| {
+                // Frames a slack map would last at the slice's speed, without the lead.
+                let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
+                if p.tight { slack_frames < (reach * reach) as f64 } else { p.frames <= TIGHT_AFTER_FRAMES }
+            });
+        let side = if tight { tight_side.max(TIGHT_STEP) } else { size };
+        let radius = (texel * side as f32 * 0.5) as f64;
+        // Walking straight on, the slice leaves the map when the eye has moved this far. A
+        // tight map is a per-frame map (reused only while the eye stands still): its casters
+        // are chosen for this eye, as fine as its shadows are seen from here.
+        let margin = if tight { 0.0 } else { radius - slice_radius as f64 };
         // The map and the casters' eye go ahead of where the slice and the eye are heading.
         let ahead = lead(velocity, margin);
         let caster_eye = eye + lead(motion.eye_velocity, margin);
-        let fit = shadow_fit::fit_texels(
-            c.eye,
-            slice_center + ahead.as_vec3(),
-            texel,
-            self.shadow.size,
-            l,
-            settings.shadow_reach,
-        );
+        let fit = shadow_fit::fit_texels(c.eye, slice_center + ahead.as_vec3(), texel, side, l, settings.shadow_reach);
         let center = eye + slice_center.as_dvec3() + ahead;
         let inner = slice_radius as f64;
         let reach_now = points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
@@ -336,8 +374,19 @@ impl Renderer {
             drawn: false,
             used: ((reach_now - inner) / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
             rate: 0.0,
+            frames: 1,
+            tight,
+            side,
         });
-        CascadePlan { fit, redraw: true, caster_margin: margin as f32, caster_eye: caster_eye.as_vec3(), near, far }
+        CascadePlan {
+            fit,
+            redraw: true,
+            caster_margin: margin as f32,
+            caster_eye: caster_eye.as_vec3(),
+            near,
+            far,
+            texels: side,
+        }
     }
 }
 
