@@ -89,9 +89,8 @@ pub(super) struct ShadowCache {
     rate: f64,
     /// Frames the map has served, the one it was drawn for included.
     frames: u32,
-    /// Whether it was fitted tight around its slice (no slack, part of its layer).
-    tight: bool,
-    /// Texels a side of the part of its layer it fills.
+    /// Texels a side of the part of its layer it fills (less than the layer's: a map fitted
+    /// tight around its slice).
     side: u32,
 }
 
@@ -347,7 +346,7 @@ impl Renderer {
             && prev.is_some_and(|p| {
                 // Frames a slack map would last at the slice's speed, without the lead.
                 let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
-                if p.tight { slack_frames < (reach * reach) as f64 } else { p.frames <= TIGHT_AFTER_FRAMES }
+                if p.side < size { slack_frames < (reach * reach) as f64 } else { p.frames <= TIGHT_AFTER_FRAMES }
             });
         let side = if tight { tight_side.max(TIGHT_STEP) } else { size };
         let radius = (texel * side as f32 * 0.5) as f64;
@@ -375,7 +374,6 @@ impl Renderer {
             used: ((reach_now - inner) / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
             rate: 0.0,
             frames: 1,
-            tight,
             side,
         });
         CascadePlan {
