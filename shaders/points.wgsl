@@ -1,7 +1,8 @@
 // Points and lines of the level of detail, drawn as camera-facing quads (WebGPU has no point
-// size or line width) and lit with the same model as polygons. Needs model.wgsl and
+// size or line width; shadow points as single triangles) and lit with the same model as polygons. Needs model.wgsl and
 // frame.wgsl before it. A draw covers a bucket of instances with one vertex count; each
-// instance stops at its own prefix length (vertices past it collapse outside the clip volume).
+// instance stops at its own prefix length (vertices past it collapse outside the clip volume)
+// and starts at its own first point (0, or a chunk's run in a leaf set's chunked copy).
 
 // Twin of gpu_types::GpuPoint.
 struct LodPoint {
@@ -32,6 +33,8 @@ struct LodInstance {
     @location(9) two_sided: u32,
     // Point size factor √(total / drawn).
     @location(10) point_scale: f32,
+    // First point read: 0, or a chunk's run in the set's chunked copy.
+    @location(11) first: u32,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -76,7 +79,14 @@ const CORNERS6 = array<vec2<f32>, 6>(
 // it only the view vector would change. Set per pipeline.
 override VERTEX_SHADED: bool = false;
 
+// A point as one triangle (3 vertices, 1 primitive) about the unit disc (the shadow pass
+// scales it to the square's area).
+const CORNERS3 = array<vec2<f32>, 3>(
+    vec2<f32>(0.0, 2.0), vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0),
+);
+
 fn quad_corner(vi: u32) -> vec2<f32> {
+    if (QUAD_VERTICES == 3u) { return CORNERS3[vi % 3u]; }
     if (QUAD_VERTICES == 6u) { return CORNERS6[vi % 6u]; }
     return CORNERS4[vi % 4u];
 }
@@ -152,7 +162,7 @@ fn part_scale(shape: vec4<f32>, organ: bool) -> f32 {
 fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { return culled(); }
-    let p = points[k];
+    let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
     let center = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
@@ -211,14 +221,17 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
     var out: LodShadowOut;
     let k = vi / QUAD_VERTICES;
     if (k >= inst.prefix) { out.clip = vec4<f32>(0.0, 0.0, 2.0, 1.0); return out; }
-    let p = points[k];
+    let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
     let center = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
-    // A square of the point's leaf area in its leaf's plane: it shows the sun the area the
-    // leaf shows (edge-on leaves almost none) and has the leaf's depth across it, so that it
-    // does not shadow the rest of its own leaf as a sun-facing square would. Squares need no
-    // discarding fragment stage in the depth pass. Without a normal: facing the sun, half size.
+    // The point's leaf area in its leaf's plane: it shows the sun the area the leaf shows
+    // (edge-on leaves almost none) and has the leaf's depth across it, so that it does not
+    // shadow the rest of its own leaf as a sun-facing one would. Drawn as one triangle of the
+    // square's area (3 vertices and 1 primitive instead of 4 and 2: a forest's shadow pass
+    // is bound by the points' vertices and setup, and a map's texels cannot tell the shape
+    // of a leaf point), with no discarding fragment stage. Without a normal: facing the sun,
+    // half size.
     let n = safe_unit(normal_to_world(m, p.normal));
     var a = frame.light_right;
     var b = frame.light_up;
@@ -230,7 +243,7 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
         a = safe_unit(cross(n, helper));
         b = cross(n, a);
     }
-    let c = quad_corner(vi);
+    let c = quad_corner(vi) * select(1.0, 0.8774, QUAD_VERTICES == 3u);
     let world = center + (a * c.x + b * c.y) * side;
     out.clip = frame.light_view_proj * vec4<f32>(world, 1.0);
     return out;

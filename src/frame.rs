@@ -247,7 +247,8 @@ impl Frames {
         let renderer = Renderer::new(gpu, &assets, &config.renderer)?;
         let index = PlantIndex::build(&scene.population);
         let lod_settings = LodSettings { viewport_height: config.renderer.height as f32, ..config.lod };
-        let lod = Lod::new(scene.lod_species(), lod_settings, &index, index.len() as u32, config.cell_size);
+        let mut lod = Lod::new(scene.lod_species(), lod_settings, &index, index.len() as u32, config.cell_size);
+        lod.chunks = scene.organ_chunks();
         Ok(Frames {
             renderer,
             index,

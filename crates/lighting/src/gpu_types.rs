@@ -288,6 +288,8 @@ vertex_struct! {
         pub two_sided: u32,
         /// Point size factor √(total / drawn).
         pub point_scale: f32,
+        /// First point of the set read: 0, or a chunk's run in the set's chunked copy.
+        pub first: u32,
     }
 }
 

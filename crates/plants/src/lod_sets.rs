@@ -56,6 +56,13 @@ pub struct LodSets {
     pub stem_point_size: f32,
 }
 
+impl LodSets {
+    /// The positions of the leaf points (model space), in the set's order.
+    pub fn organ_positions(&self) -> Vec<Vec3> {
+        self.organ_points.iter().map(|p| Vec3::from(p.position)).collect()
+    }
+}
+
 /// Sampling density: one point per this many metres squared of visible surface, so that at
 /// full count points about touch.
 const SPACING: f32 = 0.09;

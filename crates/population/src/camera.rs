@@ -109,6 +109,18 @@ impl Frustum {
     pub fn intersects_sphere(&self, center: Vec3, radius: f32) -> bool {
         self.planes.iter().all(|p| p.truncate().dot(center) + p.w >= -radius)
     }
+
+    /// Conservative box test: false only when the box lies entirely outside some plane (a
+    /// box outside the frustum near one of its edges may still pass).
+    #[inline]
+    pub fn intersects_aabb(&self, lo: Vec3, hi: Vec3) -> bool {
+        self.planes.iter().all(|p| {
+            let n = p.truncate();
+            // The corner farthest along the plane's normal.
+            let far = Vec3::select(n.cmpge(Vec3::ZERO), hi, lo);
+            n.dot(far) + p.w >= 0.0
+        })
+    }
 }
 
 #[cfg(test)]
@@ -123,6 +135,11 @@ mod tests {
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, 10.0), 0.1));
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, -0.5), 0.1));
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, -101.0), 0.5));
+        assert!(f.intersects_aabb(Vec3::new(-1.0, -1.0, -11.0), Vec3::new(1.0, 1.0, -9.0)));
+        // Above the top plane (45° up at 10 m), behind the eye, straddling the left plane.
+        assert!(!f.intersects_aabb(Vec3::new(-1.0, 10.5, -11.0), Vec3::new(1.0, 12.0, -9.0)));
+        assert!(!f.intersects_aabb(Vec3::new(-1.0, -1.0, 2.0), Vec3::new(1.0, 1.0, 4.0)));
+        assert!(f.intersects_aabb(Vec3::new(-12.0, -1.0, -11.0), Vec3::new(-9.5, 1.0, -9.0)));
         // At distance 10 with a 90° fov, the side plane passes through x = 10.
         assert!(f.intersects_sphere(Vec3::new(10.5, 0.0, -10.0), 0.4));
         assert!(!f.intersects_sphere(Vec3::new(10.7, 0.0, -10.0), 0.4));

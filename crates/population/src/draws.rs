@@ -25,12 +25,16 @@ pub struct Instance {
     pub counts: PrefixCounts,
     /// Point size factor, √(total / drawn), so that fewer points still cover the crown.
     pub point_scale: f32,
+    /// The chunks of the species' leaf points drawn, as a bit mask over its chunk list
+    /// (`crate::Lod::chunks`), each with `counts.organ_points` / set length of its own
+    /// points; 0: the whole set's prefix of `counts.organ_points`.
+    pub chunks: u32,
 }
 
 impl Instance {
     /// A full-polygon instance.
     pub fn full(transform: Transform, sphere: WorldSphere) -> Self {
-        Instance { transform, sphere, counts: PrefixCounts::default(), point_scale: 1.0 }
+        Instance { transform, sphere, counts: PrefixCounts::default(), point_scale: 1.0, chunks: 0 }
     }
 }
 
@@ -222,6 +226,7 @@ mod tests {
                 sphere,
                 counts,
                 point_scale: 1.5,
+                chunks: 0,
             });
         }
         d

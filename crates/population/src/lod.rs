@@ -11,10 +11,12 @@ use crate::world::{Population, SpeciesId, Transform, WorldSphere};
 
 mod casters;
 mod cells;
+mod chunks;
 mod coverage;
 mod far_field;
 pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map};
 pub use cells::Cells;
+pub use chunks::{CHUNK_HIDDEN_BELOW, CHUNK_SLABS, PointChunk, all_chunks, chunk_boxes, chunk_points, visible_chunks};
 pub use coverage::{
     CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
 };
@@ -108,6 +110,9 @@ pub struct Lod {
     /// A streamed scene's plants beyond its reach, drawn from merged point sets (`None`:
     /// nothing is drawn past the loaded plants).
     pub far: Option<FarField>,
+    /// Per species, the chunks of its leaf points ([`chunk_points`]; empty: not chunked).
+    /// With occlusion on, a plant partly outside the frame draws only the chunks inside.
+    pub chunks: Vec<Vec<PointChunk>>,
     prev: Vec<u8>,
     far_cells: Vec<bool>,
     visible: Vec<u32>,
@@ -140,6 +145,7 @@ impl Lod {
             cells: Cells::build(index, slots, cell_size),
             cell_points_per_plant: 16,
             far: None,
+            chunks: Vec::new(),
             prev: Vec::new(),
             far_cells: Vec::new(),
             visible: Vec::new(),
@@ -325,12 +331,29 @@ impl Lod {
             if let Some(p) = self.prev.get_mut(slot as usize) {
                 *p = rep as u8;
             }
-            // A plant partly outside the frame gets the points of its part inside, larger,
-            // but never fewer than half its count: points more than √2 as large show as
-            // blobs on a near crown at the frame's edge.
-            let share = bounds.map_or(1.0, |b| self.crown_share(pop, *sid, t, b, &proj).max(MIN_SHARE));
-            let (counts, point_scale) = self.counts(&spec, px * share.sqrt(), rep);
-            let inst = Instance { transform: *t, sphere: *w, counts, point_scale };
+            // With occlusion, a species with chunked leaf points draws the chunks inside the
+            // frame and not hidden, at the whole plant's density (`chunks`); one without
+            // gets the points of its part inside, larger, but never fewer than half its
+            // count: points more than √2 as large show as blobs on a near crown at the edge.
+            let list = self.chunks.get(sid.0 as usize).filter(|c| c.len() > 1 && occlusion);
+            let (counts, point_scale, mask) = match list {
+                Some(list) if rep != Representation::Polygons => {
+                    let (mut counts, scale) = self.counts(&spec, px, rep);
+                    let knee = pop.species.get(sid.0 as usize).map_or(0.0, |i| i.form.knee);
+                    let margin = 0.5 * spec.point_size * scale * t.mean_scale();
+                    let mask = self.chunks_shown(list, (knee, t, margin), &frustum, &proj);
+                    if mask == 0 {
+                        counts.organ_points = 0;
+                    }
+                    (counts, scale, if mask == all_chunks(list) { 0 } else { mask })
+                }
+                _ => {
+                    let share = bounds.map_or(1.0, |b| self.crown_share(pop, *sid, t, b, &proj).max(MIN_SHARE));
+                    let (counts, scale) = self.counts(&spec, px * share.sqrt(), rep);
+                    (counts, scale, 0)
+                }
+            };
+            let inst = Instance { transform: *t, sphere: *w, counts, point_scale, chunks: mask };
             out.species[sid.0 as usize].list_mut(rep).push(inst);
             if occlusion {
                 self.occlude(pop, *sid, t, &proj);

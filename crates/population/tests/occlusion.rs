@@ -1,11 +1,12 @@
 //! Occlusion by coverage: a plant behind a dense stand is left out of the view and of the
-//! sun's casters, one beside it is drawn, and a plant partly outside the frame gets the
-//! points of its part inside.
+//! sun's casters, one beside it is drawn, a plant partly outside the frame gets the points
+//! of its part inside, and with chunked leaf points draws only the chunks inside and not
+//! hidden, at its whole density.
 
 use glam::{Mat4, Vec3};
 use sylva_population::{
-    Camera, CasterLight, FrameDraws, Frustum, Lod, LodSettings, LodSpecies, PlantIndex, Population, Projector,
-    Representation, Shape, SpeciesId, SpeciesInfo, Transform,
+    Camera, CasterLight, FrameDraws, Frustum, Instance, Lod, LodSettings, LodSpecies, PlantIndex, Population,
+    Projector, Representation, Shape, SpeciesId, SpeciesInfo, Transform, all_chunks, chunk_points,
 };
 
 /// A 10 m tree: bole to 2 m, crown 4 m across, trunk 0.3 m thick.
@@ -101,6 +102,69 @@ fn a_plant_partly_outside_the_frame_gets_the_points_of_its_part_inside() {
     assert!(part * 10 < full * 9 && part * 2 + 2 >= full, "{part} of {full} points at the frame's edge");
     assert!((scale - (100_000.0 / part as f32).sqrt()).abs() < 1e-3, "larger points cover the same area");
     assert_eq!(count(&edge, false).0, full, "without occlusion the count follows the size alone");
+}
+
+/// A crown of `n` leaf points filling the tree's box above its crown base, in no spatial order.
+fn crown_points(n: usize, height: f32, width: f32) -> Vec<Vec3> {
+    let f = |i: usize, k: u64| {
+        let h = (i as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(k.wrapping_mul(0xbf58_476d_1ce4_e5b9));
+        ((h >> 40) % 100_000) as f32 / 100_000.0
+    };
+    (0..n)
+        .map(|i| Vec3::new((f(i, 1) - 0.5) * width, height * (0.2 + 0.8 * f(i, 2)), (f(i, 3) - 0.5) * width))
+        .collect()
+}
+
+fn first_instance(d: &FrameDraws) -> Instance {
+    *Representation::ALL.into_iter().find_map(|r| d.species[0].list(r).first()).expect("drawn")
+}
+
+#[test]
+fn a_crown_above_the_frame_draws_only_its_chunks_in_view_at_its_whole_density() {
+    let mut pop = Population::new(vec![tree(30.0, 8.0), tree(30.0, 8.0)]);
+    // A 30 m tree 25 m ahead of a walker looking level: the frame's top reaches about 19 m.
+    pop.plant(
+        SpeciesId(0),
+        Transform { position: Vec3::new(0.0, 0.0, -25.0), yaw: 0.4, scale: 1.0, shape: Shape::UNIFORM },
+    )
+    .unwrap();
+    let index = PlantIndex::build(&pop);
+    let sp = LodSpecies::new(20_000, 500, 100, 0.1);
+    let (_, chunks) = chunk_points(&crown_points(20_000, 30.0, 8.0));
+    assert_eq!(chunks.len(), 16);
+    let walker = Camera { eye: Vec3::new(0.0, 1.7, 0.0), ..camera(Vec3::new(0.0, 1.7, -25.0)) };
+    let select = |cam: &Camera, with_chunks: bool, occlusion: bool| {
+        let mut lod = Lod::new(vec![sp, sp], settings(occlusion), &index, 1, 32.0);
+        if with_chunks {
+            lod.chunks = vec![chunks.clone(), Vec::new()];
+        }
+        let mut d = FrameDraws::default();
+        lod.select(&pop, &index, cam, &mut d);
+        first_instance(&d)
+    };
+    let whole = select(&walker, false, false);
+    let cut = select(&walker, true, true);
+    // Only chunks low enough to reach into the frame, and not all of them.
+    assert!(cut.chunks != 0 && cut.chunks != all_chunks(&chunks), "mask {:#x}", cut.chunks);
+    for (k, c) in chunks.iter().enumerate() {
+        if c.lo.y > 20.0 {
+            assert_eq!(cut.chunks & (1 << k), 0, "chunk {k} from {} m up lies above the frame", c.lo.y);
+        }
+        if c.hi.y < 13.0 {
+            assert_ne!(cut.chunks & (1 << k), 0, "chunk {k} up to {} m lies in the frame", c.hi.y);
+        }
+    }
+    // The chunks drawn keep the whole plant's density and point size.
+    assert_eq!((cut.counts.organ_points, cut.point_scale), (whole.counts.organ_points, whole.point_scale));
+    // Without chunks the count follows the crown's share inside (at least half).
+    let thinned = select(&walker, false, true);
+    assert_eq!(thinned.chunks, 0);
+    assert!(thinned.counts.organ_points < whole.counts.organ_points);
+    // Looking up at the crown, every chunk is in view: the whole set, unmasked.
+    let up = Camera { target: Vec3::new(0.0, 18.0, -25.0), ..walker };
+    assert_eq!(select(&up, true, true).chunks, 0);
+    // A species without chunks, or occlusion off, never masks.
+    assert_eq!(select(&walker, true, false).chunks, 0);
 }
 
 #[test]

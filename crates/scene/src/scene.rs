@@ -142,6 +142,12 @@ fn name_seed(name: &str) -> u64 {
 }
 
 impl Scene {
+    /// The chunks of each species' leaf points, for drawing only the parts of a crown in
+    /// view (`sylva_population::Lod::chunks`; the renderer chunks its copy the same way).
+    pub fn organ_chunks(&self) -> Vec<Vec<sylva_population::PointChunk>> {
+        self.lod_sets.iter().map(|s| sylva_population::chunk_points(&s.organ_positions()).1).collect()
+    }
+
     /// What LOD selection needs of each species.
     pub fn lod_species(&self) -> Vec<LodSpecies> {
         self.lod_sets

@@ -137,7 +137,13 @@ impl Lod {
             // gets the points of a plant that many pixels across on screen.
             let texels = if light.texel > 0.0 { w.radius / light.texel } else { f32::INFINITY };
             let (counts, point_scale) = self.counts(&spec, (px * CASTER_DENSITY.sqrt()).min(texels), rep);
-            out.species[sid.0 as usize].list_mut(rep).push(Instance { transform: *t, sphere: *w, counts, point_scale });
+            out.species[sid.0 as usize].list_mut(rep).push(Instance {
+                transform: *t,
+                sphere: *w,
+                counts,
+                point_scale,
+                chunks: 0,
+            });
             if let Some(p) = &projector {
                 self.occlude(pop, *sid, t, p);
             }

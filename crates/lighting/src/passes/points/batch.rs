@@ -37,7 +37,7 @@ pub(crate) struct BatchCounts {
     pub(crate) lines: u64,
 }
 
-fn lod_instance(inst: &Instance, eye: Vec3, prefix: u32, kind: SetKind) -> GpuLodInstance {
+fn lod_instance(inst: &Instance, eye: Vec3, (prefix, first): (u32, u32), kind: SetKind) -> GpuLodInstance {
     let c = inst.sphere.center - eye;
     let [m0, m1, m2, m3] = inst.transform.gpu_columns(eye);
     GpuLodInstance {
@@ -49,8 +49,12 @@ fn lod_instance(inst: &Instance, eye: Vec3, prefix: u32, kind: SetKind) -> GpuLo
         prefix,
         two_sided: (kind == SetKind::Organ) as u32,
         point_scale: if kind == SetKind::Lines { 1.0 } else { inst.point_scale },
+        first,
     }
 }
+
+/// One instance's draw of a set: points drawn, the instance, the first point read.
+type Entry<'a> = (u32, &'a Instance, u32);
 
 /// Appends the draws of `draws` (and of its far cells when `frame` is given: the frame
 /// number marks the cells used) to `out`, their instances to `data`.
@@ -66,17 +70,34 @@ pub(crate) fn collect(
     for (si, sd) in draws.species.iter().enumerate() {
         let Some(species_sets) = sets.species.get(si) else { continue };
         // A fixed order of sets keeps frames deterministic.
-        let mut entries: [(SetKind, Vec<(u32, &Instance)>); 3] =
+        let mut entries: [(SetKind, Vec<Entry>); 3] =
             [(SetKind::Organ, Vec::new()), (SetKind::Stem, Vec::new()), (SetKind::Lines, Vec::new())];
+        let organ_len = species_sets.len(SetKind::Organ);
         for rep in [Representation::Mixed, Representation::LinesPoints, Representation::Points] {
             for inst in sd.list(rep) {
                 let c = inst.counts;
-                entries[0].1.push((c.organ_points, inst));
+                if inst.chunks == 0 {
+                    entries[0].1.push((c.organ_points, inst, 0));
+                } else {
+                    // Each chunk drawn gets the plant's share of its own points (rounded so
+                    // that all chunks together hold the plant's count: no chunk denser than
+                    // the whole), read from the chunked copy after the set.
+                    let n = u64::from(c.organ_points.min(organ_len));
+                    let at = |start: u32| {
+                        (u64::from(start) * n * 2 + u64::from(organ_len)) / (2 * u64::from(organ_len.max(1)))
+                    };
+                    for (k, ch) in species_sets.organ_chunks.iter().enumerate().take(32) {
+                        let count = (at(ch.start + ch.len) - at(ch.start)) as u32;
+                        if inst.chunks & (1 << k) != 0 && count > 0 {
+                            entries[0].1.push((count.min(ch.len), inst, organ_len + ch.start));
+                        }
+                    }
+                }
                 if rep == Representation::LinesPoints {
-                    entries[2].1.push((c.lines, inst));
+                    entries[2].1.push((c.lines, inst, 0));
                 }
                 if rep == Representation::Points {
-                    entries[1].1.push((c.stem_points, inst));
+                    entries[1].1.push((c.stem_points, inst, 0));
                 }
             }
         }
@@ -85,18 +106,18 @@ pub(crate) fn collect(
             if len == 0 {
                 continue;
             }
-            list.retain(|(n, _)| *n > 0);
+            list.retain(|(n, ..)| *n > 0);
             // Stable: equal counts keep the population's order.
-            list.sort_by_key(|(n, _)| std::cmp::Reverse(*n));
+            list.sort_by_key(|(n, ..)| std::cmp::Reverse(*n));
             let mut i = 0;
             while i < list.len() {
                 let max = list[i].0.min(len);
                 let octave = 32 - max.leading_zeros();
                 let first = data.len() as u64;
                 while i < list.len() && 32 - list[i].0.min(len).leading_zeros() == octave {
-                    let (n, inst) = list[i];
+                    let (n, inst, first) = list[i];
                     let n = n.min(len);
-                    data.push(lod_instance(inst, eye, n, kind));
+                    data.push(lod_instance(inst, eye, (n, first), kind));
                     if kind == SetKind::Lines {
                         counts.lines += n as u64;
                     } else {
@@ -128,6 +149,7 @@ pub(crate) fn collect(
             prefix: n,
             two_sided: 1,
             point_scale: cd.point_scale,
+            first: 0,
         });
         counts.points += n as u64;
         out.push(LodDraw { set: DrawSet::Cell(cd.cell), first: data.len() as u64 - 1, count: 1, max_prefix: n });

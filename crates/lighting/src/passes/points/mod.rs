@@ -1,5 +1,5 @@
 //! Points and lines of the level of detail, drawn as camera-facing quads in the lighting
-//! pass and as sun-facing quads in the shadow pass. Each draw selects a prefix of a randomly
+//! pass and in the shadow pass as triangles (points) and quads (lines) facing the sun. Each draw selects a prefix of a randomly
 //! ordered set per instance, so no primitive is uploaded per frame; only the instances are.
 
 mod batch;
@@ -79,7 +79,11 @@ impl PointsPass {
             ("VERTEX_SHADED", if vertex_shaded { 1.0 } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        // The shadow pass draws a point as one triangle (see `CORNERS3` in points.wgsl).
+        let tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", 0.0)];
+        let tri_options = wgpu::PipelineCompilationOptions { constants: &tri_constants, ..Default::default() };
         let pipeline = |vs: &str, shadow: bool| {
+            let options = if vs == "vs_points_shadow" { tri_options.clone() } else { options.clone() };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(vs),
                 layout: Some(if shadow { &shadow_layout } else { &scene_layout }),
@@ -201,9 +205,13 @@ impl PointsPass {
             if self.indexed {
                 pass.set_index_buffer(self.quads.slice(..), wgpu::IndexFormat::Uint32);
             }
+            // Shadow points are single triangles, unindexed; the rest quads.
+            let tri = shadow && !d.is_lines();
             for (slice, n) in self.instances.pieces(d.first, d.count) {
                 pass.set_vertex_buffer(0, slice);
-                if self.indexed {
+                if tri {
+                    pass.draw(0..d.max_prefix * 3, 0..n);
+                } else if self.indexed {
                     pass.draw_indexed(0..d.max_prefix * 6, 0, 0..n);
                 } else {
                     pass.draw(0..d.max_prefix * 6, 0..n);

@@ -8,6 +8,8 @@ use sylva_plants::Optics;
 use sylva_plants::lod_sets::{LodLine, LodSets};
 use wgpu::util::DeviceExt;
 
+use sylva_population::{PointChunk, chunk_points};
+
 use crate::gpu_types::{GpuLine, GpuPoint, MaterialUniform, pack_rgb};
 use crate::settings::FrameSettings;
 
@@ -47,7 +49,10 @@ pub(crate) enum SetKind {
 
 /// A species' three sets (absent when empty).
 pub(crate) struct SpeciesSets {
+    /// Its leaf points, then their chunked copy (`organ_chunks`' runs after the set's length).
     organ: Option<SetGpu>,
+    /// The chunks of the leaf points ([`sylva_population::chunk_points`]).
+    pub(crate) organ_chunks: Vec<PointChunk>,
     stem: Option<SetGpu>,
     lines: Option<SetGpu>,
 }
@@ -124,9 +129,14 @@ impl LodSetsGpu {
         let species = sets
             .iter()
             .map(|(s, optics, knee)| {
-                let Some(s) = s else { return SpeciesSets { organ: None, stem: None, lines: None } };
-                let organ: Vec<GpuPoint> =
+                let Some(s) = s else {
+                    return SpeciesSets { organ: None, organ_chunks: Vec::new(), stem: None, lines: None };
+                };
+                let mut organ: Vec<GpuPoint> =
                     s.organ_points.iter().map(|p| GpuPoint::from_sample(p, s.organ_point_size)).collect();
+                let (order, organ_chunks) = chunk_points(&s.organ_positions());
+                let chunked: Vec<GpuPoint> = order.iter().map(|&i| organ[i as usize]).collect();
+                organ.extend(chunked);
                 let stem: Vec<GpuPoint> =
                     s.stem_points.iter().map(|p| GpuPoint::from_sample(p, s.stem_point_size)).collect();
                 let lines: Vec<GpuLine> = s.lines.iter().map(gpu_line).collect();
@@ -135,12 +145,13 @@ impl LodSetsGpu {
                 SpeciesSets {
                     organ: make_set(
                         bytemuck::cast_slice(&organ),
-                        organ.len(),
+                        s.organ_points.len(),
                         false,
                         organ_mat,
                         *optics,
                         "organ points",
                     ),
+                    organ_chunks,
                     stem: make_set(bytemuck::cast_slice(&stem), stem.len(), false, plain_mat, *optics, "stem points"),
                     lines: make_set(bytemuck::cast_slice(&lines), lines.len(), true, plain_mat, *optics, "lines"),
                 }
