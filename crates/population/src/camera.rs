@@ -137,7 +137,7 @@ mod tests {
         assert!(!f.intersects_sphere(Vec3::new(0.0, 0.0, -101.0), 0.5));
         assert!(f.intersects_aabb(Vec3::new(-1.0, -1.0, -11.0), Vec3::new(1.0, 1.0, -9.0)));
         // Above the top plane (45° up at 10 m), behind the eye, straddling the left plane.
-        assert!(!f.intersects_aabb(Vec3::new(-1.0, 10.5, -11.0), Vec3::new(1.0, 12.0, -9.0)));
+        assert!(!f.intersects_aabb(Vec3::new(-1.0, 11.5, -11.0), Vec3::new(1.0, 13.0, -9.0)));
         assert!(!f.intersects_aabb(Vec3::new(-1.0, -1.0, 2.0), Vec3::new(1.0, 1.0, 4.0)));
         assert!(f.intersects_aabb(Vec3::new(-12.0, -1.0, -11.0), Vec3::new(-9.5, 1.0, -9.0)));
         // At distance 10 with a 90° fov, the side plane passes through x = 10.
