@@ -59,8 +59,8 @@ pub struct FlyArgs {
     #[arg(long, value_enum, default_value_t = crate::Switch::On)]
     pub shadow_cache: crate::Switch,
     /// Leave out plants hidden behind the crowns and trunks in front of them, in the view
-    /// and the shadow maps, and thin plants partly outside the frame (`auto`: where the
-    /// scene streams; see `bench lod --occlusion`).
+    /// and the shadow maps, and the parts of crowns outside the frame or hidden (`auto`:
+    /// where the scene streams; see `bench lod --occlusion`).
     #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
     pub occlusion: crate::Occlusion,
     /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).

@@ -59,7 +59,7 @@ pub enum Occlusion {
     /// On where the scene streams (a landscape's dense forests), off for a resident scene.
     Auto,
     /// Leave out plants hidden behind the crowns and trunks in front of them, in the view and
-    /// the shadow maps, and thin plants partly outside the frame.
+    /// the shadow maps, and the parts of crowns outside the frame or hidden.
     On,
     /// Draw every plant in the frustum with the points its size asks for.
     Off,

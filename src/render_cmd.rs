@@ -56,8 +56,8 @@ pub struct RenderArgs {
     /// Draw every visible plant with full polygons (the LOD reference).
     #[arg(long)]
     pub no_lod: bool,
-    /// Leave out plants hidden behind the crowns and trunks in front of them and thin
-    /// plants partly outside the frame (`auto`: off, as a still's scene is resident).
+    /// Leave out plants hidden behind the crowns and trunks in front of them, and the parts
+    /// of crowns outside the frame or hidden (`auto`: off, as a still's scene is resident).
     #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
     pub occlusion: crate::Occlusion,
     /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).

@@ -64,7 +64,7 @@ pub struct LodArgs {
     /// `bench ground` measures the grass).
     #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
     pub ground: crate::Switch,
-    /// Leave out plants hidden behind others and thin plants partly outside the frame
+    /// Leave out plants hidden behind others and the parts of crowns outside the frame or hidden
     /// (`auto`: off, the default scene is resident).
     #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
     pub occlusion: crate::Occlusion,

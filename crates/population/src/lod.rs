@@ -16,7 +16,7 @@ mod coverage;
 mod far_field;
 pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map};
 pub use cells::Cells;
-pub use chunks::{CHUNK_HIDDEN_BELOW, CHUNK_SLABS, PointChunk, all_chunks, chunk_boxes, chunk_points, visible_chunks};
+pub use chunks::{CHUNK_HIDDEN_BELOW, CHUNK_SLABS, PointChunk, all_chunks, chunk_boxes, chunk_points};
 pub use coverage::{
     CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
 };
@@ -69,8 +69,9 @@ pub struct LodSettings {
     pub enabled: bool,
     /// Plants and far cells hidden behind the crowns and trunks in front of them (front to
     /// back, by the coverage of a coarse grid: [`CoverageGrid`]) are not drawn, in the view
-    /// and in the shadow maps, and a plant partly outside the frame gets the points of its
-    /// crown's part inside. Off by default (every plant in the frustum, its whole count).
+    /// and in the shadow maps, and a plant draws only the chunks of its leaf points inside
+    /// the frame and not hidden ([`Lod::chunks`]; a species without chunks: the points of
+    /// its crown's part inside). Off by default (every plant in the frustum, its whole count).
     pub occlusion: bool,
 }
 
@@ -111,7 +112,7 @@ pub struct Lod {
     /// nothing is drawn past the loaded plants).
     pub far: Option<FarField>,
     /// Per species, the chunks of its leaf points ([`chunk_points`]; empty: not chunked).
-    /// With occlusion on, a plant partly outside the frame draws only the chunks inside.
+    /// With occlusion on, a plant draws only the chunks inside the frame and not hidden.
     pub chunks: Vec<Vec<PointChunk>>,
     prev: Vec<u8>,
     far_cells: Vec<bool>,
@@ -121,7 +122,8 @@ pub struct Lod {
     coverage: CoverageGrid,
 }
 
-/// The least share of its points a plant partly outside the frame keeps (with occlusion).
+/// The least share of its points a plant of a species without chunks keeps when partly
+/// outside the frame (with occlusion).
 const MIN_SHARE: f32 = 0.5;
 
 /// Screen radius in pixels of a sphere at a distance.

@@ -112,18 +112,6 @@ pub fn chunk_boxes<'a>(
     })
 }
 
-/// Bit mask of the chunks of a plant whose boxes ([`chunk_boxes`]) meet the frustum. Bits
-/// past 32 chunks are never set.
-pub fn visible_chunks(chunks: &[PointChunk], knee: f32, t: &Transform, margin: f32, frustum: &Frustum) -> u32 {
-    let mut mask = 0u32;
-    for (k, (lo, hi)) in chunk_boxes(chunks, knee, t, margin).enumerate().take(32) {
-        if frustum.intersects_aabb(lo, hi) {
-            mask |= 1 << k;
-        }
-    }
-    mask
-}
-
 impl Lod {
     /// The chunks of a plant (under `t`, its form's crown base `knee`, points of half size
     /// `margin`) to draw: those whose boxes meet the frustum and pass more than
@@ -212,7 +200,14 @@ mod tests {
             far: 500.0,
         };
         let t = Transform::uniform(Vec3::ZERO, 0.7, 1.0);
-        let mask = visible_chunks(&chunks, 4.0, &t, 0.0, &cam.frustum());
+        let frustum = cam.frustum();
+        let in_view = |t: &Transform| {
+            chunk_boxes(&chunks, 4.0, t, 0.0)
+                .enumerate()
+                .filter(|(_, (lo, hi))| frustum.intersects_aabb(*lo, *hi))
+                .fold(0u32, |m, (k, _)| m | 1 << k)
+        };
+        let mask = in_view(&t);
         for (k, c) in chunks.iter().enumerate() {
             let shown = mask & (1 << k) != 0;
             if c.hi.y < 7.0 {
@@ -224,7 +219,7 @@ mod tests {
         }
         // Scaled twice as tall the whole crown lies above.
         let tall = Transform::uniform(Vec3::new(0.0, 6.0, 0.0), 0.0, 2.0);
-        assert_eq!(visible_chunks(&chunks, 4.0, &tall, 0.0, &cam.frustum()), 0);
+        assert_eq!(in_view(&tall), 0);
         assert_eq!(all_chunks(&chunks), 0xffff);
     }
 }
