@@ -392,6 +392,8 @@ pub fn draw_frame_timed(
     }
     let generation = caster_generation(frames);
     let plan = frames.renderer.plan_shadow(settings, generation);
+    // Radians a pixel of the view spans (the casters' budget counts the texels it resolves).
+    let pixel_angle = 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / frames.lod.settings.viewport_height.max(1.0);
     frames.casters.resize_with(plan.cascades.len(), FrameDraws::default);
     for k in plan.drawn() {
         let _s = tracing::info_span!("casters", cascade = k).entered();
@@ -404,7 +406,7 @@ pub fn draw_frame_timed(
             texel: c.fit.texel_world,
             // The map's matrix takes positions relative to this frame's eye.
             projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
-            max_points: caster_points_for_map(c.texels),
+            max_points: caster_points_for_map(c.texels, c.fit.texel_world, c.near, pixel_angle),
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);

@@ -1,6 +1,7 @@
 //! A frame's point and line draws: per species and set, instances sorted by prefix length
-//! and bucketed by octave, so one draw's vertex count fits all of its instances closely;
-//! far cells are one draw each.
+//! and grouped so that one draw's vertex count fits all of its instances closely (every
+//! instance runs the draw's vertex count; the vertices past its prefix are culled, but their
+//! shader runs); far cells are one draw each.
 
 use glam::Vec3;
 use sylva_population::{FrameDraws, Instance, Representation};
@@ -51,6 +52,28 @@ fn lod_instance(inst: &Instance, eye: Vec3, (prefix, first): (u32, u32), kind: S
         point_scale: if kind == SetKind::Lines { 1.0 } else { inst.point_scale },
         first,
     }
+}
+
+/// Share of a draw's vertex count an instance must draw to join it: its vertices past its
+/// own prefix run for nothing (at most 1 / 0.85 − 1 = 18 % more vertex work than the points
+/// drawn; grouping by octave ran up to twice, 40 % more in a forest's shadow maps).
+const DRAW_FIT: f32 = 0.85;
+
+/// The draws of instances whose prefixes are `sorted` from the largest down: each draw's end
+/// (exclusive) in `sorted` and its vertex count a point, the largest prefix it holds; an
+/// instance joins the draw while its prefix is at least [`DRAW_FIT`] of that.
+fn draw_runs(sorted: &[u32]) -> Vec<(usize, u32)> {
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < sorted.len() {
+        let max = sorted[i];
+        let least = (max as f32 * DRAW_FIT).ceil() as u32;
+        while i < sorted.len() && sorted[i] >= least {
+            i += 1;
+        }
+        runs.push((i, max));
+    }
+    runs
 }
 
 /// One instance's draw of a set: points drawn, the instance, the first point read.
@@ -109,24 +132,26 @@ pub(crate) fn collect(
             list.retain(|(n, ..)| *n > 0);
             // Stable: equal counts keep the population's order.
             list.sort_by_key(|(n, ..)| std::cmp::Reverse(*n));
-            let mut i = 0;
-            while i < list.len() {
-                let max = list[i].0.min(len);
-                let octave = 32 - max.leading_zeros();
+            let prefixes: Vec<u32> = list.iter().map(|(n, ..)| (*n).min(len)).collect();
+            let mut start = 0;
+            for (end, max) in draw_runs(&prefixes) {
                 let first = data.len() as u64;
-                while i < list.len() && 32 - list[i].0.min(len).leading_zeros() == octave {
-                    let (n, inst, first) = list[i];
+                for &(n, inst, first_point) in &list[start..end] {
                     let n = n.min(len);
-                    data.push(lod_instance(inst, eye, (n, first), kind));
+                    data.push(lod_instance(inst, eye, (n, first_point), kind));
                     if kind == SetKind::Lines {
                         counts.lines += n as u64;
                     } else {
                         counts.points += n as u64;
                     }
-                    i += 1;
                 }
-                let count = data.len() as u64 - first;
-                out.push(LodDraw { set: DrawSet::Species(si, kind), first, count, max_prefix: max });
+                out.push(LodDraw {
+                    set: DrawSet::Species(si, kind),
+                    first,
+                    count: (end - start) as u64,
+                    max_prefix: max,
+                });
+                start = end;
             }
         }
     }
@@ -155,4 +180,44 @@ pub(crate) fn collect(
         out.push(LodDraw { set: DrawSet::Cell(cd.cell), first: data.len() as u64 - 1, count: 1, max_prefix: n });
     }
     counts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{DRAW_FIT, draw_runs};
+
+    /// Every instance is in one draw, in order; no instance draws fewer than `DRAW_FIT` of its
+    /// draw's vertices; a draw holds every instance that fits it (no needless draw).
+    #[test]
+    fn draws_fit_their_instances_closely() {
+        assert!(draw_runs(&[]).is_empty());
+        assert_eq!(draw_runs(&[7]), vec![(1, 7)]);
+        let mut sorted: Vec<u32> = (0..500u32).map(|i| 1 + (i * 7919 % 4000)).collect();
+        sorted.sort_unstable_by(|a, b| b.cmp(a));
+        let runs = draw_runs(&sorted);
+        let mut start = 0;
+        for &(end, max) in &runs {
+            assert!(end > start, "an empty draw");
+            assert_eq!(max, sorted[start], "a draw's vertex count is its largest prefix");
+            for &n in &sorted[start..end] {
+                assert!(n as f32 >= max as f32 * DRAW_FIT - 1.0 && n <= max, "{n} in a draw of {max}");
+            }
+            if end < sorted.len() {
+                assert!((sorted[end] as f32) < max as f32 * DRAW_FIT, "{} would have fitted {max}", sorted[end]);
+            }
+            start = end;
+        }
+        assert_eq!(start, sorted.len());
+        let drawn: u64 = sorted.iter().map(|&n| u64::from(n)).sum();
+        let run: u64 = {
+            let mut s = 0;
+            runs.iter()
+                .map(|&(end, max)| {
+                    let k = (end - std::mem::replace(&mut s, end)) as u64;
+                    k * u64::from(max)
+                })
+                .sum()
+        };
+        assert!(run as f64 <= drawn as f64 / f64::from(DRAW_FIT), "{run} vertices run for {drawn} drawn");
+    }
 }
