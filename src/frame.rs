@@ -12,8 +12,8 @@ use sylva_lighting::{
 };
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
-    CasterLight, FAR_NODE, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector, SpeciesId, TerrainTiles,
-    Transform, caster_points_for_map,
+    CASTER_POINTS_PER_TEXEL, CasterLight, FAR_NODE, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector,
+    SpeciesId, TerrainTiles, Transform, caster_points_for_map,
 };
 
 use sylva_scene::Scene;
@@ -410,6 +410,11 @@ pub fn draw_frame_timed(
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);
+        // Crowded: more points than a budget for the whole layer, before thinning.
+        let layer_budget = CASTER_POINTS_PER_TEXEL * f64::from(frames.renderer.shadow_map_size()).powi(2);
+        let crowded =
+            frames.casters[k].thinned.is_some_and(|share| light.max_points as f64 / f64::from(share) > layer_budget);
+        frames.renderer.set_crowded_casters(k, crowded);
     }
     st.casters_ms = ms(t);
     let t = std::time::Instant::now();

@@ -64,6 +64,8 @@ pub struct Renderer {
     shadow_cache: Vec<Option<ShadowCache>>,
     /// Each cascade's recent motion, for where its next cached map goes.
     shadow_motion: Vec<SliceMotion>,
+    /// Whether each cascade's casters were crowded when last chosen.
+    crowded_casters: [bool; crate::cascades::MAX_CASCADES],
     /// World heights (low, high) between which the scene has surfaces to shadow.
     shadow_heights: Option<(f32, f32)>,
     cache_shadows: bool,
@@ -158,6 +160,7 @@ impl Renderer {
             sky_cache: None,
             shadow_cache: Vec::new(),
             shadow_motion: Vec::new(),
+            crowded_casters: [false; crate::cascades::MAX_CASCADES],
             shadow_heights: None,
             cache_shadows: config.shadow_cache,
             cascades: config.cascades,
@@ -332,6 +335,17 @@ impl Renderer {
     /// Texels a side of each cascade's shadow map.
     pub fn shadow_map_size(&self) -> u32 {
         self.shadow.size
+    }
+
+    /// Tells the renderer whether cascade `k`'s casters, when last chosen, held more points
+    /// than a point budget for the whole layer allows (a forest: every caster thinned, its
+    /// points grown). The cascade's next cached map then has texels no finer than the view's
+    /// pixels midway through its slice (see `view_resolved_side`); per-frame maps
+    /// (`shadow_cache` off) always take the whole layer.
+    pub fn set_crowded_casters(&mut self, k: usize, crowded: bool) {
+        if let Some(c) = self.crowded_casters.get_mut(k) {
+            *c = crowded;
+        }
     }
 
     /// CPU stage times of the last [`Renderer::render`].
