@@ -393,7 +393,7 @@ pub fn draw_frame_timed(
     let generation = caster_generation(frames);
     let plan = frames.renderer.plan_shadow(settings, generation);
     // Radians a pixel of the view spans (the casters' budget counts the texels it resolves).
-    let pixel_angle = 2.0 * (cam.fov_y_deg.to_radians() * 0.5).tan() / frames.lod.settings.viewport_height.max(1.0);
+    let pixel_angle = frames.renderer.pixel_angle(&cam);
     frames.casters.resize_with(plan.cascades.len(), FrameDraws::default);
     for k in plan.drawn() {
         let _s = tracing::info_span!("casters", cascade = k).entered();

@@ -135,7 +135,7 @@ fn view_resolved_side(layer: u32, extent: f32, footprint: f32) -> u32 {
         return layer;
     }
     let resolved = (extent / footprint).ceil().min(layer as f32) as u32;
-    (resolved.div_ceil(TIGHT_STEP) * TIGHT_STEP).clamp(TIGHT_STEP, layer.max(TIGHT_STEP)).min(layer)
+    (resolved.div_ceil(TIGHT_STEP) * TIGHT_STEP).min(layer)
 }
 
 /// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
@@ -211,8 +211,8 @@ fn early_redraw(mut left: Vec<(usize, f64)>) -> Option<usize> {
 }
 
 impl Renderer {
-    /// Radians a pixel of the frame spans at the centre of the view.
-    fn pixel_angle(&self, c: &sylva_population::Camera) -> f32 {
+    /// Radians a pixel of the frame spans at the centre of the view of camera `c`.
+    pub fn pixel_angle(&self, c: &sylva_population::Camera) -> f32 {
         2.0 * (c.fov_y_deg.to_radians() * 0.5).tan() / self.size().1.max(1) as f32
     }
 
