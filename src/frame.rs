@@ -404,6 +404,7 @@ pub fn draw_frame_timed(
             eye_margin: c.caster_margin,
             nearest: c.near,
             texel: c.fit.texel_world,
+            shape_texel: if frames.renderer.crowded_casters(k) { c.fit.texel_world } else { 0.0 },
             // The map's matrix takes positions relative to this frame's eye.
             projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
             max_points: caster_points_for_map(c.texels, c.fit.texel_world, c.near, pixel_angle),

@@ -273,6 +273,7 @@ fn caster_draw(
             eye_margin: margin,
             nearest: 0.0,
             texel,
+            shape_texel: 0.0,
             projector: None,
             max_points: 0,
         },
@@ -298,6 +299,33 @@ fn caster_points_are_no_denser_than_the_map_resolves() {
     assert_eq!(fine, free);
     let (_, coarse) = caster_draw(&mut lod, &pop, &index, eye, to_sun, 0.0, 2.0);
     assert!(coarse.organ_points * 4 < free.organ_points, "{coarse:?} against {free:?}");
+}
+
+/// In a crowded map a caster's representation follows what the map resolves as well as the
+/// view: a near plant whose shadow the walker sees close up keeps its polygons in a fine
+/// map, and casts its points (no leaf shape to keep) where a leaf spans a texel or less;
+/// without `shape_texel` (a lone plant's map) the view alone decides.
+#[test]
+fn crowded_casters_are_no_finer_than_the_map_shows_their_leaves() {
+    let (pop, index) = one_plant();
+    let sp = LodSpecies::new(8000, 1000, 300, 0.1);
+    let mut lod = Lod::new(vec![sp], LodSettings::default(), &index, 1, 32.0);
+    let eye = Vec3::new(0.0, 1.7, 12.0);
+    let cam = Camera { eye, target: eye + Vec3::new(0.0, 0.0, -1.0), ..cam_at(0.0) };
+    let light = Camera { eye: Vec3::new(0.0, 1000.0, 1000.0), target: Vec3::ZERO, fov_y_deg: 90.0, far: 5000.0, ..cam };
+    let volume = light.frustum();
+    let mut rep = |shape_texel: f32| {
+        let mut d = FrameDraws::default();
+        let light = CasterLight { texel: shape_texel, shape_texel, ..CasterLight::new(&volume, Vec3::Y) };
+        lod.select_casters(&pop, &index, &light, &cam, &mut d);
+        only(&d).0
+    };
+    assert_eq!(rep(0.0), Representation::Polygons);
+    // 1 cm texels: a 10 cm leaf spans ten, its shape shows.
+    assert_eq!(rep(0.01), Representation::Polygons);
+    // 10 cm texels: one texel a leaf; 50 cm: a fifth.
+    assert!(rep(0.1) > Representation::Polygons, "{:?}", rep(0.1));
+    assert_eq!(rep(0.5), Representation::Points);
 }
 
 /// The margin makes a caster's representation finer, not its point count: the density is

@@ -348,6 +348,12 @@ impl Renderer {
         }
     }
 
+    /// Whether cascade `k`'s casters were crowded when last chosen (see
+    /// [`Renderer::set_crowded_casters`]).
+    pub fn crowded_casters(&self, k: usize) -> bool {
+        self.crowded_casters.get(k).copied().unwrap_or(false)
+    }
+
     /// CPU stage times of the last [`Renderer::render`].
     pub fn timings(&self) -> RenderTimings {
         self.timings

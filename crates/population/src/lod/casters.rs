@@ -31,6 +31,12 @@ pub struct CasterLight<'a> {
     /// The map's projection (orthographic), for leaving out casters hidden from the sun by
     /// others; `None`: every caster in the volume is drawn.
     pub projector: Option<super::Projector>,
+    /// Metres a texel of the map spans for choosing each caster's representation as well as
+    /// by the view (0: by the view alone): a crowded map's casters (a forest's, their points
+    /// thinned to the budget) take polygons only for leaves whose shape the map's filtered
+    /// lookups keep (see [`TEXELS_PER_SHAPE_PIXEL`]). A lone plant's map keeps the view's
+    /// choice: its polygons cost little and keep its self-shadow closest to a fine map's.
+    pub shape_texel: f32,
     /// Most leaf and stem points the map's casters get together (0: no limit; see
     /// [`caster_points_for_map`]): over it every caster keeps the same share, its points
     /// grown to cast as much ([`FrameDraws::thin_points`]).
@@ -41,7 +47,16 @@ impl<'a> CasterLight<'a> {
     /// A light over `volume` from `to_sun` with nothing else asked of it: a map drawn every
     /// frame (no eye margin), no cascade bound, no texel or point limit, no occlusion.
     pub fn new(volume: &'a crate::camera::Frustum, to_sun: Vec3) -> Self {
-        CasterLight { volume, to_sun, eye_margin: 0.0, nearest: 0.0, texel: 0.0, projector: None, max_points: 0 }
+        CasterLight {
+            volume,
+            to_sun,
+            eye_margin: 0.0,
+            nearest: 0.0,
+            texel: 0.0,
+            shape_texel: 0.0,
+            projector: None,
+            max_points: 0,
+        }
     }
 }
 
@@ -67,6 +82,18 @@ pub fn caster_points_for_map(size: u32, texel: f32, seen_from: f32, pixel_angle:
         if texel > 0.0 && footprint > texel { (f64::from(texel) / f64::from(footprint)).powi(2) } else { 1.0 };
     (CASTER_POINTS_PER_TEXEL * resolved * f64::from(size) * f64::from(size)).round() as u64
 }
+
+/// Map texels that resolve as much of a caster's shape as a pixel of the view does, for
+/// choosing its representation (polygons, mixed, lines, points) by its leaves' size in the
+/// map as well as on screen: the lookup filters a shadow over 2 × 2 bilinear taps on a
+/// 3 × 3 grid (PCF radius 1), about four texels across, so a leaf two texels wide casts no
+/// shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`]): on the
+/// 1 M forest's fly at 320 × 180 it takes the polygon and mixed casters' triangles from
+/// 18.7 M to 6.9 M over 8 frames (those left are the nearest cascade's, at the walker's
+/// feet), mean FLIP against a 4096² truth 0.0298 → 0.0296 (docs/PERFORMANCE.md). For every
+/// map it cost `bench shadows` on the built-in scene 0.0525 → 0.0534 and a lone broadleaf's
+/// self-shadow, sun behind, FLIP 0.07 against polygons.
+const TEXELS_PER_SHAPE_PIXEL: f32 = 2.0;
 
 /// Share of the view's point density that shadow casters get.
 const CASTER_DENSITY: f32 = 0.35;
@@ -140,7 +167,15 @@ impl Lod {
             let from = |margin: f32| {
                 (shadow_distance(eye, w, t.position.y, l) - margin).max(light.nearest).max(w.radius.min(1.0))
             };
-            let rep = self.pick(&spec, screen_radius(spec.point_size * t.mean_scale(), from(margin), px_per_rad), None);
+            // A point's size in pixels where the shadow is seen nearest, and in what the
+            // map's filtered lookups resolve: polygons only for leaves whose shape both keep.
+            let leaf = spec.point_size * t.mean_scale();
+            let in_map = if light.shape_texel > 0.0 {
+                leaf / (light.shape_texel * TEXELS_PER_SHAPE_PIXEL)
+            } else {
+                f32::INFINITY
+            };
+            let rep = self.pick(&spec, screen_radius(leaf, from(margin), px_per_rad).min(in_map), None);
             let px = screen_radius(w.radius, from(0.0), px_per_rad);
             // The shadow map resolves less than the view: fewer, larger points cast as much.
             // Nor can it show more than one point a texel: a crown `r / texel` texels across
