@@ -31,6 +31,7 @@ use crate::targets::{COLOR_FORMAT, FrameTargets};
 use crate::terrain_gpu::TerrainGpu;
 use crate::timestamps::PassTimer;
 
+mod crowded;
 mod readback;
 mod shadow_plan;
 mod uniforms;
@@ -340,8 +341,8 @@ impl Renderer {
     /// Tells the renderer whether cascade `k`'s casters, when last chosen, held more points
     /// than a point budget for the whole layer allows (a forest: every caster thinned, its
     /// points grown). The cascade's next cached map then has texels no finer than the view's
-    /// pixels midway through its slice (see `view_resolved_side`); per-frame maps
-    /// (`shadow_cache` off) always take the whole layer.
+    /// pixels where it sees the slice (see `crowded_seen_at`); per-frame maps (`shadow_cache`
+    /// off) always take the whole layer.
     pub fn set_crowded_casters(&mut self, k: usize, crowded: bool) {
         if let Some(c) = self.crowded_casters.get_mut(k) {
             *c = crowded;

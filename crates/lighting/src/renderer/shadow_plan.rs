@@ -10,11 +10,12 @@
 //! is used up at a rate measured frame by frame, and a map is drawn early, soonest deadline
 //! first, only when waiting a frame more would leave two maps due on one frame. A crowded
 //! cascade (casters over a whole layer's point budget: a forest) takes texels no finer than
-//! the view's pixels midway through its slice, in the first part of its layer.
+//! the view's pixels where it sees them, in the first part of its layer (`crowded`).
 
 use glam::{DVec3, Vec3};
 
 use super::Renderer;
+use super::crowded::{crowded_seen_at, view_resolved_side};
 use crate::cascades::MAX_CASCADES;
 use crate::settings::FrameSettings;
 use crate::shadow_fit::{self, LightFit};
@@ -121,22 +122,7 @@ const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
 
 /// Texels a tight map's side is rounded up to (and its least side).
-const TIGHT_STEP: u32 = 16;
-
-/// Texels a side of a cached map `extent` metres across, at most `layer`: no finer than
-/// `footprint`, the metres a pixel of the view spans, rounded up to [`TIGHT_STEP`]. Used for
-/// a crowded cascade (see [`Renderer::set_crowded_casters`]) with the footprint midway
-/// through its slice: its casters are thinned and their points grown past their own size,
-/// so finer texels add no detail but cost fill (a forest's casters cover each texel ten to
-/// twenty times over). Nearer pixels of the slice see texels up to √(far / near) of their
-/// footprint. A frame whose pixels are finer than the layer's texels keeps the whole layer.
-fn view_resolved_side(layer: u32, extent: f32, footprint: f32) -> u32 {
-    if !(footprint > 0.0 && extent.is_finite() && extent > 0.0) {
-        return layer;
-    }
-    let resolved = (extent / footprint).ceil().min(layer as f32) as u32;
-    (resolved.div_ceil(TIGHT_STEP) * TIGHT_STEP).min(layer)
-}
+pub(super) const TIGHT_STEP: u32 = 16;
 
 /// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
 /// speed up or turn faster than the last frames showed.
@@ -357,12 +343,12 @@ impl Renderer {
             Some((swept, _)) => (swept, motion.eye_velocity),
             None => (sphere, motion.center_velocity),
         };
-        // A crowded cascade's texels need be no finer than a pixel spans midway (in log depth)
-        // through its slice; any other keeps the whole layer.
+        // A crowded cascade's texels need be no finer than a pixel spans where the view sees
+        // them (see `crowded_seen_at`); any other keeps the whole layer.
         let layer = self.shadow.size;
         let size = if self.crowded_casters.get(k).copied().unwrap_or(false) {
-            let seen_at = (near.max(1e-3) * far.max(near)).sqrt();
-            view_resolved_side(layer, 2.0 * slice_radius * reach, seen_at * self.pixel_angle(c))
+            let footprint = crowded_seen_at(k, near, far) * self.pixel_angle(c);
+            view_resolved_side(layer, 2.0 * slice_radius * reach, footprint)
         } else {
             layer
         };
@@ -423,7 +409,7 @@ impl Renderer {
 
 #[cfg(test)]
 mod tests {
-    use super::{LEAD, SliceMotion, TIGHT_STEP, early_redraw, lead, view_resolved_side};
+    use super::{LEAD, SliceMotion, early_redraw, lead};
     use glam::DVec3;
 
     /// A new map goes ahead along the motion: by `LEAD` of its slack when moving fast, by 30
@@ -442,25 +428,6 @@ mod tests {
         // Turned from +z to nearly −z through −x: the shorter way, half of it in the rate.
         let turned = (-0.1f64).atan2(-1.0);
         assert!((m.yaw_velocity - 0.5 * turned).abs() < 1e-9, "{}", m.yaw_velocity);
-    }
-
-    /// A map keeps its layer while the view's pixels are finer than its texels, and shrinks
-    /// to one texel a pixel (rounded up to whole steps) where they are coarser; a missing or
-    /// unusable footprint keeps the layer.
-    #[test]
-    fn maps_are_no_finer_than_the_pixels_that_see_them() {
-        // 100 m across, pixels of 1 cm: finer than 2304 texels (4.3 cm).
-        assert_eq!(view_resolved_side(2304, 100.0, 0.01), 2304);
-        // Pixels of 10 cm: 1000 texels, rounded up to 1008.
-        assert_eq!(view_resolved_side(2304, 100.0, 0.1), 1008);
-        assert_eq!(1008 % TIGHT_STEP, 0);
-        // Pixels wider than the map: the least side.
-        assert_eq!(view_resolved_side(2304, 1.0, 10.0), TIGHT_STEP);
-        for bad in [0.0, -1.0, f32::NAN] {
-            assert_eq!(view_resolved_side(2304, 100.0, bad), 2304);
-            assert_eq!(view_resolved_side(2304, bad, 0.1), 2304);
-        }
-        assert_eq!(view_resolved_side(2304, f32::INFINITY, 0.1), 2304);
     }
 
     /// Maps far from their deadlines wait; one near its deadline is drawn; several due
