@@ -79,11 +79,21 @@ impl PointsPass {
             ("VERTEX_SHADED", if vertex_shaded { 1.0 } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-        // The shadow pass draws a point as one triangle (see `CORNERS3` in points.wgsl).
-        let tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", 0.0)];
+        // Points are drawn as one triangle each (see `CORNERS3` in points.wgsl): in the view
+        // about the disc the fragment stage keeps, so the pixels are the quad's; lines stay
+        // quads.
+        let shaded = if vertex_shaded { 1.0 } else { 0.0 };
+        let tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", shaded)];
         let tri_options = wgpu::PipelineCompilationOptions { constants: &tri_constants, ..Default::default() };
+        let shadow_tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", 0.0)];
+        let shadow_tri_options =
+            wgpu::PipelineCompilationOptions { constants: &shadow_tri_constants, ..Default::default() };
         let pipeline = |vs: &str, shadow: bool| {
-            let options = if vs == "vs_points_shadow" { tri_options.clone() } else { options.clone() };
+            let options = match vs {
+                "vs_points_shadow" => shadow_tri_options.clone(),
+                "vs_points" => tri_options.clone(),
+                _ => options.clone(),
+            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(vs),
                 layout: Some(if shadow { &shadow_layout } else { &scene_layout }),
@@ -205,8 +215,8 @@ impl PointsPass {
             if self.indexed {
                 pass.set_index_buffer(self.quads.slice(..), wgpu::IndexFormat::Uint32);
             }
-            // Shadow points are single triangles, unindexed; the rest quads.
-            let tri = shadow && !d.is_lines();
+            // Points are single triangles, unindexed; lines quads.
+            let tri = !d.is_lines();
             for (slice, n) in self.instances.pieces(d.first, d.count) {
                 pass.set_vertex_buffer(0, slice);
                 if tri {
