@@ -88,11 +88,12 @@ pub fn caster_points_for_map(size: u32, texel: f32, seen_from: f32, pixel_angle:
 /// map as well as on screen: the lookup filters a shadow over 2 × 2 bilinear taps on a
 /// 3 × 3 grid (PCF radius 1), about four texels across, so a leaf two texels wide casts no
 /// shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`]): on the
-/// 1 M forest's fly at 320 × 180 it takes the polygon and mixed casters' triangles from
-/// 18.7 M to 6.9 M over 8 frames (those left are the nearest cascade's, at the walker's
-/// feet), mean FLIP against a 4096² truth 0.0298 → 0.0296 (docs/PERFORMANCE.md). For every
-/// map it cost `bench shadows` on the built-in scene 0.0525 → 0.0534 and a lone broadleaf's
-/// self-shadow, sun behind, FLIP 0.07 against polygons.
+/// 1 M forest's fly at 320 × 180, applied from the first frame, it takes the polygon and
+/// mixed casters' triangles from 18.7 M to 6.9 M over 8 frames (those left are the nearest
+/// cascade's, at the walker's feet), mean FLIP against a 4096² truth 0.0298 → 0.0296
+/// (docs/PERFORMANCE.md). For every map it cost `bench shadows` on the built-in scene
+/// 0.0525 → 0.0534 and a lone broadleaf's self-shadow, sun behind, FLIP 0.07 against its
+/// polygons.
 const TEXELS_PER_SHAPE_PIXEL: f32 = 2.0;
 
 /// Share of the view's point density that shadow casters get.
