@@ -169,7 +169,8 @@ fn depth_prepass_renders_the_same_frame() {
     assert!(differ * 1000 < (W * H) as usize, "{differ} pixels differ");
 }
 
-/// Quads of 4 indexed vertices draw the same points and lines as 6 unindexed ones.
+/// Line quads of 4 indexed vertices draw the same frame as 6 unindexed ones (points are one
+/// triangle either way).
 #[test]
 fn indexed_quads_render_the_same_frame() {
     let scene = Scene::default_scene(1500, 3).unwrap();
