@@ -346,7 +346,7 @@ impl Renderer {
         // A crowded cascade's texels need be no finer than a pixel spans where the view sees
         // them (see `crowded_seen_at`); any other keeps the whole layer.
         let layer = self.shadow.size;
-        let size = if self.crowded_casters.get(k).copied().unwrap_or(false) {
+        let size = if self.crowded_casters(k) {
             let footprint = crowded_seen_at(k, near, far) * self.pixel_angle(c);
             view_resolved_side(layer, 2.0 * slice_radius * reach, footprint)
         } else {

@@ -81,19 +81,11 @@ impl PointsPass {
         let options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         // Points are drawn as one triangle each (see `CORNERS3` in points.wgsl): in the view
         // about the disc the fragment stage keeps, so the pixels are the quad's; lines stay
-        // quads.
-        let shaded = if vertex_shaded { 1.0 } else { 0.0 };
-        let tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", shaded)];
+        // quads. (The shadow entry point ignores VERTEX_SHADED.)
+        let tri_constants = [("QUAD_VERTICES", 3.0), constants[1]];
         let tri_options = wgpu::PipelineCompilationOptions { constants: &tri_constants, ..Default::default() };
-        let shadow_tri_constants = [("QUAD_VERTICES", 3.0), ("VERTEX_SHADED", 0.0)];
-        let shadow_tri_options =
-            wgpu::PipelineCompilationOptions { constants: &shadow_tri_constants, ..Default::default() };
         let pipeline = |vs: &str, shadow: bool| {
-            let options = match vs {
-                "vs_points_shadow" => shadow_tri_options.clone(),
-                "vs_points" => tri_options.clone(),
-                _ => options.clone(),
-            };
+            let options = if vs.starts_with("vs_points") { tri_options.clone() } else { options.clone() };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(vs),
                 layout: Some(if shadow { &shadow_layout } else { &scene_layout }),
