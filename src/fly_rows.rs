@@ -32,6 +32,11 @@ pub(crate) struct FrameRow {
     pub(crate) points: u64,
     pub(crate) lines: u64,
     pub(crate) ground_blades: u64,
+    /// Triangles, points and lines drawn into the shadow cascades this frame (0 when every
+    /// map was reused).
+    pub(crate) shadow_triangles: u64,
+    pub(crate) shadow_points: u64,
+    pub(crate) shadow_lines: u64,
     pub(crate) draw_calls: u32,
     /// Shadow cascades drawn this frame, bit k for cascade k (0: every map reused).
     pub(crate) cascade_mask: u32,
@@ -66,7 +71,8 @@ macro_rules! columns {
 pub(crate) const COLUMNS: &[Column] = columns![
     ms total_ms, ms cull_lod_ms, ms casters_ms, ms cells_ms, ms upload_ms, ms encode_ms, ms submit_ms,
     ms wait_ms, opt gpu_shadow_ms, opt gpu_lighting_ms, opt gpu_ground_ms, ms readback_ms,
-    count visible_plants, count hidden_plants, count hidden_cells, count far_nodes, count triangles, count points, count lines, count ground_blades, count draw_calls, count cascade_mask,
+    count visible_plants, count hidden_plants, count hidden_cells, count far_nodes, count triangles, count points, count lines, count ground_blades,
+    count shadow_triangles, count shadow_points, count shadow_lines, count draw_calls, count cascade_mask,
     share caster_share,
 ];
 
