@@ -15,6 +15,7 @@ struct Frame {
     cascade_offset: vec4<f32>,
     // Share of its layer each cascade's map fills a side (1, or less for a tight map).
     cascade_extent: vec4<f32>,
+    cascade_extent_y: vec4<f32>,
     // Unit vector toward the sun, and the share of a far bound blended with the next cascade.
     to_sun: vec3<f32>,
     cascade_overlap: f32,

@@ -46,11 +46,12 @@ fn sun_shadow_by_depth(p: vec3<f32>, n: vec3<f32>) -> f32 {
 }
 
 // One cascade's visibility at `sp`, the lookup's position in its clip space. A map fills
-// the share `cascade_extent[k]` of its layer a side, from the layer's first texel.
+// the share `cascade_extent[k]` of its layer's width and `cascade_extent_y[k]` of its
+// height, from the layer's first texel.
 fn cascade_term(k: u32, sp: vec3<f32>, filtered: bool) -> f32 {
     let local = sp.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
     if (local.x <= 0.0 || local.x >= 1.0 || local.y <= 0.0 || local.y >= 1.0 || sp.z >= 1.0) { return 1.0; }
-    let uv = local * frame.cascade_extent[k];
+    let uv = local * vec2<f32>(frame.cascade_extent[k], frame.cascade_extent_y[k]);
     let layer = i32(k);
     if (!filtered) { return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, layer, sp.z); }
     let r = i32(frame.pcf_radius);

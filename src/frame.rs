@@ -13,7 +13,7 @@ use sylva_lighting::{
 use sylva_population::ground::{GroundCover, GroundSettings};
 use sylva_population::{
     CASTER_POINTS_PER_TEXEL, CasterLight, FAR_NODE, FrameDraws, Lod, LodSettings, PlantIndex, Population, Projector,
-    SpeciesId, TerrainTiles, Transform, caster_points_for_map,
+    SpeciesId, TerrainTiles, Transform, caster_points_for_map, occlusion_bins_for_map,
 };
 
 use sylva_scene::Scene;
@@ -399,15 +399,20 @@ pub fn draw_frame_timed(
         let _s = tracing::info_span!("casters", cascade = k).entered();
         let c = &plan.cascades[k];
         let light = CasterLight {
-            volume: &c.fit.frustum,
+            volume: &c.casters.frustum,
             to_sun: settings.to_sun,
             eye_margin: c.caster_margin,
             nearest: c.near,
             texel: c.fit.texel_world,
             shape_texel: if frames.renderer.crowded_casters(k) { c.fit.texel_world } else { 0.0 },
             // The map's matrix takes positions relative to this frame's eye.
-            projector: Some(Projector { clip: c.fit.view_proj_rel, origin: cam.eye, ortho: true }),
-            max_points: caster_points_for_map(c.texels, c.fit.texel_world, c.near, pixel_angle),
+            projector: Some(Projector { clip: c.casters.view_proj_rel, origin: cam.eye, ortho: true }),
+            occlusion_bins: occlusion_bins_for_map(
+                (c.caster_texels, c.caster_texels),
+                frames.renderer.shadow_map_size(),
+            ),
+            // The points the drawn part of the layer takes.
+            max_points: caster_points_for_map(c.texels.into(), c.fit.texel_world, c.near, pixel_angle),
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);

@@ -4,7 +4,7 @@
 //! rule itself); with cascades, a far cascade's map outlives the walk through its margin
 //! while the near one is drawn again, and no frame draws two unless it must.
 
-use glam::Vec3;
+use glam::{UVec2, Vec3};
 use sylva::frame::{Frames, FramesConfig, render_frame};
 use sylva_lighting::model::Effects;
 use sylva_lighting::{CascadeConfig, FrameSettings, Gpu};
@@ -142,8 +142,9 @@ fn far_cascades_outlive_a_walk_through_their_margin() {
 }
 
 /// A walker that outruns a cascade's slack (15 m a frame: the nearest map's 13 m of slack
-/// is used up by the next frame) gets that cascade's map fitted tight around its slice, at
-/// the slack map's texel size on the same world-fixed grid, in part of its layer; the frame
+/// is used up by the next frame) gets that cascade's map fitted tight around its slice (the
+/// rectangle the slice covers seen from the sun), at the slack map's texel size on the same
+/// world-fixed grid, in part of its layer; the frame
 /// is the one a slack map drawn there gives, up to the receivers beyond the slice that the
 /// slack map also covers. Walking slowly again, the map goes back to its slack.
 #[test]
@@ -159,7 +160,7 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
         frames.shadow_plan.clone().unwrap()
     };
     let first = plan_at(&mut frames, &settings(&scene, 100.0, 200.0));
-    assert!(first.cascades.iter().all(|c| c.texels == size), "a first map has the whole layer");
+    assert!(first.cascades.iter().all(|c| c.texels == UVec2::splat(size)), "a first map has the whole layer");
     let mut z = 100.0;
     let mut tight = None;
     for step in 1..6 {
@@ -171,15 +172,26 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
             "step {step}: cascade 0 drawn {}, {} texels a side, texel {:.4} m, margin {:.2} m (first {:.2} m)",
             c.redraw, c.texels, c.fit.texel_world, c.caster_margin, first.cascades[0].caster_margin
         );
-        if c.texels < size {
+        if c.texels.x < size {
             // Its slack is the band a lookup blends into the next cascade, not the slack
             // map's.
             assert!(c.redraw && c.caster_margin < 0.3 * first.cascades[0].caster_margin);
             assert!((c.fit.texel_world / first.cascades[0].fit.texel_world - 1.0).abs() < 1e-3);
-            // The nearest cascade's slack map covers its slice twice over; the tight one
-            // holds it within the band where lookups take the map whole (overlap 0.2).
+            // The nearest cascade's slack map covers its slice twice over; the square around
+            // the tight one's slice holds it within the band where lookups take the map
+            // whole (overlap 0.2), and its casters are chosen there; the map itself is the
+            // rectangle the slice covers seen from the sun, inside that square and on the
+            // same texel grid.
             let want = (size as f32 / 2.0 / 0.8).ceil() as u32;
-            assert_eq!(c.texels, want.div_ceil(16) * 16);
+            assert_eq!(c.caster_texels, want.div_ceil(16) * 16);
+            assert!(c.texels.cmple(UVec2::splat(c.caster_texels)).all() && c.texels % 16 == UVec2::ZERO);
+            let share = (c.texels.x * c.texels.y) as f32 / (c.caster_texels * c.caster_texels) as f32;
+            eprintln!(
+                "step {step}: tight map {} of the square's {} texels a side ({share:.2} of its texels)",
+                c.texels, c.caster_texels
+            );
+            assert!(share < 0.8, "the rectangle holds {share:.2} of the square's texels");
+            assert_eq!(c.casters.texel_world, c.fit.texel_world);
             tight = Some(s);
         }
     }
@@ -196,7 +208,7 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
     for _ in 0..12 {
         z -= 0.5;
         let plan = plan_at(&mut frames, &settings(&scene, z, 200.0));
-        back |= plan.cascades[0].texels == size;
+        back |= plan.cascades[0].texels == UVec2::splat(size);
     }
     assert!(back, "the nearest map stayed tight at 0.5 m a frame");
 }

@@ -118,9 +118,11 @@ gpu_struct! {
         pub cascade_far: [f32; 4],
         /// Each cascade's normal offset of shadow lookups (metres: its texel × a constant).
         pub cascade_offset: [f32; 4],
-        /// Share of its layer each cascade's map fills a side (from the layer's first texel:
+        /// Share of its layer's width each cascade's map fills (from the layer's first texel:
         /// 1, or less for a map fitted tight around its slice).
         pub cascade_extent: [f32; 4],
+        /// Share of its layer's height each cascade's map fills.
+        pub cascade_extent_y: [f32; 4],
         /// Unit vector toward the sun.
         pub to_sun: [f32; 3],
         /// Share of a cascade's far bound over which the next is blended in.

@@ -1,6 +1,6 @@
 //! Fitting the sun's orthographic shadow map to the part of the view that needs shadows.
 
-use glam::{DVec3, Mat4, Vec3};
+use glam::{DVec3, Mat4, UVec2, Vec2, Vec3};
 use sylva_population::{Camera, Frustum, right_up, up_hint};
 
 /// The sun's shadow projection for one frame.
@@ -198,9 +198,17 @@ pub fn fit_around(eye: Vec3, center: Vec3, radius: f32, l: Vec3, reach: f32, map
 /// [`fit_around`] with texels of `texel` metres: the map covers `map_size` of them, so two
 /// maps of the same texel size share one world-fixed texel grid whatever their extent.
 pub fn fit_texels(eye: Vec3, center: Vec3, texel: f32, map_size: u32, l: Vec3, reach: f32) -> LightFit {
+    let depth = texel * map_size.max(1) as f32 * 0.5;
+    fit_rect(eye, center, texel, UVec2::splat(map_size), depth, l, reach)
+}
+
+/// [`fit_texels`] for a map of `texels.x` × `texels.y` texels (along the light's right and
+/// up, [`light_axes`]) around `center` (relative to `eye`), holding depths within `depth`
+/// metres of it, and `reach` further toward the sun.
+pub fn fit_rect(eye: Vec3, center: Vec3, texel: f32, texels: UVec2, depth: f32, l: Vec3, reach: f32) -> LightFit {
     let camera_eye = eye;
-    let radius = texel * map_size.max(1) as f32 * 0.5;
-    let rot = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, -l, up_hint(-l));
+    let half = texels.max(UVec2::ONE).as_vec2() * texel * 0.5;
+    let rot = light_axes(l);
     // Snap the centre, in world-fixed light space, to whole texels (in f64: the eye may be far).
     let rot_d = glam::DMat4::from_cols_array(&rot.to_cols_array().map(f64::from));
     let world_center = rot_d.transform_point3(center.as_dvec3() + camera_eye.as_dvec3());
@@ -208,11 +216,31 @@ pub fn fit_texels(eye: Vec3, center: Vec3, texel: f32, map_size: u32, l: Vec3, r
     let snapped = DVec3::new((world_center.x / t).round() * t, (world_center.y / t).round() * t, world_center.z);
     let rel_center = (snapped - rot_d.transform_point3(camera_eye.as_dvec3())).as_vec3();
     let view = Mat4::from_translation(-rel_center) * rot;
-    let proj =
-        glam::camera::rh::proj::directx::orthographic(-radius, radius, -radius, radius, -(radius + reach), radius);
+    let proj = glam::camera::rh::proj::directx::orthographic(-half.x, half.x, -half.y, half.y, -(depth + reach), depth);
     let view_proj_rel = proj * view;
     let frustum = Frustum::from_view_projection(view_proj_rel).translated(camera_eye);
     LightFit { view_proj_rel, frustum, texel_world: texel }
+}
+
+/// World → the light's world-fixed axes (x right, y up, looking along −`l`): the rotation
+/// every shadow map of the sun `l` (unit) shares, so their texel grids line up.
+fn light_axes(l: Vec3) -> Mat4 {
+    glam::camera::rh::view::look_at_mat4(Vec3::ZERO, -l, up_hint(-l))
+}
+
+/// The rectangle on the light's axes ([`light_axes`] of the sun `l`) that holds `points`
+/// (relative to the eye, not empty): its centre (relative to the eye, at the points' middle
+/// depth along the light) and its half-extents along the light's right and up. A slice seen
+/// along the light is a wedge, not a disc: its rectangle holds it in about half the texels
+/// of the square around its bounding sphere.
+pub fn light_rect(points: &[Vec3], l: Vec3) -> (Vec3, Vec2) {
+    let rot = light_axes(l);
+    let (lo, hi) = points
+        .iter()
+        .map(|&p| rot.transform_vector3(p))
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), q| (lo.min(q), hi.max(q)));
+    let mid = (lo + hi) * 0.5;
+    (rot.inverse().transform_vector3(mid), ((hi - lo) * 0.5).truncate())
 }
 
 #[cfg(test)]
@@ -356,6 +384,38 @@ mod tests {
         // Heights far above the view: the whole slice's sphere.
         let sky = (cam.eye.y + 5000.0, cam.eye.y + 6000.0);
         assert_eq!(receiver_sphere(&cam, 153.0, 600.0, sky), slice_sphere(&cam, 153.0, 600.0));
+    }
+
+    /// The rectangle a slice covers seen from the sun holds every corner of the slice in
+    /// a map fitted to it, in fewer texels than the square around the slice's sphere, on
+    /// the same texel grid as that square.
+    #[test]
+    fn a_rectangle_fit_holds_its_slice_in_fewer_texels() {
+        let cam = camera();
+        for l in [Vec3::new(0.3, 0.5, 0.2), Vec3::new(-0.57, 0.14, 0.81), Vec3::new(0.0, 1.0, 0.0)] {
+            let l = l.normalize();
+            let points = slice_points(&cam, 0.1, 10.0, Some((-5.0, 35.0)));
+            let (sphere_center, radius) = receiver_sphere(&cam, 0.1, 10.0, (-5.0, 35.0));
+            let (center, half) = light_rect(&points, l);
+            let texel = 0.02;
+            // Even sides: a map's edges then lie on the texel grid its centre snaps to.
+            let even = |v: f32| (v * 0.5).ceil() * 2.0;
+            let texels = UVec2::new(even(2.0 * half.x / texel) as u32, even(2.0 * half.y / texel) as u32) + 2;
+            let fit = fit_rect(cam.eye, center, texel, texels, radius, l, 100.0);
+            for p in &points {
+                let c = fit.view_proj_rel.project_point3(*p);
+                assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "{l}: {p} at {c}");
+            }
+            let square = even(2.0 * radius / texel);
+            let share = (texels.x * texels.y) as f32 / (square * square);
+            assert!(share < 0.85, "{l}: the rectangle takes {share:.2} of the square's texels");
+            // Both grids snap to whole texels in the light's world-fixed axes.
+            let sq = fit_texels(cam.eye, sphere_center, texel, square as u32, l, 100.0);
+            let p = points[0];
+            let grid = |f: &LightFit, n: Vec2| (f.view_proj_rel.project_point3(p).truncate() * 0.5 + 0.5) * n;
+            let shift = grid(&fit, texels.as_vec2()) - grid(&sq, Vec2::splat(square));
+            assert!((shift - shift.round()).abs().max_element() < 0.05, "{l}: grids {shift} texels apart");
+        }
     }
 
     /// The map's texel grid is fixed in the world: wherever the eye moves (within a texel or

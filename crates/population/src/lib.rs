@@ -64,10 +64,10 @@ pub use draws::{
 };
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{
-    CASTER_POINTS_PER_TEXEL, CHUNK_HIDDEN_BELOW, CHUNK_SLABS, CROWN_OPACITY, CasterLight, Cells, CoverageGrid,
-    CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW, Lod,
-    LodSettings, LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks, caster_points_for_map,
-    chunk_boxes, chunk_points, crown_core, is_far_node, merge_points, plant_box, trunk_core,
+    CASTER_POINTS_PER_TEXEL, CHUNK_HIDDEN_BELOW, CHUNK_SLABS, COVERAGE_BINS, CROWN_OPACITY, CasterLight, Cells,
+    CoverageGrid, CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW,
+    Lod, LodSettings, LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks, caster_points_for_map,
+    chunk_boxes, chunk_points, crown_core, is_far_node, merge_points, occlusion_bins_for_map, plant_box, trunk_core,
 };
 pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};

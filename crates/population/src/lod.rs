@@ -14,11 +14,12 @@ mod cells;
 mod chunks;
 mod coverage;
 mod far_field;
-pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map};
+pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map, occlusion_bins_for_map};
 pub use cells::Cells;
 pub use chunks::{CHUNK_HIDDEN_BELOW, CHUNK_SLABS, PointChunk, all_chunks, chunk_boxes, chunk_points};
 pub use coverage::{
-    CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box, trunk_core,
+    COVERAGE_BINS, CROWN_OPACITY, CoverageGrid, HIDDEN_BELOW, NdcRect, Projector, TRUNK_OPACITY, crown_core, plant_box,
+    trunk_core,
 };
 pub use far_field::{
     FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, is_far_node, merge_points,

@@ -70,20 +70,20 @@ impl ShadowPass {
     }
 
     /// Records cascade `k`'s pass: clears its layer and draws its casters (slot `slot` of
-    /// this frame's caster runs) into the square of `side` texels at the layer's first
+    /// this frame's caster runs) into the `texels` (width, height) at the layer's first
     /// texel (the whole layer, or a tight map's part of it).
     pub(crate) fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
-        (k, slot, side): (usize, usize, u32),
+        (k, slot, texels): (usize, usize, glam::UVec2),
         frame: &FrameBindings,
         (geometry, points): (&Geometry, &PointsPass),
         timestamps: Option<wgpu::RenderPassTimestampWrites>,
         stats: &mut FrameStats,
     ) {
         let mut pass = begin_depth_pass(enc, "shadow", &self.layers[k], timestamps);
-        let side = side.clamp(1, self.size) as f32;
-        pass.set_viewport(0.0, 0.0, side, side, 0.0, 1.0);
+        let part = texels.clamp(glam::UVec2::ONE, glam::UVec2::splat(self.size)).as_vec2();
+        pass.set_viewport(0.0, 0.0, part.x, part.y, 0.0, 1.0);
         pass.set_bind_group(0, &frame.cascades[k].1, &[]);
         let g = geometry;
         draw_part(&mut pass, &self.opaque, g.terrain, g.instances, TERRAIN, stats);

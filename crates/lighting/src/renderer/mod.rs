@@ -232,8 +232,8 @@ impl Renderer {
         };
         for (slot, &k) in drawn.iter().enumerate() {
             let ts = self.timer.as_ref().and_then(|t| t.shadow(slot, drawn.len()));
-            let side = plan.cascades[k].texels;
-            self.shadow.record(&mut enc, (k, slot, side), &self.frame, (&geometry, &self.points), ts, &mut stats);
+            let texels = plan.cascades[k].texels;
+            self.shadow.record(&mut enc, (k, slot, texels), &self.frame, (&geometry, &self.points), ts, &mut stats);
             let c = caster_sets[slot];
             stats.shadow_instances += (c.instances() - c.count(Representation::Polygons)) as u64;
             if let Some(cache) = self.shadow_cache.get_mut(k).and_then(Option::as_mut) {

@@ -12,7 +12,7 @@
 //! cascade (casters over a whole layer's point budget: a forest) takes texels no finer than
 //! the view's pixels where it sees them, in the first part of its layer (`crowded`).
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, UVec2, Vec3};
 
 use super::Renderer;
 use super::crowded::{crowded_seen_at, view_resolved_side};
@@ -38,11 +38,22 @@ pub struct CascadePlan {
     pub near: f32,
     /// View depth where it ends.
     pub far: f32,
-    /// Texels a side of the square of its layer the map fills, from the layer's first
-    /// texel: the layer's size, or less for a map fitted tight around a slice that
-    /// outruns any slack (a cascade redrawn every frame anyway); the rest of the layer is
-    /// cleared.
-    pub texels: u32,
+    /// Texels (along the light's right and up) of the part of its layer the map fills, from
+    /// the layer's first texel: the layer's square, or less for a crowded map whose texels
+    /// the view resolves, and a rectangle around the slice for a map fitted tight around a
+    /// slice that outruns any slack (a cascade redrawn every frame anyway); the rest of the
+    /// layer is cleared.
+    pub texels: UVec2,
+    /// The light's projection its casters are chosen in (culled by its frustum, occluded
+    /// in its clip space): `fit`, or for a tight map the square around its slice's sphere.
+    /// Occlusion is statistical (a crown's core closes a share of each bin it covers, gaps
+    /// or not) and a caster's box is judged by the bins inside the volume alone: in the
+    /// rectangle, at an 8° sun, the crowns at the sun's end of the volume hid the casters
+    /// whose shadows reach the walker's feet (1 M forest's fly: FLIP 0.23 against the frame
+    /// without occlusion, 0.008 with the square's casters).
+    pub casters: LightFit,
+    /// Texels a side of `casters`' square (its occlusion bins follow them).
+    pub caster_texels: u32,
 }
 
 /// The shadow maps of a frame, one per cascade.
@@ -92,11 +103,17 @@ pub(super) struct ShadowCache {
     rate: f64,
     /// Frames the map has served, the one it was drawn for included.
     frames: u32,
-    /// Texels a side of the part of its layer it fills (less than the layer's: a map fitted
-    /// tight around its slice, or one whose texels the view could not tell apart).
-    side: u32,
+    /// Texels of the part of its layer it fills (less than the layer's: a map fitted tight
+    /// around its slice, or one whose texels the view could not tell apart).
+    side: UVec2,
+    /// The plan's `casters` and `caster_texels`.
+    casters: LightFit,
+    caster_side: u32,
     /// Whether it was fitted tight around its slice.
     tight: bool,
+    /// The view's heading a tight map was fitted for: its rectangle holds the slice at that
+    /// heading only.
+    heading: Vec3,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
@@ -227,7 +244,9 @@ impl Renderer {
                         caster_eye: c.eye,
                         near: nears[k],
                         far: fars[k],
-                        texels: self.shadow.size,
+                        texels: UVec2::splat(self.shadow.size),
+                        casters: fit,
+                        caster_texels: self.shadow.size,
                     }
                 })
                 .collect();
@@ -273,6 +292,7 @@ impl Renderer {
                 && cache.key == key
                 && reached <= cache.radius
                 && eye.distance(cache.caster_eye) <= cache.margin
+                && (!cache.tight || cache.heading == c.forward())
             {
                 let used = ((reached - cache.inner) / (cache.radius - cache.inner).max(1e-9))
                     .max(eye.distance(cache.caster_eye) / cache.margin.max(1e-9));
@@ -294,6 +314,8 @@ impl Renderer {
                     near: nears[k],
                     far: fars[k],
                     texels: cache.side,
+                    casters: cache.casters.moved((eye - cache.eye).as_vec3()),
+                    caster_texels: cache.caster_side,
                 });
                 continue;
             }
@@ -375,7 +397,22 @@ impl Renderer {
         // The map and the casters' eye go ahead of where the slice and the eye are heading.
         let ahead = lead(velocity, margin);
         let caster_eye = eye + lead(motion.eye_velocity, margin);
-        let fit = shadow_fit::fit_texels(c.eye, slice_center + ahead.as_vec3(), texel, side, l, settings.shadow_reach);
+        let reach_sun = settings.shadow_reach;
+        let square = shadow_fit::fit_texels(c.eye, slice_center + ahead.as_vec3(), texel, side, l, reach_sun);
+        // A tight map is drawn into the rectangle its slice covers seen from the sun (within
+        // the band where lookups take it whole, on the same texel grid): about half the
+        // square's texels. Its casters are still chosen in the square (see
+        // `CascadePlan::casters`).
+        let (fit, texels) = if tight {
+            let (rect_center, half) = shadow_fit::light_rect(points, l);
+            let band = (1.0 - self.cascades.overlap).max(0.5);
+            let sides = (2.0 * half / texel / band).ceil().as_uvec2();
+            let sides = (sides.map(|s| s.div_ceil(TIGHT_STEP)) * TIGHT_STEP)
+                .clamp(UVec2::splat(TIGHT_STEP), UVec2::splat(side));
+            (shadow_fit::fit_rect(c.eye, rect_center, texel, sides, radius as f32, l, reach_sun), sides)
+        } else {
+            (square, UVec2::splat(side))
+        };
         let center = eye + slice_center.as_dvec3() + ahead;
         let inner = slice_radius as f64;
         let reach_now = points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
@@ -392,8 +429,11 @@ impl Renderer {
             used: ((reach_now - inner) / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
             rate: 0.0,
             frames: 1,
-            side,
+            side: texels,
+            casters: square,
+            caster_side: side,
             tight,
+            heading: c.forward(),
         });
         CascadePlan {
             fit,
@@ -402,7 +442,9 @@ impl Renderer {
             caster_eye: caster_eye.as_vec3(),
             near,
             far,
-            texels: side,
+            texels,
+            casters: square,
+            caster_texels: side,
         }
     }
 }

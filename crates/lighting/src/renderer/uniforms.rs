@@ -42,12 +42,13 @@ impl Renderer {
         let n = plan.cascades.len().min(MAX_CASCADES);
         let mut cascades = [glam::Mat4::ZERO.to_cols_array_2d(); MAX_CASCADES];
         let (mut cascade_far, mut cascade_offset) = ([0.0f32; MAX_CASCADES], [0.0f32; MAX_CASCADES]);
-        let mut cascade_extent = [1.0f32; MAX_CASCADES];
+        let (mut cascade_extent, mut cascade_extent_y) = ([1.0f32; MAX_CASCADES], [1.0f32; MAX_CASCADES]);
         for (k, c) in plan.cascades.iter().take(n).enumerate() {
             cascades[k] = c.fit.view_proj_rel.to_cols_array_2d();
             cascade_far[k] = c.far;
             cascade_offset[k] = c.fit.texel_world * SHADOW_NORMAL_OFFSET_TEXELS;
-            cascade_extent[k] = c.texels.min(self.shadow.size) as f32 / self.shadow.size.max(1) as f32;
+            let extent = c.texels.min(glam::UVec2::splat(self.shadow.size)).as_vec2() / self.shadow.size.max(1) as f32;
+            (cascade_extent[k], cascade_extent_y[k]) = (extent.x, extent.y);
         }
         FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
@@ -57,6 +58,7 @@ impl Renderer {
             cascade_far,
             cascade_offset,
             cascade_extent,
+            cascade_extent_y,
             to_sun: l.to_array(),
             cascade_overlap: self.cascades.overlap,
             sun_color: (settings.sun_color * sun_k).to_array(),

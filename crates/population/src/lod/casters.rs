@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 
+use super::coverage::COVERAGE_BINS;
 use super::{Lod, screen_radius};
 use crate::camera::Camera;
 use crate::cull::PlantIndex;
@@ -41,6 +42,13 @@ pub struct CasterLight<'a> {
     /// [`caster_points_for_map`]): over it every caster keeps the same share, its points
     /// grown to cast as much ([`FrameDraws::thin_points`]).
     pub max_points: u64,
+    /// Occlusion bins across and up the map (with `projector`): [`COVERAGE_BINS`] for a
+    /// map filling its layer, fewer for one filling part of it, so that a bin spans the
+    /// same texels (the same metres) whatever part a map fills. Occlusion is statistical
+    /// (a crown closes [`super::CROWN_OPACITY`] of each bin it covers, whatever its gaps),
+    /// so finer bins hide more: with 64 bins over a tight map's 18 m instead of a whole
+    /// layer's 47 m, a forest at an 8° sun lost the crown shadows at the walker's feet.
+    pub occlusion_bins: (u32, u32),
 }
 
 impl<'a> CasterLight<'a> {
@@ -56,6 +64,7 @@ impl<'a> CasterLight<'a> {
             shape_texel: 0.0,
             projector: None,
             max_points: 0,
+            occlusion_bins: (COVERAGE_BINS, COVERAGE_BINS),
         }
     }
 }
@@ -68,7 +77,7 @@ impl<'a> CasterLight<'a> {
 /// 155–600 m, holds 100,000–270,000 trees).
 pub const CASTER_POINTS_PER_TEXEL: f64 = 0.125;
 
-/// The caster point budget of a map `size`² texels of `texel` metres, whose shadows the view
+/// The caster point budget of a map of `width` × `height` texels of `texel` metres, whose shadows the view
 /// sees from `seen_from` metres on (the cascade's near bound) with pixels `pixel_angle`
 /// radians across: [`CASTER_POINTS_PER_TEXEL`] a texel, counting only the texels the view
 /// can tell apart. Where one pixel's footprint at the near bound already holds several
@@ -76,11 +85,20 @@ pub const CASTER_POINTS_PER_TEXEL: f64 = 0.125;
 /// budget shrinks by the texels a pixel holds. On the 1 M forest at 320 × 180 this about
 /// halves the far cascades' budget: shadow pass −16 %, mean FLIP against a 4096², every-frame
 /// truth 0.0314 → 0.0315 (docs/PERFORMANCE.md). The built-in scene's frames keep theirs.
-pub fn caster_points_for_map(size: u32, texel: f32, seen_from: f32, pixel_angle: f32) -> u64 {
+pub fn caster_points_for_map((width, height): (u32, u32), texel: f32, seen_from: f32, pixel_angle: f32) -> u64 {
     let footprint = seen_from * pixel_angle;
     let resolved =
         if texel > 0.0 && footprint > texel { (f64::from(texel) / f64::from(footprint)).powi(2) } else { 1.0 };
-    (CASTER_POINTS_PER_TEXEL * resolved * f64::from(size) * f64::from(size)).round() as u64
+    (CASTER_POINTS_PER_TEXEL * resolved * f64::from(width) * f64::from(height)).round() as u64
+}
+
+/// [`CasterLight::occlusion_bins`] for a map of `width` × `height` texels of a layer of
+/// `layer` texels a side: [`COVERAGE_BINS`] across the layer, as many a texel over the
+/// map's part (at least one).
+pub fn occlusion_bins_for_map((width, height): (u32, u32), layer: u32) -> (u32, u32) {
+    let per_texel = COVERAGE_BINS as f32 / layer.max(1) as f32;
+    let bins = |t: u32| ((t.min(layer) as f32 * per_texel).round() as u32).max(1);
+    (bins(width), bins(height))
 }
 
 /// Map texels that resolve as much of a caster's shape as a pixel of the view does, for
@@ -147,7 +165,7 @@ impl Lod {
         if projector.is_some() {
             // Nearest the sun first.
             self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            self.coverage.reset(1.0);
+            self.coverage.reset_bins(light.occlusion_bins);
         }
         let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
         let view = q.view();
@@ -200,7 +218,7 @@ impl Lod {
 
 #[cfg(test)]
 mod tests {
-    use super::{CASTER_POINTS_PER_TEXEL, caster_points_for_map};
+    use super::{CASTER_POINTS_PER_TEXEL, COVERAGE_BINS, caster_points_for_map, occlusion_bins_for_map};
 
     /// The budget is the map's texels while a pixel at the cascade's near bound spans no more
     /// than a texel, and shrinks by the texels a pixel's footprint holds beyond that.
@@ -208,13 +226,26 @@ mod tests {
     fn the_caster_budget_counts_the_texels_the_view_resolves() {
         let full = (CASTER_POINTS_PER_TEXEL * 2048.0 * 2048.0) as u64;
         // A pixel spans 1 cm at 10 m; texels of 2 cm: the view resolves every texel.
-        assert_eq!(caster_points_for_map(2048, 0.02, 10.0, 0.001), full);
+        assert_eq!(caster_points_for_map((2048, 2048), 0.02, 10.0, 0.001), full);
         // No texel size or a view at the eye: no limit from the view.
-        assert_eq!(caster_points_for_map(2048, 0.0, 10.0, 0.001), full);
-        assert_eq!(caster_points_for_map(2048, 0.02, 0.0, 0.001), full);
+        assert_eq!(caster_points_for_map((2048, 2048), 0.0, 10.0, 0.001), full);
+        assert_eq!(caster_points_for_map((2048, 2048), 0.02, 0.0, 0.001), full);
         // A pixel spans 2 texels across, 4 texels: a quarter.
-        assert_eq!(caster_points_for_map(2048, 0.005, 10.0, 0.001), full / 4);
+        assert_eq!(caster_points_for_map((2048, 2048), 0.005, 10.0, 0.001), full / 4);
         // Smaller maps cost less.
-        assert!(caster_points_for_map(1024, 0.005, 10.0, 0.001) < full / 4);
+        assert!(caster_points_for_map((1024, 1024), 0.005, 10.0, 0.001) < full / 4);
+        // A rectangle counts its texels: half the square, half the points.
+        assert_eq!(caster_points_for_map((2048, 1024), 0.02, 10.0, 0.001), full / 2);
+    }
+
+    /// A map's occlusion bins span the same texels whatever part of its layer it fills.
+    #[test]
+    fn occlusion_bins_keep_the_layers_bin_size() {
+        assert_eq!(occlusion_bins_for_map((2304, 2304), 2304), (COVERAGE_BINS, COVERAGE_BINS));
+        assert_eq!(occlusion_bins_for_map((1152, 576), 2304), (COVERAGE_BINS / 2, COVERAGE_BINS / 4));
+        assert_eq!(occlusion_bins_for_map((880, 832), 2304), (24, 23));
+        assert_eq!(occlusion_bins_for_map((1, 1), 2304), (1, 1));
+        assert_eq!(occlusion_bins_for_map((4096, 0), 2304), (COVERAGE_BINS, 1));
+        assert_eq!(occlusion_bins_for_map((16, 16), 0), (1, 1));
     }
 }

@@ -26,8 +26,9 @@ pub const CROWN_OPACITY: f32 = 0.7;
 /// A plant of which less than this share passes the crowns in front of it is hidden.
 pub const HIDDEN_BELOW: f32 = 0.04;
 
-/// Bins across the wider side of the grid: a bin of 5 pixels on a 320-pixel frame.
-const BINS: u32 = 64;
+/// Bins across the wider side of the grid: a bin of 5 pixels on a 320-pixel frame, 36
+/// texels of a 2304² shadow map.
+pub const COVERAGE_BINS: u32 = 64;
 
 /// A rectangle in normalised device coordinates (x, y in −1..1).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,10 +52,16 @@ impl CoverageGrid {
     pub fn reset(&mut self, aspect: f32) {
         let aspect = if aspect.is_finite() && aspect > 0.0 { aspect.clamp(0.25, 4.0) } else { 1.0 };
         let (nx, ny) = if aspect >= 1.0 {
-            (BINS, ((BINS as f32 / aspect).round() as u32).max(1))
+            (COVERAGE_BINS, ((COVERAGE_BINS as f32 / aspect).round() as u32).max(1))
         } else {
-            (((BINS as f32 * aspect).round() as u32).max(1), BINS)
+            (((COVERAGE_BINS as f32 * aspect).round() as u32).max(1), COVERAGE_BINS)
         };
+        self.reset_bins((nx, ny));
+    }
+
+    /// An open grid of `nx` × `ny` bins (each at least 1, at most 4 × [`COVERAGE_BINS`]).
+    pub fn reset_bins(&mut self, (nx, ny): (u32, u32)) {
+        let (nx, ny) = (nx.clamp(1, 4 * COVERAGE_BINS), ny.clamp(1, 4 * COVERAGE_BINS));
         self.nx = nx;
         self.ny = ny;
         self.pass.clear();
@@ -221,7 +228,10 @@ impl Projector {
     }
 
     /// The rectangle that holds a box's projection (its eight corners); `None` when a
-    /// corner lies at or behind the eye (it must be drawn).
+    /// corner lies at or behind the eye (it must be drawn), or, for a shadow map, outside
+    /// its depth range: the map clips such a box, so it may not occlude what lies behind
+    /// it (at a low sun, crowns at the sun's end of the map's volume would otherwise hide
+    /// the casters whose shadows they do not draw).
     pub fn aabb(&self, lo: Vec3, hi: Vec3) -> Option<NdcRect> {
         let (mut a, mut b) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
         for k in 0..8 {
@@ -232,6 +242,9 @@ impl Projector {
             );
             let c = self.clip_of(p);
             let q = if self.ortho {
+                if !(0.0..=1.0).contains(&c.z) {
+                    return None;
+                }
                 c.xy()
             } else if c.w > 1e-3 {
                 c.xy() / c.w
@@ -292,7 +305,7 @@ mod tests {
         // Half a bin covered closes half the opacity there.
         let mut h = CoverageGrid::default();
         h.reset(1.0);
-        let bin = 2.0 / BINS as f32;
+        let bin = 2.0 / COVERAGE_BINS as f32;
         h.cover(&rect(-1.0, -1.0, -1.0 + 0.5 * bin, -1.0 + bin), 1.0);
         assert!((h.passing(&rect(-1.0, -1.0, -1.0 + 0.1 * bin, -1.0 + 0.1 * bin)) - 0.5).abs() < 1e-6);
     }
