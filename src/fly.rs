@@ -104,6 +104,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         quality: a.quality,
         viewport_height: a.height as f32,
         occlusion: a.occlusion.resolve(loaded.stream.is_some()),
+        caster_occlusion: a.occlusion.casters(),
         ..Default::default()
     };
     let config = FramesConfig::new(a.width, a.height)

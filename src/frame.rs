@@ -347,6 +347,14 @@ pub fn caster_generation(frames: &Frames) -> u64 {
 /// Ground cover reaches this high above the ground (metres), with room to spare.
 const COVER_TOP: f32 = 2.0;
 
+/// Share of a whole layer's caster budget a crowded cascade's casters must still exceed,
+/// before thinning, to stay crowded. A crowded map's texels are coarser and its casters
+/// take no more points than those resolve, so its own count falls below what made it
+/// crowded: the 100 M forest's last cascade held 2.3–2.7 M points at the layer's texels
+/// and 0.49–0.83 M at its crowded 368², against a layer budget of 0.66 M, and went back
+/// and forth between a 368² and a 2304² map (the 2304² ones its slowest frames).
+const CROWDED_KEEP: f64 = 0.25;
+
 /// World heights between which the scene has surfaces to shadow: its ground, the ground
 /// cover on it and the plants' tops (their bounding spheres'), half a metre spare.
 pub fn receiver_heights(scene: &Scene) -> (f32, f32) {
@@ -416,10 +424,11 @@ pub fn draw_frame_timed(
         };
         let eye = sylva_population::Camera { eye: c.caster_eye, ..cam };
         frames.lod.select_casters(&scene.population, &frames.index, &light, &eye, &mut frames.casters[k]);
-        // Crowded: more points than a budget for the whole layer, before thinning.
+        // Crowded: more points than a budget for the whole layer, before thinning; a crowded
+        // cascade stays so down to `CROWDED_KEEP` of it (its coarser texels thin its casters).
         let layer_budget = CASTER_POINTS_PER_TEXEL * f64::from(frames.renderer.shadow_map_size()).powi(2);
-        let crowded =
-            frames.casters[k].thinned.is_some_and(|share| light.max_points as f64 / f64::from(share) > layer_budget);
+        let bound = if frames.renderer.crowded_casters(k) { CROWDED_KEEP * layer_budget } else { layer_budget };
+        let crowded = frames.casters[k].thinned.is_some_and(|share| light.max_points as f64 / f64::from(share) > bound);
         frames.renderer.set_crowded_casters(k, crowded);
     }
     st.casters_ms = ms(t);

@@ -63,6 +63,9 @@ pub enum Occlusion {
     On,
     /// Draw every plant in the frustum with the points its size asks for.
     Off,
+    /// As `on` in the view, but every caster in a shadow map's volume is drawn: the truth
+    /// the shadow maps' occlusion is measured against.
+    View,
 }
 
 impl Occlusion {
@@ -70,9 +73,14 @@ impl Occlusion {
     pub fn resolve(self, streamed: bool) -> bool {
         match self {
             Occlusion::Auto => streamed,
-            Occlusion::On => true,
+            Occlusion::On | Occlusion::View => true,
             Occlusion::Off => false,
         }
+    }
+
+    /// Whether the shadow maps' casters are occluded where occlusion is on.
+    pub fn casters(self) -> bool {
+        self != Occlusion::View
     }
 }
 

@@ -212,6 +212,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         quality: a.quality,
         enabled: !a.no_lod,
         occlusion: a.occlusion.resolve(loaded.as_ref().is_some_and(|l| l.stream.is_some())),
+        caster_occlusion: a.occlusion.casters(),
         ..Default::default()
     };
     let mut config =

@@ -198,8 +198,12 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let gpu = Gpu::headless()?;
     let aspect = a.width as f32 / a.height as f32;
     let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
-    let base =
-        LodSettings { viewport_height: a.height as f32, occlusion: a.occlusion.resolve(false), ..Default::default() };
+    let base = LodSettings {
+        viewport_height: a.height as f32,
+        occlusion: a.occlusion.resolve(false),
+        caster_occlusion: a.occlusion.casters(),
+        ..Default::default()
+    };
     let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).aa(a.aa);
     let mut frames = Frames::new(&gpu, &scene, &config)?;
     let dir = a.json.with_extension("");

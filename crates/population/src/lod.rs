@@ -74,6 +74,10 @@ pub struct LodSettings {
     /// the frame and not hidden ([`Lod::chunks`]; a species without chunks: the points of
     /// its crown's part inside). Off by default (every plant in the frustum, its whole count).
     pub occlusion: bool,
+    /// With `occlusion`, whether the shadow maps' casters are left out when hidden too (on
+    /// by default); off, every caster in a map's volume is drawn: the truth caster occlusion
+    /// is measured against.
+    pub caster_occlusion: bool,
 }
 
 impl Default for LodSettings {
@@ -86,6 +90,7 @@ impl Default for LodSettings {
             hysteresis: 0.12,
             enabled: true,
             occlusion: false,
+            caster_occlusion: true,
         }
     }
 }

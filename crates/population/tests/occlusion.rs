@@ -180,19 +180,30 @@ fn a_caster_under_a_canopy_is_left_out_of_the_sun_map() {
     let index = PlantIndex::build(&pop);
     let sps = vec![LodSpecies::new(4000, 500, 100, 0.1), LodSpecies::new(400, 50, 10, 0.02)];
     let origin = Vec3::new(0.0, 0.0, 0.0);
-    let clip: Mat4 = glam::camera::rh::proj::directx::orthographic(-50.0, 50.0, -50.0, 50.0, 0.0, 200.0)
-        * glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 100.0, 0.0), Vec3::ZERO, Vec3::NEG_Z);
-    let volume = Frustum::from_view_projection(clip);
     let cam = camera(Vec3::new(0.0, 5.0, -10.0));
-    for with in [true, false] {
-        let mut lod = Lod::new(sps.clone(), settings(true), &index, index.len() as u32, 32.0);
+    // (the map's projection given, casters occluded, the map's depth range starting this far
+    // below the sun's eye at 100 m, the shrub under the crowns hidden): a map reaching only
+    // 10 m up clips the 20 m crowns, which then hide nothing.
+    for (with, casters, near, hidden) in
+        [(true, true, 0.0, true), (false, true, 0.0, false), (true, false, 0.0, false), (true, true, 90.0, false)]
+    {
+        let clip: Mat4 = glam::camera::rh::proj::directx::orthographic(-50.0, 50.0, -50.0, 50.0, near, 200.0)
+            * glam::camera::rh::view::look_at_mat4(Vec3::new(0.0, 100.0, 0.0), Vec3::ZERO, Vec3::NEG_Z);
+        let volume = Frustum::from_view_projection(clip);
+        let lod_settings = LodSettings { caster_occlusion: casters, ..settings(true) };
+        let mut lod = Lod::new(sps.clone(), lod_settings, &index, index.len() as u32, 32.0);
         let projector = with.then_some(Projector { clip, origin, ortho: true });
         let light = CasterLight { projector, ..CasterLight::new(&volume, Vec3::Y) };
         let mut d = FrameDraws::default();
         lod.select_casters(&pop, &index, &light, &cam, &mut d);
         let cast = drawn(&d);
         assert!(cast.contains(&open));
-        assert_eq!(cast.contains(&under), !with, "with the map's projection {with}: the shrub under the crowns");
-        assert_eq!(cast.iter().filter(|p| **p == Vec3::ZERO).count(), 5, "the crowns are never hidden by themselves");
+        let case = format!("projection {with}, casters occluded {casters}, depth from {near} m");
+        assert_eq!(cast.contains(&under), !hidden, "{case}: the shrub under the crowns");
+        assert_eq!(
+            cast.iter().filter(|p| **p == Vec3::ZERO).count(),
+            5,
+            "{case}: the crowns are never hidden by themselves"
+        );
     }
 }

@@ -111,6 +111,9 @@ pub(super) struct ShadowCache {
     caster_side: u32,
     /// Whether it was fitted tight around its slice.
     tight: bool,
+    /// Frames in a row its slice has been slow enough for a slack map (see
+    /// [`SLACK_AFTER_FRAMES`]).
+    slow_for: u32,
     /// The view's heading a tight map was fitted for: its rectangle holds the slice at that
     /// heading only.
     heading: Vec3,
@@ -135,8 +138,15 @@ const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 /// tight map is a per-frame map: no lead, casters chosen for this frame's eye, reused only
 /// while the eye stands still. It goes back to slack once the slice's speed would leave a
 /// slack map lasting at least `REACH_FROM_LAST`² frames (the ratio of their texels),
-/// counted without the lead.
+/// counted without the lead, for [`SLACK_AFTER_FRAMES`] frames in a row. A slice moving
+/// more than its slack in one frame goes tight at once (`outrun` in `refit`).
 pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
+
+/// Frames in a row a tight map's slice must move slowly enough for a slack map (one lasting
+/// `REACH_FROM_LAST`² frames) before its cascade goes back to slack: the 100 M forest's
+/// walk slows to 1.5 m a frame for one frame at a bend and speeds up again, and the slack
+/// map drawn there served two frames at four times a tight map's cost (its slowest frame).
+pub(super) const SLACK_AFTER_FRAMES: u32 = 2;
 
 /// Texels a tight map's side is rounded up to (and its least side).
 pub(super) const TIGHT_STEP: u32 = 16;
@@ -170,6 +180,10 @@ pub(super) struct SliceMotion {
     /// Their velocities, smoothed over a few frames.
     eye_velocity: DVec3,
     center_velocity: DVec3,
+    /// How far the slice centre moved last frame and the frame before (unsmoothed: a walk
+    /// that starts or speeds up shows at once).
+    center_step: f64,
+    center_step_before: f64,
     /// Last frame's heading of the view (radians about the vertical, as
     /// `Quat::from_rotation_y` turns) and its rate, smoothed.
     yaw: f64,
@@ -184,11 +198,21 @@ impl SliceMotion {
         if self.seen {
             self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
             self.center_velocity = 0.5 * self.center_velocity + 0.5 * (center - self.center);
+            self.center_step_before = self.center_step;
+            self.center_step = center.distance(self.center);
             let turned =
                 (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             self.yaw_velocity = 0.5 * self.yaw_velocity + 0.5 * turned;
         }
         (self.eye, self.center, self.yaw, self.seen) = (eye, center, yaw, true);
+    }
+}
+
+impl SliceMotion {
+    /// How far the slice centre is expected to move next frame: its last step, grown as
+    /// much as it grew from the step before (a walk speeding up from a standstill).
+    fn expected_step(&self) -> f64 {
+        self.center_step + (self.center_step - self.center_step_before).max(0.0)
     }
 }
 
@@ -353,7 +377,14 @@ impl Renderer {
         let tight = life(sphere.1, motion.center_velocity.length());
         // A map that would outlive TURN_FRAMES needs no sweep. A swept map lasts through its
         // turn (any turn from half a turn on) or until the walker leaves it.
-        let swept = (tight < TURN_FRAMES)
+        // A slice that moves more than a map around its sphere holds in one frame (the walk of
+        // 15 m a frame through a forest: the nearest cascade's 12 m) outruns any slack, turning
+        // or not: its map is fitted tight at once, as any map there is drawn again next frame.
+        // (A slack map drawn there, swept through a turn or on the walk's first step, served
+        // one frame at up to four times the tight map's cost: the 100 M forest's slowest
+        // frames.)
+        let outrun = f64::from(sphere.1 * (reach - 1.0)) < motion.center_velocity.length().max(motion.expected_step());
+        let swept = (!outrun && tight < TURN_FRAMES)
             .then(|| {
                 let turn = motion.yaw_velocity * SWEEP_FRAMES;
                 let swept = shadow_fit::sweep_sphere(points, turn as f32);
@@ -380,14 +411,17 @@ impl Renderer {
         let tight_side = ((size as f32 / reach / (1.0 - self.cascades.overlap).max(0.5)).ceil() as u32)
             .div_ceil(TIGHT_STEP)
             * TIGHT_STEP;
-        let prev = self.shadow_cache[k].as_ref().filter(|p| p.key == key && p.drawn);
+        let prev = self.shadow_cache[k].as_ref().filter(|p| p.drawn);
+        // Frames a slack map would last at the slice's speed, without the lead, and frames in
+        // a row a tight map's slice has been that slow.
+        let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
+        let slow_for = prev.filter(|p| p.tight && slack_frames >= (reach * reach) as f64).map_or(0, |p| p.slow_for + 1);
         let tight = swept.is_none()
             && tight_side < size
-            && prev.is_some_and(|p| {
-                // Frames a slack map would last at the slice's speed, without the lead.
-                let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
-                if p.tight { slack_frames < (reach * reach) as f64 } else { p.frames <= TIGHT_AFTER_FRAMES }
-            });
+            && (outrun
+                || prev.is_some_and(|p| {
+                    if p.tight { slow_for < SLACK_AFTER_FRAMES } else { p.key == key && p.frames <= TIGHT_AFTER_FRAMES }
+                }));
         let side = if tight { tight_side.max(TIGHT_STEP) } else { size };
         let radius = (texel * side as f32 * 0.5) as f64;
         // Walking straight on, the slice leaves the map when the eye has moved this far. A
@@ -429,6 +463,7 @@ impl Renderer {
             used: ((reach_now - inner) / margin.max(1e-9)).max((caster_eye - eye).length() / margin.max(1e-9)),
             rate: 0.0,
             frames: 1,
+            slow_for: if tight { slow_for } else { 0 },
             side: texels,
             casters: square,
             caster_side: side,

@@ -156,7 +156,8 @@ impl Lod {
         out.clear(pop.species.len());
         let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
         index.cull(light.volume, &mut self.visible);
-        let projector = light.projector.filter(|_| self.settings.occlusion && self.settings.enabled);
+        let s = &self.settings;
+        let projector = light.projector.filter(|_| s.occlusion && s.caster_occlusion && s.enabled);
         self.order.clear();
         for &slot in &self.visible {
             let depth = projector.map_or(0.0, |p| p.depth(index.sphere(slot).truncate()));
