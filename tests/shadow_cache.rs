@@ -201,8 +201,12 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
     let mut fresh = Frames::new(&gpu, &scene, &config).unwrap();
     let (slack_img, _) = render_frame(&gpu, &mut fresh, &scene, &s).unwrap();
     let flip = sylva::image_metrics::flip_mean(&tight_img, &slack_img);
+    // The rectangle leaves the receivers past its slice to the next cascade sooner than the
+    // slack map, which covers them at the nearest cascade's texels: 0.0114 here (0.0066 with
+    // the square around the slice). A map missing its casters' shadows differs by far more
+    // (the ground at the walker's feet lit: 0.2 to 0.5 on the forest's frames).
     eprintln!("tight against slack map: FLIP {flip:.4}");
-    assert!(flip < 0.01, "FLIP {flip:.4}");
+    assert!(flip < 0.02, "FLIP {flip:.4}");
     // Slow steps: back to slack once the tight map is left (its slack is 3 m).
     let mut back = false;
     for _ in 0..12 {

@@ -3,8 +3,8 @@
 
 use glam::{Vec2, Vec3};
 use sylva_population::{
-    Camera, CasterLight, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population, PrefixCounts,
-    Representation, SpeciesId, SpeciesInfo, Terrain, Transform,
+    COVERAGE_BINS, Camera, CasterLight, CullMode, FrameDraws, Lod, LodSettings, LodSpecies, PlantIndex, Population,
+    PrefixCounts, Representation, SpeciesId, SpeciesInfo, Terrain, Transform,
 };
 
 fn tree() -> SpeciesInfo {
@@ -276,6 +276,7 @@ fn caster_draw(
             shape_texel: 0.0,
             projector: None,
             max_points: 0,
+            occlusion_bins: (COVERAGE_BINS, COVERAGE_BINS),
         },
         &cam,
         &mut d,

@@ -180,10 +180,9 @@ pub(super) struct SliceMotion {
     /// Their velocities, smoothed over a few frames.
     eye_velocity: DVec3,
     center_velocity: DVec3,
-    /// How far the slice centre moved last frame and the frame before (unsmoothed: a walk
-    /// that starts or speeds up shows at once).
+    /// How far the slice centre moved last frame (unsmoothed: a walk that starts or speeds
+    /// up shows at once).
     center_step: f64,
-    center_step_before: f64,
     /// Last frame's heading of the view (radians about the vertical, as
     /// `Quat::from_rotation_y` turns) and its rate, smoothed.
     yaw: f64,
@@ -198,21 +197,12 @@ impl SliceMotion {
         if self.seen {
             self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
             self.center_velocity = 0.5 * self.center_velocity + 0.5 * (center - self.center);
-            self.center_step_before = self.center_step;
             self.center_step = center.distance(self.center);
             let turned =
                 (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             self.yaw_velocity = 0.5 * self.yaw_velocity + 0.5 * turned;
         }
         (self.eye, self.center, self.yaw, self.seen) = (eye, center, yaw, true);
-    }
-}
-
-impl SliceMotion {
-    /// How far the slice centre is expected to move next frame: its last step, grown as
-    /// much as it grew from the step before (a walk speeding up from a standstill).
-    fn expected_step(&self) -> f64 {
-        self.center_step + (self.center_step - self.center_step_before).max(0.0)
     }
 }
 
@@ -377,13 +367,14 @@ impl Renderer {
         let tight = life(sphere.1, motion.center_velocity.length());
         // A map that would outlive TURN_FRAMES needs no sweep. A swept map lasts through its
         // turn (any turn from half a turn on) or until the walker leaves it.
-        // A slice that moves more than a map around its sphere holds in one frame (the walk of
-        // 15 m a frame through a forest: the nearest cascade's 12 m) outruns any slack, turning
-        // or not: its map is fitted tight at once, as any map there is drawn again next frame.
-        // (A slack map drawn there, swept through a turn or on the walk's first step, served
-        // one frame at up to four times the tight map's cost: the 100 M forest's slowest
-        // frames.)
-        let outrun = f64::from(sphere.1 * (reach - 1.0)) < motion.center_velocity.length().max(motion.expected_step());
+        // A slice moving so fast that a new slack map around its sphere would serve it one
+        // frame at most (the walk of 15 m a frame through a forest, the nearest cascade's
+        // slack 12 m) outruns any slack, turning or not: its map is fitted tight at once, as
+        // any map there is drawn again next frame. (A slack map drawn there, swept through a
+        // turn or as the walk sped up from its start, served one frame at up to four times
+        // the tight map's cost: the 100 M forest's slowest frames.) The speed is the larger
+        // of the smoothed one and the last step, which shows a walk speeding up at once.
+        let outrun = life(sphere.1, motion.center_velocity.length().max(motion.center_step)) < 2.0;
         let swept = (!outrun && tight < TURN_FRAMES)
             .then(|| {
                 let turn = motion.yaw_velocity * SWEEP_FRAMES;
