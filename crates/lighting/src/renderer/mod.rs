@@ -33,10 +33,12 @@ use crate::timestamps::PassTimer;
 
 mod crowded;
 mod readback;
+mod shadow_motion;
 mod shadow_plan;
 mod uniforms;
 
-use shadow_plan::{CACHE_SCALE, ShadowCache, SliceMotion};
+use shadow_motion::SliceMotion;
+use shadow_plan::{CACHE_SCALE, ShadowCache};
 pub use shadow_plan::{CascadePlan, ShadowPlan};
 
 /// The renderer: GPU-resident species and terrain, frame targets and the passes.
