@@ -139,8 +139,9 @@ const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 /// tight map is a per-frame map: no lead, casters chosen for this frame's eye, reused only
 /// while the eye stands still. It goes back to slack once the slice's speed would leave a
 /// slack map lasting at least `REACH_FROM_LAST`² frames (the ratio of their texels),
-/// counted without the lead, for [`SLACK_AFTER_FRAMES`] frames in a row. A slice moving
-/// more than its slack in one frame goes tight at once (`outrun` in `refit`).
+/// counted without the lead, for [`SLACK_AFTER_FRAMES`] frames in a row. A slice so fast
+/// that a new slack map would serve it one frame at most goes tight at once (`outrun` in
+/// `refit`).
 pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
 
 /// Frames in a row a tight map's slice must move slowly enough for a slack map (one lasting
@@ -301,8 +302,6 @@ impl Renderer {
         // Frames a map around a sphere of `radius` lasts at `speed` (metres a frame).
         let life = |radius: f32, speed: f64| (1.0 + LEAD) * (radius * (reach - 1.0)) as f64 / speed.max(1e-9);
         let tight = life(sphere.1, motion.center_velocity.length());
-        // A map that would outlive TURN_FRAMES needs no sweep. A swept map lasts through its
-        // turn (any turn from half a turn on) or until the walker leaves it.
         // A slice moving so fast that a new slack map around its sphere would serve it one
         // frame at most (the walk of 15 m a frame through a forest, the nearest cascade's
         // slack 12 m) outruns any slack, turning or not: its map is fitted tight at once, as
@@ -311,6 +310,8 @@ impl Renderer {
         // the tight map's cost: the 100 M forest's slowest frames.) The speed is the larger
         // of the smoothed one and the last step, which shows a walk speeding up at once.
         let outrun = life(sphere.1, motion.center_velocity.length().max(motion.center_step)) < 2.0;
+        // A map that would outlive TURN_FRAMES needs no sweep. A swept map lasts through its
+        // turn (any turn from half a turn on) or until the walker leaves it.
         let swept = (!outrun && tight < TURN_FRAMES)
             .then(|| {
                 let turn = motion.yaw_velocity * SWEEP_FRAMES;

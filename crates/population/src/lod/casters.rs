@@ -46,8 +46,10 @@ pub struct CasterLight<'a> {
     /// map filling its layer, fewer for one filling part of it, so that a bin spans the
     /// same texels (the same metres) whatever part a map fills. Occlusion is statistical
     /// (a crown closes [`super::CROWN_OPACITY`] of each bin it covers, whatever its gaps),
-    /// so finer bins hide more: with 64 bins over a tight map's 18 m instead of a whole
-    /// layer's 47 m, a forest at an 8° sun lost the crown shadows at the walker's feet.
+    /// so finer bins hide more: a crowded far map of 368² texels had 64 bins of under 6
+    /// texels. With the layer's bin size the 1 M forest's first frame (full maps and
+    /// crowded parts) came closer to its frame drawn with every caster: FLIP 0.0219 →
+    /// 0.0145.
     pub occlusion_bins: (u32, u32),
 }
 
