@@ -144,7 +144,9 @@ struct Material {
     knee: f32,
     // 1 for leaves and petals.
     organ: u32,
-    _pad: vec2<u32>,
+    // 1 where the texture repeats (its sampler wraps), 0 where it is clamped.
+    repeat: u32,
+    _pad: u32,
 };
 
 struct Vertex {

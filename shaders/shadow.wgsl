@@ -19,9 +19,17 @@ fn vs_shadow(v: Vertex, inst: Instance) -> ShadowOut {
     return out;
 }
 
+// The outline test reads level 0's nearest texel (the depth pass has no useful derivatives
+// for distant, tiny leaves), wrapping or clamping its UVs as the part's sampler does. A
+// filtered tap would only smooth the outline within a leaf texture's texel, far finer than
+// a map's (a 7 cm leaf on 2 cm texels at the walker's feet); a forest's nearest map is bound
+// by these fragments (its leaves cover each texel many times over), and the tap's filtering
+// was about a quarter of their cost on lavapipe (docs/PERFORMANCE.md).
 @fragment
 fn fs_shadow_masked(in: ShadowOut) {
-    // Level 0: the depth pass has no useful derivatives for distant, tiny leaves.
-    let a = textureSampleLevel(base_texture, base_sampler, in.uv, 0.0).a;
+    let size = textureDimensions(base_texture, 0);
+    let uv = select(clamp(in.uv, vec2<f32>(0.0), vec2<f32>(1.0)), fract(in.uv), material.repeat != 0u);
+    let texel = min(vec2<u32>(uv * vec2<f32>(size)), size - vec2<u32>(1u));
+    let a = textureLoad(base_texture, texel, 0).a;
     if (a < material.alpha_cutoff) { discard; }
 }

@@ -205,8 +205,11 @@ gpu_struct! {
         pub knee: f32,
         /// 1 for leaves and petals (shaped by the crown's volume scale), 0 for stems.
         pub organ: u32,
+        /// 1 where the texture repeats (its sampler wraps): the shadow pass's alpha test
+        /// reads texels itself and wraps its UVs the same way; 0: clamped.
+        pub repeat: u32,
         /// Padding.
-        pub _pad: [u32; 2],
+        pub _pad: u32,
     }
 }
 

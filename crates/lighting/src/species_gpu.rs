@@ -40,7 +40,8 @@ impl MaterialUniform {
             cover_tint: 0.0,
             knee: 0.0,
             organ: two_sided as u32,
-            _pad: [0; 2],
+            repeat: 0,
+            _pad: 0,
         }
     }
 
@@ -59,7 +60,8 @@ impl MaterialUniform {
             cover_tint: 1.0,
             knee: 0.0,
             organ: 0,
-            _pad: [0; 2],
+            repeat: 1,
+            _pad: 0,
         }
     }
 
@@ -224,6 +226,7 @@ impl SpeciesGpu {
             let uniform = MaterialUniform {
                 knee,
                 organ: (p.kind() != PartKind::Stem) as u32,
+                repeat: mat.repeat as u32,
                 ..MaterialUniform::plant(&o, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided)
             };
             let offsets = vertex_offsets(p);

@@ -236,7 +236,8 @@ fn uniforms(c: &Config, light: &FrameLight) -> (FrameUniform, MaterialUniform) {
         cover_tint: 0.0,
         knee: KNEE,
         organ: 0,
-        _pad: [0; 2],
+        repeat: 0,
+        _pad: 0,
     };
     (frame, material)
 }
