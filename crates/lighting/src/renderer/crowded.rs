@@ -10,12 +10,15 @@ use super::shadow_plan::TIGHT_STEP;
 /// Share of the nearest cascade's depth range, in log depth from its near bound, where its
 /// texels match the view's pixels. The nearest cascade holds the walker's feet, where a
 /// shadow is seen closest, and begins at the camera's near plane (0.1 m), which no receiver
-/// reaches: 3/4 of the way is 3.2 m of the default 0.1–10 m, about where a walker's view
-/// first meets the ground. Measured on the 1 M forest's fly (`sylva fly --scene
-/// target/stream/1000000/scene.toml --stream on --frames 8 --width 320 --height 180`),
-/// mean FLIP against 4096² maps drawn every frame, the other cascades at their far bound:
-/// 1/2 0.0298, 3/4 0.0298, 0.85 0.0315, 1 0.0427 (docs/PERFORMANCE.md).
-const NEAREST_SEEN_AT: f32 = 0.75;
+/// reaches: 0.85 of the way is 5.0 m of the default 0.1–10 m (texels of 2.9 cm at 320 × 180),
+/// beyond where a walker's view first meets the ground (3 m). Measured on the 1 M forest's
+/// fly (`sylva fly --scene target/stream/1000000/scene.toml --stream on --frames 8 --width
+/// 320 --height 180`), mean FLIP against 4096² maps drawn every frame with every caster
+/// (`--shadow-cache off --occlusion view`), 30° and 8° sun: 0.75 0.0223 and 0.0146, 0.85
+/// 0.0232 and 0.0084, 0.9 0.0245 and 0.0081; the 100 M forest's 40-frame fly 400 → 330 ms
+/// from 0.75 to 0.85 (half the nearest map's texels: its alpha-tested leaves' fragments and
+/// its point budget; docs/PERFORMANCE.md).
+const NEAREST_SEEN_AT: f32 = 0.85;
 
 /// View depth (metres) whose pixels set a crowded cascade `k`'s texels, for a slice from
 /// `near` to `far`: its far bound, where the slice's pixels are coarsest, for every cascade
@@ -61,14 +64,14 @@ mod tests {
         assert_eq!(view_resolved_side(2304, f32::INFINITY, 0.1), 2304);
     }
 
-    /// Cascades past the first are matched at their far bound; the first three quarters of
-    /// the way through its log depth (3.2 m of 0.1–10 m), never outside its slice.
+    /// Cascades past the first are matched at their far bound; the first 0.85 of the way
+    /// through its log depth (5.0 m of 0.1–10 m), never outside its slice.
     #[test]
     fn crowded_maps_match_pixels_at_the_far_bound_but_the_nearest() {
         assert_eq!(crowded_seen_at(1, 8.0, 39.0), 39.0);
         assert_eq!(crowded_seen_at(3, 123.0, 600.0), 600.0);
         let first = crowded_seen_at(0, 0.1, 10.0);
-        assert!((first - 10f32.powf(0.5)).abs() < 1e-3, "{first}");
+        assert!((first - 10f32.powf(0.7)).abs() < 1e-3, "{first}");
         for (near, far) in [(0.1, 10.0), (0.0, 5.0), (2.0, 2.0), (3.0, 1.0)] {
             let d = crowded_seen_at(0, near, far);
             assert!(d.is_finite() && d >= near.max(1e-3) - 1e-6 && d <= far.max(near) + 1e-6, "{near}..{far}: {d}");
