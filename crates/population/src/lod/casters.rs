@@ -106,15 +106,15 @@ pub fn occlusion_bins_for_map((width, height): (u32, u32), layer: u32) -> (u32, 
 /// Map texels that resolve as much of a caster's shape as a pixel of the view does, for
 /// choosing its representation (polygons, mixed, lines, points) by its leaves' size in the
 /// map as well as on screen: the lookup filters a shadow over 2 × 2 bilinear taps on a
-/// 3 × 3 grid (PCF radius 1), about four texels across, so a leaf two texels wide casts no
-/// shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`]): on the
-/// 1 M forest's fly at 320 × 180, applied from the first frame, it takes the polygon and
-/// mixed casters' triangles from 18.7 M to 6.9 M over 8 frames (those left are the nearest
-/// cascade's, at the walker's feet), mean FLIP against a 4096² truth 0.0298 → 0.0296
-/// (docs/PERFORMANCE.md). For every map it cost `bench shadows` on the built-in scene
-/// 0.0525 → 0.0534 and a lone broadleaf's self-shadow, sun behind, FLIP 0.07 against its
-/// polygons.
-const TEXELS_PER_SHAPE_PIXEL: f32 = 2.0;
+/// 3 × 3 grid (PCF radius 1), about four texels across, so a leaf three texels wide casts
+/// little shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`]).
+/// On the 1 M forest's fly at 320 × 180 (`sylva fly --scene target/stream/1000000/scene.toml
+/// --stream on --frames 8`), mean FLIP against 4096² maps drawn every frame with every
+/// caster, 30° and 8° sun: 2 texels 0.0232 and 0.0084, 3 texels 0.0224 and 0.0070; the
+/// 100 M forest's 40-frame fly, shadow pass 133 → 114 ms (docs/PERFORMANCE.md). For every
+/// map (not only crowded ones) 2 texels cost `bench shadows` on the built-in scene 0.0525 →
+/// 0.0534 and a lone broadleaf's self-shadow, sun behind, FLIP 0.07 against its polygons.
+const TEXELS_PER_SHAPE_PIXEL: f32 = 3.0;
 
 /// Share of the view's point density that shadow casters get.
 const CASTER_DENSITY: f32 = 0.35;
