@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 use image::RgbaImage;
-use sylva_population::{TILE_VERTICES, TerrainMesh, TerrainTiles, TileId};
+use sylva_population::{Frustum, TILE_VERTICES, TerrainMesh, TerrainTiles, TileId};
 
 use crate::gpu_types::{GpuVertex, MaterialUniform};
 use crate::layouts::BindLayouts;
@@ -20,6 +20,9 @@ pub(crate) struct TerrainGpu {
     pub(crate) part: Part,
     pub(crate) origin: Vec3,
     pool: Option<TilePool>,
+    /// Bounding sphere (world centre, radius) of each tile of `part.bases` (empty for a
+    /// single mesh), for drawing into a shadow map only the tiles inside its volume.
+    spheres: Vec<(Vec3, f32)>,
 }
 
 /// Resident tiles of a DEM.
@@ -42,6 +45,18 @@ fn gpu_vertices(m: &TerrainMesh) -> Vec<GpuVertex> {
     m.positions.iter().zip(&m.normals).zip(&m.uvs).map(|((p, n), uv)| GpuVertex::new(*p, *n, *uv, [0.0; 3])).collect()
 }
 
+/// The `bases` whose tiles' `spheres` meet `volume` (every base where there is no sphere a
+/// base: a single mesh).
+fn bases_inside((bases, spheres): (&[i32], &[(Vec3, f32)]), volume: &Frustum, out: &mut Vec<i32>) {
+    out.clear();
+    if spheres.len() != bases.len() {
+        out.extend_from_slice(bases);
+        return;
+    }
+    let inside = spheres.iter().map(|&(c, r)| volume.intersects_sphere(c, r));
+    out.extend(bases.iter().zip(inside).filter(|(_, i)| *i).map(|(b, _)| *b));
+}
+
 impl TerrainGpu {
     pub(crate) fn new(
         gpu: (&wgpu::Device, &wgpu::Queue),
@@ -55,7 +70,7 @@ impl TerrainGpu {
         match terrain {
             TerrainAsset::Mesh { mesh, origin } => {
                 let part = Part::new(gpu, layouts, data(mesh), texture, uniform, false, "terrain");
-                Self { part, origin: *origin, pool: None }
+                Self { part, origin: *origin, pool: None, spheres: Vec::new() }
             }
             TerrainAsset::Tiles(tiles) => {
                 // The part's index list is the tiles' shared one; its vertex buffer the pool.
@@ -77,7 +92,7 @@ impl TerrainGpu {
                     selected: Vec::new(),
                     built: 0,
                 };
-                Self { part, origin: tiles.origin(), pool: Some(pool) }
+                Self { part, origin: tiles.origin(), pool: Some(pool), spheres: Vec::new() }
             }
         }
     }
@@ -97,6 +112,7 @@ impl TerrainGpu {
             }
         }
         self.part.bases.clear();
+        self.spheres.clear();
         for id in &selected {
             let slot = match pool.slot_of.get(id) {
                 Some(&s) => s,
@@ -118,12 +134,53 @@ impl TerrainGpu {
                 }
             };
             self.part.bases.push((slot * TILE_VERTICES) as i32);
+            self.spheres.push(pool.tiles.sphere(*id));
         }
         pool.selected = selected;
+    }
+
+    /// The bases (see `Part::bases`) of this frame's tiles inside `volume`, a shadow map's
+    /// caster volume: the view's tiles reach its far plane (kilometres with a far field),
+    /// and the nearest map covers a few metres around the walker; the vertex stage of
+    /// software rasterisers ran every tile for every map. A single mesh: its one base.
+    pub(crate) fn bases_in(&self, volume: &Frustum, out: &mut Vec<i32>) {
+        bases_inside((&self.part.bases, &self.spheres), volume, out);
     }
 
     /// Tiles drawn this frame and tile meshes built so far (`None`: a single mesh).
     pub(crate) fn tile_stats(&self) -> Option<(usize, u64)> {
         self.pool.as_ref().map(|p| (p.selected.len(), p.built))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+    use sylva_population::Camera;
+
+    use super::bases_inside;
+
+    /// A map's volume keeps the tiles it meets and drops the rest; a single mesh (no
+    /// spheres) keeps its base.
+    #[test]
+    fn shadow_maps_draw_only_the_tiles_inside_their_volume() {
+        let cam = Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::new(0.0, 0.0, -10.0),
+            fov_y_deg: 60.0,
+            aspect: 1.5,
+            near: 0.1,
+            far: 50.0,
+        };
+        let volume = cam.frustum();
+        let spheres =
+            [(Vec3::new(0.0, 0.0, -20.0), 5.0), (Vec3::new(0.0, 0.0, 200.0), 5.0), (Vec3::new(0.0, 0.0, -52.0), 3.0)];
+        let mut out = Vec::new();
+        bases_inside((&[0, 4485, 8970], &spheres), &volume, &mut out);
+        assert_eq!(out, vec![0, 8970], "the tile behind the eye is left out; one reaching past the far plane kept");
+        bases_inside((&[0], &[]), &volume, &mut out);
+        assert_eq!(out, vec![0]);
+        bases_inside((&[], &[]), &volume, &mut out);
+        assert!(out.is_empty());
     }
 }

@@ -118,13 +118,28 @@ pub(crate) fn draw_part(
     run: Run,
     stats: &mut FrameStats,
 ) {
+    draw_part_at(pass, pipeline, (part, &part.bases), instances, run, stats);
+}
+
+/// [`draw_part`] of the copies of `part` at `bases` (a subset of its own).
+pub(crate) fn draw_part_at(
+    pass: &mut wgpu::RenderPass,
+    pipeline: &wgpu::RenderPipeline,
+    (part, bases): (&Part, &[i32]),
+    instances: &InstanceChunks<GpuInstance>,
+    run: Run,
+    stats: &mut FrameStats,
+) {
+    if bases.is_empty() {
+        return;
+    }
     pass.set_pipeline(pipeline);
     pass.set_bind_group(1, &part.material, &[]);
     pass.set_vertex_buffer(0, part.vertex.slice(..));
     pass.set_index_buffer(part.index.slice(..), wgpu::IndexFormat::Uint32);
     for (slice, n) in instances.pieces(run.first, run.count) {
         pass.set_vertex_buffer(1, slice);
-        for &base in &part.bases {
+        for &base in bases {
             pass.draw_indexed(0..part.index_count, base, 0..n);
             stats.draw_calls += 1;
         }

@@ -4,7 +4,9 @@
 //! cast leaf-shaped shadows.
 
 use super::points::PointsPass;
-use super::{Geometry, PolygonPipeline, SHADOW_BIAS, begin_depth_pass, depth_state, draw_part, polygon_pipeline};
+use super::{
+    Geometry, PolygonPipeline, SHADOW_BIAS, begin_depth_pass, depth_state, draw_part, draw_part_at, polygon_pipeline,
+};
 use crate::instances::TERRAIN;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
@@ -70,12 +72,15 @@ impl ShadowPass {
     }
 
     /// Records cascade `k`'s pass: clears its layer and draws its casters (slot `slot` of
-    /// this frame's caster runs) into the `texels` (width, height) at the layer's first
-    /// texel (the whole layer, or a tight map's part of it).
+    /// this frame's caster runs, the terrain's copies at `terrain_bases`) into the `texels`
+    /// (width, height) at the layer's first texel (the whole layer, or a tight map's part
+    /// of it).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn record(
         &self,
         enc: &mut wgpu::CommandEncoder,
         (k, slot, texels): (usize, usize, glam::UVec2),
+        terrain_bases: &[i32],
         frame: &FrameBindings,
         (geometry, points): (&Geometry, &PointsPass),
         timestamps: Option<wgpu::RenderPassTimestampWrites>,
@@ -86,8 +91,8 @@ impl ShadowPass {
         pass.set_viewport(0.0, 0.0, part.x, part.y, 0.0, 1.0);
         pass.set_bind_group(0, &frame.cascades[k].1, &[]);
         let g = geometry;
-        draw_part(&mut pass, &self.opaque, g.terrain, g.instances, TERRAIN, stats);
-        stats.shadow_triangles += g.terrain.triangles();
+        draw_part_at(&mut pass, &self.opaque, (g.terrain, terrain_bases), g.instances, TERRAIN, stats);
+        stats.shadow_triangles += u64::from(g.terrain.index_count / 3) * terrain_bases.len() as u64;
         for (sp, runs) in g.species.iter().zip(g.runs) {
             let run = runs.casters[slot];
             if run.count > 0 {

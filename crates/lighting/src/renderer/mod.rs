@@ -232,10 +232,13 @@ impl Renderer {
             instances: &self.instances,
             runs: &polygons.species,
         };
+        let mut terrain_bases = Vec::new();
         for (slot, &k) in drawn.iter().enumerate() {
             let ts = self.timer.as_ref().and_then(|t| t.shadow(slot, drawn.len()));
             let texels = plan.cascades[k].texels;
-            self.shadow.record(&mut enc, (k, slot, texels), &self.frame, (&geometry, &self.points), ts, &mut stats);
+            self.terrain.bases_in(&plan.cascades[k].casters.frustum, &mut terrain_bases);
+            let at = (k, slot, texels);
+            self.shadow.record(&mut enc, at, &terrain_bases, &self.frame, (&geometry, &self.points), ts, &mut stats);
             let c = caster_sets[slot];
             stats.shadow_instances += (c.instances() - c.count(Representation::Polygons)) as u64;
             if let Some(cache) = self.shadow_cache.get_mut(k).and_then(Option::as_mut) {
