@@ -158,10 +158,16 @@ fn part_scale(shape: vec4<f32>, organ: bool) -> f32 {
     return select(shape.w, organ_scale(shape), organ);
 }
 
-@vertex
-fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
-    let k = vi / QUAD_VERTICES;
-    if (k >= inst.prefix) { return culled(); }
+// A view point's centre, normal (aligned toward the viewer), linear colour and half its
+// quad's side: the same for every vertex of its triangle.
+struct PointFacts {
+    center: vec3<f32>,
+    n: vec3<f32>,
+    color: vec3<f32>,
+    half_size: f32,
+};
+
+fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
     let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
@@ -175,9 +181,29 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     // The disc shows the area its leaf shows the viewer (see `facing_area`).
     let facing = facing_area(leaf_n, safe_unit(to_eye)) * FOUR_OVER_PI;
     let s = quad_size(p.size * scale * inst.point_scale * sqrt(facing), length(center)) * 0.5;
+    return PointFacts(center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), s);
+}
+
+@vertex
+fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
+    let k = vi / QUAD_VERTICES;
+    if (k >= inst.prefix) { return culled(); }
+    let f = point_facts(k, inst);
     let c = quad_corner(vi);
-    let world = center + (frame.cam_right * c.x + frame.cam_up * c.y) * s;
-    return finish(world, center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb), inst, c);
+    let world = f.center + (frame.cam_right * c.x + frame.cam_up * c.y) * f.half_size;
+    return finish(world, f.center, f.n, f.color, inst, c);
+}
+
+// A point whose disc would take the least size (`quad_size`: 1.2 pixels) as one pixel: a
+// point-list primitive, one vertex instead of the triangle's three (the software
+// rasteriser's vertex stage runs on one thread, and a walker's forest frame draws most of
+// its points at that size). The renderer chooses it for instances whose every point is at
+// the least size (passes/points/batch.rs).
+@vertex
+fn vs_points_pixel(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
+    if (vi >= inst.prefix) { return culled(); }
+    let f = point_facts(vi, inst);
+    return finish(f.center, f.center, f.n, f.color, inst, vec2<f32>(0.0));
 }
 
 @vertex

@@ -142,6 +142,13 @@ impl FramesConfig {
         self
     }
 
+    /// The same with view points at the least size drawn as one-pixel point primitives (the
+    /// default) or as triangles.
+    pub fn pixel_points(mut self, on: bool) -> Self {
+        self.renderer.pixel_points = on;
+        self
+    }
+
     /// The same with ground vegetation on or off.
     pub fn ground(mut self, on: bool) -> Self {
         self.ground.enabled = on;

@@ -84,6 +84,10 @@ pub struct RendererConfig {
     /// LOD points and lines shaded once per point (line corner) in the vertex stage, with
     /// one shadow tap at the centre (`false`: every fragment of the quad).
     pub points_shaded_once: bool,
+    /// View points that would take the least size (a disc of 1.2 pixels) drawn as one-pixel
+    /// point primitives, one vertex each instead of a triangle's three (`false`: every point
+    /// a triangle; for comparisons).
+    pub pixel_points: bool,
     /// Samples per pixel of the lighting pass (1: no MSAA); masked leaves and petals use
     /// alpha-to-coverage. The shadow map keeps one sample.
     pub msaa: u32,
@@ -105,6 +109,7 @@ impl RendererConfig {
             depth_prepass: false,
             indexed_quads: true,
             points_shaded_once: false,
+            pixel_points: true,
             msaa: 1,
             taa: false,
         }

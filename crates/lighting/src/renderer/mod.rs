@@ -149,8 +149,7 @@ impl Renderer {
                 &layouts,
                 lit,
                 &sets,
-                config.indexed_quads,
-                config.points_shaded_once,
+                (config.indexed_quads, config.points_shaded_once, config.pixel_points),
                 samples,
             ),
             ground,
@@ -214,7 +213,8 @@ impl Renderer {
         self.terrain.update(queue, settings);
         let caster_sets: Vec<&FrameDraws> = drawn.iter().map(|&k| &casters[k]).collect();
         let polygons = PolygonInstances::new(self.species.len(), visible, &caster_sets, eye, self.terrain.origin);
-        let points = self.points.prepare((device, queue), settings, visible, &caster_sets);
+        let pixel_angle = self.pixel_angle(&settings.camera);
+        let points = self.points.prepare((device, queue), (settings, pixel_angle), visible, &caster_sets);
         self.instances.write(device, queue, &polygons.data);
         if let Some(g) = &mut self.ground {
             g.prepare((device, queue), &visible.ground, &settings.camera);

@@ -23,6 +23,8 @@ pub(crate) struct LodDraw {
     pub(crate) first: u64,
     pub(crate) count: u64,
     pub(crate) max_prefix: u32,
+    /// Points drawn as one-pixel point primitives (see [`PixelPoints`]).
+    pub(crate) pixels: bool,
 }
 
 impl LodDraw {
@@ -36,6 +38,50 @@ impl LodDraw {
 pub(crate) struct BatchCounts {
     pub(crate) points: u64,
     pub(crate) lines: u64,
+}
+
+/// Least side of a view point's quad, in pixels (`quad_size` in points.wgsl).
+const LEAST_QUAD_PX: f32 = 1.2;
+
+/// Largest factor the share of its leaf a point shows the viewer puts on its side
+/// (`√(facing · 4/π)` in points.wgsl, facing at most 1).
+const MOST_FACING: f32 = std::f32::consts::FRAC_2_SQRT_PI;
+
+/// Pixels a disc of [`LEAST_QUAD_PX`] covers on average (π · 0.6²): a one-pixel point covers
+/// one, so an instance drawn as pixels draws this many times its points (from its set's
+/// random order, as every prefix does; up to the set's length) to cover as much.
+const LEAST_DISC_PIXELS: f32 = 1.130_973;
+
+/// The lighting pass's rule for drawing an instance's points as pixels: where every one of
+/// them, at the instance's nearest distance, takes the least quad size anyway (a disc of
+/// 1.2 pixels), it is drawn as one-pixel point primitives, one vertex each instead of a
+/// triangle's three. Where a point's own disc is larger, pixels do not stand for it: with
+/// discs up to 1.8 pixels drawn as that many more pixels, the crowns of the built-in scene
+/// thinned (FLIP 0.12 against its triangles, the sky showing through); at the least size
+/// the frames' mean colour keeps within 0.1 % of the triangles' (docs/PERFORMANCE.md).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PixelPoints {
+    /// Radians a pixel of the view spans (0: never pixels).
+    pub(crate) pixel_angle: f32,
+}
+
+impl PixelPoints {
+    /// Whether every point of `inst` in a set of `kind` with quads of `point_size` takes
+    /// the least size.
+    fn all_least(&self, inst: &Instance, kind: SetKind, point_size: f32, eye: Vec3) -> bool {
+        if !(point_size > 0.0 && self.pixel_angle > 0.0) || kind == SetKind::Lines {
+            return false;
+        }
+        let t = &inst.transform;
+        let part = match (t.shape.is_uniform(), kind) {
+            (true, _) => 1.0,
+            (false, SetKind::Organ) => t.shape.organ_scale(),
+            (false, _) => t.shape.factors()[3],
+        };
+        let side = point_size * t.scale * part * inst.point_scale * MOST_FACING;
+        let nearest = (inst.sphere.center.distance(eye) - inst.sphere.radius).max(0.0);
+        side <= nearest * self.pixel_angle * LEAST_QUAD_PX
+    }
 }
 
 fn lod_instance(inst: &Instance, eye: Vec3, (prefix, first): (u32, u32), kind: SetKind) -> GpuLodInstance {
@@ -76,15 +122,17 @@ fn draw_runs(sorted: &[u32]) -> Vec<(usize, u32)> {
     runs
 }
 
-/// One instance's draw of a set: points drawn, the instance, the first point read.
-type Entry<'a> = (u32, &'a Instance, u32);
+/// One instance's draw of a set: points drawn, the instance, the first point read, the
+/// most points it may read from there (a chunk's length; `u32::MAX`: the set's).
+type Entry<'a> = (u32, &'a Instance, u32, u32);
 
 /// Appends the draws of `draws` (and of its far cells when `frame` is given: the frame
-/// number marks the cells used) to `out`, their instances to `data`.
+/// number marks the cells used) to `out`, their instances to `data`; with `pixels`, points
+/// that take the least size are drawn as pixels.
 pub(crate) fn collect(
     sets: &mut LodSetsGpu,
     draws: &FrameDraws,
-    eye: Vec3,
+    (eye, pixels): (Vec3, Option<PixelPoints>),
     cells_frame: Option<u64>,
     data: &mut Vec<GpuLodInstance>,
     out: &mut Vec<LodDraw>,
@@ -100,7 +148,7 @@ pub(crate) fn collect(
             for inst in sd.list(rep) {
                 let c = inst.counts;
                 if inst.chunks == 0 {
-                    entries[0].1.push((c.organ_points, inst, 0));
+                    entries[0].1.push((c.organ_points, inst, 0, u32::MAX));
                 } else {
                     // Each chunk drawn gets the plant's share of its own points (rounded so
                     // that all chunks together hold the plant's count: no chunk denser than
@@ -112,46 +160,38 @@ pub(crate) fn collect(
                     for (k, ch) in species_sets.organ_chunks.iter().enumerate().take(32) {
                         let count = (at(ch.start + ch.len) - at(ch.start)) as u32;
                         if inst.chunks & (1 << k) != 0 && count > 0 {
-                            entries[0].1.push((count.min(ch.len), inst, organ_len + ch.start));
+                            entries[0].1.push((count.min(ch.len), inst, organ_len + ch.start, ch.len));
                         }
                     }
                 }
                 if rep == Representation::LinesPoints {
-                    entries[2].1.push((c.lines, inst, 0));
+                    entries[2].1.push((c.lines, inst, 0, u32::MAX));
                 }
                 if rep == Representation::Points {
-                    entries[1].1.push((c.stem_points, inst, 0));
+                    entries[1].1.push((c.stem_points, inst, 0, u32::MAX));
                 }
             }
         }
-        for (kind, mut list) in entries {
+        for (kind, list) in entries {
             let len = species_sets.len(kind);
             if len == 0 {
                 continue;
             }
-            list.retain(|(n, ..)| *n > 0);
-            // Stable: equal counts keep the population's order.
-            list.sort_by_key(|(n, ..)| std::cmp::Reverse(*n));
-            let prefixes: Vec<u32> = list.iter().map(|(n, ..)| (*n).min(len)).collect();
-            let mut start = 0;
-            for (end, max) in draw_runs(&prefixes) {
-                let first = data.len() as u64;
-                for &(n, inst, first_point) in &list[start..end] {
-                    let n = n.min(len);
-                    data.push(lod_instance(inst, eye, (n, first_point), kind));
-                    if kind == SetKind::Lines {
-                        counts.lines += n as u64;
-                    } else {
-                        counts.points += n as u64;
+            let point_size = species_sets.get(kind).map_or(0.0, |s| s.point_size);
+            let (mut quads, mut pixel_list) = (Vec::new(), Vec::new());
+            for (n, inst, first, cap) in list.into_iter().filter(|(n, ..)| *n > 0) {
+                let cap = cap.min(len);
+                match pixels {
+                    Some(p) if p.all_least(inst, kind, point_size, eye) => {
+                        let n = ((n as f32 * LEAST_DISC_PIXELS).ceil() as u32).min(cap);
+                        pixel_list.push((n, inst, first, cap));
                     }
+                    _ => quads.push((n.min(cap), inst, first, cap)),
                 }
-                out.push(LodDraw {
-                    set: DrawSet::Species(si, kind),
-                    first,
-                    count: (end - start) as u64,
-                    max_prefix: max,
-                });
-                start = end;
+            }
+            for (as_pixels, list) in [(false, quads), (true, pixel_list)] {
+                let set = DrawSet::Species(si, kind);
+                push_runs((set, kind, as_pixels), list, eye, (data, out), &mut counts);
             }
         }
     }
@@ -177,9 +217,43 @@ pub(crate) fn collect(
             first: 0,
         });
         counts.points += n as u64;
-        out.push(LodDraw { set: DrawSet::Cell(cd.cell), first: data.len() as u64 - 1, count: 1, max_prefix: n });
+        out.push(LodDraw {
+            set: DrawSet::Cell(cd.cell),
+            first: data.len() as u64 - 1,
+            count: 1,
+            max_prefix: n,
+            pixels: false,
+        });
     }
     counts
+}
+
+/// The draws of one set's `list` (prefixes already within their caps), longest first, in
+/// runs of close prefixes ([`draw_runs`]), their instances appended to `data`.
+fn push_runs(
+    (set, kind, pixels): (DrawSet, SetKind, bool),
+    mut list: Vec<Entry>,
+    eye: Vec3,
+    (data, out): (&mut Vec<GpuLodInstance>, &mut Vec<LodDraw>),
+    counts: &mut BatchCounts,
+) {
+    // Stable: equal counts keep the population's order.
+    list.sort_by_key(|(n, ..)| std::cmp::Reverse(*n));
+    let prefixes: Vec<u32> = list.iter().map(|(n, ..)| *n).collect();
+    let mut start = 0;
+    for (end, max) in draw_runs(&prefixes) {
+        let first = data.len() as u64;
+        for &(n, inst, first_point, _) in &list[start..end] {
+            data.push(lod_instance(inst, eye, (n, first_point), kind));
+            if kind == SetKind::Lines {
+                counts.lines += n as u64;
+            } else {
+                counts.points += n as u64;
+            }
+        }
+        out.push(LodDraw { set, first, count: (end - start) as u64, max_prefix: max, pixels });
+        start = end;
+    }
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use sylva_plants::Optics;
 use sylva_plants::lod_sets::LodSets;
 use sylva_population::FrameDraws;
 
-use self::batch::{BatchCounts, DrawSet, LodDraw};
+use self::batch::{BatchCounts, DrawSet, LodDraw, PixelPoints};
 use self::sets::LodSetsGpu;
 use super::{SHADOW_BIAS, depth_state};
 use crate::gpu_types::{GpuLodInstance, GpuPoint};
@@ -22,6 +22,8 @@ use crate::shaders;
 /// The point and line pipelines, sets and this frame's draws.
 pub(crate) struct PointsPass {
     points_scene: wgpu::RenderPipeline,
+    /// View points that take the least size, as one-pixel point primitives.
+    points_pixels: Option<wgpu::RenderPipeline>,
     lines_scene: wgpu::RenderPipeline,
     points_shadow: wgpu::RenderPipeline,
     lines_shadow: wgpu::RenderPipeline,
@@ -64,11 +66,12 @@ impl PointsPass {
         layouts: &BindLayouts,
         target: wgpu::TextureFormat,
         sets: &[(Option<&LodSets>, Optics, f32)],
-        indexed: bool,
-        vertex_shaded: bool,
+        (indexed, vertex_shaded, pixels): (bool, bool, bool),
         samples: u32,
     ) -> Self {
         let module = shaders::POINTS.module(device);
+        #[allow(non_upper_case_globals)]
+        const Triangles: wgpu::PrimitiveTopology = wgpu::PrimitiveTopology::TriangleList;
         let scene_layout = layouts.pipeline(device, "lod", true, Some(&layouts.lod_set));
         // The shadow pass cannot bind the map it writes: its entry points use only the uniform.
         let shadow_layout = layouts.pipeline(device, "lod shadow", false, Some(&layouts.lod_set));
@@ -84,7 +87,7 @@ impl PointsPass {
         // quads. (The shadow entry point ignores VERTEX_SHADED.)
         let tri_constants = [("QUAD_VERTICES", 3.0), constants[1]];
         let tri_options = wgpu::PipelineCompilationOptions { constants: &tri_constants, ..Default::default() };
-        let pipeline = |vs: &str, shadow: bool| {
+        let pipeline = |vs: &str, shadow: bool, topology: wgpu::PrimitiveTopology| {
             let options = if vs.starts_with("vs_points") { tri_options.clone() } else { options.clone() };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(vs),
@@ -95,7 +98,7 @@ impl PointsPass {
                     compilation_options: options.clone(),
                     buffers: &buffers,
                 },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
                 depth_stencil: Some(depth_state(
                     true,
                     wgpu::CompareFunction::Less,
@@ -114,10 +117,11 @@ impl PointsPass {
             })
         };
         Self {
-            points_scene: pipeline("vs_points", false),
-            lines_scene: pipeline("vs_lines", false),
-            points_shadow: pipeline("vs_points_shadow", true),
-            lines_shadow: pipeline("vs_lines_shadow", true),
+            points_scene: pipeline("vs_points", false, Triangles),
+            points_pixels: pixels.then(|| pipeline("vs_points_pixel", false, wgpu::PrimitiveTopology::PointList)),
+            lines_scene: pipeline("vs_lines", false, Triangles),
+            points_shadow: pipeline("vs_points_shadow", true, Triangles),
+            lines_shadow: pipeline("vs_lines_shadow", true, Triangles),
             sets: LodSetsGpu::new(device, &layouts.lod_set, sets),
             instances: InstanceChunks::new(device, "lod instances"),
             frame: 0,
@@ -139,12 +143,13 @@ impl PointsPass {
         self.instances.set_per_chunk(n);
     }
 
-    /// Builds and uploads this frame's draws for the view and the shadow casters of each
-    /// cascade drawn, and the sets' materials for its settings.
+    /// Builds and uploads this frame's draws for the view (whose pixels span `pixel_angle`
+    /// radians) and the shadow casters of each cascade drawn, and the sets' materials for
+    /// its settings.
     pub(crate) fn prepare(
         &mut self,
         gpu: (&wgpu::Device, &wgpu::Queue),
-        settings: &FrameSettings,
+        (settings, pixel_angle): (&FrameSettings, f32),
         visible: &FrameDraws,
         casters: &[&FrameDraws],
     ) -> PointCounts {
@@ -154,14 +159,15 @@ impl PointsPass {
         self.sets.update(queue, settings);
         let mut data = Vec::new();
         let mut main = Vec::new();
+        let pixels = self.points_pixels.as_ref().map(|_| PixelPoints { pixel_angle });
         let mut shadow = Vec::with_capacity(casters.len());
         let mut counts = PointCounts {
-            main: batch::collect(&mut self.sets, visible, eye, Some(self.frame), &mut data, &mut main),
+            main: batch::collect(&mut self.sets, visible, (eye, pixels), Some(self.frame), &mut data, &mut main),
             ..Default::default()
         };
         for c in casters {
             let mut draws = Vec::new();
-            let n = batch::collect(&mut self.sets, c, eye, None, &mut data, &mut draws);
+            let n = batch::collect(&mut self.sets, c, (eye, None), None, &mut data, &mut draws);
             (counts.shadow.points, counts.shadow.lines) =
                 (counts.shadow.points + n.points, counts.shadow.lines + n.lines);
             shadow.push(draws);
@@ -197,6 +203,10 @@ impl PointsPass {
             };
             let Some(set) = set else { continue };
             let pipeline = match (d.is_lines(), shadow) {
+                (false, false) if d.pixels => match &self.points_pixels {
+                    Some(p) => p,
+                    None => continue,
+                },
                 (false, false) => &self.points_scene,
                 (true, false) => &self.lines_scene,
                 (false, true) => &self.points_shadow,
@@ -211,7 +221,9 @@ impl PointsPass {
             let tri = !d.is_lines();
             for (slice, n) in self.instances.pieces(d.first, d.count) {
                 pass.set_vertex_buffer(0, slice);
-                if tri {
+                if d.pixels {
+                    pass.draw(0..d.max_prefix, 0..n);
+                } else if tri {
                     pass.draw(0..d.max_prefix * 3, 0..n);
                 } else if self.indexed {
                     pass.draw_indexed(0..d.max_prefix * 6, 0, 0..n);

@@ -29,6 +29,9 @@ fn gpu_line(l: &LodLine) -> GpuLine {
 pub(crate) struct SetGpu {
     pub(crate) bind: wgpu::BindGroup,
     pub(crate) len: u32,
+    /// Side of its points' quads in model space, before an instance's scales (0: lines, or
+    /// a far cell's merged points, whose sizes vary).
+    pub(crate) point_size: f32,
     material: Option<SetMaterial>,
 }
 
@@ -107,25 +110,27 @@ impl LodSetsGpu {
         let init = |label: &str, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
-        let make_set =
-            |bytes: &[u8], len: usize, is_lines: bool, material: MaterialUniform, optics: Optics, label: &str| {
-                if len == 0 {
-                    return None;
-                }
-                let data = init(label, bytes, wgpu::BufferUsages::STORAGE);
-                let mat = init(
-                    label,
-                    bytemuck::bytes_of(&material),
-                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                );
-                let (pts, lns) = if is_lines { (&dummy, &data) } else { (&data, &dummy) };
-                let bind = bind(device, layout, &mat, pts, lns, label);
-                Some(SetGpu {
-                    bind,
-                    len: len as u32,
-                    material: Some(SetMaterial { buffer: mat, uniform: material, optics }),
-                })
-            };
+        let make_set = |bytes: &[u8],
+                        (len, point_size): (usize, f32),
+                        is_lines: bool,
+                        material: MaterialUniform,
+                        optics: Optics,
+                        label: &str| {
+            if len == 0 {
+                return None;
+            }
+            let data = init(label, bytes, wgpu::BufferUsages::STORAGE);
+            let mat =
+                init(label, bytemuck::bytes_of(&material), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let (pts, lns) = if is_lines { (&dummy, &data) } else { (&data, &dummy) };
+            let bind = bind(device, layout, &mat, pts, lns, label);
+            Some(SetGpu {
+                bind,
+                len: len as u32,
+                point_size,
+                material: Some(SetMaterial { buffer: mat, uniform: material, optics }),
+            })
+        };
         let species = sets
             .iter()
             .map(|(s, optics, knee)| {
@@ -145,15 +150,29 @@ impl LodSetsGpu {
                 SpeciesSets {
                     organ: make_set(
                         bytemuck::cast_slice(&organ),
-                        s.organ_points.len(),
+                        (s.organ_points.len(), s.organ_point_size),
                         false,
                         organ_mat,
                         *optics,
                         "organ points",
                     ),
                     organ_chunks,
-                    stem: make_set(bytemuck::cast_slice(&stem), stem.len(), false, plain_mat, *optics, "stem points"),
-                    lines: make_set(bytemuck::cast_slice(&lines), lines.len(), true, plain_mat, *optics, "lines"),
+                    stem: make_set(
+                        bytemuck::cast_slice(&stem),
+                        (stem.len(), s.stem_point_size),
+                        false,
+                        plain_mat,
+                        *optics,
+                        "stem points",
+                    ),
+                    lines: make_set(
+                        bytemuck::cast_slice(&lines),
+                        (lines.len(), 0.0),
+                        true,
+                        plain_mat,
+                        *optics,
+                        "lines",
+                    ),
                 }
             })
             .collect();
@@ -211,7 +230,7 @@ impl LodSetsGpu {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let bind = bind(device, &self.layout, &self.cell_material, &data, &self.dummy, "cell");
-        let set = SetGpu { bind, len: points.len() as u32, material: None };
+        let set = SetGpu { bind, len: points.len() as u32, point_size: 0.0, material: None };
         self.cell_bytes += bytes;
         if let Some(old) = self.cells.insert(cell, CellGpu { set, origin, last_used: frame, bytes }) {
             self.cell_bytes -= old.bytes;
