@@ -250,30 +250,34 @@ impl PlantIndex {
         Ok(out)
     }
 
-    /// Builds the BVH again over every live slot, keeping the slots.
+    /// Builds the BVH again over every live slot, keeping the slots: its primitives are the
+    /// live slots alone. Free slots entered once as points at one live plant's centre, then
+    /// left again; after a stream released cells behind the walker there were thousands,
+    /// all at one place, and the build over 75,000 plants took 80–300 ms instead of 23
+    /// (the 10 M forest's slowest frames).
     fn rebuild_bvh(&mut self) {
-        if self.is_empty() {
+        let live: Vec<u32> =
+            (0..self.spheres.len() as u32).filter(|&i| self.spheres[i as usize].w.is_finite()).collect();
+        if live.is_empty() {
             self.bvh = Bvh2::default();
             return;
         }
-        // Free slots enter as a point at a live plant's centre and leave again at once, so
-        // that primitive ids stay the slots.
-        let live = self.spheres.iter().copied().find(|s| s.w.is_finite()).unwrap_or(Vec4::ZERO);
-        let aabbs: Vec<Aabb> = self
-            .spheres
-            .iter()
-            .enumerate()
-            .map(
-                |(i, &s)| {
-                    if s.w.is_finite() { build_aabb(s, i as u32) } else { sphere_aabb(live.truncate().extend(0.0)) }
-                },
-            )
-            .collect();
+        let aabbs: Vec<Aabb> = live.iter().map(|&slot| build_aabb(self.spheres[slot as usize], slot)).collect();
         let mut t = std::time::Duration::ZERO;
-        self.bvh = obvhs::bvh2::builder::build_bvh2(&aabbs, obvhs::BvhBuildParams::fast_build(), &mut t);
-        for &slot in &self.free {
-            self.bvh.remove_primitive(slot);
+        let mut bvh = obvhs::bvh2::builder::build_bvh2(&aabbs, obvhs::BvhBuildParams::fast_build(), &mut t);
+        // The builder numbers primitives by their place in `aabbs`: back to slots, and the
+        // map from slots to leaves (insertion and removal read it) over every slot.
+        for p in bvh.primitive_indices.iter_mut().filter(|p| **p != obvhs::INVALID) {
+            *p = live[*p as usize];
         }
+        let mut to_nodes = vec![obvhs::INVALID; self.spheres.len()];
+        for (id, node) in bvh.nodes.iter().enumerate().filter(|(_, n)| n.is_leaf()) {
+            for k in node.first_index..node.first_index + node.prim_count {
+                to_nodes[bvh.primitive_indices[k as usize] as usize] = id as u32;
+            }
+        }
+        bvh.primitives_to_nodes = to_nodes;
+        self.bvh = bvh;
     }
 
     /// Fells a plant: removes it from the population and the index. False if it was not there.

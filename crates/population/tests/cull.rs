@@ -196,6 +196,54 @@ fn planting_and_felling_keep_the_index_exact() {
     );
 }
 
+/// A stream's batches: many plants felled (their slots free), then a batch large enough to
+/// build the BVH again over the live slots alone, then single plants and fells into that
+/// BVH (which read its map from slots to leaves): the cull stays exact throughout.
+#[test]
+fn a_batch_after_many_fells_rebuilds_the_index_exactly() {
+    let terrain = Terrain::hills(400.0, 4.0, 2, Vec2::ZERO);
+    let info = SpeciesInfo {
+        name: "s".into(),
+        sphere_center: Vec3::new(0.0, 3.0, 0.0),
+        sphere_radius: 4.0,
+        weight: 1.0,
+        scale_range: (0.5, 1.5),
+        form: Default::default(),
+    };
+    let mut pop = Population::new(vec![info]);
+    pop.scatter(&terrain, 6000, 0.0, 4).unwrap();
+    let mut index = PlantIndex::build(&pop);
+    let mut rng = Pcg64Mcg::seed_from_u64(11);
+    let c = cam(Vec3::new(0.0, 3.0, 150.0), Vec3::new(0.0, 3.0, 0.0));
+    let mut all: Vec<_> = pop.world.iter().map(|e| e.entity()).collect();
+    // Felled behind the walker: 4,000 free slots.
+    for e in all.drain(..4000) {
+        assert!(index.fell(&mut pop, e));
+    }
+    let place = |rng: &mut Pcg64Mcg| Transform {
+        position: Vec3::new(rng.random_range(-200.0..200.0), 0.0, rng.random_range(-200.0..200.0)),
+        yaw: 0.0,
+        scale: 1.0,
+        shape: sylva_population::Shape::UNIFORM,
+    };
+    // More than a sixteenth of those indexed: the BVH is built again.
+    let batch: Vec<_> = (0..1500).map(|_| (SpeciesId(0), place(&mut rng))).collect();
+    let mut planted = index.plant_many(&mut pop, &batch, true).unwrap();
+    assert_eq!(index.len(), pop.len());
+    check(&index, &c, "after the rebuild");
+    for round in 0..5 {
+        for _ in 0..30 {
+            planted.push(index.plant(&mut pop, SpeciesId(0), place(&mut rng)).unwrap());
+        }
+        for _ in 0..40 {
+            let e = planted.swap_remove(rng.random_range(0..planted.len()));
+            assert!(index.fell(&mut pop, e));
+        }
+        assert_eq!(index.len(), pop.len());
+        check(&index, &c, &format!("edits after the rebuild, round {round}"));
+    }
+}
+
 /// Plants on one point (an export that replaced missing coordinates by a default) cost the
 /// BVH build what spread plants cost: before the build spread its boxes, 30,000 took 16–22 s
 /// and 1,000,000 over two minutes. The cull stays exact.
