@@ -278,6 +278,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
             // The near field only, as far as the resident scene's plants are loaded.
             frames.index.touch();
             frames.lod.reset_history();
+            fresh_shadows(&mut frames);
             let far = frames.lod.far.take();
             let cam = camera(&loaded, a, i, false);
             draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
@@ -310,6 +311,17 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
 }
 
 /// Mean FLIP of the streamed views against the same views of the scene loaded resident.
+/// Forgets which cascades were crowded (as a fresh renderer knows none): a crowded cascade's
+/// next map takes coarser texels, so the streamed view (after its walk) and the resident
+/// one (after the views before it) would otherwise compare maps of different texels: the
+/// 1 M forest's first view differed by FLIP 0.0125 with the walk's state (its texels
+/// coarser; the resident's map drawn before it knew its casters crowded), 0.0018 without.
+fn fresh_shadows(frames: &mut Frames) {
+    for k in 0..sylva_lighting::cascades::MAX_CASCADES {
+        frames.renderer.set_crowded_casters(k, false);
+    }
+}
+
 fn compare_resident(
     a: &StreamArgs,
     scene: &str,
@@ -328,7 +340,9 @@ fn compare_resident(
         if let Some(r) = reach {
             cam.far = cam.far.min(r as f32);
         }
-        // Two frames: the first draws the cached shadows, as the streamed walk had.
+        // Two frames: the first draws the cached shadows, as the streamed walk had, both
+        // from a fresh renderer's state.
+        fresh_shadows(&mut frames);
         draw_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         let (resident, _) = render_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         let f = crate::image_metrics::flip_mean(img, &resident);
