@@ -37,6 +37,32 @@ fn check(index: &PlantIndex, cam: &Camera, what: &str) -> usize {
     a.len()
 }
 
+/// `n` plants of one species scattered over 400 m of hills.
+fn scattered(n: usize, seed: u64) -> Population {
+    let terrain = Terrain::hills(400.0, 4.0, 2, Vec2::ZERO);
+    let info = SpeciesInfo {
+        name: "s".into(),
+        sphere_center: Vec3::new(0.0, 3.0, 0.0),
+        sphere_radius: 4.0,
+        weight: 1.0,
+        scale_range: (0.5, 1.5),
+        form: Default::default(),
+    };
+    let mut pop = Population::new(vec![info]);
+    pop.scatter(&terrain, n, 0.0, seed).unwrap();
+    pop
+}
+
+/// A plant anywhere within 200 m of the origin, unshaped.
+fn anywhere(rng: &mut Pcg64Mcg) -> Transform {
+    Transform {
+        position: Vec3::new(rng.random_range(-200.0..200.0), 0.0, rng.random_range(-200.0..200.0)),
+        yaw: 0.0,
+        scale: 1.0,
+        shape: sylva_population::Shape::UNIFORM,
+    }
+}
+
 fn cam(eye: Vec3, target: Vec3) -> Camera {
     Camera { eye, target, fov_y_deg: 60.0, aspect: 16.0 / 9.0, near: 0.5, far: 300.0 }
 }
@@ -148,33 +174,14 @@ fn a_million_plants() {
 
 #[test]
 fn planting_and_felling_keep_the_index_exact() {
-    let terrain = Terrain::hills(400.0, 4.0, 2, Vec2::ZERO);
-    let info = SpeciesInfo {
-        name: "s".into(),
-        sphere_center: Vec3::new(0.0, 3.0, 0.0),
-        sphere_radius: 4.0,
-        weight: 1.0,
-        scale_range: (0.5, 1.5),
-        form: Default::default(),
-    };
-    let mut pop = Population::new(vec![info]);
-    pop.scatter(&terrain, 5000, 0.0, 3).unwrap();
+    let mut pop = scattered(5000, 3);
     let mut index = PlantIndex::build(&pop);
     let mut rng = Pcg64Mcg::seed_from_u64(9);
     let c = cam(Vec3::new(0.0, 3.0, 150.0), Vec3::new(0.0, 3.0, 0.0));
     let mut planted = Vec::new();
     for round in 0..20 {
         for _ in 0..50 {
-            let p = Vec3::new(rng.random_range(-200.0..200.0), 0.0, rng.random_range(-200.0..200.0));
-            planted.push(
-                index
-                    .plant(
-                        &mut pop,
-                        SpeciesId(0),
-                        Transform { position: p, yaw: 0.0, scale: 1.0, shape: sylva_population::Shape::UNIFORM },
-                    )
-                    .unwrap(),
-            );
+            planted.push(index.plant(&mut pop, SpeciesId(0), anywhere(&mut rng)).unwrap());
         }
         for _ in 0..40 {
             let i = rng.random_range(0..planted.len());
@@ -201,17 +208,7 @@ fn planting_and_felling_keep_the_index_exact() {
 /// BVH (which read its map from slots to leaves): the cull stays exact throughout.
 #[test]
 fn a_batch_after_many_fells_rebuilds_the_index_exactly() {
-    let terrain = Terrain::hills(400.0, 4.0, 2, Vec2::ZERO);
-    let info = SpeciesInfo {
-        name: "s".into(),
-        sphere_center: Vec3::new(0.0, 3.0, 0.0),
-        sphere_radius: 4.0,
-        weight: 1.0,
-        scale_range: (0.5, 1.5),
-        form: Default::default(),
-    };
-    let mut pop = Population::new(vec![info]);
-    pop.scatter(&terrain, 6000, 0.0, 4).unwrap();
+    let mut pop = scattered(6000, 4);
     let mut index = PlantIndex::build(&pop);
     let mut rng = Pcg64Mcg::seed_from_u64(11);
     let c = cam(Vec3::new(0.0, 3.0, 150.0), Vec3::new(0.0, 3.0, 0.0));
@@ -220,20 +217,14 @@ fn a_batch_after_many_fells_rebuilds_the_index_exactly() {
     for e in all.drain(..4000) {
         assert!(index.fell(&mut pop, e));
     }
-    let place = |rng: &mut Pcg64Mcg| Transform {
-        position: Vec3::new(rng.random_range(-200.0..200.0), 0.0, rng.random_range(-200.0..200.0)),
-        yaw: 0.0,
-        scale: 1.0,
-        shape: sylva_population::Shape::UNIFORM,
-    };
     // More than a sixteenth of those indexed: the BVH is built again.
-    let batch: Vec<_> = (0..1500).map(|_| (SpeciesId(0), place(&mut rng))).collect();
+    let batch: Vec<_> = (0..1500).map(|_| (SpeciesId(0), anywhere(&mut rng))).collect();
     let mut planted = index.plant_many(&mut pop, &batch, true).unwrap();
     assert_eq!(index.len(), pop.len());
     check(&index, &c, "after the rebuild");
     for round in 0..5 {
         for _ in 0..30 {
-            planted.push(index.plant(&mut pop, SpeciesId(0), place(&mut rng)).unwrap());
+            planted.push(index.plant(&mut pop, SpeciesId(0), anywhere(&mut rng)).unwrap());
         }
         for _ in 0..40 {
             let e = planted.swap_remove(rng.random_range(0..planted.len()));
