@@ -1,32 +1,17 @@
-//! The Sylva application: scenes, frames, figures, benchmarks and output files, around the
-//! crates that do the work. One module per command (`fly`, `view`, `render_cmd`, …); the
-//! benches share the harness in [`bench`], statistics in [`stats`] and image errors in
-//! [`image_metrics`].
+//! The Sylva application: the command line around the frame engine (`sylva_frames`) and
+//! the crates below it. [`cli`] holds the value types and parsers, [`commands`] one module
+//! a command, [`fly`] the fly-through, [`bench`] the benchmarks and their shared harness,
+//! [`report`] statistics, plots and image metrics; every file goes through
+//! [`output`], the engine's one writer.
 #![warn(missing_docs)]
 
 pub mod bench;
-pub mod check_model;
-pub mod export_cmd;
-pub mod far_pack;
-pub mod figures;
+pub mod cli;
+pub mod commands;
 pub mod fly;
-pub mod fly_output;
-mod fly_rows;
-pub mod frame;
-pub mod ground;
-pub mod image_metrics;
-pub mod inspect;
-pub mod lsystem_cmd;
-pub mod optics_store;
-pub mod output;
-pub mod plot;
-pub mod reference_cmd;
-pub mod render_cmd;
-pub mod species_cmd;
-pub mod stats;
-pub mod stream;
-pub mod video;
-pub mod view;
+pub mod report;
+
+pub use sylva_frames::output;
 
 /// `println!` through [`output::stdout_line`]: returns `Result<()>` instead of panicking
 /// when standard output fails (a closed pipe, a full device).
@@ -35,165 +20,4 @@ macro_rules! outln {
     ($($t:tt)*) => {
         $crate::output::stdout_line(format_args!($($t)*))
     };
-}
-
-/// On or off, for command-line switches such as `--hdr on|off`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Switch {
-    /// Switched on.
-    On,
-    /// Switched off.
-    Off,
-}
-
-impl Switch {
-    /// Whether it is on.
-    pub fn on(self) -> bool {
-        self == Switch::On
-    }
-}
-
-/// Occlusion by coverage (`LodSettings::occlusion`), for `--occlusion`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Occlusion {
-    /// On where the scene streams (a landscape's dense forests), off for a resident scene.
-    Auto,
-    /// Leave out plants hidden behind the crowns and trunks in front of them, in the view and
-    /// the shadow maps, and the parts of crowns outside the frame or hidden.
-    On,
-    /// Draw every plant in the frustum with the points its size asks for.
-    Off,
-    /// As `on` in the view, but every caster in a shadow map's volume is drawn: the truth
-    /// the shadow maps' occlusion is measured against.
-    View,
-}
-
-impl Occlusion {
-    /// Whether occlusion is on for a scene that streams (`streamed`) or not.
-    pub fn resolve(self, streamed: bool) -> bool {
-        match self {
-            Occlusion::Auto => streamed,
-            Occlusion::On | Occlusion::View => true,
-            Occlusion::Off => false,
-        }
-    }
-
-    /// Whether the shadow maps' casters are occluded where occlusion is on.
-    pub fn casters(self) -> bool {
-        self != Occlusion::View
-    }
-}
-
-/// Streaming of a scene's sources, for `--stream`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum StreamChoice {
-    /// Stream when the sources hold more plants than `[stream] budget`.
-    Auto,
-    /// Stream GeoPackage inventories and areas whatever their size.
-    On,
-    /// Keep every plant resident.
-    Off,
-}
-
-impl StreamChoice {
-    /// The scene loader's mode.
-    pub fn mode(self) -> sylva_scene::StreamMode {
-        match self {
-            StreamChoice::Auto => sylva_scene::StreamMode::Auto,
-            StreamChoice::On => sylva_scene::StreamMode::On,
-            StreamChoice::Off => sylva_scene::StreamMode::Off,
-        }
-    }
-}
-
-/// Frames a TAA still is drawn over: a jitter cycle, so that every offset contributes.
-pub const TAA_STILL_FRAMES: usize = 16;
-
-/// Anti-aliasing of the frame, for `--aa`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Aa {
-    /// One sample per pixel, alpha test by discard.
-    None,
-    /// 2× MSAA with alpha-to-coverage.
-    Msaa2,
-    /// 4× MSAA with alpha-to-coverage.
-    Msaa4,
-    /// 8× MSAA with alpha-to-coverage.
-    Msaa8,
-    /// Temporal: a jittered projection, the history reprojected by depth and clamped to
-    /// the neighbourhood. A still converges over 16 frames.
-    Taa,
-}
-
-impl Aa {
-    /// Samples per pixel.
-    pub fn samples(self) -> u32 {
-        match self {
-            Aa::None => 1,
-            Aa::Msaa2 => 2,
-            Aa::Msaa4 => 4,
-            Aa::Msaa8 => 8,
-            Aa::Taa => 1,
-        }
-    }
-
-    /// Whether it is temporal.
-    pub fn temporal(self) -> bool {
-        self == Aa::Taa
-    }
-
-    /// Frames a still is accumulated over (one for a method without history).
-    pub fn still_frames(self) -> usize {
-        if self.temporal() { TAA_STILL_FRAMES } else { 1 }
-    }
-}
-
-/// Checks a vertical field of view in degrees, for every command that takes one (below a
-/// tenth of a degree the projection degenerates to a flat frame).
-pub fn check_fov(fov: f32, what: &str) -> anyhow::Result<()> {
-    anyhow::ensure!((0.1..=179.0).contains(&fov), "{what} {fov}: must be in 0.1..179 degrees");
-    Ok(())
-}
-
-/// Checks a sun (azimuth, elevation) in degrees: finite, elevation within −90..90, as scene
-/// files require.
-pub fn check_sun(sun: (f32, f32), what: &str) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        sun.0.is_finite() && (-90.0..=90.0).contains(&sun.1),
-        "{what} {},{}: the elevation must lie in -90..90 degrees",
-        sun.0,
-        sun.1
-    );
-    Ok(())
-}
-
-/// Parses `A,B` into two finite numbers (for command-line arguments).
-pub fn parse_pair_arg(s: &str) -> Result<(f32, f32), String> {
-    let v = parse_numbers(s)?;
-    match v[..] {
-        [a, b] => Ok((a, b)),
-        _ => Err(format!("`{s}`: expected two finite numbers like 135,35")),
-    }
-}
-
-/// Parses `X,Y,Z` into a vector of three finite numbers (for command-line arguments).
-pub fn parse_vec3_arg(s: &str) -> Result<glam::Vec3, String> {
-    let v = parse_numbers(s)?;
-    match v[..] {
-        [x, y, z] => Ok(glam::Vec3::new(x, y, z)),
-        _ => Err(format!("`{s}`: expected three finite numbers like 0,1.7,80")),
-    }
-}
-
-fn parse_numbers(s: &str) -> Result<Vec<f32>, String> {
-    let v: Vec<f32> =
-        s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
-    if v.iter().all(|x| x.is_finite()) { Ok(v) } else { Err(format!("`{s}`: numbers must be finite")) }
-}
-
-/// Threads loading stream cells (in `fly`, the benches and the far field's build): one core
-/// is the frame loop's and the software rasteriser's.
-pub fn stream_threads() -> usize {
-    std::thread::available_parallelism().map_or(2, |n| n.get().saturating_sub(1).clamp(2, 8))
 }

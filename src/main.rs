@@ -20,11 +20,11 @@ enum Command {
     /// Walk the camera path through a scene (headless): frames, frame times, report, plot, trace.
     Fly(sylva::fly::FlyArgs),
     /// Interactive window: WASD + mouse-look, arrows move the sun, 1–9 effects, +/− quality.
-    View(sylva::view::ViewArgs),
+    View(sylva::commands::view::ViewArgs),
     /// Render one frame of the default scene (terrain, plants, sky) to a PNG.
-    Render(sylva::render_cmd::RenderArgs),
+    Render(sylva::commands::render::RenderArgs),
     /// Derive an L-system, interpret it with the 3D turtle and print counts as JSON.
-    Lsystem(sylva::lsystem_cmd::LsystemArgs),
+    Lsystem(sylva::commands::lsystem::LsystemArgs),
     /// Render the lighting model's figure sequence on one plant (one PNG per figure).
     Figures {
         /// Output folder.
@@ -56,10 +56,10 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Eye X,Y,Z.
-        #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
+        #[arg(long, value_parser = sylva::cli::parse_vec3_arg, allow_hyphen_values = true)]
         eye: Vec3,
         /// Target X,Y,Z.
-        #[arg(long, value_parser = sylva::parse_vec3_arg, allow_hyphen_values = true)]
+        #[arg(long, value_parser = sylva::cli::parse_vec3_arg, allow_hyphen_values = true)]
         target: Vec3,
         /// Vertical field of view in degrees.
         #[arg(long, default_value_t = DEFAULT_FOV_DEG)]
@@ -78,7 +78,7 @@ enum Command {
         json: PathBuf,
     },
     /// Ray-traced sun visibility through one plant against the renderer's model; fits the falloff.
-    Reference(sylva::reference_cmd::ReferenceArgs),
+    Reference(sylva::commands::reference::ReferenceArgs),
     /// Load a glTF model as the renderer would; print a one-line summary or one error line.
     CheckModel {
         /// The `.gltf` or `.glb` file.
@@ -121,7 +121,7 @@ enum SceneCommand {
         json: PathBuf,
     },
     /// Write the planted landscape as one glTF: terrain, species meshes, plants as instances.
-    Export(sylva::export_cmd::ExportArgs),
+    Export(sylva::commands::export::ExportArgs),
     /// Build a streamed scene's far-field cache (SCENE.sylva-far beside it) now, with a
     /// progress bar: every streamed plant read once (a start builds it when missing or stale).
     Pack {
@@ -132,8 +132,8 @@ enum SceneCommand {
         #[arg(long)]
         force: bool,
         /// Whether the scene streams (as `fly --stream`: `auto` past its `[stream] budget`).
-        #[arg(long, value_enum, default_value_t = sylva::StreamChoice::Auto)]
-        stream: sylva::StreamChoice,
+        #[arg(long, value_enum, default_value_t = sylva::cli::StreamChoice::Auto)]
+        stream: sylva::cli::StreamChoice,
     },
 }
 
@@ -181,12 +181,13 @@ fn clip(s: &str, max: usize) -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    sylva::report::progress::show_engine_progress();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of a pipe went away (`| head`): stop quietly, as if by SIGPIPE.
         Err(e) if e.downcast_ref::<sylva::output::StdoutClosed>().is_some() => ExitCode::from(141),
-        Err(e) if e.downcast_ref::<sylva::fly_output::Interrupted>().is_some() => {
-            let i = e.downcast_ref::<sylva::fly_output::Interrupted>().copied();
+        Err(e) if e.downcast_ref::<sylva::fly::output::Interrupted>().is_some() => {
+            let i = e.downcast_ref::<sylva::fly::output::Interrupted>().copied();
             eprintln!("sylva: {e}");
             ExitCode::from(i.map_or(130, |i| i.code))
         }
@@ -207,30 +208,30 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Fly(a) => sylva::fly::fly(&a),
-        Command::CheckModel { file, parts } => sylva::check_model::check_model(&file, &parts),
-        Command::Reference(a) => sylva::reference_cmd::reference(&a),
-        Command::View(a) => sylva::view::view(a),
-        Command::Render(a) => sylva::render_cmd::render(&a),
-        Command::Lsystem(a) => sylva::lsystem_cmd::lsystem(&a),
+        Command::CheckModel { file, parts } => sylva::commands::check_model::check_model(&file, &parts),
+        Command::Reference(a) => sylva::commands::reference::reference(&a),
+        Command::View(a) => sylva::commands::view::view(a),
+        Command::Render(a) => sylva::commands::render::render(&a),
+        Command::Lsystem(a) => sylva::commands::lsystem::lsystem(&a),
         Command::Figures { out, species, size } => {
-            for f in sylva::figures::render_figures(&out, &species, size)? {
+            for f in sylva::commands::figures::render_figures(&out, &species, size)? {
                 sylva::outln!("{}", out.join(f).display())?;
             }
             Ok(())
         }
         Command::Scene { command: SceneCommand::Dump { scene, plants, seed, json } } => {
-            sylva::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
+            sylva::commands::inspect::scene_dump(scene.as_deref(), plants, seed, &json)
         }
-        Command::Scene { command: SceneCommand::Export(a) } => sylva::export_cmd::export(&a),
+        Command::Scene { command: SceneCommand::Export(a) } => sylva::commands::export::export(&a),
         Command::Scene { command: SceneCommand::Pack { scene, force, stream } } => {
-            sylva::far_pack::pack(&scene, force, stream.mode())
+            sylva::commands::pack::pack(&scene, force, stream)
         }
         Command::Scene { command: SceneCommand::Info { scene, plants } } => {
-            sylva::inspect::scene_info(scene.as_deref(), plants)
+            sylva::commands::inspect::scene_info(scene.as_deref(), plants)
         }
         Command::Cull { plants, seed, eye, target, fov, aspect, near, far, json } => {
-            let c = sylva::inspect::CullCamera { eye, target, fov, aspect, near, far };
-            sylva::inspect::cull(plants, seed, &c, &json)
+            let c = sylva::commands::cull::CullCamera { eye, target, fov, aspect, near, far };
+            sylva::commands::cull::cull(plants, seed, &c, &json)
         }
         Command::Bench { command } => match command {
             BenchCommand::Effects(a) => sylva::bench::effects::effects(&a),
@@ -243,8 +244,8 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Stream(a) => sylva::bench::stream::stream(&a),
         },
         Command::Species { command } => match command {
-            SpeciesCommand::Export { out } => sylva::species_cmd::export_species(&out),
-            SpeciesCommand::List => sylva::species_cmd::list_species(),
+            SpeciesCommand::Export { out } => sylva::commands::species::export_species(&out),
+            SpeciesCommand::List => sylva::commands::species::list_species(),
         },
     }
 }

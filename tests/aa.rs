@@ -4,9 +4,9 @@
 //! supersampled truth than the aliased frame, and so do the frames of a walk (the history
 //! follows the camera instead of smearing).
 
-use sylva::Aa;
-use sylva::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use sylva::image_metrics::{box_down, flip_mean};
+use sylva::cli::Aa;
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
+use sylva::report::image_metrics::{box_down, flip_mean};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
@@ -54,7 +54,7 @@ fn walk_with(
 }
 
 fn change(frames: &[image::RgbaImage]) -> f64 {
-    let d: f64 = frames.windows(2).map(|w| sylva::image_metrics::mean_abs(&w[0], &w[1])).sum();
+    let d: f64 = frames.windows(2).map(|w| sylva::report::image_metrics::mean_abs(&w[0], &w[1])).sum();
     d / (frames.len() - 1) as f64
 }
 
@@ -77,7 +77,7 @@ fn msaa_is_opaque_and_shimmers_less() {
     assert_ne!(msaa, none);
     // Shimmer: the frame-to-frame change beyond a 4×4 supersampled truth's (the motion).
     let truth: Vec<_> =
-        walk(&gpu, &scene, W * 4, H * 4, 1, 6).unwrap().iter().map(|f| sylva::image_metrics::box_down(f, 4)).collect();
+        walk(&gpu, &scene, W * 4, H * 4, 1, 6).unwrap().iter().map(|f| sylva::report::image_metrics::box_down(f, 4)).collect();
     let ct = change(&truth);
     let (cn, cm) = (change(&walk(&gpu, &scene, W, H, 1, 6).unwrap()), change(&walk(&gpu, &scene, W, H, 4, 6).unwrap()));
     eprintln!("frame-to-frame change along the walk: truth {ct:.3}, none {cn:.3}, msaa4 {cm:.3}");
@@ -92,7 +92,7 @@ fn taa_comes_closer_to_the_truth_still_and_walking() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
     let scene = Scene::default_scene(1500, 1).unwrap();
     let lod = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
-    let config = |w: u32, h: u32, aa: Aa| FramesConfig::new(w, h).lod(lod(h)).aa(aa);
+    let config = |w: u32, h: u32, aa: Aa| FramesConfig::new(w, h).lod(lod(h)).antialias(aa.samples(), aa.temporal());
     let n = 6;
     let truth: Vec<_> =
         walk_with(&gpu, &scene, config(W * 4, H * 4, Aa::None), n, 1).unwrap().iter().map(|f| box_down(f, 4)).collect();

@@ -2,7 +2,7 @@
 //! path, and frames 0, 60 and 90 (of the default 120) are not mostly plant.
 
 use glam::Vec2;
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{CameraPath, Transform};
 use sylva_scene::{DEFAULT_CLEARANCE, Scene};

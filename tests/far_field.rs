@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use sylva::far_pack::{FarPack, open_or_build, pack_key, pack_path};
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::far_pack::{FarPack, open_or_build, pack_key, pack_path};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::is_far_node;
 use sylva_scene::{LoadedScene, StreamMode};
@@ -77,7 +77,7 @@ fn the_cache_holds_every_streamed_plant_the_same_whoever_builds_it() {
     assert!(field.nodes().iter().any(|n| n.level >= 3), "a quadtree over the cells");
     for (k, n) in field.nodes().iter().enumerate() {
         let (o, pts) = pack.points(k).unwrap();
-        assert!(!pts.is_empty() && pts.len() <= sylva::far_pack::NODE_POINTS);
+        assert!(!pts.is_empty() && pts.len() <= sylva_frames::far_pack::NODE_POINTS);
         for p in &pts {
             let w = Vec3::from(p.position) + o;
             let slack = (n.bounds.1 - n.bounds.0) / 65535.0 + 1e-3;
@@ -181,8 +181,8 @@ fn the_far_field_is_drawn_beyond_the_reach() {
         let mut loaded = load(&scene);
         let cfg = FramesConfig::new(320, 180).cell_size(loaded.cell_size);
         let mut frames = Frames::new(&gpu, &loaded.scene, &cfg).unwrap();
-        let mut s = sylva::stream::start_stream(&loaded, &mut frames, Some(&scene), far).unwrap().unwrap();
-        assert_eq!(frames.lod.far.is_some(), far);
+        let mut s = sylva_frames::stream::start_stream(&loaded, &mut frames, Some(&scene), far).unwrap().unwrap();
+        assert_eq!(frames.far_field().is_some(), far);
         // From the terrain's south-west corner, 30 m up, across it.
         let (c, h) = (loaded.scene.terrain.center, loaded.scene.terrain.half_extent());
         let ground = loaded.scene.terrain.height(c.x - h.x + 5.0, c.y + h.y - 5.0);
@@ -194,14 +194,14 @@ fn the_far_field_is_drawn_beyond_the_reach() {
             near: 0.3,
             far: 600.0,
         };
-        let cam = sylva::stream::stream_camera(&loaded, far, cam);
+        let cam = sylva_frames::stream::stream_camera(&loaded, far, cam);
         s.fill(&mut frames, &mut loaded.scene.population, glam::Vec2::new(cam.eye.x, cam.eye.z)).unwrap();
         let settings = FrameSettings::daylight(cam, FrameSettings::sun_direction(200.0, 35.0));
         let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &settings).unwrap();
-        let far_cells: Vec<_> = frames.visible.cells.iter().filter(|c| is_far_node(c.cell)).collect();
+        let far_cells: Vec<_> = frames.visible().cells.iter().filter(|c| is_far_node(c.cell)).collect();
         if far {
             assert!(far_cells.len() >= 4, "{} far-field nodes drawn", far_cells.len());
-            let field = frames.lod.far.as_ref().unwrap();
+            let field = frames.far_field().unwrap();
             for c in &far_cells {
                 let n = field.node(c.cell).unwrap();
                 let p = glam::Vec2::new(cam.eye.x, cam.eye.z);
@@ -213,10 +213,10 @@ fn the_far_field_is_drawn_beyond_the_reach() {
         }
         images.push(img);
     }
-    let flip = sylva::image_metrics::flip_mean(&images[0], &images[1]);
+    let flip = sylva::report::image_metrics::flip_mean(&images[0], &images[1]);
     eprintln!("FLIP {flip:.4} between the frames with and without the far field");
     assert!(flip > 0.01, "the far field changes nothing in the frame (FLIP {flip})");
-    let side = sylva::image_metrics::side_by_side(&images[0], &images[1]);
+    let side = sylva::report::image_metrics::side_by_side(&images[0], &images[1]);
     side.save(std::env::temp_dir().join("sylva-far-field-on-off.png")).ok();
     std::fs::remove_dir_all(&dir).ok();
 }

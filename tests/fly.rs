@@ -16,15 +16,15 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         effects: "all".into(),
         quality: 1.0,
         no_frames: false,
-        hdr: sylva::Switch::On,
-        shadow_cache: sylva::Switch::On,
-        occlusion: sylva::Occlusion::Auto,
-        aa: sylva::Aa::None,
-        ground: sylva::Switch::On,
+        hdr: sylva::cli::Switch::On,
+        shadow_cache: sylva::cli::Switch::On,
+        occlusion: sylva::cli::Occlusion::Auto,
+        aa: sylva::cli::Aa::None,
+        ground: sylva::cli::Switch::On,
         video: None,
         fps: 30,
-        stream: sylva::StreamChoice::Auto,
-        far: sylva::Switch::On,
+        stream: sylva::cli::StreamChoice::Auto,
+        far: sylva::cli::Switch::On,
     }
 }
 
@@ -101,15 +101,15 @@ builtin = "bush"
     std::fs::write(&scene, text).unwrap();
     // Streamed and resident draw the same frames with occlusion off and on (`auto` turns it
     // on for the streamed one only, so both are named).
-    for occlusion in [sylva::Occlusion::Off, sylva::Occlusion::On] {
+    for occlusion in [sylva::cli::Occlusion::Off, sylva::cli::Occlusion::On] {
         let mut frames = Vec::new();
-        for (name, stream) in [("resident", sylva::StreamChoice::Off), ("streamed", sylva::StreamChoice::On)] {
+        for (name, stream) in [("resident", sylva::cli::StreamChoice::Off), ("streamed", sylva::cli::StreamChoice::On)] {
             let out = dir.join(format!("{name}-{occlusion:?}"));
             let mut a = args(out.clone(), Some(scene.clone()));
             a.stream = stream;
             a.occlusion = occlusion;
             // The near field compared: the resident view ends at the reach as well.
-            a.far = sylva::Switch::Off;
+            a.far = sylva::cli::Switch::Off;
             fly(&a).unwrap();
             let report: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
@@ -121,7 +121,7 @@ builtin = "bush"
             );
         }
         for (i, (a, b)) in frames[0].iter().zip(&frames[1]).enumerate() {
-            let flip = sylva::image_metrics::flip_mean(a, b);
+            let flip = sylva::report::image_metrics::flip_mean(a, b);
             eprintln!("occlusion {occlusion:?}, frame {i}: FLIP {flip:.4} resident against streamed");
             assert!(
                 flip <= 0.01,

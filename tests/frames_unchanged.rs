@@ -10,8 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
-use sylva::frame::{Frames, FramesConfig};
-use sylva::image_metrics::flip_mean;
+use sylva_frames::{Frames, FramesConfig};
+use sylva::report::image_metrics::flip_mean;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_scene::{STILL_SUN, Scene};
 
@@ -34,7 +34,7 @@ fn default_frame(gpu: &Gpu) -> RgbaImage {
     let camera = scene.default_view(W as f32 / H as f32);
     let settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1));
     let mut frames = Frames::new(gpu, &scene, &FramesConfig::new(W, H)).unwrap();
-    sylva::frame::render_frame(gpu, &mut frames, &scene, &settings).unwrap().0
+    sylva_frames::render_frame(gpu, &mut frames, &scene, &settings).unwrap().0
 }
 
 /// Compares each (name, image) with its golden; returns the failures.
@@ -71,7 +71,7 @@ fn default_frame_and_figures_match_the_goldens() {
     let adapter = format!("{} on {cpu}", gpu.describe().trim());
     let mut images = vec![("default_320x180.png".to_string(), default_frame(&gpu))];
     let dir = std::env::temp_dir().join(format!("sylva-figures-{}", std::process::id()));
-    for file in sylva::figures::render_figures(&dir, "broadleaf", FIGURE_SIZE).unwrap() {
+    for file in sylva::commands::figures::render_figures(&dir, "broadleaf", FIGURE_SIZE).unwrap() {
         let img = image::open(dir.join(&file)).unwrap().to_rgba8();
         images.push((file, img));
     }

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use glam::Vec3;
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::gpu_types::{GpuBlade, GpuLineBlade};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Frustum;
@@ -19,7 +19,7 @@ const H: u32 = 180;
 fn setup(ground: bool) -> (Gpu, Scene, Frames, FrameSettings) {
     let scene = Scene::default_scene(300, 3).unwrap();
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let config = FramesConfig::new(W, H).aa(sylva::Aa::None).ground(ground);
+    let config = FramesConfig::new(W, H).antialias(sylva::cli::Aa::None.samples(), sylva::cli::Aa::None.temporal()).ground(ground);
     let frames = Frames::new(&gpu, &scene, &config).unwrap();
     let camera = scene.default_view(W as f32 / H as f32);
     let sun = FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1);
@@ -38,9 +38,9 @@ type RefBlade = (Vec3, u8, f32, f32);
 
 /// What the CPU reference says the frame draws, as polygons and as lines.
 fn reference(frames: &Frames, s: &FrameSettings) -> (Vec<RefBlade>, Vec<RefBlade>) {
-    let g = frames.ground.as_ref().unwrap();
+    let g = frames.ground().unwrap();
     let covers = g.covers();
-    let draws = &frames.visible.ground;
+    let draws = &frames.visible().ground;
     let cam = s.camera;
     let planes = Frustum::from_view_projection(cam.projection() * cam.view_rotation()).planes;
     let (mut polygons, mut lines) = (Vec::new(), Vec::new());
@@ -133,7 +133,7 @@ fn f16(h: u16) -> f32 {
 fn gpu_blades_are_the_cpu_reference() {
     let (gpu, scene, mut frames, s) = setup(true);
     render_frame(&gpu, &mut frames, &scene, &s).unwrap();
-    let (polygons, lines) = frames.renderer.ground_lists(&gpu).unwrap();
+    let (polygons, lines) = frames.renderer().ground_lists(&gpu).unwrap();
     let (cpu_polygons, cpu_lines) = reference(&frames, &s);
     let eye = s.camera.eye;
     let as_rows = |b: &[GpuBlade]| b.iter().map(|b| (Vec3::from(b.base), b.shape)).collect::<Vec<_>>();
@@ -154,7 +154,7 @@ fn gpu_blades_are_the_cpu_reference() {
 fn the_same_frame_draws_the_same_blades() {
     let (gpu, scene, mut frames, s) = setup(true);
     let sorted = |frames: &Frames| {
-        let (p, l) = frames.renderer.ground_lists(&gpu).unwrap();
+        let (p, l) = frames.renderer().ground_lists(&gpu).unwrap();
         let mut p: Vec<[u32; 4]> =
             p.iter().map(|b| [b.base[0].to_bits(), b.base[1].to_bits(), b.base[2].to_bits(), b.shape]).collect();
         let mut l: Vec<[u32; 8]> = l
@@ -185,12 +185,12 @@ fn the_same_frame_draws_the_same_blades() {
 fn ground_off_draws_no_blades_and_leaves_the_terrain_as_painted() {
     let (gpu, scene, mut frames, s) = setup(false);
     let (_, stats) = render_frame(&gpu, &mut frames, &scene, &s).unwrap();
-    assert!(frames.ground.is_none());
+    assert!(frames.ground().is_none());
     assert_eq!(stats.ground_candidates, 0);
-    assert_eq!(frames.renderer.ground_blades(&gpu).unwrap(), (0, 0));
+    assert_eq!(frames.renderer().ground_blades(&gpu).unwrap(), (0, 0));
     let (gpu, scene, mut on, s) = setup(true);
     let (_, stats) = render_frame(&gpu, &mut on, &scene, &s).unwrap();
-    let (p, l) = on.renderer.ground_blades(&gpu).unwrap();
+    let (p, l) = on.renderer().ground_blades(&gpu).unwrap();
     assert!(
         stats.ground_candidates >= p + l && p > 0 && l > p,
         "{p} polygons, {l} lines of {}",

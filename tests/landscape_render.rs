@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_scene::{LoadedScene, parse_scene};
 

@@ -3,7 +3,7 @@
 //! below the horizon leaves ambient light only.
 
 use glam::{Vec2, Vec3};
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, Terrain};
@@ -43,7 +43,6 @@ fn render(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
 /// The 8-bit path: for tests about geometry and shadows, not tone mapping.
 fn render_ldr(gpu: &Gpu, s: &Scene, set: &FrameSettings) -> image::RgbaImage {
     let mut r = Frames::new(gpu, s, &FramesConfig::new(W, H).hdr(false)).unwrap();
-    r.lod.settings.viewport_height = H as f32;
     render_frame(gpu, &mut r, s, set).unwrap().0
 }
 
@@ -117,13 +116,13 @@ fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
     let gpu = Gpu::headless().unwrap();
     let s = scene(Vec2::ZERO, 4.0, 400);
     let mut frames = Frames::new(&gpu, &s, &FramesConfig::new(W, H)).unwrap();
-    assert!(frames.renderer.is_hdr());
+    assert!(frames.renderer().is_hdr());
     for el in [-3.0, 0.5, 5.0, 35.0, 90.0] {
         let set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, el));
         let (img, _) = render_frame(&gpu, &mut frames, &s, &set).unwrap();
-        let hdr = frames.renderer.read_hdr(&gpu).unwrap().unwrap();
+        let hdr = frames.renderer().read_hdr(&gpu).unwrap().unwrap();
         assert!(hdr.iter().all(|v| v.is_finite()), "NaN or Inf in the HDR frame at {el}°");
-        let e = frames.renderer.exposure(&gpu).unwrap().unwrap();
+        let e = frames.renderer().exposure(&gpu).unwrap().unwrap();
         assert!(e.is_finite() && e > 0.0);
         let mean =
             img.pixels().map(|p| 0.2126 * p.0[0] as f64 + 0.7152 * p.0[1] as f64 + 0.0722 * p.0[2] as f64).sum::<f64>()
@@ -136,7 +135,7 @@ fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
     let mut set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, 35.0));
     set.exposure = Some(0.5);
     render_frame(&gpu, &mut frames, &s, &set).unwrap();
-    assert_eq!(frames.renderer.exposure(&gpu).unwrap(), Some(0.5));
+    assert_eq!(frames.renderer().exposure(&gpu).unwrap(), Some(0.5));
 }
 
 /// Mean absolute Laplacian of the luma in each vertical twelfth of the lower third.

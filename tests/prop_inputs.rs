@@ -55,12 +55,12 @@ proptest! {
     #[test]
     fn command_line_values_never_panic(a in any::<f32>(), b in any::<f32>(), c in any::<f32>(), s in ".{0,40}") {
         for text in [format!("{a},{b},{c}"), format!("{a},{b}"), s.clone()] {
-            let _ = sylva::parse_vec3_arg(&text);
-            let _ = sylva::parse_pair_arg(&text);
+            let _ = sylva::cli::parse_vec3_arg(&text);
+            let _ = sylva::cli::parse_pair_arg(&text);
             let _ = sylva_lighting::model::Effects::parse(&text);
         }
-        let _ = sylva::check_fov(a, "--fov");
-        let _ = sylva::check_sun((a, b), "--sun");
+        let _ = sylva::cli::check_fov(a, "--fov");
+        let _ = sylva::cli::check_sun((a, b), "--sun");
     }
 }
 

@@ -1,6 +1,6 @@
 //! End-to-end frames of the default scene on whatever adapter the machine has (lavapipe in CI).
 
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::Camera;
 use sylva_scene::{STILL_SUN, Scene};
@@ -91,7 +91,7 @@ fn instance_runs_split_across_small_buffers_render_the_same() {
     let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(full).hdr(false)).unwrap();
     let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).lod(full).hdr(false)).unwrap();
     // 37 instances per buffer: every species' run crosses several buffers.
-    b.renderer.set_instance_chunk(37);
+    b.renderer_mut().set_instance_chunk(37);
     let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
     let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     assert!(sb.draw_calls > sa.draw_calls * 3, "{} vs {} draws: nothing was split", sb.draw_calls, sa.draw_calls);
@@ -120,7 +120,7 @@ fn lod_instance_runs_split_across_small_buffers_render_the_same() {
     let mut a = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
     let mut b = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
     // 37 instances per buffer, points and lines included.
-    b.renderer.set_instance_chunk(37);
+    b.renderer_mut().set_instance_chunk(37);
     let (ia, sa) = render_frame(&gpu, &mut a, &scene, &s).unwrap();
     let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     assert!(sa.points > 0 && sa.lines > 0, "the view draws no LOD");
@@ -138,10 +138,10 @@ fn shadow_statistics_count_every_caster() {
     let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(W, H)).unwrap();
     let (_, stats) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
     // The first frame draws every cascade: their casters together.
-    assert_eq!(stats.cascades_drawn as usize, f.casters.len());
+    assert_eq!(stats.cascades_drawn as usize, f.casters().len());
     use sylva_population::Representation as R;
-    let count = |r: R| f.casters.iter().map(|c| c.count(r)).sum::<usize>();
-    let instances: usize = f.casters.iter().map(|c| c.instances()).sum();
+    let count = |r: R| f.casters().iter().map(|c| c.count(r)).sum::<usize>();
+    let instances: usize = f.casters().iter().map(|c| c.instances()).sum();
     let lod_casters = count(R::Mixed) + count(R::LinesPoints) + count(R::Points);
     eprintln!("shadow: {stats:?}; {lod_casters} LOD casters of {instances}");
     assert!(lod_casters > 0, "no LOD casters in the view");
@@ -204,9 +204,9 @@ fn felling_a_far_cells_plants_empties_it() {
     let s = FrameSettings::daylight(camera, FrameSettings::sun_direction(200.0, 32.0));
     let mut f = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).hdr(false)).unwrap();
     let (_, before) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
-    let cell = f.visible.cells.first().expect("a far cell in view").cell;
-    assert!(!f.renderer.needs_cell(cell), "drawn cells are on the GPU");
-    let members: Vec<_> = f.lod.cells.members(cell).iter().map(|&slot| f.index.entity(slot)).collect();
+    let cell = f.visible().cells.first().expect("a far cell in view").cell;
+    assert!(!f.renderer().needs_cell(cell), "drawn cells are on the GPU");
+    let members: Vec<_> = f.cell_members(cell);
     assert!(!members.is_empty());
     let positions: Vec<_> =
         members.iter().map(|&e| *scene.population.world.get::<&sylva_population::Transform>(e).unwrap()).collect();
@@ -214,13 +214,13 @@ fn felling_a_far_cells_plants_empties_it() {
         assert!(f.fell(&mut scene.population, e));
     }
     let (_, after) = render_frame(&gpu, &mut f, &scene, &s).unwrap();
-    assert!(f.visible.cells.iter().all(|d| d.cell != cell), "the emptied cell is still drawn");
+    assert!(f.visible().cells.iter().all(|d| d.cell != cell), "the emptied cell is still drawn");
     assert!(after.points < before.points);
     // Planting one plant back: the cell is drawn again, from a rebuilt set.
     f.plant(&mut scene.population, sylva_population::SpeciesId(0), positions[0]).unwrap();
-    assert!(f.renderer.needs_cell(cell), "the stale merged set was kept");
+    assert!(f.renderer().needs_cell(cell), "the stale merged set was kept");
     render_frame(&gpu, &mut f, &scene, &s).unwrap();
-    assert!(f.visible.cells.iter().any(|d| d.cell == cell), "the replanted cell is not drawn");
+    assert!(f.visible().cells.iter().any(|d| d.cell == cell), "the replanted cell is not drawn");
 }
 
 /// LOD points and lines shaded once in the vertex stage (one shadow tap at the centre) look
@@ -237,7 +237,7 @@ fn points_shaded_once_look_like_points_shaded_per_fragment() {
     let (ib, sb) = render_frame(&gpu, &mut b, &scene, &s).unwrap();
     assert!(sa.points > 1000 && sa.lines > 0, "{sa:?}");
     assert_eq!((sa.points, sa.lines), (sb.points, sb.lines));
-    let flip = sylva::image_metrics::flip_mean(&ia, &ib);
+    let flip = sylva::report::image_metrics::flip_mean(&ia, &ib);
     let big = ia.pixels().zip(ib.pixels()).filter(|(p, q)| (0..3).any(|k| p.0[k].abs_diff(q.0[k]) > 24)).count();
     eprintln!("FLIP {flip:.4}; {big} of {} pixels differ by more than 24 levels", W * H);
     assert!(ia != ib, "the vertex-shaded pipeline was not used");

@@ -5,7 +5,7 @@
 //! while the near one is drawn again, and no frame draws two unless it must.
 
 use glam::{UVec2, Vec3};
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::model::Effects;
 use sylva_lighting::{CascadeConfig, FrameSettings, Gpu};
 use sylva_population::{Camera, SpeciesId, Transform};
@@ -38,7 +38,7 @@ fn cached_map_is_reused_until_something_changes() {
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
     // The whole slice, as the per-frame map covers it (the fit to the scene's heights is
     // tested in shadow_fit and measured in `bench shadows`).
-    cached.fit_shadows_to_heights = false;
+    cached.fit_shadows_to_heights(false);
     let s = settings(&scene, 80.0, 200.0);
     let (a, sa) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
     let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
@@ -51,7 +51,7 @@ fn cached_map_is_reused_until_something_changes() {
     // Nothing moved: reused, and the frame is the same.
     let st = drawn(&mut cached, &scene, &s);
     assert!(!st.shadow_drawn && st.shadow_instances == 0);
-    assert!(cached.renderer.read_frame(&gpu).unwrap() == b, "a reused map changed the frame");
+    assert!(cached.renderer().read_frame(&gpu).unwrap() == b, "a reused map changed the frame");
     // A step of 2 m: still inside the map.
     assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 200.0)).shadow_drawn);
     // The sun moves: drawn again.
@@ -68,10 +68,10 @@ fn cached_map_is_reused_until_something_changes() {
         scale: 1.0,
         shape: sylva_population::Shape::UNIFORM,
     };
-    cached.index.plant(&mut scene.population, SpeciesId(0), t).unwrap();
+    cached.plant(&mut scene.population, SpeciesId(0), t).unwrap();
     assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
     // The LOD settings change (the viewer's +/−): drawn again, then reused.
-    cached.lod.settings.quality = 2.0;
+    cached.set_lod_settings(sylva_population::LodSettings { quality: 2.0, ..*cached.lod_settings() });
     assert!(drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
     assert!(!drawn(&mut cached, &scene, &settings(&scene, 78.0, 205.0)).shadow_drawn);
     // Walking 40 m takes the view slice out of the map: drawn again.
@@ -89,17 +89,17 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     let per_frame = polygons();
     let mut plain = Frames::new(&gpu, &scene, &per_frame).unwrap();
     let mut cached = Frames::new(&gpu, &scene, &per_frame.shadow_cache(true)).unwrap();
-    cached.fit_shadows_to_heights = false;
+    cached.fit_shadows_to_heights(false);
     let steps: Vec<f32> = (0..8).map(|k| 80.0 - 2.5 * k as f32).collect();
     let (mut redraws, mut worst) = (0, 0.0f64);
     for &z in &steps {
         let s = settings(&scene, z, 200.0);
-        let generation = sylva::frame::caster_generation(&cached);
-        assert!(cached.renderer.plan_shadow(&s, generation).cascades[0].caster_margin > 5.0);
+        let generation = sylva_frames::caster_generation(&cached);
+        assert!(cached.renderer_mut().plan_shadow(&s, generation).cascades[0].caster_margin > 5.0);
         let (a, _) = render_frame(&gpu, &mut plain, &scene, &s).unwrap();
         let (b, sb) = render_frame(&gpu, &mut cached, &scene, &s).unwrap();
         redraws += sb.shadow_drawn as usize;
-        let flip = sylva::image_metrics::flip_mean(&a, &b);
+        let flip = sylva::report::image_metrics::flip_mean(&a, &b);
         eprintln!("z = {z}: FLIP {flip:.4} against the per-frame map; drawn {}", sb.shadow_drawn);
         worst = worst.max(flip);
     }
@@ -120,8 +120,8 @@ fn far_cascades_outlive_a_walk_through_their_margin() {
     let mut drawn = [0usize; 4];
     for step in 0..12 {
         let s = settings(&scene, 80.0 - 2.5 * step as f32, 200.0);
-        let generation = sylva::frame::caster_generation(&frames);
-        let plan = frames.renderer.plan_shadow(&s, generation);
+        let generation = sylva_frames::caster_generation(&frames);
+        let plan = frames.renderer_mut().plan_shadow(&s, generation);
         assert_eq!(plan.cascades.len(), 4);
         let now = plan.drawn();
         if step == 0 {
@@ -154,10 +154,10 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
     // Every plant with polygons, so the casters do not depend on the map's margin.
     let config = polygons().cascades(CascadeConfig::default()).shadow_cache(true);
     let mut frames = Frames::new(&gpu, &scene, &config).unwrap();
-    let size = frames.renderer.shadow_map_size();
+    let size = frames.renderer().shadow_map_size();
     let plan_at = |frames: &mut Frames, s: &FrameSettings| {
         render_frame(&gpu, frames, &scene, s).unwrap();
-        frames.shadow_plan.clone().unwrap()
+        frames.shadow_plan().cloned().unwrap()
     };
     let first = plan_at(&mut frames, &settings(&scene, 100.0, 200.0));
     assert!(first.cascades.iter().all(|c| c.texels == UVec2::splat(size)), "a first map has the whole layer");
@@ -197,10 +197,10 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
     }
     let s = tight.expect("the nearest cascade was drawn tight");
     // The frame against a slack map's at the same eye.
-    let tight_img = frames.renderer.read_frame(&gpu).unwrap();
+    let tight_img = frames.renderer().read_frame(&gpu).unwrap();
     let mut fresh = Frames::new(&gpu, &scene, &config).unwrap();
     let (slack_img, _) = render_frame(&gpu, &mut fresh, &scene, &s).unwrap();
-    let flip = sylva::image_metrics::flip_mean(&tight_img, &slack_img);
+    let flip = sylva::report::image_metrics::flip_mean(&tight_img, &slack_img);
     // The rectangle leaves the receivers past its slice to the next cascade sooner than the
     // slack map, which covers them at the nearest cascade's texels: 0.0114 here (0.0066 with
     // the square around the slice). A map missing its casters' shadows differs by far more

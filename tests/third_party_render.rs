@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use glam::Vec3;
-use sylva::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_plants::Optics;
 use sylva_plants::gltf_io::{LoadLimits, load_gltf};
@@ -48,11 +48,11 @@ fn frame(gpu: &Gpu, file: &str) -> image::RgbaImage {
 fn quantized_and_webp_models_render_like_their_originals() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
     let (f, q) = (frame(&gpu, "flower.glb"), frame(&gpu, "flower_quantized.glb"));
-    let flip = sylva::image_metrics::flip_mean(&f, &q);
+    let flip = sylva::report::image_metrics::flip_mean(&f, &q);
     eprintln!("quantized vs float: FLIP {flip:.4}");
     assert!(flip <= 0.02, "quantized vs float: FLIP {flip}");
     let (png, webp) = (frame(&gpu, "card.glb"), frame(&gpu, "card_webp.glb"));
-    let flip = sylva::image_metrics::flip_mean(&png, &webp);
+    let flip = sylva::report::image_metrics::flip_mean(&png, &webp);
     eprintln!("WebP vs PNG card: FLIP {flip:.4}");
     assert!(flip <= 0.02, "WebP vs PNG card: FLIP {flip}");
     // The card is textured: green leaf colour in the middle of the frame, and the sky shows

@@ -17,12 +17,12 @@ use sylva_scene::Scene;
 
 use super::lod::views;
 use super::{BENCH_SUN, fixed_exposure, measure, settle, truth_frames, write_report};
-use crate::Aa;
-use crate::frame::{Frames, FramesConfig, render_frame};
-use crate::image_metrics::{flip_mean, mean_abs};
+use crate::cli::Aa;
+use sylva_frames::{Frames, FramesConfig, render_frame};
+use crate::report::image_metrics::{flip_mean, mean_abs};
 use crate::output::write_png;
-use crate::plot::{Series, plot};
-use crate::stats::{mean, median};
+use crate::report::plot::{Series, plot};
+use crate::report::stats::{mean, median};
 
 /// Arguments of `sylva bench aa`.
 #[derive(clap::Args, Debug)]
@@ -54,8 +54,8 @@ pub struct AaArgs {
     pub images: Option<PathBuf>,
     /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
     /// `bench ground` measures the grass).
-    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::Off)]
+    pub ground: crate::cli::Switch,
 }
 
 #[derive(Serialize)]
@@ -140,7 +140,7 @@ pub fn aa(a: &AaArgs) -> Result<()> {
 
     let mut rows: Vec<MethodRow> = Vec::new();
     for aa in [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8, Aa::Taa] {
-        let config = FramesConfig::new(a.width, a.height).lod(full(a.height)).aa(aa);
+        let config = FramesConfig::new(a.width, a.height).lod(full(a.height)).antialias(aa.samples(), aa.temporal());
         let mut frames = match Frames::new(&gpu, &scene, &config) {
             Ok(f) => f,
             Err(e) if aa != Aa::None => {

@@ -11,7 +11,7 @@ use sylva_population::{
 };
 
 use super::write_report;
-use crate::stats::median;
+use crate::report::stats::median;
 use sylva_scene::{LoadedScene, Scene};
 
 /// Arguments of `sylva bench cull`.

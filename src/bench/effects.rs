@@ -11,8 +11,8 @@ use sylva_population::collect_visible;
 use sylva_scene::{STILL_SUN, Scene};
 
 use super::{interleaved, write_report};
-use crate::frame::{Frames, FramesConfig};
-use crate::stats::median;
+use sylva_frames::{Frames, FramesConfig};
+use crate::report::stats::median;
 
 /// Arguments of `sylva bench effects`.
 #[derive(clap::Args, Debug)]
@@ -34,8 +34,8 @@ pub struct EffectsArgs {
     pub json: PathBuf,
     /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
     /// `bench ground` measures the grass).
-    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::Off)]
+    pub ground: crate::cli::Switch,
 }
 
 #[derive(Serialize)]
@@ -67,7 +67,7 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let mut ldr = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(full).hdr(false))?;
     let hdr = Frames::new(&gpu, &scene, &FramesConfig::new(a.width, a.height).lod(full).hdr(true))?;
     let visible = collect_visible(&scene.population, Some(&camera.frustum()));
-    let plan = ldr.renderer.plan_shadow(&base, 0);
+    let plan = ldr.renderer_mut().plan_shadow(&base, 0);
     let casters: Vec<_> =
         plan.cascades.iter().map(|c| collect_visible(&scene.population, Some(&c.fit.frustum))).collect();
     let p = Effects::PHONG;
@@ -90,7 +90,7 @@ pub fn effects(a: &EffectsArgs) -> Result<()> {
     let mut stats = FrameStats::default();
     let step = |(ldr, hdr): &mut (Frames, Frames), _, k: usize| {
         let (_, effects, on_hdr) = configs[k];
-        let r = if on_hdr { &mut hdr.renderer } else { &mut ldr.renderer };
+        let r = if on_hdr { hdr.renderer_mut() } else { ldr.renderer_mut() };
         Ok(r.render(&gpu, &FrameSettings { effects, ..base }, &visible, &casters, &plan)?)
     };
     let keep = |_: &mut (Frames, Frames), _, k, st| {

@@ -14,11 +14,11 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_scene::LoadedScene;
 
 use super::{interleaved, write_report};
-use crate::frame::{Frames, FramesConfig, draw_frame};
-use crate::image_metrics::flip_mean;
+use sylva_frames::{Frames, FramesConfig, draw_frame};
+use crate::report::image_metrics::flip_mean;
 use crate::output::write_png;
-use crate::plot::{Series, plot};
-use crate::stats::{max, mean, median, percentile};
+use crate::report::plot::{Series, plot};
+use crate::report::stats::{max, mean, median, percentile};
 
 /// Arguments of `sylva bench frame`.
 #[derive(clap::Args, Debug)]
@@ -30,11 +30,11 @@ pub struct FrameArgs {
     #[arg(long, default_value = "bench_frame.json")]
     pub json: PathBuf,
     /// Anti-aliasing of every row (see `bench aa` for the methods compared).
-    #[arg(long, value_enum, default_value_t = crate::Aa::None)]
-    pub aa: crate::Aa,
+    #[arg(long, value_enum, default_value_t = crate::cli::Aa::None)]
+    pub aa: crate::cli::Aa,
     /// Ground vegetation in every row (see `bench ground` for its own cost).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub ground: crate::cli::Switch,
 }
 
 /// One configuration of the frame's speed-ups.
@@ -98,7 +98,7 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
                 .depth_prepass(p.depth_prepass)
                 .indexed_quads(p.indexed_quads)
                 .points_shaded_once(p.points_shaded_once)
-                .aa(a.aa)
+                .antialias(a.aa.samples(), a.aa.temporal())
                 .ground(a.ground.on());
             Frames::new(&gpu, &loaded.scene, &c)
         })
@@ -122,7 +122,7 @@ pub fn frame(a: &FrameArgs) -> Result<()> {
         }
         let i = round - 1;
         redraws[k] += stats.shadow_drawn as usize;
-        let img = frames[k].renderer.read_frame(&gpu)?;
+        let img = frames[k].renderer().read_frame(&gpu)?;
         if k == 0 {
             base_image = None;
         }

@@ -15,11 +15,11 @@ use sylva_population::{Camera, CameraPath, DEFAULT_FOV_DEG};
 use sylva_scene::Scene;
 
 use super::{BENCH_SUN, fixed_exposure, interleaved, write_report};
-use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::image_metrics::{box_down, flip_mean, mean_abs, side_by_side};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::report::image_metrics::{box_down, flip_mean, mean_abs, side_by_side};
 use crate::output::write_png;
-use crate::plot::{Series, plot};
-use crate::stats::{mean, median};
+use crate::report::plot::{Series, plot};
+use crate::report::stats::{mean, median};
 
 /// Arguments of `sylva bench ground`.
 #[derive(clap::Args, Debug)]
@@ -59,7 +59,7 @@ const CONFIGS: [&str; 3] = ["bare", "ground", "ground_polygons"];
 fn config_of(name: &str, width: u32, height: u32) -> FramesConfig {
     // Shadows cached as in `fly`: a view's timed frames reuse the cascades its warm-up frame
     // drew, so that the rows differ by the ground alone.
-    let base = FramesConfig::new(width, height).aa(crate::Aa::None).shadow_cache(true);
+    let base = FramesConfig::new(width, height).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()).shadow_cache(true);
     match name {
         "bare" => base.ground(false),
         "ground_polygons" => base.ground_settings(GroundSettings::default().all_polygons()),
@@ -137,14 +137,14 @@ pub fn ground(a: &GroundArgs) -> Result<()> {
             |all, _, k| draw_frame(&gpu, &mut all[k], &scene, &s),
             |all, round, k, _| {
                 let f = &all[k];
-                let (p, l) = f.renderer.ground_blades(&gpu)?;
-                let pass = f.renderer.pass_times(&gpu)?.map_or(0.0, |p| p.ground_ms);
+                let (p, l) = f.renderer().ground_blades(&gpu)?;
+                let pass = f.renderer().pass_times(&gpu)?.map_or(0.0, |p| p.ground_ms);
                 if round >= 1 {
                     blades[k].push((p, l));
                     ground_ms[k].push(pass);
                 }
                 if round == rounds {
-                    let img = f.renderer.read_frame(&gpu)?;
+                    let img = f.renderer().read_frame(&gpu)?;
                     save(CONFIGS[k], name, &img)?;
                     if let Some(t) = truths.get(v) {
                         flips[k].push(flip_mean(t, &img));
@@ -260,12 +260,9 @@ fn bench_sun() -> glam::Vec3 {
 /// the frame, not of the supersampled target), so only the ground differs.
 fn truth(gpu: &Gpu, scene: &Scene, cameras: &[(String, Camera)], (w, h, k): (u32, u32, u32)) -> Result<Vec<RgbaImage>> {
     let config =
-        FramesConfig::new(w * k, h * k).aa(crate::Aa::None).ground_settings(GroundSettings::default().all_polygons());
+        FramesConfig::new(w * k, h * k).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()).ground_settings(GroundSettings::default().all_polygons());
     let mut frames = Frames::new(gpu, scene, &config)?;
-    frames.lod.settings.viewport_height = h as f32;
-    if let Some(g) = &mut frames.ground {
-        g.settings.viewport_height = h as f32;
-    }
+    frames.set_viewport_height(h);
     let sun = bench_sun();
     let mut out = Vec::new();
     for (name, cam) in cameras {

@@ -15,11 +15,11 @@ use sylva_population::{Camera, CameraPath, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HE
 use sylva_scene::Scene;
 
 use super::{BENCH_EXPOSURE, BENCH_SUN, Measured, measure_settled, truth_frames, write_report};
-use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::image_metrics::{flip_mean, mean_abs, rmse, side_by_side};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::report::image_metrics::{flip_mean, mean_abs, rmse, side_by_side};
 use crate::output::write_png;
-use crate::plot::{Series, plot};
-use crate::stats::{mean, median};
+use crate::report::plot::{Series, plot};
+use crate::report::stats::{mean, median};
 
 /// Arguments of `sylva bench lod`.
 #[derive(clap::Args, Debug)]
@@ -51,8 +51,8 @@ pub struct LodArgs {
     pub truth_supersample: u32,
     /// Anti-aliasing of the measured frames (the truth has none: it is supersampled). TAA,
     /// the renderer's default, settles for a jitter cycle at each view before it is timed.
-    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
-    pub aa: crate::Aa,
+    #[arg(long, value_enum, default_value_t = crate::cli::Aa::Taa)]
+    pub aa: crate::cli::Aa,
     /// Effects of every frame (as `render --effects`): leaving one out shows its share of
     /// the LOD error.
     #[arg(long, default_value = "all")]
@@ -62,12 +62,12 @@ pub struct LodArgs {
     pub images: Option<PathBuf>,
     /// Ground vegetation in the frames (`off`, the default: this bench measures the plants;
     /// `bench ground` measures the grass).
-    #[arg(long, value_enum, default_value_t = crate::Switch::Off)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::Off)]
+    pub ground: crate::cli::Switch,
     /// Leave out plants hidden behind others and the parts of crowns outside the frame or hidden
     /// (`auto`: off, the default scene is resident).
-    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
-    pub occlusion: crate::Occlusion,
+    #[arg(long, value_enum, default_value_t = crate::cli::Occlusion::Auto)]
+    pub occlusion: crate::cli::Occlusion,
 }
 
 #[derive(Serialize, Clone)]
@@ -204,7 +204,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         caster_occlusion: a.occlusion.casters(),
         ..Default::default()
     };
-    let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).aa(a.aa);
+    let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).antialias(a.aa.samples(), a.aa.temporal());
     let mut frames = Frames::new(&gpu, &scene, &config)?;
     let dir = a.json.with_extension("");
     let views = views(&scene, aspect);
@@ -236,7 +236,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let full_ms = settings[0].mean_frame_ms;
     eprintln!("full polygons against the truth (the aliasing floor): FLIP {:.4}", settings[0].mean_flip_truth);
     for &q in &a.qualities {
-        frames.lod.settings = LodSettings { quality: q, enabled: true, ..base };
+        frames.set_lod_settings(LodSettings { quality: q, enabled: true, ..base });
         let mut ms = Vec::new();
         for (k, ((name, cam), r)) in views.iter().zip(&refs).enumerate() {
             let m = measure_settled(&gpu, &mut frames, &scene, &lit(*cam, sun, effects), a.frames)?;
@@ -257,16 +257,16 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     // Popping: frame-to-frame change along the path beyond what the reference shows.
     let path = CameraPath::default_walk(&scene.terrain);
     let mut change = |lod: Option<f32>| -> Result<Vec<f64>> {
-        frames.lod.settings = match lod {
+        frames.set_lod_settings(match lod {
             Some(q) => LodSettings { quality: q, enabled: true, ..base },
             None => LodSettings { enabled: false, ..base },
-        };
+        });
         let mut prev: Option<RgbaImage> = None;
         let mut out = Vec::new();
         let first = path.camera(&scene.terrain, 0.1, DEFAULT_FOV_DEG, aspect);
         // The TAA history starts afresh at the path; the LOD's hysteresis carries on from the
         // setting just measured, as it would in a viewer whose quality was just changed.
-        frames.renderer.reset_history();
+        frames.renderer_mut().reset_history();
         for _ in 1..a.aa.still_frames() {
             draw_frame(&gpu, &mut frames, &scene, &lit(first, sun, effects))?;
         }
@@ -285,7 +285,7 @@ pub fn lod(a: &LodArgs) -> Result<()> {
     let lod_change = change(Some(1.0))?;
     let extra_change: Vec<f64> = lod_change.iter().zip(&ref_change).map(|(l, r)| l - r).collect();
     let popping_mean = mean(&extra_change);
-    let popping_max = crate::stats::max(&extra_change);
+    let popping_max = crate::report::stats::max(&extra_change);
 
     let points: Vec<(f64, f64)> = settings.iter().map(|s| (s.mean_flip, s.mean_frame_ms)).collect();
     plot(

@@ -5,8 +5,8 @@
 //! method's history has settled; [`truth_frames`] renders the supersampled reference;
 //! [`write_report`] writes every bench's JSON in one shape,
 //! `{"adapter", "machine", "command", "rows": [...], …}`, with `median_ms` and `mean_flip`
-//! in the rows where they apply. Statistics come from [`crate::stats`] (one percentile
-//! definition for every report) and image errors from [`crate::image_metrics`].
+//! in the rows where they apply. Statistics come from [`crate::report::stats`] (one percentile
+//! definition for every report) and image errors from [`crate::report::image_metrics`].
 
 pub mod aa;
 pub mod cull;
@@ -28,8 +28,8 @@ use sylva_lighting::{FrameSettings, FrameStats, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
 
-use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::image_metrics::box_down;
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::report::image_metrics::box_down;
 use crate::output::write_bytes;
 
 /// The fixed exposure of the benches that compare images: the automatic one adapts over
@@ -150,9 +150,8 @@ pub fn interleaved<S, R>(
 /// view or setting carries over (figures would depend on the order measured), then a
 /// temporal method's history is built over a jitter cycle, as it is in a fly-through.
 pub fn settle(gpu: &Gpu, frames: &mut Frames, scene: &Scene, s: &FrameSettings) -> Result<()> {
-    frames.renderer.reset_history();
-    frames.lod.reset_history();
-    let still = if frames.renderer.is_taa() { crate::TAA_STILL_FRAMES } else { 1 };
+    frames.reset_history();
+    let still = if frames.renderer().is_taa() { crate::cli::TAA_STILL_FRAMES } else { 1 };
     for _ in 1..still {
         draw_frame(gpu, frames, scene, s)?;
     }
@@ -173,7 +172,7 @@ pub struct Measured {
 impl Measured {
     /// The median of the timed frames.
     pub fn median_ms(&self) -> f64 {
-        crate::stats::median(&self.times_ms)
+        crate::report::stats::median(&self.times_ms)
     }
 }
 
@@ -215,7 +214,7 @@ pub fn truth_frames(
 ) -> Result<Vec<RgbaImage>> {
     let (w, h) = (width * k, height * k);
     let lod = LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
-    let mut frames = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod).aa(crate::Aa::None))?;
+    let mut frames = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()))?;
     let mut out = Vec::with_capacity(cameras.len());
     for (name, cam) in cameras {
         let t = Instant::now();

@@ -19,9 +19,9 @@ use sylva_lighting::{CascadeConfig, DebugView, FrameSettings, Gpu};
 use sylva_scene::LoadedScene;
 
 use super::{BENCH_EXPOSURE, interleaved, write_report};
-use crate::frame::{Frames, FramesConfig, draw_frame};
-use crate::image_metrics::flip_map;
-use crate::stats::{mean, median, percentile};
+use sylva_frames::{Frames, FramesConfig, draw_frame};
+use crate::report::image_metrics::flip_map;
+use crate::report::stats::{mean, median, percentile};
 
 /// Arguments of `sylva bench shadows`.
 #[derive(clap::Args, Debug)]
@@ -111,13 +111,13 @@ pub fn shadows(a: &ShadowsArgs) -> Result<()> {
         if round == 0 {
             return Ok(());
         }
-        let img = frames[k].renderer.read_frame(&gpu)?;
+        let img = frames[k].renderer().read_frame(&gpu)?;
         if k == 0 {
             let s = FrameSettings { view: DebugView::Distance, ..settings(round) };
             draw_frame(&gpu, &mut distance, &loaded.scene, &s)?;
             // Red is the distance in metres; the sky (green or blue set) is neither near nor far.
             mask = distance
-                .renderer
+                .renderer()
                 .read_frame(&gpu)?
                 .pixels()
                 .map(|p| {

@@ -15,8 +15,8 @@ use sylva_population::{Camera, DEFAULT_FOV_DEG};
 use sylva_scene::{LoadedScene, StreamMode};
 
 use super::{fixed_exposure, write_report};
-use crate::frame::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::stats::{median, percentile};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
+use crate::report::stats::{median, percentile};
 
 /// Arguments of `sylva bench stream`.
 #[derive(clap::Args, Debug)]
@@ -42,12 +42,12 @@ pub struct StreamArgs {
     pub compare_views: usize,
     /// Occlusion by coverage in every row (the reference's and the resident comparison's
     /// too, so that each row draws with the same settings).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub occlusion: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub occlusion: crate::cli::Switch,
     /// The far field beyond the reach (its cache built first by `sylva scene pack`, timed as
     /// the row's `pack_s`; the comparison with the resident render leaves it out).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub far: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub far: crate::cli::Switch,
     /// Report file.
     #[arg(long, default_value = "bench_stream.json")]
     pub json: PathBuf,
@@ -198,7 +198,7 @@ fn pack(exe: &Path, scene: &str) -> Result<(f64, bool)> {
 fn camera(loaded: &LoadedScene, a: &StreamArgs, i: usize, far_field: bool) -> Camera {
     let t = i as f32 / a.frames as f32;
     let c = loaded.path.camera(&loaded.scene.terrain, t, DEFAULT_FOV_DEG, a.width as f32 / a.height as f32);
-    crate::stream::stream_camera(loaded, far_field, c)
+    sylva_frames::stream::stream_camera(loaded, far_field, c)
 }
 
 fn config(loaded: &LoadedScene, a: &StreamArgs) -> FramesConfig {
@@ -225,8 +225,8 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
     eprintln!("  renderer ready after {:.2} s (peak RSS {:.0} MB)", process_age_s(), peak_rss_mb());
     let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
     let scene_file = (!reference).then(|| Path::new(which));
-    let mut streamer = crate::stream::start_stream(&loaded, &mut frames, scene_file, a.far.on())?;
-    let far_field = frames.lod.far.is_some();
+    let mut streamer = sylva_frames::stream::start_stream(&loaded, &mut frames, scene_file, a.far.on())?;
+    let far_field = frames.far_field().is_some();
     let reach = loaded.stream.as_ref().map(|s| s.reach());
     let plants = match &loaded.stream {
         Some(s) => s.estimate,
@@ -243,7 +243,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
     let start_s = process_age_s();
     eprintln!(
         "  first frame after {start_s:.2} s ({} plants resident, peak RSS {:.0} MB)",
-        frames.index.len(),
+        frames.plants_resident(),
         peak_rss_mb()
     );
     let compare: Vec<usize> = if plants <= 2_000_000 && !reference && a.compare_views > 0 {
@@ -263,9 +263,9 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
         draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         gpu.wait()?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        far_nodes.push(frames.visible.cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as f64);
+        far_nodes.push(frames.visible().cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as f64);
         if i % 10 == 0 {
-            eprintln!("  frame {i}: {:.1} ms, {} plants resident", times[i], frames.index.len());
+            eprintln!("  frame {i}: {:.1} ms, {} plants resident", times[i], frames.plants_resident());
         }
         if compare.contains(&i) {
             // Every cell within reach planted, so the view is the one the resident path draws.
@@ -276,15 +276,15 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
             // planted (a stream's arrivals leave the cached cascades as they were), no LOD
             // hysteresis from the walk.
             // The near field only, as far as the resident scene's plants are loaded.
-            frames.index.touch();
-            frames.lod.reset_history();
+            frames.touch_plants();
+            frames.reset_lod_history();
             fresh_shadows(&mut frames);
-            let far = frames.lod.far.take();
+            let far = frames.take_far_field();
             let cam = camera(&loaded, a, i, false);
             draw_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             let (img, _) = render_frame(&gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
             streamed_views.push((i, img));
-            frames.lod.far = far;
+            frames.restore_far_field(far);
         }
     }
     let counts = streamer.as_ref().map(|s| s.counts()).unwrap_or_default();
@@ -305,7 +305,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
         cells_loaded: counts.cells_loaded,
         cells_released: counts.cells_released,
         far_nodes: median(&far_nodes),
-        resident: frames.index.len(),
+        resident: frames.plants_resident(),
         mean_flip,
     })
 }
@@ -318,7 +318,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
 /// coarser; the resident's map drawn before it knew its casters crowded), 0.0018 without.
 fn fresh_shadows(frames: &mut Frames) {
     for k in 0..sylva_lighting::cascades::MAX_CASCADES {
-        frames.renderer.set_crowded_casters(k, false);
+        frames.renderer_mut().set_crowded_casters(k, None);
     }
 }
 
@@ -331,7 +331,7 @@ fn compare_resident(
 ) -> Result<f64> {
     let loaded = LoadedScene::load_with(Some(Path::new(scene)), 0, StreamMode::Off)?;
     let mut frames = Frames::new(gpu, &loaded.scene, &config(&loaded, a))?;
-    crate::stream::regrid(&mut frames, &loaded.scene, loaded.cell_size);
+    sylva_frames::stream::regrid(&mut frames, &loaded.scene, loaded.cell_size);
     let to_sun = FrameSettings::sun_direction(loaded.sun.0, loaded.sun.1);
     let mut flips = Vec::new();
     for (i, img) in views {
@@ -345,9 +345,9 @@ fn compare_resident(
         fresh_shadows(&mut frames);
         draw_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
         let (resident, _) = render_frame(gpu, &mut frames, &loaded.scene, &fixed_exposure(cam, to_sun))?;
-        let f = crate::image_metrics::flip_mean(img, &resident);
+        let f = crate::report::image_metrics::flip_mean(img, &resident);
         eprintln!("  view {i}: FLIP {f:.4} streamed vs resident");
         flips.push(f);
     }
-    Ok(crate::stats::mean(&flips))
+    Ok(crate::report::stats::mean(&flips))
 }

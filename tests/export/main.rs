@@ -16,7 +16,7 @@ use glb::{chunks, floats, validate};
 #[test]
 fn every_plant_is_an_instance_with_its_transform() {
     let scene = Scene::default_scene(400, 3).unwrap();
-    let glb = sylva::export_cmd::scene_to_glb(&scene, 32, "test.glb").unwrap();
+    let glb = sylva::commands::export::scene_to_glb(&scene, 32, "test.glb").unwrap();
     let (json, bin) = chunks(&glb);
     assert_eq!(json["extensionsUsed"], serde_json::json!(["EXT_mesh_gpu_instancing"]));
     assert!(json.get("extensionsRequired").is_none());
@@ -65,7 +65,7 @@ fn an_export_read_back_as_an_inventory_gives_the_same_plants() {
     let a = Scene::default_scene(400, 3).unwrap();
     let dir = std::env::temp_dir().join(format!("sylva-roundtrip-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("a.glb"), sylva::export_cmd::scene_to_glb(&a, 16, "a.glb").unwrap()).unwrap();
+    std::fs::write(dir.join("a.glb"), sylva::commands::export::scene_to_glb(&a, 16, "a.glb").unwrap()).unwrap();
     let mut text = format!(
         "plants = 0\n[terrain]\nsize = {}\nrelief = {}\n[[inventory]]\nfile = \"a.glb\"\n",
         a.terrain.size, a.terrain.relief
@@ -126,9 +126,9 @@ fn an_export_read_back_as_an_inventory_gives_the_same_plants() {
 /// sets (a POINTS primitive with colours and sizes, unlit), still instanced once per plant.
 #[test]
 fn a_points_export_instances_each_species_point_set() {
-    use sylva::export_cmd::ExportLod;
+    use sylva::commands::export::ExportLod;
     let scene = Scene::default_scene(300, 5).unwrap();
-    let glb = sylva::export_cmd::scene_to_glb_with(&scene, 8, ExportLod::Points(0.25), "points.glb").unwrap();
+    let glb = sylva::commands::export::scene_to_glb_with(&scene, 8, ExportLod::Points(0.25), "points.glb").unwrap();
     let (json, bin) = chunks(&glb);
     let mut instances = 0;
     for node in json["nodes"].as_array().unwrap() {
@@ -165,9 +165,9 @@ fn a_points_export_instances_each_species_point_set() {
 /// and reads back as one plant a plant.
 #[test]
 fn a_mixed_export_has_stem_polygons_and_leaf_points() {
-    use sylva::export_cmd::ExportLod;
+    use sylva::commands::export::ExportLod;
     let scene = Scene::default_scene(300, 5).unwrap();
-    let glb = sylva::export_cmd::scene_to_glb_with(&scene, 8, ExportLod::Mixed(0.5), "mixed.glb").unwrap();
+    let glb = sylva::commands::export::scene_to_glb_with(&scene, 8, ExportLod::Mixed(0.5), "mixed.glb").unwrap();
     let (json, bin) = chunks(&glb);
     let (mut plants, mut leaf_nodes) = (0, 0);
     for node in json["nodes"].as_array().unwrap() {
@@ -221,12 +221,12 @@ fn a_mixed_export_has_stem_polygons_and_leaf_points() {
 /// nodes are marked so that the file reads back as one plant a tree.
 #[test]
 fn shaped_plants_export_as_bole_and_crown() {
-    use sylva::export_cmd::{Parts, shaped_species, species_parts};
+    use sylva::commands::export::{Parts, shaped_species, species_parts};
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let loaded = sylva::inspect::load(Some(&root.join("data/scenes/irres1/irres1.toml")), 0, 0).unwrap();
+    let loaded = sylva::commands::inspect::load(Some(&root.join("data/scenes/irres1/irres1.toml")), 0, 0).unwrap();
     let scene = &loaded.scene;
     let parts = species_parts(scene, Some(&shaped_species(scene)));
-    let rows = sylva::export_cmd::instances(scene, &parts);
+    let rows = sylva::commands::export::instances(scene, &parts);
     let mut checked = 0;
     for (t, s) in scene.population.world.query::<(&Transform, &SpeciesId)>().iter() {
         let k = s.0 as usize;
@@ -276,7 +276,7 @@ fn shaped_plants_export_as_bole_and_crown() {
         checked += 1;
     }
     assert_eq!(checked, 20);
-    let glb = sylva::export_cmd::scene_to_glb(scene, 8, "shaped.glb").unwrap();
+    let glb = sylva::commands::export::scene_to_glb(scene, 8, "shaped.glb").unwrap();
     let (json, _) = chunks(&glb);
     let crowns = json["nodes"].as_array().unwrap().iter().filter(|n| n["extras"]["sylva"] == "crown").count();
     // A shaped plant's parts share their rotation rows, its crown and axis their

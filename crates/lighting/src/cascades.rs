@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 
-use crate::LightingError;
+use crate::error::LightingError;
 
 /// Most cascades (the frame uniform holds this many).
 pub const MAX_CASCADES: usize = 4;

@@ -2,12 +2,8 @@
 
 use image::RgbaImage;
 
-use crate::LightingError;
+use crate::error::LightingError;
 
-/// The message for a machine without any usable adapter.
-pub const NO_ADAPTER_HELP: &str = "no GPU adapter found: install a Vulkan driver (Debian/Ubuntu: \
-`apt-get install mesa-vulkan-drivers libvulkan1` for the lavapipe software driver) or Mesa's GL \
-(`apt-get install libegl1 libgl1-mesa-dri` for llvmpipe); WGPU_BACKEND=vulkan|gl picks a backend";
 
 /// Device, queue and what was chosen.
 pub struct Gpu {

@@ -3,6 +3,7 @@
 //! their WGSL twins. `docs/ARCHITECTURE.md` shows the passes and who owns what.
 #![warn(missing_docs)]
 
+mod error;
 pub mod cascades;
 mod gpu;
 pub mod gpu_types;
@@ -22,8 +23,9 @@ mod terrain_gpu;
 mod textures;
 mod timestamps;
 
+pub use error::{LightingError, NO_ADAPTER_HELP};
 pub use cascades::CascadeConfig;
-pub use gpu::{Gpu, NO_ADAPTER_HELP, adapter_score};
+pub use gpu::{Gpu, adapter_score};
 pub use passes::tonemap::EXPOSURE_KEY;
 pub use renderer::{CascadePlan, Renderer, ShadowPlan};
 pub use settings::{
@@ -34,16 +36,3 @@ pub use shadow_fit::LightFit;
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};
 pub use textures::linear_to_srgb8;
 
-/// Errors of the GPU side.
-#[derive(Debug, thiserror::Error)]
-pub enum LightingError {
-    /// No adapter at all.
-    #[error("{}", gpu::NO_ADAPTER_HELP)]
-    NoAdapter,
-    /// Device creation, loss, mapping or validation.
-    #[error("GPU: {0}")]
-    Device(String),
-    /// Bad input to the renderer.
-    #[error("{0}")]
-    Invalid(String),
-}

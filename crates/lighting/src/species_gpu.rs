@@ -6,7 +6,7 @@ use sylva_plants::anchors::vertex_offsets;
 use sylva_plants::{Optics, PartKind};
 use wgpu::util::DeviceExt;
 
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu_types::{FALLOFF_FITTED, GpuVertex, MaterialUniform};
 use crate::layouts::BindLayouts;
 use crate::model::Falloff;

@@ -2,7 +2,7 @@
 //! are read from, the depth buffer and, on the HDR path, the Rgba16Float texture the lighting
 //! pass writes before tone mapping.
 
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 
 /// Colour target format: 8-bit sRGB.

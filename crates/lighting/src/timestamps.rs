@@ -1,7 +1,7 @@
 //! GPU times of the shadow, lighting and ground passes from timestamp queries, where the
 //! adapter has them.
 
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::settings::PassTimes;
 

@@ -5,7 +5,7 @@ use rand::Rng;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use crate::PlantError;
+use crate::error::PlantError;
 
 /// Longest string a derivation may produce; keeps a user's rule set from exhausting memory.
 pub const MAX_SYMBOLS: usize = 20_000_000;

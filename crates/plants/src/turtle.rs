@@ -10,7 +10,7 @@
 
 use glam::{Quat, Vec3};
 
-use crate::PlantError;
+use crate::error::PlantError;
 
 /// Geometry parameters of the turtle.
 #[derive(Debug, Clone, PartialEq)]

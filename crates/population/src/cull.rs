@@ -171,12 +171,12 @@ impl PlantIndex {
         pop: &mut Population,
         species: SpeciesId,
         t: Transform,
-    ) -> Result<(Entity, Vec4, u32), crate::PopulationError> {
+    ) -> Result<(Entity, Vec4, u32), crate::error::PopulationError> {
         let e = pop.plant(species, t)?;
         let w = *pop
             .world
             .get::<&WorldSphere>(e)
-            .map_err(|_| crate::PopulationError::Invalid("planted entity vanished".into()))?;
+            .map_err(|_| crate::error::PopulationError::Invalid("planted entity vanished".into()))?;
         let s = w.center.extend(w.radius);
         let slot = match self.free.pop() {
             Some(slot) => {
@@ -204,7 +204,7 @@ impl PlantIndex {
         pop: &mut Population,
         species: SpeciesId,
         t: Transform,
-    ) -> Result<Entity, crate::PopulationError> {
+    ) -> Result<Entity, crate::error::PopulationError> {
         let (e, s, slot) = self.take_slot(pop, species, t)?;
         self.generation += 1;
         if self.bvh.nodes.is_empty() {
@@ -230,7 +230,7 @@ impl PlantIndex {
         pop: &mut Population,
         plants: &[(SpeciesId, Transform)],
         quiet: bool,
-    ) -> Result<Vec<Entity>, crate::PopulationError> {
+    ) -> Result<Vec<Entity>, crate::error::PopulationError> {
         let generation = self.generation;
         if plants.len() * 16 < self.len() {
             let out = plants.iter().map(|&(s, t)| self.plant(pop, s, t)).collect();

@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::PopulationError;
+use crate::error::PopulationError;
 
 /// Most samples a heightfield may hold (16,384² — 1 GiB of heights).
 pub const MAX_SAMPLES: u64 = 1 << 28;

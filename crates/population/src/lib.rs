@@ -43,6 +43,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod error;
 mod camera;
 mod corridor;
 mod cull;
@@ -56,6 +57,7 @@ mod terrain;
 mod terrain_tiles;
 mod world;
 
+pub use error::PopulationError;
 pub use camera::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, Frustum, WALKER_FAR, right_up, up_hint};
 pub use corridor::Corridor;
 pub use cull::PlantIndex;
@@ -64,9 +66,9 @@ pub use draws::{
 };
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{
-    CASTER_POINTS_PER_TEXEL, CHUNK_HIDDEN_BELOW, CHUNK_SLABS, COVERAGE_BINS, CROWN_OPACITY, CasterLight, Cells,
+    CHUNK_HIDDEN_BELOW, CHUNK_SLABS, COVERAGE_BINS, CROWN_OPACITY, CasterLight, Cells,
     CoverageGrid, CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW,
-    Lod, LodSettings, LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks, caster_points_for_map,
+    Lod, LodSettings, LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks,
     chunk_boxes, chunk_points, crown_core, is_far_node, merge_points, occlusion_bins_for_map, plant_box, trunk_core,
 };
 pub use path::CameraPath;
@@ -75,10 +77,3 @@ pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
 pub use world::{Form, MAX_SPECIES_IDS, Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
 
-/// Errors of population building.
-#[derive(Debug, thiserror::Error)]
-pub enum PopulationError {
-    /// A parameter is out of range.
-    #[error("{0}")]
-    Invalid(String),
-}

@@ -14,7 +14,7 @@ mod cells;
 mod chunks;
 mod coverage;
 mod far_field;
-pub use casters::{CASTER_POINTS_PER_TEXEL, CasterLight, caster_points_for_map, occlusion_bins_for_map};
+pub use casters::{CasterLight, occlusion_bins_for_map};
 pub use cells::Cells;
 pub use chunks::{CHUNK_HIDDEN_BELOW, CHUNK_SLABS, PointChunk, all_chunks, chunk_boxes, chunk_points};
 pub use coverage::{

@@ -4,7 +4,7 @@ use glam::{Mat4, Quat, Vec2, Vec3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use crate::PopulationError;
+use crate::error::PopulationError;
 use crate::shape::Shape;
 use crate::terrain::Terrain;
 

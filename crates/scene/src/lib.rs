@@ -20,6 +20,7 @@ mod report;
 mod scene;
 mod scene_file;
 mod shaper;
+mod shipped;
 pub mod shaping;
 mod stream;
 pub mod vector;
@@ -34,6 +35,7 @@ pub use inventory::{
     REQUIRED, ROLE_COUNT, ROLES, ReadOptions, Row, RowAt, read_inventory,
 };
 pub use optics::{optics_file, stored_fit};
+pub use shipped::{DATA_ENV, data_dir, model_bytes, plants_dir, shipped_models};
 pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{
     DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE,
@@ -54,7 +56,3 @@ pub const MAX_SPECIES: usize = 1024;
 /// LOD cell side of the built-in scene, metres.
 pub const CELL_SIZE: f32 = 32.0;
 
-/// Folder of the shipped plant models and the optics store (`data/plants`).
-pub fn plants_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/plants")
-}

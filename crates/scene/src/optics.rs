@@ -1,25 +1,25 @@
 //! The optics store: luminance falloffs fitted to the ray-traced reference, kept per species
-//! in `data/plants/optics.toml` (read whenever a built-in species is loaded).
+//! in `plants/optics.toml` (embedded, or in `SYLVA_DATA`: see [`crate::shipped`]), read
+//! whenever a built-in species is loaded.
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use sylva_plants::LuminanceFit;
 
-use crate::plants_dir;
+use crate::shipped::{optics_text, plants_dir};
 
-/// The optics overrides file the renderer reads.
+/// Where `sylva reference --fit --write` stores fits: `SYLVA_DATA/plants/optics.toml`, else
+/// `data/plants/optics.toml` under the current directory (a checkout's, embedded at the
+/// next build).
 pub fn optics_file() -> PathBuf {
     plants_dir().join("optics.toml")
 }
 
 /// Reads a stored fit for a species, if any.
 pub fn stored_fit(species: &str) -> Result<Option<LuminanceFit>> {
-    let path = optics_file();
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
+    let Some((text, from)) = optics_text()? else { return Ok(None) };
+    let path = std::path::Path::new(&from);
     let table: toml::Table = text.parse().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let Some(entry) = table.get(species) else { return Ok(None) };
     let fit: LuminanceFit =

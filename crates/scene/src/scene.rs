@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use glam::Vec3;
 use image::RgbaImage;
-use sylva_plants::gltf_io::{LoadLimits, load_gltf};
+use sylva_plants::gltf_io::{LoadLimits, load_gltf_slice};
 use sylva_plants::lod_sets::{LodSets, build_lod_sets};
 use sylva_plants::species::recipe;
 use sylva_plants::{Optics, PlantModel};
@@ -123,11 +123,8 @@ pub const DEFAULT_MIX: [(&str, f32, (f32, f32)); 6] = [
 /// Loads a built-in species from its shipped `.glb`, with the recipe's optics.
 pub fn load_builtin(name: &str) -> Result<(PlantModel, Optics)> {
     let r = recipe(name).with_context(|| format!("no built-in species `{name}`"))?;
-    let path = crate::plants_dir().join(format!("{name}.glb"));
-    if !path.exists() {
-        bail!("{}: missing; run `sylva species export` to regenerate the shipped models", path.display());
-    }
-    let model = load_gltf(&path, &LoadLimits::default())?;
+    let (bytes, from) = crate::shipped::model_bytes(name)?;
+    let model = load_gltf_slice(&bytes, name, &LoadLimits::default()).with_context(|| from.clone())?;
     // A falloff fitted to the ray-traced reference replaces the recipe's.
     let mut optics = r.optics;
     if let Some(fit) = crate::optics::stored_fit(name)? {

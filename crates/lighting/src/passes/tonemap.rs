@@ -3,7 +3,7 @@
 //! full-screen pass maps the HDR target through the ACES fit into the 8-bit sRGB frame.
 
 use super::blit::{begin_fullscreen, fullscreen_pipeline};
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::shaders;
 use crate::targets::FrameTargets;

@@ -8,7 +8,7 @@ use glam::Vec3;
 use image::RgbaImage;
 use sylva_population::{FrameDraws, Representation};
 
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::cascades::CascadeConfig;
 use crate::gpu::Gpu;
 use crate::gpu_types::{GpuInstance, GpuPoint};
@@ -31,7 +31,7 @@ use crate::targets::{COLOR_FORMAT, FrameTargets};
 use crate::terrain_gpu::TerrainGpu;
 use crate::timestamps::PassTimer;
 
-mod crowded;
+mod map_side;
 mod readback;
 mod shadow_motion;
 mod shadow_plan;
@@ -68,7 +68,7 @@ pub struct Renderer {
     /// Each cascade's recent motion, for where its next cached map goes.
     shadow_motion: Vec<SliceMotion>,
     /// Whether each cascade's casters were crowded when last chosen.
-    crowded_casters: [bool; crate::cascades::MAX_CASCADES],
+    crowded_casters: [Option<f32>; crate::cascades::MAX_CASCADES],
     /// World heights (low, high) between which the scene has surfaces to shadow.
     shadow_heights: Option<(f32, f32)>,
     cache_shadows: bool,
@@ -162,7 +162,7 @@ impl Renderer {
             sky_cache: None,
             shadow_cache: Vec::new(),
             shadow_motion: Vec::new(),
-            crowded_casters: [false; crate::cascades::MAX_CASCADES],
+            crowded_casters: [None; crate::cascades::MAX_CASCADES],
             shadow_heights: None,
             cache_shadows: config.shadow_cache,
             cascades: config.cascades,
@@ -343,21 +343,26 @@ impl Renderer {
         self.shadow.size
     }
 
-    /// Tells the renderer whether cascade `k`'s casters, when last chosen, held more points
-    /// than a point budget for the whole layer allows (a forest: every caster thinned, its
-    /// points grown). The cascade's next cached map then has texels no finer than the view's
-    /// pixels where it sees the slice (see `crowded_seen_at`); per-frame maps (`shadow_cache`
-    /// off) always take the whole layer.
-    pub fn set_crowded_casters(&mut self, k: usize, crowded: bool) {
+    /// Tells the renderer whether cascade `k`'s casters crowd its layer (a forest: every
+    /// caster thinned, its points grown), and if so where the view sees them: `Some(share)`
+    /// of the way through the slice in log depth (0 its near bound, 1 its far bound). The
+    /// cascade's next cached map then has texels no finer than the view's pixels at that
+    /// depth; per-frame maps (`shadow_cache` off) always take the whole layer.
+    pub fn set_crowded_casters(&mut self, k: usize, seen_share: Option<f32>) {
         if let Some(c) = self.crowded_casters.get_mut(k) {
-            *c = crowded;
+            *c = seen_share;
         }
     }
 
     /// Whether cascade `k`'s casters were crowded when last chosen (see
     /// [`Renderer::set_crowded_casters`]).
     pub fn crowded_casters(&self, k: usize) -> bool {
-        self.crowded_casters.get(k).copied().unwrap_or(false)
+        self.crowded_seen_share(k).is_some()
+    }
+
+    /// Where in its slice the view sees crowded cascade `k` (`None`: not crowded).
+    pub fn crowded_seen_share(&self, k: usize) -> Option<f32> {
+        self.crowded_casters.get(k).copied().flatten()
     }
 
     /// CPU stage times of the last [`Renderer::render`].

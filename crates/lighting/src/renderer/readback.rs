@@ -4,7 +4,7 @@
 use image::RgbaImage;
 
 use super::Renderer;
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::settings::PassTimes;
 

@@ -15,7 +15,7 @@
 use glam::{DVec3, UVec2, Vec3};
 
 use super::Renderer;
-use super::crowded::{crowded_seen_at, view_resolved_side};
+use super::map_side::{TIGHT_STEP, seen_depth, view_resolved_side};
 use super::shadow_motion::{LEAD, SliceMotion, early_redraw, lead};
 use crate::cascades::MAX_CASCADES;
 use crate::settings::FrameSettings;
@@ -149,9 +149,6 @@ pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
 /// walk slows to 1.5 m a frame for one frame at a bend and speeds up again, and the slack
 /// map drawn there served two frames at four times a tight map's cost (its slowest frame).
 pub(super) const SLACK_AFTER_FRAMES: u32 = 2;
-
-/// Texels a tight map's side is rounded up to (and its least side).
-pub(super) const TIGHT_STEP: u32 = 16;
 
 /// A map around the slice that would last fewer frames than this at the slice's speed is
 /// fitted to the slice swept through the turn of the next [`SWEEP_FRAMES`] instead, if that
@@ -325,10 +322,10 @@ impl Renderer {
             None => (sphere, motion.center_velocity),
         };
         // A crowded cascade's texels need be no finer than a pixel spans where the view sees
-        // them (see `crowded_seen_at`); any other keeps the whole layer.
+        // them (the share of its slice the caller set); any other keeps the whole layer.
         let layer = self.shadow.size;
-        let size = if self.crowded_casters(k) {
-            let footprint = crowded_seen_at(k, near, far) * self.pixel_angle(c);
+        let size = if let Some(share) = self.crowded_seen_share(k) {
+            let footprint = seen_depth(share, near, far) * self.pixel_angle(c);
             view_resolved_side(layer, 2.0 * slice_radius * reach, footprint)
         } else {
             layer

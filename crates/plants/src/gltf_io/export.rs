@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use crate::PlantError;
+use crate::error::PlantError;
 use crate::model::PlantModel;
 
 /// Material names carry the part tag so that our own files round-trip exactly.

@@ -14,7 +14,7 @@ use super::extensions::check_extensions;
 use super::mesh_ops::merge_by_material;
 use super::resolve::{Resolver, split_glb};
 use super::{LoadLimits, LoadReport, MaterialReport, PartMap};
-use crate::PlantError;
+use crate::error::PlantError;
 use crate::model::{Material, PartKind, PlantModel, Primitive};
 
 /// Loads a `.gltf` or `.glb` file; external files must lie inside its folder.

@@ -14,7 +14,7 @@ use super::LoadLimits;
 use super::checks::{MAX_ELEMENTS, check_accessor};
 use super::import::{Opened, check_visit, open, root_nodes};
 use super::resolve::Resolver;
-use crate::PlantError;
+use crate::error::PlantError;
 
 /// Most a plant may lean from upright, degrees.
 const MAX_TILT_DEG: f64 = 5.0;

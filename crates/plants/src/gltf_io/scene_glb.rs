@@ -5,7 +5,7 @@
 use serde_json::{Value, json};
 
 use super::export::{BinWriter, GlbBuilder, Images};
-use crate::PlantError;
+use crate::error::PlantError;
 use crate::model::PlantModel;
 
 /// Per-instance transforms of a mesh (glTF `EXT_mesh_gpu_instancing`): one row per instance,

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 mod forest;
 
-use crate::PlantError;
+use crate::error::PlantError;
 use crate::lsystem::LSystem;
 use crate::mesh::{MeshParams, build_primitives};
 use crate::model::{Material, PlantModel};

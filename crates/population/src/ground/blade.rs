@@ -4,26 +4,10 @@
 
 use glam::{Vec2, Vec3};
 
-use super::tile::{COVER_GRID, GroundTile, HEIGHT_GRID, TILE_SIZE};
+use super::hash::{pcg, unit};
+use super::grid::TILE_SIZE;
+use super::tile::{COVER_GRID, GroundTile};
 use super::{CoverParams, NO_COVER};
-
-/// PCG hash (Jarzynski & Olano, "Hash functions for GPU rendering", 2020): one round of a
-/// PCG step and its output permutation; the WGSL twin is `pcg` in `grass_select.wgsl`.
-pub fn pcg(v: u32) -> u32 {
-    let state = v.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
-    (word >> 22) ^ word
-}
-
-/// A hash's top 24 bits as a float in [0, 1): exact in f32 on both sides.
-pub fn unit(h: u32) -> f32 {
-    (h >> 8) as f32 * (1.0 / 16_777_216.0)
-}
-
-/// The seed of tile (ix, iz) of a scene seeded `seed`.
-pub fn tile_seed(seed: u32, ix: i32, iz: i32) -> u32 {
-    pcg(seed ^ pcg((ix as u32) ^ pcg(iz as u32).wrapping_add(0x68bc_21eb)))
-}
 
 /// Clumps per tile when a cover clumps; blades of a clump lie within `CLUMP_RADIUS`.
 pub const CLUMPS_PER_TILE: u32 = 12;
@@ -116,14 +100,3 @@ pub fn blade(tile: &GroundTile, covers: &[CoverParams], k: u32) -> Option<Blade>
     })
 }
 
-/// Heights of a tile's grid, bilinear: shared with the GPU twin (same order of operations).
-pub(crate) fn bilinear(heights: &[f32], local: Vec2) -> f32 {
-    let n = (HEIGHT_GRID - 1) as f32;
-    let g = (local / TILE_SIZE * n).clamp(Vec2::ZERO, Vec2::splat(n));
-    let (i, j) = ((g.x.floor() as usize).min(HEIGHT_GRID - 2), (g.y.floor() as usize).min(HEIGHT_GRID - 2));
-    let (fx, fz) = (g.x - i as f32, g.y - j as f32);
-    let h = |a: usize, b: usize| heights[b * HEIGHT_GRID + a];
-    let top = h(i, j) + (h(i + 1, j) - h(i, j)) * fx;
-    let bottom = h(i, j + 1) + (h(i + 1, j + 1) - h(i, j + 1)) * fx;
-    top + (bottom - top) * fz
-}

@@ -4,8 +4,9 @@ use std::collections::HashMap;
 
 use glam::Vec2;
 
-use super::{DENSITY_RANGE, TILE_SIZE, TileKey};
-use crate::PopulationError;
+use super::DENSITY_RANGE;
+use super::grid::{TILE_SIZE, TileKey};
+use crate::error::PopulationError;
 
 /// A ground cover type: how its blades grow.
 #[derive(Debug, Clone, PartialEq)]

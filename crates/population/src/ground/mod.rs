@@ -11,6 +11,8 @@
 mod bands;
 mod blade;
 mod cover;
+mod grid;
+mod hash;
 mod tile;
 
 use std::collections::HashMap;
@@ -20,11 +22,13 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use bands::{Band, GroundFrame, band, line_fraction};
-pub use blade::{Blade, CLUMP_RADIUS, CLUMPS_PER_TILE, blade, pcg, tile_seed, unit};
+pub use blade::{Blade, CLUMP_RADIUS, CLUMPS_PER_TILE, blade};
+pub use hash::{pcg, tile_seed, unit};
 pub use cover::{CoverField, CoverParams, TrunkGrid, UniformCover};
-pub use tile::{COVER_GRID, GroundTile, HEIGHT_GRID, MAX_TRUNKS, TILE_SIZE, TileKey};
+pub use grid::{TILE_SIZE, TileKey};
+pub use tile::{COVER_GRID, GroundTile, HEIGHT_GRID, MAX_TRUNKS};
 
-use crate::PopulationError;
+use crate::error::PopulationError;
 use crate::camera::Camera;
 use crate::terrain::Terrain;
 

@@ -3,12 +3,11 @@
 
 use glam::Vec2;
 
-use super::blade::{bilinear, tile_seed};
+use super::grid::{TILE_SIZE, TileKey};
+use super::hash::tile_seed;
 use super::{CoverField, NO_COVER, TrunkGrid};
 use crate::terrain::Terrain;
 
-/// Side of a ground tile, metres.
-pub const TILE_SIZE: f32 = 4.0;
 /// Height samples per side of a tile (every 0.5 m).
 pub const HEIGHT_GRID: usize = 9;
 /// Cover cells per side of a tile (25 cm cells).
@@ -16,8 +15,6 @@ pub const COVER_GRID: usize = 16;
 /// Most trunks a tile keeps clear (the largest, when more stand in one 16 m² tile).
 pub const MAX_TRUNKS: usize = 8;
 
-/// Index of a tile: world (x, z) of its corner is `(ix, iz) × TILE_SIZE`.
-pub type TileKey = (i32, i32);
 
 /// A tile's record.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,4 +71,16 @@ impl GroundTile {
     pub fn height_at(&self, local: Vec2) -> f32 {
         bilinear(&self.heights, local)
     }
+}
+
+/// Heights of a tile's grid, bilinear: shared with the GPU twin (same order of operations).
+pub(crate) fn bilinear(heights: &[f32], local: Vec2) -> f32 {
+    let n = (HEIGHT_GRID - 1) as f32;
+    let g = (local / TILE_SIZE * n).clamp(Vec2::ZERO, Vec2::splat(n));
+    let (i, j) = ((g.x.floor() as usize).min(HEIGHT_GRID - 2), (g.y.floor() as usize).min(HEIGHT_GRID - 2));
+    let (fx, fz) = (g.x - i as f32, g.y - j as f32);
+    let h = |a: usize, b: usize| heights[b * HEIGHT_GRID + a];
+    let top = h(i, j) + (h(i + 1, j) - h(i, j)) * fx;
+    let bottom = h(i, j + 1) + (h(i + 1, j + 1) - h(i, j + 1)) * fx;
+    top + (bottom - top) * fz
 }

@@ -39,7 +39,7 @@ pub struct CasterLight<'a> {
     /// choice: its polygons cost little and keep its self-shadow closest to a fine map's.
     pub shape_texel: f32,
     /// Most leaf and stem points the map's casters get together (0: no limit; see
-    /// [`caster_points_for_map`]): over it every caster keeps the same share, its points
+    /// the engine's shadow policy): over it every caster keeps the same share, its points
     /// grown to cast as much ([`FrameDraws::thin_points`]).
     pub max_points: u64,
     /// Occlusion bins across and up the map (with `projector`): [`COVERAGE_BINS`] for a
@@ -69,29 +69,6 @@ impl<'a> CasterLight<'a> {
             occlusion_bins: (COVERAGE_BINS, COVERAGE_BINS),
         }
     }
-}
-
-/// Caster points a map texel may cost. A shadow map records coverage, not the leaves' look,
-/// so a dense forest's casters need no more points than the map has texels to fill: past
-/// this, points are thinned evenly and grown. Caster counts follow the view's resolution:
-/// the default scene's busiest cascade costs 0.10 a texel at 800×450 (the fly's frame), so
-/// the budget binds only where plants crowd the light's volume (a forest's last cascade,
-/// 155–600 m, holds 100,000–270,000 trees).
-pub const CASTER_POINTS_PER_TEXEL: f64 = 0.125;
-
-/// The caster point budget of a map of `width` × `height` texels of `texel` metres, whose shadows the view
-/// sees from `seen_from` metres on (the cascade's near bound) with pixels `pixel_angle`
-/// radians across: [`CASTER_POINTS_PER_TEXEL`] a texel, counting only the texels the view
-/// can tell apart. Where one pixel's footprint at the near bound already holds several
-/// texels (a far cascade in a small frame), points finer than a pixel cannot show: the
-/// budget shrinks by the texels a pixel holds. On the 1 M forest at 320 × 180 this about
-/// halves the far cascades' budget: shadow pass −16 %, mean FLIP against a 4096², every-frame
-/// truth 0.0314 → 0.0315 (docs/PERFORMANCE.md). The built-in scene's frames keep theirs.
-pub fn caster_points_for_map((width, height): (u32, u32), texel: f32, seen_from: f32, pixel_angle: f32) -> u64 {
-    let footprint = seen_from * pixel_angle;
-    let resolved =
-        if texel > 0.0 && footprint > texel { (f64::from(texel) / f64::from(footprint)).powi(2) } else { 1.0 };
-    (CASTER_POINTS_PER_TEXEL * resolved * f64::from(width) * f64::from(height)).round() as u64
 }
 
 /// [`CasterLight::occlusion_bins`] for a map of `width` × `height` texels of a layer of
@@ -221,25 +198,7 @@ impl Lod {
 
 #[cfg(test)]
 mod tests {
-    use super::{CASTER_POINTS_PER_TEXEL, COVERAGE_BINS, caster_points_for_map, occlusion_bins_for_map};
-
-    /// The budget is the map's texels while a pixel at the cascade's near bound spans no more
-    /// than a texel, and shrinks by the texels a pixel's footprint holds beyond that.
-    #[test]
-    fn the_caster_budget_counts_the_texels_the_view_resolves() {
-        let full = (CASTER_POINTS_PER_TEXEL * 2048.0 * 2048.0) as u64;
-        // A pixel spans 1 cm at 10 m; texels of 2 cm: the view resolves every texel.
-        assert_eq!(caster_points_for_map((2048, 2048), 0.02, 10.0, 0.001), full);
-        // No texel size or a view at the eye: no limit from the view.
-        assert_eq!(caster_points_for_map((2048, 2048), 0.0, 10.0, 0.001), full);
-        assert_eq!(caster_points_for_map((2048, 2048), 0.02, 0.0, 0.001), full);
-        // A pixel spans 2 texels across, 4 texels: a quarter.
-        assert_eq!(caster_points_for_map((2048, 2048), 0.005, 10.0, 0.001), full / 4);
-        // Smaller maps cost less.
-        assert!(caster_points_for_map((1024, 1024), 0.005, 10.0, 0.001) < full / 4);
-        // A rectangle counts its texels: half the square, half the points.
-        assert_eq!(caster_points_for_map((2048, 1024), 0.02, 10.0, 0.001), full / 2);
-    }
+    use super::{COVERAGE_BINS, occlusion_bins_for_map};
 
     /// A map's occlusion bins span the same texels whatever part of its layer it fills.
     #[test]

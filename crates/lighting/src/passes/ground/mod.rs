@@ -11,7 +11,7 @@ use sylva_population::ground::{CoverParams, GroundDraws};
 use records::{Grown, entry, gpu_covers, gpu_tile, storage};
 
 use super::{depth_state, multisample};
-use crate::LightingError;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::gpu_types::{GpuBlade, GpuDrawArgs, GpuGroundTile, GpuLineBlade, GroundUniform};
 use crate::layouts::{BindLayouts, FrameBindings};

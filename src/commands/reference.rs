@@ -10,9 +10,9 @@ use glam::Vec3;
 use sylva_lighting::FrameSettings;
 use sylva_lighting::model::{Falloff, fitted_falloff, sun_visibility};
 use sylva_lighting::reference::{Sample, Tracer, error, fit, model_vis};
+use sylva_plants::LuminanceFit;
 use sylva_plants::lod_sets::build_lod_sets;
 
-use crate::optics_store::write_fit;
 use crate::output::{write_bytes, write_png};
 use sylva_scene::load_builtin;
 use sylva_scene::optics_file;
@@ -24,7 +24,7 @@ pub struct ReferenceArgs {
     #[arg(long, default_value = "broadleaf")]
     pub species: String,
     /// Sun azimuth and elevation in degrees (the image uses this sun; the table adds 10–90°).
-    #[arg(long, default_value = "200,35", value_parser = crate::parse_pair_arg, allow_hyphen_values = true)]
+    #[arg(long, default_value = "200,35", value_parser = crate::cli::parse_pair_arg, allow_hyphen_values = true)]
     pub sun: (f32, f32),
     /// Sample points on the leaves.
     #[arg(long, default_value_t = 1500)]
@@ -74,7 +74,7 @@ fn splat(points: &[(Vec3, [u8; 3])], vis: &[f32], size: u32, center: Vec3, radiu
 
 /// Runs `sylva reference`.
 pub fn reference(a: &ReferenceArgs) -> Result<()> {
-    crate::check_sun(a.sun, "--sun")?;
+    crate::cli::check_sun(a.sun, "--sun")?;
     let (model, optics) = load_builtin(&a.species)?;
     let sets = build_lod_sets(&model, 7);
     let pts = &sets.organ_points[..a.samples.min(sets.organ_points.len())];
@@ -184,4 +184,19 @@ pub fn reference(a: &ReferenceArgs) -> Result<()> {
         Path::new(&img_path).display()
     )?;
     Ok(())
+}
+
+/// Stores a fit for a species, keeping the other species' entries.
+fn write_fit(species: &str, f: &LuminanceFit) -> Result<()> {
+    let path = optics_file();
+    let mut table: toml::Table = match std::fs::read_to_string(&path) {
+        Ok(t) => t.parse().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
+        Err(_) => toml::Table::new(),
+    };
+    table.insert(species.to_string(), toml::Value::try_from(f)?);
+    let text = format!(
+        "# Luminance falloffs fitted to the ray-traced reference by `sylva reference --fit --write`:\n# f(x) = clamp(scale * x^gamma + offset, 0, 1). The renderer uses them as each species' default.\n{}",
+        toml::to_string(&table)?
+    );
+    write_bytes(text.as_bytes(), &path)
 }

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::stats::percentile_sorted as percentile;
+use crate::report::stats::percentile_sorted as percentile;
 
 /// One frame's row.
 #[derive(Serialize, Clone, Default)]

@@ -9,7 +9,7 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, LodSettings, WALKER_FAR};
 use sylva_scene::{LoadedScene, STILL_SUN, Scene};
 
-use crate::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
 
 /// Arguments of `sylva render`.
@@ -32,7 +32,7 @@ pub struct RenderArgs {
     pub scene: Option<PathBuf>,
     /// Sun azimuth (degrees clockwise from north, −Z) and elevation (degrees), e.g. `135,35`
     /// (default: the scene file's sun, else the built-in still's, 200,28).
-    #[arg(long, value_parser = crate::parse_pair_arg, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse_pair_arg, allow_hyphen_values = true)]
     pub sun: Option<(f32, f32)>,
     /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
@@ -42,10 +42,10 @@ pub struct RenderArgs {
     pub luminance: Option<String>,
     /// Eye position X,Y,Z (default: 1.7 m above the ground at the south edge); with --scene,
     /// east,north,elevation in the scene's CRS (default: the start of its walk).
-    #[arg(long, value_parser = crate::parse_vec3_arg, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse_vec3_arg, allow_hyphen_values = true)]
     pub eye: Option<Vec3>,
     /// Point looked at X,Y,Z.
-    #[arg(long, value_parser = crate::parse_vec3_arg, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse_vec3_arg, allow_hyphen_values = true)]
     pub target: Option<Vec3>,
     /// Vertical field of view in degrees.
     #[arg(long, default_value_t = DEFAULT_FOV_DEG)]
@@ -58,21 +58,21 @@ pub struct RenderArgs {
     pub no_lod: bool,
     /// Leave out plants hidden behind the crowns and trunks in front of them, and the parts
     /// of crowns outside the frame or hidden (`auto`: off, as a still's scene is resident).
-    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
-    pub occlusion: crate::Occlusion,
+    #[arg(long, value_enum, default_value_t = crate::cli::Occlusion::Auto)]
+    pub occlusion: crate::cli::Occlusion,
     /// HDR rendering with exposure and ACES tone mapping (`off`: the 8-bit path).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub hdr: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub hdr: crate::cli::Switch,
     /// Ground vegetation of the scene's cover (`off`: bare, painted ground).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub ground: crate::cli::Switch,
     /// Exposure of the HDR path: `auto` (log-average luminance) or a multiplier.
     #[arg(long, default_value = "auto")]
     pub exposure: String,
     /// Anti-aliasing: TAA (a still is accumulated over 16 jittered frames), none, or MSAA with
     /// alpha-to-coverage for leaves (see `bench aa`).
-    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
-    pub aa: crate::Aa,
+    #[arg(long, value_enum, default_value_t = crate::cli::Aa::Taa)]
+    pub aa: crate::cli::Aa,
     /// Render one plant of this built-in species, framed, instead of the scene.
     #[arg(long)]
     pub single: Option<String>,
@@ -84,11 +84,11 @@ pub struct RenderArgs {
     pub view: ViewArg,
     /// Stream the scene's sources by cells around the eye (`auto`: past the scene's
     /// `[stream] budget`): the cells within reach loaded before the frame.
-    #[arg(long, value_enum, default_value_t = crate::StreamChoice::Auto)]
-    pub stream: crate::StreamChoice,
+    #[arg(long, value_enum, default_value_t = crate::cli::StreamChoice::Auto)]
+    pub stream: crate::cli::StreamChoice,
     /// A streamed scene's plants beyond its reach, from the far-field cache (see `fly --far`).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub far: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub far: crate::cli::Switch,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
     pub out: PathBuf,
@@ -145,7 +145,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
     }
-    crate::check_fov(a.fov, "--fov")?;
+    crate::cli::check_fov(a.fov, "--fov")?;
     let exposure = match a.exposure.as_str() {
         "auto" => None,
         e => Some(
@@ -156,7 +156,7 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         ),
     };
     if let Some(sun) = a.sun {
-        crate::check_sun(sun, "--sun")?;
+        crate::cli::check_sun(sun, "--sun")?;
     }
     if !a.hdr.on() && a.exposure != "auto" {
         bail!("--exposure {}: applies to the HDR path only; drop it or use --hdr on", a.exposure);
@@ -216,16 +216,16 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         ..Default::default()
     };
     let mut config =
-        FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).aa(a.aa).ground(a.ground.on()).shadows(&shadows);
+        FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).antialias(a.aa.samples(), a.aa.temporal()).ground(a.ground.on()).shadows(&shadows);
     if let Some(n) = a.cascades {
         config = config.cascades(cascades_arg(n)?);
     }
     let mut frames = Frames::new(&gpu, scene, &config)?;
     let mut camera = camera;
     if let Some(l) = &mut loaded
-        && let Some(mut s) = crate::stream::start_stream(l, &mut frames, a.scene.as_deref(), a.far.on())?
+        && let Some(mut s) = sylva_frames::stream::start_stream(l, &mut frames, a.scene.as_deref(), a.far.on())?
     {
-        camera = crate::stream::stream_camera(l, frames.lod.far.is_some(), camera);
+        camera = sylva_frames::stream::stream_camera(l, frames.far_field().is_some(), camera);
         s.fill(&mut frames, &mut l.scene.population, glam::Vec2::new(eye.x, eye.z))?;
     }
     let scene = match (&loaded, &own) {
@@ -240,11 +240,11 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     settings.view = a.view.debug_view();
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {
-        crate::frame::draw_frame(&gpu, &mut frames, scene, &settings)?;
+        sylva_frames::draw_frame(&gpu, &mut frames, scene, &settings)?;
     }
     let (img, stats) = render_frame(&gpu, &mut frames, scene, &settings)?;
     write_png(&img, &a.out)?;
-    let (blade_polygons, blade_lines) = frames.renderer.ground_blades(&gpu)?;
+    let (blade_polygons, blade_lines) = frames.renderer().ground_blades(&gpu)?;
     eprintln!(
         "wrote {} ({}×{}): {} plants drawn, {} triangles, {} points, {} lines, {} grass blades ({} polygons, {} lines, of {} candidates), {} draw calls",
         a.out.display(),

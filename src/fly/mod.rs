@@ -2,7 +2,11 @@
 //! Writes the frames, a CSV and a JSON report of CPU stage and GPU pass times with summary
 //! rows, a plot of stage times along the path, and a Chrome/Perfetto trace of the CPU spans.
 //! SIGINT and SIGTERM stop after the current frame; what is kept on faults is described in
-//! [`crate::fly_output`].
+//! [`crate::fly::output`].
+
+pub mod output;
+mod rows;
+pub mod video;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -13,12 +17,12 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::LodSettings;
 use tracing_subscriber::layer::SubscriberExt;
 
-use crate::fly_output::{FlyFiles, Interrupted, SharedBuf, Signals};
-use crate::fly_rows::{FrameRow, column, csv_header, csv_row, csv_summary, summary};
-use crate::frame::{Frames, FramesConfig, draw_frame_timed};
+use crate::fly::output::{FlyFiles, Interrupted, SharedBuf, Signals};
+use crate::fly::rows::{FrameRow, column, csv_header, csv_row, csv_summary, summary};
+use sylva_frames::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::write_png;
-use crate::plot::{Series, plot};
-use crate::stats::percentile_sorted as percentile;
+use crate::report::plot::{Series, plot};
+use crate::report::stats::percentile_sorted as percentile;
 use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva fly`.
@@ -52,23 +56,23 @@ pub struct FlyArgs {
     #[arg(long)]
     pub no_frames: bool,
     /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub hdr: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub hdr: crate::cli::Switch,
     /// Reuse the sun's shadow map while the view slice and the eye stay inside it (`off`:
     /// draw it every frame; see `bench frame`).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub shadow_cache: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub shadow_cache: crate::cli::Switch,
     /// Leave out plants hidden behind the crowns and trunks in front of them, in the view
     /// and the shadow maps, and the parts of crowns outside the frame or hidden (`auto`:
     /// where the scene streams; see `bench lod --occlusion`).
-    #[arg(long, value_enum, default_value_t = crate::Occlusion::Auto)]
-    pub occlusion: crate::Occlusion,
+    #[arg(long, value_enum, default_value_t = crate::cli::Occlusion::Auto)]
+    pub occlusion: crate::cli::Occlusion,
     /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
-    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
-    pub aa: crate::Aa,
+    #[arg(long, value_enum, default_value_t = crate::cli::Aa::Taa)]
+    pub aa: crate::cli::Aa,
     /// Ground vegetation of the scene's cover (`off`: bare, painted ground; see `bench ground`).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub ground: crate::cli::Switch,
     /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
     #[arg(long)]
     pub video: Option<PathBuf>,
@@ -77,12 +81,12 @@ pub struct FlyArgs {
     pub fps: u32,
     /// Stream the scene's sources by cells around the walker (`auto`: past the scene's
     /// `[stream] budget`).
-    #[arg(long, value_enum, default_value_t = crate::StreamChoice::Auto)]
-    pub stream: crate::StreamChoice,
+    #[arg(long, value_enum, default_value_t = crate::cli::StreamChoice::Auto)]
+    pub stream: crate::cli::StreamChoice,
     /// A streamed scene's plants beyond its reach drawn to `[stream] far` from the far-field
     /// cache beside the scene (built at the first start, or by `sylva scene pack`).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub far: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub far: crate::cli::Switch,
 }
 
 /// Runs `sylva fly`. Everything that can fail (arguments, scene, models, adapter, frame
@@ -96,7 +100,7 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         bail!("--quality {}: must be a positive number", a.quality);
     }
     if let Some(v) = &a.video {
-        crate::video::check(v, a.width, a.height, a.fps)?;
+        crate::fly::video::check(v, a.width, a.height, a.fps)?;
     }
     let mut loaded = LoadedScene::load_with(a.scene.as_deref(), a.plants, a.stream.mode())?;
     let gpu = Gpu::headless()?;
@@ -113,17 +117,17 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         .cell_size(loaded.cell_size)
         .shadows(&loaded.shadows)
         .shadow_cache(a.shadow_cache.on())
-        .aa(a.aa)
+        .antialias(a.aa.samples(), a.aa.temporal())
         .ground(a.ground.on());
     let mut frames = Frames::new(&gpu, &loaded.scene, &config)?;
-    let mut streamer = crate::stream::start_stream(&loaded, &mut frames, a.scene.as_deref(), a.far.on())?;
+    let mut streamer = sylva_frames::stream::start_stream(&loaded, &mut frames, a.scene.as_deref(), a.far.on())?;
     let signals = Signals::install()?;
     let mut files = FlyFiles::create(&a.out, &csv_header(), !a.no_frames)?;
     // The trace goes to memory and is written whole at the end: complete or absent.
     let trace = SharedBuf::default();
     let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().writer(trace.clone()).include_args(true).build();
     let subscriber = tracing_subscriber::registry().with(chrome);
-    let mut video = a.video.as_deref().map(|v| crate::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
+    let mut video = a.video.as_deref().map(|v| crate::fly::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
     let walk = Walk { a, gpu: &gpu, effects, signals: &signals };
     let result = tracing::subscriber::with_default(subscriber, || {
         walk.run(&mut loaded, (&mut frames, streamer.as_mut()), &mut files, video.as_mut())
@@ -137,8 +141,8 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         eprintln!("wrote {} ({n} frames at {} fps)", path.display(), a.fps);
     }
     files.append_csv(&csv_summary(&rows))?;
-    write_report(a, &gpu, &rows, frames.renderer.has_timestamps(), &mut files)?;
-    write_plot(a, &rows, frames.renderer.has_timestamps(), &mut files)?;
+    write_report(a, &gpu, &rows, frames.renderer().has_timestamps(), &mut files)?;
+    write_plot(a, &rows, frames.renderer().has_timestamps(), &mut files)?;
     files.write("trace.json", &trace.take())?;
     files.finish(interrupted)?;
     print_summary(a, &gpu, &rows)?;
@@ -165,15 +169,15 @@ impl Walk<'_> {
     fn run(
         &self,
         loaded: &mut LoadedScene,
-        (frames, mut streamer): (&mut Frames, Option<&mut crate::stream::Streamer>),
+        (frames, mut streamer): (&mut Frames, Option<&mut sylva_frames::stream::Streamer>),
         files: &mut FlyFiles,
-        mut video: Option<&mut crate::video::Video>,
+        mut video: Option<&mut crate::fly::video::Video>,
     ) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
         let (a, gpu, sun) = (self.a, self.gpu, loaded.sun);
-        let far_field = frames.lod.far.is_some();
+        let far_field = frames.far_field().is_some();
         let camera = |loaded: &LoadedScene, t: f32| {
             let c = loaded.path.camera(&loaded.scene.terrain, t, sylva_population::DEFAULT_FOV_DEG, aspect_of(a));
-            crate::stream::stream_camera(loaded, far_field, c)
+            sylva_frames::stream::stream_camera(loaded, far_field, c)
         };
         let eye = |c: &sylva_population::Camera| glam::Vec2::new(c.eye.x, c.eye.z);
         if let Some(s) = streamer.as_mut() {
@@ -221,12 +225,12 @@ impl Walk<'_> {
             }
             let wait_ms = tw.elapsed().as_secs_f64() * 1e3;
             let total_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let passes = frames.renderer.pass_times(gpu)?;
-            let (blade_polygons, blade_lines) = frames.renderer.ground_blades(gpu)?;
+            let passes = frames.renderer().pass_times(gpu)?;
+            let (blade_polygons, blade_lines) = frames.renderer().ground_blades(gpu)?;
             let tr = Instant::now();
             if !a.no_frames || video.is_some() {
                 let _r = tracing::info_span!("readback+png").entered();
-                let img = frames.renderer.read_frame(gpu)?;
+                let img = frames.renderer().read_frame(gpu)?;
                 if !a.no_frames {
                     write_png(&img, &files.path("frames").join(format!("{i:04}.png")))?;
                     files.frame_written();
@@ -250,9 +254,9 @@ impl Walk<'_> {
                 gpu_ground_ms: passes.map(|p| p.ground_ms),
                 readback_ms: tr.elapsed().as_secs_f64() * 1e3,
                 visible_plants: stats.instances,
-                hidden_plants: frames.visible.hidden as u64,
-                hidden_cells: frames.visible.hidden_cells as u64,
-                far_nodes: frames.visible.cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as u64,
+                hidden_plants: frames.visible().hidden as u64,
+                hidden_cells: frames.visible().hidden_cells as u64,
+                far_nodes: frames.visible().cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as u64,
                 triangles: stats.triangles,
                 points: stats.points,
                 lines: stats.lines,
@@ -262,14 +266,14 @@ impl Walk<'_> {
                 shadow_lines: stats.shadow_lines,
                 draw_calls: stats.draw_calls,
                 cascade_mask: stats.cascade_mask,
-                caster_share: crate::fly_rows::caster_share(&frames.casters, stats.cascade_mask),
+                caster_share: crate::fly::rows::caster_share(frames.casters(), stats.cascade_mask),
             });
             if let Some(r) = rows.last() {
                 files.append_csv(&csv_row(r))?;
             }
             // A killed run keeps a report at most this many frames old.
             if rows.len() % REPORT_EVERY == 0 {
-                write_report(a, gpu, &rows, frames.renderer.has_timestamps(), files)?;
+                write_report(a, gpu, &rows, frames.renderer().has_timestamps(), files)?;
             }
             let encoding = video.as_ref().map_or(String::new(), |v| format!(", encoding {} frames", v.frames()));
             bar.set_message(format!("{total_ms:.0} ms/frame{encoding}"));

@@ -3,10 +3,9 @@
 
 use std::path::Path;
 
-use anyhow::{Result, bail};
-use glam::Vec3;
+use anyhow::Result;
 use serde::Serialize;
-use sylva_population::{Camera, PlantIndex, SpeciesId, Transform, WorldSphere};
+use sylva_population::{SpeciesId, Transform, WorldSphere};
 
 use rayon::prelude::*;
 use sylva_scene::shaping::{Dimensions, ModelMeasure};
@@ -34,7 +33,7 @@ struct PlantRow {
 }
 
 /// Plant ids: the entity index, unique among live plants and dense for a fresh scene.
-fn plant_id(e: hecs::Entity) -> u64 {
+pub(crate) fn plant_id(e: hecs::Entity) -> u64 {
     e.id() as u64
 }
 
@@ -225,46 +224,5 @@ pub fn scene_info(file: Option<&Path>, plants: usize) -> Result<()> {
             say(format!("    stand `{name}`: {placed} of {target} plants on {:.2} ha", area / 10_000.0))?;
         }
     }
-    Ok(())
-}
-
-/// Camera parameters of `sylva cull`.
-pub struct CullCamera {
-    /// Eye.
-    pub eye: Vec3,
-    /// Target.
-    pub target: Vec3,
-    /// Vertical fov in degrees.
-    pub fov: f32,
-    /// Aspect ratio.
-    pub aspect: f32,
-    /// Near plane.
-    pub near: f32,
-    /// Far plane.
-    pub far: f32,
-}
-
-/// Writes the ids of the plants visible from a camera (BVH cull, exact sphere test).
-pub fn cull(plants: usize, seed: u64, c: &CullCamera, json: &Path) -> Result<()> {
-    crate::check_fov(c.fov, "--fov")?;
-    if !(c.aspect > 0.0 && c.aspect.is_finite()) {
-        bail!("--aspect {}: must be positive", c.aspect);
-    }
-    if !(c.near > 0.0 && c.far > c.near && c.far.is_finite()) {
-        bail!("--near {} --far {}: need 0 < near < far", c.near, c.far);
-    }
-    if (c.target - c.eye).length_squared() == 0.0 {
-        bail!("--target must differ from --eye");
-    }
-    let scene = Scene::default_scene(plants, seed)?;
-    let index = PlantIndex::build(&scene.population);
-    let cam = Camera { eye: c.eye, target: c.target, fov_y_deg: c.fov, aspect: c.aspect, near: c.near, far: c.far };
-    let mut slots = Vec::new();
-    index.cull(&cam.frustum(), &mut slots);
-    let mut ids: Vec<u64> = slots.iter().map(|&s| plant_id(index.entity(s))).collect();
-    ids.sort_unstable();
-    let out = serde_json::json!({ "visible": ids.len(), "ids": ids });
-    write_bytes(serde_json::to_string(&out)?.as_bytes(), json)?;
-    eprintln!("{} of {} plants visible; wrote {}", ids.len(), index.len(), json.display());
     Ok(())
 }

@@ -8,7 +8,7 @@ use sylva_lighting::model::{Effects, Falloff};
 use sylva_lighting::{DebugView, FrameSettings, Gpu};
 use sylva_population::Camera;
 
-use crate::frame::{Frames, FramesConfig, render_frame};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
 use sylva_scene::Scene;
 

@@ -12,14 +12,14 @@ use anyhow::{Context, Result, anyhow};
 use glam::Vec3;
 use sylva_lighting::model::Effects;
 use sylva_lighting::{FrameSettings, Gpu};
-use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR};
+use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, LodSettings};
 use winit::application::ApplicationHandler;
 use winit::event::{DeviceEvent, ElementState, MouseButton, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use crate::frame::{Frames, FramesConfig, draw_frame};
+use sylva_frames::{Frames, FramesConfig, draw_frame};
 use sylva_scene::LoadedScene;
 
 /// Far plane of the free-flying viewer, metres: a little past a walker's, for views from
@@ -39,11 +39,11 @@ pub struct ViewArgs {
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
     /// Anti-aliasing to start with (M cycles through what the adapter offers).
-    #[arg(long, value_enum, default_value_t = crate::Aa::Taa)]
-    pub aa: crate::Aa,
+    #[arg(long, value_enum, default_value_t = crate::cli::Aa::Taa)]
+    pub aa: crate::cli::Aa,
     /// Ground vegetation to start with (G toggles the blades).
-    #[arg(long, value_enum, default_value_t = crate::Switch::On)]
-    pub ground: crate::Switch,
+    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
+    pub ground: crate::cli::Switch,
 }
 
 struct Gfx {
@@ -77,7 +77,7 @@ struct App {
     last: Instant,
     drawn: u64,
     ms: f64,
-    aa: crate::Aa,
+    aa: crate::cli::Aa,
 }
 
 /// Walking speed along the camera path (m/s).
@@ -125,7 +125,7 @@ impl App {
         let fc = FramesConfig::new(config.width, config.height)
             .cell_size(self.scene.cell_size)
             .shadows(&self.scene.shadows)
-            .aa(self.aa)
+            .antialias(self.aa.samples(), self.aa.temporal())
             .shadow_cache(true)
             .ground(self.args.ground.on());
         let frames = Frames::new(&gpu, &self.scene.scene, &fc)?;
@@ -202,15 +202,14 @@ impl App {
         let mut s = FrameSettings::daylight(Camera { aspect, ..cam }, FrameSettings::sun_direction(sun.0, sun.1));
         s.effects = effects;
         s.view = view;
-        g.frames.lod.settings.quality = quality;
-        g.frames.lod.settings.enabled = lod;
-        if let Some(ground) = &mut g.frames.ground {
+        g.frames.set_lod_settings(LodSettings { quality, enabled: lod, ..*g.frames.lod_settings() });
+        if let Some(ground) = g.frames.ground_mut() {
             ground.settings.enabled = blades;
         }
         let t = Instant::now();
         let stats = draw_frame(&g.gpu, &mut g.frames, &self.scene.scene, &s)?;
         let view = frame.texture.create_view(&Default::default());
-        g.frames.renderer.copy_to(&g.gpu, &view, g.config.format);
+        g.frames.renderer_mut().copy_to(&g.gpu, &view, g.config.format);
         g.window.pre_present_notify();
         g.gpu.queue.present(frame);
         g.gpu.wait()?;
@@ -270,7 +269,7 @@ impl App {
 impl App {
     /// Switches to the next anti-aliasing the adapter offers (the frames are set up again).
     fn cycle_aa(&mut self) {
-        use crate::Aa;
+        use crate::cli::Aa;
         let order = [Aa::None, Aa::Msaa2, Aa::Msaa4, Aa::Msaa8, Aa::Taa];
         let Some(g) = self.gfx.as_mut() else { return };
         let at = order.iter().position(|a| *a == self.aa).unwrap_or(0);
@@ -279,7 +278,7 @@ impl App {
             let fc = FramesConfig::new(g.config.width, g.config.height)
                 .cell_size(self.scene.cell_size)
                 .shadows(&self.scene.shadows)
-                .aa(next)
+                .antialias(next.samples(), next.temporal())
                 .shadow_cache(true)
                 .ground(self.args.ground.on());
             if let Ok(f) = Frames::new(&g.gpu, &self.scene.scene, &fc) {
@@ -323,12 +322,11 @@ impl ApplicationHandler for App {
                     g.config.height = size.height;
                     if size.width > 0 && size.height > 0 {
                         g.surface.configure(&g.gpu.device, &g.config);
-                        if let Err(e) = g.frames.renderer.resize(&g.gpu, size.width, size.height) {
+                        if let Err(e) = g.frames.resize(&g.gpu, size.width, size.height) {
                             self.error = Some(e.into());
                             event_loop.exit();
                             return;
                         }
-                        g.frames.lod.settings.viewport_height = size.height as f32;
                         g.window.request_redraw();
                     }
                 }

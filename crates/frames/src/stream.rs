@@ -13,7 +13,7 @@ use glam::Vec2;
 use sylva_population::{Cells, Population, SpeciesId, Transform};
 use sylva_scene::{MAX_PLANTS, SceneFrame, StreamSources};
 
-use crate::frame::Frames;
+use crate::frames::Frames;
 
 type Cell = (i64, i64);
 type Loaded = (Cell, Result<Vec<(Transform, SpeciesId)>>);

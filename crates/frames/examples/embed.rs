@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use glam::{Vec2, Vec3};
-use sylva::frame::{Frames, FramesConfig, draw_frame};
+use sylva_frames::{Frames, FramesConfig, draw_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, SpeciesId, Terrain, Transform};
 use sylva_scene::{Scene, SceneSpecies, load_builtin};
@@ -76,7 +76,7 @@ impl Engine {
             return Ok(());
         };
         let view = frame.texture.create_view(&Default::default());
-        self.sylva.renderer.copy_to(&self.gpu, &view, self.config.format);
+        self.sylva.renderer_mut().copy_to(&self.gpu, &view, self.config.format);
         self.window.pre_present_notify();
         self.gpu.queue.present(frame);
         Ok(())
@@ -108,8 +108,7 @@ impl ApplicationHandler for App {
             WindowEvent::Resized(s) if s.width > 0 && s.height > 0 => {
                 (e.config.width, e.config.height) = (s.width, s.height);
                 e.surface.configure(&e.gpu.device, &e.config);
-                let resized = e.sylva.renderer.resize(&e.gpu, s.width, s.height);
-                e.sylva.lod.settings.viewport_height = s.height as f32;
+                let resized = e.sylva.resize(&e.gpu, s.width, s.height);
                 self.error = resized.err().map(Into::into);
             }
             WindowEvent::RedrawRequested => {

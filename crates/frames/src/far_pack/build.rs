@@ -156,7 +156,7 @@ struct Job<'a> {
     lo: (i64, i64),
     hi: (i64, i64),
     writer: &'a Mutex<Writer>,
-    progress: &'a indicatif::ProgressBar,
+    progress: &'a dyn crate::progress::Progress,
     failed: &'a std::sync::atomic::AtomicBool,
 }
 
@@ -211,8 +211,8 @@ fn terrain_cells(loaded: &LoadedScene, sources: &StreamSources) -> ((i64, i64), 
     (lo, hi)
 }
 
-/// Builds the far-field cache of a streamed scene into `path`, with a progress bar over its
-/// stream cells.
+/// Builds the far-field cache of a streamed scene into `path`, its progress counted in
+/// stream cells (see [`crate::progress`]).
 pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo]) -> Result<BuildStats> {
     let sources = loaded.stream.as_ref().context("the scene streams nothing: no far field to build")?;
     let (lo, hi) = terrain_cells(loaded, sources);
@@ -221,15 +221,12 @@ pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo
         top += 1;
     }
     let cells = ((hi.0 - lo.0 + 1) as u64) * ((hi.1 - lo.1 + 1) as u64);
-    let progress = indicatif::ProgressBar::new(cells).with_style(
-        indicatif::ProgressStyle::with_template("far field {bar:40} {pos}/{len} cells {elapsed_precise} (eta {eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let progress = crate::progress::start("far field cells", cells);
     let mut file = ReplacingFile::create(path)?;
     file.file().write_all(&[0u8; std::mem::size_of::<Header>()]).with_context(|| path.display().to_string())?;
     let writer = Mutex::new(Writer { out: std::io::BufWriter::new(file), next_point: 0, records: Vec::new() });
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let job = Job { scene: &loaded.scene, lo, hi, writer: &writer, progress: &progress, failed: &failed };
+    let job = Job { scene: &loaded.scene, lo, hi, writer: &writer, progress: &*progress, failed: &failed };
     // Subtrees a thread builds whole, then the levels above them here.
     let split = top.saturating_sub(SUBTREE_SPLIT);
     let mut tasks: Vec<(i64, i64)> = Vec::new();
@@ -277,7 +274,7 @@ pub fn build(path: &Path, loaded: &LoadedScene, key: &[u8; 32], memo: &[FileMemo
         }
         first.map_or(Ok(()), Err)
     })?;
-    progress.finish_and_clear();
+    progress.finish();
     let mut level_nodes = built.into_inner().map_err(|_| anyhow::anyhow!("a far-field thread failed"))?;
     for level in split + 1..=top {
         let mut parents: Vec<(i64, i64)> = level_nodes.keys().map(|&(i, j)| (i >> 1, j >> 1)).collect();

@@ -330,10 +330,24 @@ fn rewrite_memo(path: &Path, memo: &[FileMemo]) -> Result<()> {
     f.write_all_at(bytemuck::bytes_of(&header), 0).and_then(|()| f.sync_all()).with_context(|| name.clone())
 }
 
-/// `sylva scene pack`: builds the far-field cache of a streamed scene (when stale, or always
-/// with `force`) and prints what it holds.
-pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Result<()> {
-    let t = std::time::Instant::now();
+/// What [`pack`] did: the cache it left, and whether it built it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Packed {
+    /// The cache file.
+    pub path: PathBuf,
+    /// Its nodes.
+    pub nodes: usize,
+    /// The plants it merges.
+    pub plants: u64,
+    /// Its size in bytes.
+    pub bytes: u64,
+    /// Whether it was built now (false: it was up to date).
+    pub built: bool,
+}
+
+/// Builds the far-field cache of a streamed scene when stale (always with `force`); what
+/// `sylva scene pack` runs.
+pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Result<Packed> {
     let loaded = LoadedScene::load_with(Some(scene_file), 0, mode)?;
     let Some(sources) = &loaded.stream else {
         bail!(
@@ -347,16 +361,7 @@ pub fn pack(scene_file: &Path, force: bool, mode: sylva_scene::StreamMode) -> Re
     let (p, _, built) = ensure(scene_file, &loaded, sources, force)?;
     let path = pack_path(scene_file);
     let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-    crate::outln!(
-        "{}: {} nodes, {} plants, {:.1} MB{} in {:.1} s",
-        path.display(),
-        p.len(),
-        p.plants(),
-        bytes as f64 / 1e6,
-        if built { "" } else { " (up to date, not rebuilt)" },
-        t.elapsed().as_secs_f64()
-    )?;
-    Ok(())
+    Ok(Packed { path, nodes: p.len(), plants: p.plants(), bytes, built })
 }
 
 /// A node's square on the ground, world x and z (lowest and highest corner).
