@@ -7,7 +7,11 @@ use std::path::Path;
 use anyhow::{Context, Result, bail, ensure};
 use glam::Vec2;
 use sylva_population::{Heightfield, MAX_SAMPLES};
-use tiff::decoder::{Decoder, DecodingResult, Limits};
+
+mod chunks;
+
+use chunks::{Heights, decode_chunks, tiled_lzw};
+use tiff::decoder::{Decoder, Limits};
 use tiff::tags::Tag;
 
 /// Largest DEM file read, bytes.
@@ -185,25 +189,18 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
         None => None,
     };
     // Decoded chunk by chunk straight into the final f32 heights (NaN where nodata): the peak
-    // is the file, the heights and one strip or tile, not a second copy of the raster.
-    let samples = w as usize * h as usize;
-    let mut heights = vec![f32::NAN; samples];
-    let mut extreme = 0usize;
-    let mut put = |i: usize, v: f64| {
-        // ±f32::MAX (GDAL's usual nodata, written without a GDAL_NODATA tag) is no elevation.
-        let far = v.abs() >= f32::MAX as f64;
-        extreme += (far && v.is_finite()) as usize;
-        let missing = !v.is_finite() || far || nodata.is_some_and(|n| v == n || (n.is_nan() && v.is_nan()));
-        heights[i] = if missing { f32::NAN } else { v as f32 };
-    };
-    match decode_chunks(&mut d, (w, h), bytes.len(), &mut put) {
+    // is the file and the heights, not a second copy of the raster (a strip as large as the
+    // raster is decoded in place, see `chunks`).
+    let mut sink = Heights { heights: vec![f32::NAN; w as usize * h as usize], nodata, extreme: 0 };
+    match decode_chunks(&mut d, (w, h), bytes.len(), &mut sink) {
         // tiff 0.11 fails on GDAL's tiled LZW with partial edge tiles (image-rs/image-tiff#395):
         // those tiles are decoded here instead.
         Err(e) if format!("{e:#}").contains("lzw end code") => {
-            tiled_lzw(bytes, w, h, &mut put).context("TIFF image data")?
+            tiled_lzw(bytes, w, h, &mut |i, v| sink.put(i, v)).context("TIFF image data")?
         }
         other => other?,
     }
+    let Heights { mut heights, extreme, .. } = sink;
     let (lo, hi) = ELEVATIONS;
     if let Some(i) = heights.iter().position(|&v| !v.is_nan() && !(lo..=hi).contains(&v)) {
         bail!(
@@ -221,141 +218,6 @@ fn read_geotiff(bytes: &[u8]) -> Result<Dem> {
 /// Elevations a DEM sample or an inventory's `z` may have, metres: the deepest ocean trench
 /// to above the highest summit.
 pub const ELEVATIONS: (f32, f32) = (-12_000.0, 9_000.0);
-
-/// Decodes every strip or tile of the image into `put(sample index, value)`. A chunk that
-/// lies past the end of the file is named with the file's size.
-fn decode_chunks(
-    d: &mut Decoder<Cursor<&[u8]>>,
-    (w, h): (u32, u32),
-    file_len: usize,
-    put: &mut impl FnMut(usize, f64),
-) -> Result<()> {
-    let tiled = matches!(d.get_chunk_type(), tiff::decoder::ChunkType::Tile);
-    let (kind, offsets, counts) = if tiled {
-        ("tile", Tag::TileOffsets, Tag::TileByteCounts)
-    } else {
-        ("strip", Tag::StripOffsets, Tag::StripByteCounts)
-    };
-    let offsets = d.get_tag_u64_vec(offsets).with_context(|| format!("{kind} offsets"))?;
-    let counts = d.get_tag_u64_vec(counts).with_context(|| format!("{kind} byte counts"))?;
-    let (cw, ch) = d.chunk_dimensions();
-    ensure!(cw > 0 && ch > 0, "{kind} size {cw}×{ch}");
-    let across = if tiled { w.div_ceil(cw) } else { 1 };
-    let n = if tiled { across * h.div_ceil(ch) } else { h.div_ceil(ch) };
-    ensure!(offsets.len() >= n as usize && counts.len() >= n as usize, "{} {kind}s listed, {n} needed", offsets.len());
-    for i in 0..n {
-        let (o, c) = (offsets[i as usize], counts[i as usize]);
-        if o.saturating_add(c) > file_len as u64 {
-            bail!(
-                "{kind} {i} of {n} lies at bytes {o}..{}, past the end of the file ({file_len} bytes): the file is cut short",
-                o.saturating_add(c)
-            );
-        }
-        let chunk = d.read_chunk(i).with_context(|| format!("{kind} {i} of {n}"))?;
-        let (dw, dh) = d.chunk_data_dimensions(i);
-        let (x0, y0) = if tiled { ((i % across) * cw, (i / across) * ch) } else { (0, i * ch) };
-        let (dw, dh) = (dw.min(w.saturating_sub(x0)) as usize, dh.min(h.saturating_sub(y0)) as usize);
-        let row = |k: usize| (y0 as usize + k / dw) * w as usize + x0 as usize + k % dw;
-        macro_rules! each {
-            ($v:expr) => {{
-                ensure!($v.len() >= dw * dh, "{kind} {i} of {n}: {} samples for {dw}×{dh}", $v.len());
-                for (k, x) in $v.iter().take(dw * dh).enumerate() {
-                    put(row(k), *x as f64);
-                }
-            }};
-        }
-        match &chunk {
-            DecodingResult::U8(v) => each!(v),
-            DecodingResult::U16(v) => each!(v),
-            DecodingResult::I16(v) => each!(v),
-            DecodingResult::U32(v) => each!(v),
-            DecodingResult::I32(v) => each!(v),
-            DecodingResult::F32(v) => each!(v),
-            DecodingResult::F64(v) => each!(v),
-            _ => bail!("sample format not supported (u8, u16, i16, u32, i32, f32, f64 are)"),
-        }
-    }
-    Ok(())
-}
-
-/// Decodes a tiled LZW image tile by tile with weezl into `put(sample index, value)`, each
-/// tile's stream read only as far as the tile's size (as libtiff does), with horizontal
-/// differencing (predictor 2) undone.
-fn tiled_lzw(bytes: &[u8], w: u32, h: u32, put: &mut impl FnMut(usize, f64)) -> Result<()> {
-    let mut d = Decoder::new(Cursor::new(bytes))?;
-    let (tw, th) = (d.get_tag_u32(Tag::TileWidth)? as usize, d.get_tag_u32(Tag::TileLength)? as usize);
-    let offsets = d.get_tag_u64_vec(Tag::TileOffsets)?;
-    let counts = d.get_tag_u64_vec(Tag::TileByteCounts)?;
-    let bits = d.get_tag_u32(Tag::BitsPerSample)? as usize;
-    let format = d.find_tag_unsigned::<u16>(Tag::SampleFormat)?.unwrap_or(1);
-    let predictor = d.find_tag_unsigned::<u16>(Tag::Predictor)?.unwrap_or(1);
-    ensure!(
-        matches!(bits, 8 | 16 | 32) && predictor <= 2,
-        "tiled LZW with {bits}-bit samples, predictor {predictor}: re-save with gdal_translate -co COMPRESS=DEFLATE"
-    );
-    ensure!(tw > 0 && th > 0 && tw * th <= 1 << 24, "tile size {tw}×{th}");
-    let big = bytes.starts_with(b"MM");
-    let (across, down) = ((w as usize).div_ceil(tw), (h as usize).div_ceil(th));
-    ensure!(
-        offsets.len() >= across * down && counts.len() >= across * down,
-        "{} tiles listed, {} needed",
-        offsets.len(),
-        across * down
-    );
-    let bps = bits / 8;
-    let mut tile = vec![0u8; tw * th * bps];
-    for t in 0..across * down {
-        let (o, c) = (offsets[t] as usize, counts[t] as usize);
-        let src = bytes.get(o..o.saturating_add(c)).with_context(|| {
-            format!(
-                "tile {t} of {} lies at bytes {o}..{}, past the end of the file ({} bytes): the file is cut short",
-                across * down,
-                o.saturating_add(c),
-                bytes.len()
-            )
-        })?;
-        let mut dec = weezl::decode::Configuration::with_tiff_size_switch(weezl::BitOrder::Msb, 8).build();
-        let (mut read, mut written) = (0, 0);
-        while written < tile.len() {
-            let r = dec.decode_bytes(&src[read..], &mut tile[written..]);
-            (read, written) = (read + r.consumed_in, written + r.consumed_out);
-            match r.status.map_err(|e| anyhow::anyhow!("LZW tile {t}: {e}"))? {
-                weezl::LzwStatus::Ok => {}
-                _ => break,
-            }
-        }
-        ensure!(written == tile.len(), "LZW tile {t}: {written} of {} bytes", tile.len());
-        let value = |k: usize| -> u64 {
-            let b = &tile[k * bps..(k + 1) * bps];
-            b.iter().enumerate().fold(0u64, |acc, (i, &x)| acc | (x as u64) << (8 * if big { bps - 1 - i } else { i }))
-        };
-        let mut samples: Vec<u64> = (0..tw * th).map(value).collect();
-        if predictor == 2 {
-            let mask = if bits == 64 { u64::MAX } else { (1u64 << bits) - 1 };
-            for row in samples.chunks_mut(tw) {
-                for i in 1..row.len() {
-                    row[i] = row[i].wrapping_add(row[i - 1]) & mask;
-                }
-            }
-        }
-        let (tx, ty) = (t % across * tw, t / across * th);
-        for y in 0..th.min(h as usize - ty) {
-            for x in 0..tw.min(w as usize - tx) {
-                let v = samples[y * tw + x];
-                let value = match (format, bits) {
-                    (3, 32) => f32::from_bits(v as u32) as f64,
-                    (2, 8) => v as u8 as i8 as f64,
-                    (2, 16) => v as u16 as i16 as f64,
-                    (2, 32) => v as u32 as i32 as f64,
-                    (1, _) => v as f64,
-                    _ => bail!("sample format {format} with {bits} bits"),
-                };
-                put((ty + y) * w as usize + tx + x, value);
-            }
-        }
-    }
-    Ok(())
-}
 
 /// Fills nodata samples (NaN) from their valid neighbours, ring by ring inward (each filled
 /// sample is the mean of the valid ones among its 8 neighbours). Returns how many were filled.

@@ -1,20 +1,21 @@
-//! A DEM bomb: a GeoTIFF of a few megabytes (deflate) that inflates to a 16384² f32 raster
-//! (1 GiB). `sylva scene info` loads it with a peak of at most 1.2× the decoded raster (plus
-//! what the process holds without any DEM): strips are decoded straight into the heights,
-//! with no second copy. The peak is the child process's own high-water mark.
+//! A DEM bomb: a GeoTIFF of about a megabyte (deflate) whose one strip inflates to a 16384²
+//! f32 raster (1 GiB). `sylva scene info` loads it with a peak of at most 1.2× the decoded
+//! raster (plus what the process holds without any DEM): the strip is decoded straight into
+//! the heights, with no second copy (a strip as large as the raster is the worst case; one
+//! strip every 64 rows peaks lower). The peak is the child process's own high-water mark.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// Writes a 1-band f32 deflate GeoTIFF of `side`² samples (one strip every 64 rows).
+/// Writes a 1-band f32 deflate GeoTIFF of `side`² samples in one strip.
 fn write_bomb(path: &Path, side: u32) {
     use tiff::encoder::{Compression, DeflateLevel, TiffEncoder, colortype::Gray32Float};
     use tiff::tags::Tag;
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut enc = TiffEncoder::new(file).unwrap().with_compression(Compression::Deflate(DeflateLevel::Fast));
     let mut img = enc.new_image::<Gray32Float>(side, side).unwrap();
-    img.rows_per_strip(64).unwrap();
+    img.rows_per_strip(side).unwrap();
     img.encoder().write_tag(Tag::ModelPixelScaleTag, &[1.0f64, 1.0, 0.0][..]).unwrap();
     img.encoder().write_tag(Tag::ModelTiepointTag, &[0.0f64, 0.0, 0.0, 500_000.0, 5_400_000.0, 0.0][..]).unwrap();
     let keys: [u16; 16] = [1, 1, 0, 3, 1024, 0, 1, 1, 1025, 0, 1, 1, 3072, 0, 1, 25832];

@@ -1,0 +1,13 @@
+//! The command line as a user meets it: help, messages, values, output files, hostile inputs, the viewer's window, the module structure and the shipped models.
+//! One test binary, so that CI links wgpu once for all of them.
+
+mod cli_help;
+mod cli_messages;
+mod cli_values;
+mod data_anywhere;
+mod output_files;
+mod prop_inputs;
+mod dem_bomb;
+mod view_smoke;
+mod module_graph;
+mod shipped_models;
