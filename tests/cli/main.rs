@@ -8,6 +8,7 @@ mod data_anywhere;
 mod output_files;
 mod prop_inputs;
 mod dem_bomb;
+mod doc_paths;
 mod view_smoke;
 mod module_graph;
 mod shipped_models;
