@@ -18,11 +18,11 @@ use sylva_scene::Scene;
 use super::lod::views;
 use super::{BENCH_SUN, fixed_exposure, measure, settle, truth_frames, write_report};
 use crate::cli::Aa;
-use sylva_frames::{Frames, FramesConfig, render_frame};
-use crate::report::image_metrics::{flip_mean, mean_abs};
 use crate::output::write_png;
+use crate::report::image_metrics::{flip_mean, mean_abs};
 use crate::report::plot::{Series, plot};
 use crate::report::stats::{mean, median};
+use sylva_frames::{Frames, FramesConfig, render_frame};
 
 /// Arguments of `sylva bench aa`.
 #[derive(clap::Args, Debug)]

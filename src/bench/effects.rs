@@ -11,8 +11,8 @@ use sylva_population::collect_visible;
 use sylva_scene::{STILL_SUN, Scene};
 
 use super::{interleaved, write_report};
-use sylva_frames::{Frames, FramesConfig};
 use crate::report::stats::median;
+use sylva_frames::{Frames, FramesConfig};
 
 /// Arguments of `sylva bench effects`.
 #[derive(clap::Args, Debug)]

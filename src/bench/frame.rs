@@ -14,11 +14,11 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_scene::LoadedScene;
 
 use super::{interleaved, write_report};
-use sylva_frames::{Frames, FramesConfig, draw_frame};
-use crate::report::image_metrics::flip_mean;
 use crate::output::write_png;
+use crate::report::image_metrics::flip_mean;
 use crate::report::plot::{Series, plot};
 use crate::report::stats::{max, mean, median, percentile};
+use sylva_frames::{Frames, FramesConfig, draw_frame};
 
 /// Arguments of `sylva bench frame`.
 #[derive(clap::Args, Debug)]

@@ -15,11 +15,11 @@ use sylva_population::{Camera, CameraPath, DEFAULT_FOV_DEG};
 use sylva_scene::Scene;
 
 use super::{BENCH_SUN, fixed_exposure, interleaved, write_report};
-use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::report::image_metrics::{box_down, flip_mean, mean_abs, side_by_side};
 use crate::output::write_png;
+use crate::report::image_metrics::{box_down, flip_mean, mean_abs, side_by_side};
 use crate::report::plot::{Series, plot};
 use crate::report::stats::{mean, median};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 
 /// Arguments of `sylva bench ground`.
 #[derive(clap::Args, Debug)]
@@ -59,7 +59,9 @@ const CONFIGS: [&str; 3] = ["bare", "ground", "ground_polygons"];
 fn config_of(name: &str, width: u32, height: u32) -> FramesConfig {
     // Shadows cached as in `fly`: a view's timed frames reuse the cascades its warm-up frame
     // drew, so that the rows differ by the ground alone.
-    let base = FramesConfig::new(width, height).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()).shadow_cache(true);
+    let base = FramesConfig::new(width, height)
+        .antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal())
+        .shadow_cache(true);
     match name {
         "bare" => base.ground(false),
         "ground_polygons" => base.ground_settings(GroundSettings::default().all_polygons()),
@@ -259,8 +261,9 @@ fn bench_sun() -> glam::Vec3 {
 /// plants at the level of detail the measured frames choose (their size in pixels is that of
 /// the frame, not of the supersampled target), so only the ground differs.
 fn truth(gpu: &Gpu, scene: &Scene, cameras: &[(String, Camera)], (w, h, k): (u32, u32, u32)) -> Result<Vec<RgbaImage>> {
-    let config =
-        FramesConfig::new(w * k, h * k).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()).ground_settings(GroundSettings::default().all_polygons());
+    let config = FramesConfig::new(w * k, h * k)
+        .antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal())
+        .ground_settings(GroundSettings::default().all_polygons());
     let mut frames = Frames::new(gpu, scene, &config)?;
     frames.set_viewport_height(h);
     let sun = bench_sun();

@@ -15,11 +15,11 @@ use sylva_population::{Camera, CameraPath, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HE
 use sylva_scene::Scene;
 
 use super::{BENCH_EXPOSURE, BENCH_SUN, Measured, measure_settled, truth_frames, write_report};
-use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::report::image_metrics::{flip_mean, mean_abs, rmse, side_by_side};
 use crate::output::write_png;
+use crate::report::image_metrics::{flip_mean, mean_abs, rmse, side_by_side};
 use crate::report::plot::{Series, plot};
 use crate::report::stats::{mean, median};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 
 /// Arguments of `sylva bench lod`.
 #[derive(clap::Args, Debug)]
@@ -204,7 +204,9 @@ pub fn lod(a: &LodArgs) -> Result<()> {
         caster_occlusion: a.occlusion.casters(),
         ..Default::default()
     };
-    let config = FramesConfig::new(a.width, a.height).lod(LodSettings { enabled: false, ..base }).antialias(a.aa.samples(), a.aa.temporal());
+    let config = FramesConfig::new(a.width, a.height)
+        .lod(LodSettings { enabled: false, ..base })
+        .antialias(a.aa.samples(), a.aa.temporal());
     let mut frames = Frames::new(&gpu, &scene, &config)?;
     let dir = a.json.with_extension("");
     let views = views(&scene, aspect);

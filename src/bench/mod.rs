@@ -28,9 +28,9 @@ use sylva_lighting::{FrameSettings, FrameStats, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
 
-use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
-use crate::report::image_metrics::box_down;
 use crate::output::write_bytes;
+use crate::report::image_metrics::box_down;
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 
 /// The fixed exposure of the benches that compare images: the automatic one adapts over
 /// frames, so frames drawn after different histories (a truth drawn once, a frame measured
@@ -214,7 +214,11 @@ pub fn truth_frames(
 ) -> Result<Vec<RgbaImage>> {
     let (w, h) = (width * k, height * k);
     let lod = LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
-    let mut frames = Frames::new(gpu, scene, &FramesConfig::new(w, h).lod(lod).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()))?;
+    let mut frames = Frames::new(
+        gpu,
+        scene,
+        &FramesConfig::new(w, h).lod(lod).antialias(crate::cli::Aa::None.samples(), crate::cli::Aa::None.temporal()),
+    )?;
     let mut out = Vec::with_capacity(cameras.len());
     for (name, cam) in cameras {
         let t = Instant::now();

@@ -19,9 +19,9 @@ use sylva_lighting::{CascadeConfig, DebugView, FrameSettings, Gpu};
 use sylva_scene::LoadedScene;
 
 use super::{BENCH_EXPOSURE, interleaved, write_report};
-use sylva_frames::{Frames, FramesConfig, draw_frame};
 use crate::report::image_metrics::flip_map;
 use crate::report::stats::{mean, median, percentile};
+use sylva_frames::{Frames, FramesConfig, draw_frame};
 
 /// Arguments of `sylva bench shadows`.
 #[derive(clap::Args, Debug)]

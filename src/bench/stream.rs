@@ -15,8 +15,8 @@ use sylva_population::{Camera, DEFAULT_FOV_DEG};
 use sylva_scene::{LoadedScene, StreamMode};
 
 use super::{fixed_exposure, write_report};
-use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 use crate::report::stats::{median, percentile};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 
 /// Arguments of `sylva bench stream`.
 #[derive(clap::Args, Debug)]

@@ -8,8 +8,8 @@ use sylva_lighting::model::{Effects, Falloff};
 use sylva_lighting::{DebugView, FrameSettings, Gpu};
 use sylva_population::Camera;
 
-use sylva_frames::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_scene::Scene;
 
 /// One figure: file name, sun (azimuth, elevation), effects, view, falloff, camera azimuth.

@@ -9,8 +9,8 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, LodSettings, WALKER_FAR};
 use sylva_scene::{LoadedScene, STILL_SUN, Scene};
 
-use sylva_frames::{Frames, FramesConfig, render_frame};
 use crate::output::write_png;
+use sylva_frames::{Frames, FramesConfig, render_frame};
 
 /// Arguments of `sylva render`.
 #[derive(clap::Args)]
@@ -215,8 +215,12 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         caster_occlusion: a.occlusion.casters(),
         ..Default::default()
     };
-    let mut config =
-        FramesConfig::new(a.width, a.height).lod(lod).hdr(a.hdr.on()).antialias(a.aa.samples(), a.aa.temporal()).ground(a.ground.on()).shadows(&shadows);
+    let mut config = FramesConfig::new(a.width, a.height)
+        .lod(lod)
+        .hdr(a.hdr.on())
+        .antialias(a.aa.samples(), a.aa.temporal())
+        .ground(a.ground.on())
+        .shadows(&shadows);
     if let Some(n) = a.cascades {
         config = config.cascades(cascades_arg(n)?);
     }

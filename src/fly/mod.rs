@@ -19,10 +19,10 @@ use tracing_subscriber::layer::SubscriberExt;
 
 use crate::fly::output::{FlyFiles, Interrupted, SharedBuf, Signals};
 use crate::fly::rows::{FrameRow, column, csv_header, csv_row, csv_summary, summary};
-use sylva_frames::{Frames, FramesConfig, draw_frame_timed};
 use crate::output::write_png;
 use crate::report::plot::{Series, plot};
 use crate::report::stats::percentile_sorted as percentile;
+use sylva_frames::{Frames, FramesConfig, draw_frame_timed};
 use sylva_scene::LoadedScene;
 
 /// Arguments of `sylva fly`.
@@ -127,7 +127,8 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     let trace = SharedBuf::default();
     let (chrome, guard) = tracing_chrome::ChromeLayerBuilder::new().writer(trace.clone()).include_args(true).build();
     let subscriber = tracing_subscriber::registry().with(chrome);
-    let mut video = a.video.as_deref().map(|v| crate::fly::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
+    let mut video =
+        a.video.as_deref().map(|v| crate::fly::video::Video::start(v, a.width, a.height, a.fps)).transpose()?;
     let walk = Walk { a, gpu: &gpu, effects, signals: &signals };
     let result = tracing::subscriber::with_default(subscriber, || {
         walk.run(&mut loaded, (&mut frames, streamer.as_mut()), &mut files, video.as_mut())
@@ -256,7 +257,8 @@ impl Walk<'_> {
                 visible_plants: stats.instances,
                 hidden_plants: frames.visible().hidden as u64,
                 hidden_cells: frames.visible().hidden_cells as u64,
-                far_nodes: frames.visible().cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count() as u64,
+                far_nodes: frames.visible().cells.iter().filter(|c| sylva_population::is_far_node(c.cell)).count()
+                    as u64,
                 triangles: stats.triangles,
                 points: stats.points,
                 lines: stats.lines,

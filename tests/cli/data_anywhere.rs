@@ -57,7 +57,8 @@ fn a_data_directory_with_the_models_renders_the_same_frame() {
     };
     let data = dir.join("data");
     sylva(None, &["species", "export", "--out", data.join("plants").to_str().unwrap()]);
-    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/data/plants/optics.toml"), data.join("plants/optics.toml")).unwrap();
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/data/plants/optics.toml"), data.join("plants/optics.toml"))
+        .unwrap();
     let frame = ["render", "--plants", "40", "--width", "64", "--height", "36", "--aa", "none", "--out"];
     sylva(None, &[&frame[..], &["embedded.png"]].concat());
     sylva(Some(&data), &[&frame[..], &["from_dir.png"]].concat());

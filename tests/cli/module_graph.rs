@@ -203,7 +203,11 @@ fn graph_of(src: &Path) -> BTreeMap<ModPath, BTreeSet<ModPath>> {
     rs_files(src, &mut files);
     let modules: BTreeSet<ModPath> = files.iter().map(|f| module_of(src, f)).collect();
     let children = |m: &ModPath| -> BTreeSet<String> {
-        modules.iter().filter(|c| c.len() == m.len() + 1 && c.starts_with(m)).map(|c| c.last().unwrap().clone()).collect()
+        modules
+            .iter()
+            .filter(|c| c.len() == m.len() + 1 && c.starts_with(m))
+            .map(|c| c.last().unwrap().clone())
+            .collect()
     };
     let codes: BTreeMap<ModPath, String> =
         files.iter().map(|f| (module_of(src, f), code_of(&std::fs::read_to_string(f).unwrap()))).collect();
@@ -241,7 +245,9 @@ fn graph_of(src: &Path) -> BTreeMap<ModPath, BTreeSet<ModPath>> {
 }
 
 /// The edges between siblings: for `a::b::x → a::c::y`, `b → c` under `a`.
-fn sibling_graphs(graph: &BTreeMap<ModPath, BTreeSet<ModPath>>) -> BTreeMap<ModPath, BTreeMap<String, BTreeSet<String>>> {
+fn sibling_graphs(
+    graph: &BTreeMap<ModPath, BTreeSet<ModPath>>,
+) -> BTreeMap<ModPath, BTreeMap<String, BTreeSet<String>>> {
     let mut out: BTreeMap<ModPath, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
     for (from, tos) in graph {
         for to in tos {

@@ -103,7 +103,8 @@ builtin = "bush"
     // on for the streamed one only, so both are named).
     for occlusion in [sylva::cli::Occlusion::Off, sylva::cli::Occlusion::On] {
         let mut frames = Vec::new();
-        for (name, stream) in [("resident", sylva::cli::StreamChoice::Off), ("streamed", sylva::cli::StreamChoice::On)] {
+        for (name, stream) in [("resident", sylva::cli::StreamChoice::Off), ("streamed", sylva::cli::StreamChoice::On)]
+        {
             let out = dir.join(format!("{name}-{occlusion:?}"));
             let mut a = args(out.clone(), Some(scene.clone()));
             a.stream = stream;

@@ -1,7 +1,7 @@
 //! Fly-throughs: frames, reports, faults and interruptions, video, the walk kept clear of trunks.
 //! One test binary, so that CI links wgpu once for all of them.
 
+mod clear_walk;
 mod fly;
 mod fly_faults;
 mod fly_video;
-mod clear_walk;

@@ -5,8 +5,8 @@
 //! follows the camera instead of smearing).
 
 use sylva::cli::Aa;
-use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 use sylva::report::image_metrics::{box_down, flip_mean};
+use sylva_frames::{Frames, FramesConfig, draw_frame, render_frame};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
@@ -76,8 +76,11 @@ fn msaa_is_opaque_and_shimmers_less() {
     assert!(msaa.pixels().all(|p| p.0[3] == 255), "alpha-to-coverage leaked into the frame's alpha");
     assert_ne!(msaa, none);
     // Shimmer: the frame-to-frame change beyond a 4×4 supersampled truth's (the motion).
-    let truth: Vec<_> =
-        walk(&gpu, &scene, W * 4, H * 4, 1, 6).unwrap().iter().map(|f| sylva::report::image_metrics::box_down(f, 4)).collect();
+    let truth: Vec<_> = walk(&gpu, &scene, W * 4, H * 4, 1, 6)
+        .unwrap()
+        .iter()
+        .map(|f| sylva::report::image_metrics::box_down(f, 4))
+        .collect();
     let ct = change(&truth);
     let (cn, cm) = (change(&walk(&gpu, &scene, W, H, 1, 6).unwrap()), change(&walk(&gpu, &scene, W, H, 4, 6).unwrap()));
     eprintln!("frame-to-frame change along the walk: truth {ct:.3}, none {cn:.3}, msaa4 {cm:.3}");

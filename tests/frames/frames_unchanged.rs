@@ -10,8 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
-use sylva_frames::{Frames, FramesConfig};
 use sylva::report::image_metrics::flip_mean;
+use sylva_frames::{Frames, FramesConfig};
 use sylva_lighting::{FrameSettings, Gpu};
 use sylva_scene::{STILL_SUN, Scene};
 

@@ -19,7 +19,9 @@ const H: u32 = 180;
 fn setup(ground: bool) -> (Gpu, Scene, Frames, FrameSettings) {
     let scene = Scene::default_scene(300, 3).unwrap();
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let config = FramesConfig::new(W, H).antialias(sylva::cli::Aa::None.samples(), sylva::cli::Aa::None.temporal()).ground(ground);
+    let config = FramesConfig::new(W, H)
+        .antialias(sylva::cli::Aa::None.samples(), sylva::cli::Aa::None.temporal())
+        .ground(ground);
     let frames = Frames::new(&gpu, &scene, &config).unwrap();
     let camera = scene.default_view(W as f32 / H as f32);
     let sun = FrameSettings::sun_direction(STILL_SUN.0, STILL_SUN.1);

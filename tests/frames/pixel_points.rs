@@ -3,8 +3,8 @@
 //! drawn (each instance drawn as pixels takes 1.13 times its points, one vertex each).
 
 use image::RgbaImage;
-use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva::report::image_metrics::flip_mean;
+use sylva_frames::{Frames, FramesConfig, render_frame};
 use sylva_lighting::{FrameSettings, FrameStats, Gpu};
 use sylva_scene::{STILL_SUN, Scene};
 

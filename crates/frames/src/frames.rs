@@ -4,11 +4,11 @@
 use anyhow::Result;
 use glam::Vec3;
 use image::RgbaImage;
-use sylva_lighting::{
-    Gpu, GroundCoverAsset, Renderer, SceneAssets, ShadowPlan, SpeciesAsset, TerrainAsset,
-};
+use sylva_lighting::{Gpu, GroundCoverAsset, Renderer, SceneAssets, ShadowPlan, SpeciesAsset, TerrainAsset};
 use sylva_population::ground::{GroundCover, GroundSettings};
-use sylva_population::{FarField, FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform};
+use sylva_population::{
+    FarField, FrameDraws, Lod, LodSettings, PlantIndex, Population, SpeciesId, TerrainTiles, Transform,
+};
 use sylva_scene::Scene;
 
 use crate::config::FramesConfig;

@@ -4,8 +4,8 @@
 //! level-of-detail selection (`sylva_population`) chooses casters within its budgets.
 
 use sylva_lighting::{FrameSettings, ShadowPlan};
-use sylva_population::{CasterLight, Projector, occlusion_bins_for_map};
 use sylva_population::{Camera, FrameDraws, WorldSphere};
+use sylva_population::{CasterLight, Projector, occlusion_bins_for_map};
 use sylva_scene::Scene;
 
 use crate::frames::Frames;

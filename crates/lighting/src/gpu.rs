@@ -4,7 +4,6 @@ use image::RgbaImage;
 
 use crate::error::LightingError;
 
-
 /// Device, queue and what was chosen.
 pub struct Gpu {
     /// The wgpu instance.

@@ -3,8 +3,8 @@
 //! their WGSL twins. `docs/ARCHITECTURE.md` shows the passes and who owns what.
 #![warn(missing_docs)]
 
-mod error;
 pub mod cascades;
+mod error;
 mod gpu;
 pub mod gpu_types;
 mod instances;
@@ -23,8 +23,8 @@ mod terrain_gpu;
 mod textures;
 mod timestamps;
 
-pub use error::{LightingError, NO_ADAPTER_HELP};
 pub use cascades::CascadeConfig;
+pub use error::{LightingError, NO_ADAPTER_HELP};
 pub use gpu::{Gpu, adapter_score};
 pub use passes::tonemap::EXPOSURE_KEY;
 pub use renderer::{CascadePlan, Renderer, ShadowPlan};
@@ -35,4 +35,3 @@ pub use settings::{
 pub use shadow_fit::LightFit;
 pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, HDR_FORMAT};
 pub use textures::linear_to_srgb8;
-

@@ -30,8 +30,8 @@
 //! ```
 #![warn(missing_docs)]
 
-mod error;
 pub mod anchors;
+mod error;
 pub mod files;
 pub mod gltf_io;
 pub mod lod_sets;
@@ -48,4 +48,3 @@ pub use error::PlantError;
 pub use model::{BoundingSphere, Material, PartCounts, PartKind, PlantModel, Primitive};
 pub use optics::{Falloff, LuminanceFit, Optics};
 pub use split::{split_at, split_parts};
-

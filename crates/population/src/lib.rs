@@ -43,11 +43,11 @@
 //! ```
 #![warn(missing_docs)]
 
-mod error;
 mod camera;
 mod corridor;
 mod cull;
 mod draws;
+mod error;
 pub mod ground;
 mod heightfield;
 mod lod;
@@ -57,23 +57,22 @@ mod terrain;
 mod terrain_tiles;
 mod world;
 
-pub use error::PopulationError;
 pub use camera::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, Frustum, WALKER_FAR, right_up, up_hint};
 pub use corridor::Corridor;
 pub use cull::PlantIndex;
 pub use draws::{
     CellDraw, FrameDraws, Instance, MIN_THINNED_POINTS, PrefixCounts, Representation, SpeciesDraws, collect_visible,
 };
+pub use error::PopulationError;
 pub use heightfield::{Heightfield, MAX_SAMPLES};
 pub use lod::{
-    CHUNK_HIDDEN_BELOW, CHUNK_SLABS, COVERAGE_BINS, CROWN_OPACITY, CasterLight, Cells,
-    CoverageGrid, CullMode, FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW,
-    Lod, LodSettings, LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks,
-    chunk_boxes, chunk_points, crown_core, is_far_node, merge_points, occlusion_bins_for_map, plant_box, trunk_core,
+    CHUNK_HIDDEN_BELOW, CHUNK_SLABS, COVERAGE_BINS, CROWN_OPACITY, CasterLight, Cells, CoverageGrid, CullMode,
+    FAR_NODE, FAR_SIDE_PER_DISTANCE, FarField, FarFieldError, FarNode, FarPoint, HIDDEN_BELOW, Lod, LodSettings,
+    LodSpecies, NdcRect, PointChunk, Projector, TRUNK_OPACITY, all_chunks, chunk_boxes, chunk_points, crown_core,
+    is_far_node, merge_points, occlusion_bins_for_map, plant_box, trunk_core,
 };
 pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};
 pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
 pub use world::{Form, MAX_SPECIES_IDS, Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};
-

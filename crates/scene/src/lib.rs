@@ -20,8 +20,8 @@ mod report;
 mod scene;
 mod scene_file;
 mod shaper;
-mod shipped;
 pub mod shaping;
+mod shipped;
 mod stream;
 pub mod vector;
 
@@ -35,7 +35,6 @@ pub use inventory::{
     REQUIRED, ROLE_COUNT, ROLES, ReadOptions, Row, RowAt, read_inventory,
 };
 pub use optics::{optics_file, stored_fit};
-pub use shipped::{DATA_ENV, data_dir, model_bytes, plants_dir, shipped_models};
 pub use report::{DemReport, SceneReport, SourceReport};
 pub use scene::{
     DEFAULT_CLEARANCE, DEFAULT_COVER, DEFAULT_DENSITY, DEFAULT_MIX, GROUND_TEXTURE_SEED, MAX_PLANTS, PLANT_SIZE,
@@ -46,6 +45,7 @@ pub use scene_file::{
     parse_scene_with,
 };
 pub use shaper::shaped_limit;
+pub use shipped::{DATA_ENV, data_dir, model_bytes, plants_dir, shipped_models};
 pub use stream::{CellLoader, STREAM_CELL, STREAM_FAR, STREAM_REACH, StreamMode, StreamSources};
 pub use vector::Bbox;
 
@@ -55,4 +55,3 @@ pub const MAX_SPECIES: usize = 1024;
 
 /// LOD cell side of the built-in scene, metres.
 pub const CELL_SIZE: f32 = 32.0;
-

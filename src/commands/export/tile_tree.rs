@@ -4,6 +4,8 @@ use glam::Vec3;
 use serde::ser::{Serialize, SerializeMap, SerializeSeq, Serializer};
 use serde_json::{Value, json};
 
+use crate::output::ReplacingFile;
+
 /// How a tileset is cut.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TileOptions {
@@ -125,4 +127,50 @@ pub(super) fn position_key(p: Vec3) -> f32 {
     h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
     h ^= h >> 33;
     (h >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Writes `tileset.json` for the tree under `root` into `dir`: the root's refinement, the
+/// scene's place on the Earth (its root transform, where the CRS allows one) and what it
+/// holds. Returns the file's bytes.
+pub(super) fn write_tileset_json(
+    scene: &sylva_scene::Scene,
+    dir: &std::path::Path,
+    root: &Tile,
+    side: f32,
+    plants: u64,
+) -> anyhow::Result<u64> {
+    use anyhow::Context;
+
+    let mut extra = vec![("refine", json!("REPLACE"))];
+    let mut asset_extras = json!({
+        "crs": scene.frame.crs,
+        "origin": [scene.frame.origin.0, scene.frame.origin.1],
+        "plants": plants,
+        "heights": "the scene's heights taken as ellipsoidal (no geoid model is applied)",
+        "species": scene.species.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
+    });
+    match scene.frame.placement() {
+        Ok(p) => {
+            extra.push(("transform", json!(p.to_ecef.to_vec())));
+            asset_extras["lon_lat"] = json!([p.lon_lat.0, p.lon_lat.1]);
+            asset_extras["convergence_deg"] = json!(p.convergence_deg);
+            asset_extras["scale_factor"] = json!(p.scale_factor);
+        }
+        Err(e) => {
+            eprintln!("note: {e:#}; the tileset stays in local metres (no root transform)");
+        }
+    }
+    let tileset = TilesetJson {
+        asset: json!({ "version": "1.1", "generator": "sylva", "extras": asset_extras }),
+        geometric_error: (root.error * 2.0).max(side),
+        root: TileJson { tile: root, extra },
+    };
+    // Compact and streamed to the file: a large tileset's JSON is tens of megabytes.
+    let path = dir.join("tileset.json");
+    let mut file = std::io::BufWriter::new(ReplacingFile::create(&path)?);
+    serde_json::to_writer(&mut file, &tileset).with_context(|| path.display().to_string())?;
+    let mut file = file.into_inner().map_err(|e| e.into_error()).with_context(|| path.display().to_string())?;
+    let bytes = file.file().metadata().map_or(0, |m| m.len());
+    file.commit()?;
+    Ok(bytes)
 }

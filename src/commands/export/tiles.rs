@@ -25,9 +25,9 @@ use sylva_scene::{Scene, StreamSources};
 
 use super::parts::{Parts, shaped_species, species_parts};
 use super::tile_rows::{LeafRows, Row, leaf_grid};
-use super::tile_tree::{Square, Tile, TileJson, TilesetJson, VIEWER_SSE_PX};
+use super::tile_tree::{Square, Tile, VIEWER_SSE_PX, write_tileset_json};
 pub use super::tile_tree::{TileOptions, TilesReport};
-use crate::output::{ReplacingFile, write_bytes, write_png};
+use crate::output::{write_bytes, write_png};
 
 struct Tiler<'a> {
     scene: &'a Scene,
@@ -415,37 +415,8 @@ pub fn write_tileset(
     let plants = root.plants;
     let root = root.tile;
     tiler.bar.finish_and_clear();
-    let mut extra = vec![("refine", json!("REPLACE"))];
-    let mut asset_extras = json!({
-        "crs": scene.frame.crs,
-        "origin": [scene.frame.origin.0, scene.frame.origin.1],
-        "plants": plants,
-        "heights": "the scene's heights taken as ellipsoidal (no geoid model is applied)",
-        "species": scene.species.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
-    });
-    match scene.frame.placement() {
-        Ok(p) => {
-            extra.push(("transform", json!(p.to_ecef.to_vec())));
-            asset_extras["lon_lat"] = json!([p.lon_lat.0, p.lon_lat.1]);
-            asset_extras["convergence_deg"] = json!(p.convergence_deg);
-            asset_extras["scale_factor"] = json!(p.scale_factor);
-        }
-        Err(e) => {
-            eprintln!("note: {e:#}; the tileset stays in local metres (no root transform)");
-        }
-    }
-    let tileset = TilesetJson {
-        asset: json!({ "version": "1.1", "generator": "sylva", "extras": asset_extras }),
-        geometric_error: (root.error * 2.0).max(tiler.side),
-        root: TileJson { tile: &root, extra },
-    };
-    // Compact and streamed to the file: a large tileset's JSON is tens of megabytes.
-    let path = dir.join("tileset.json");
-    let mut file = std::io::BufWriter::new(ReplacingFile::create(&path)?);
-    serde_json::to_writer(&mut file, &tileset).with_context(|| path.display().to_string())?;
-    let mut file = file.into_inner().map_err(|e| e.into_error()).with_context(|| path.display().to_string())?;
-    tiler.total_bytes.fetch_add(file.file().metadata().map_or(0, |m| m.len()), Ordering::Relaxed);
-    file.commit()?;
+    let json_bytes = write_tileset_json(scene, dir, &root, tiler.side, plants)?;
+    tiler.total_bytes.fetch_add(json_bytes, Ordering::Relaxed);
     Ok(TilesReport {
         tiles: tiler.tiles.load(Ordering::Relaxed),
         levels: tiler.levels,

@@ -57,7 +57,9 @@ mod tests {
         assert!((seen_depth(0.0, 8.0, 39.0) - 8.0).abs() < 1e-4);
         let d = seen_depth(0.85, 0.1, 10.0);
         assert!((d - 10f32.powf(0.7)).abs() < 1e-3, "{d}");
-        for (share, near, far) in [(0.85, 0.1, 10.0), (0.5, 0.0, 5.0), (2.0, 2.0, 2.0), (-1.0, 3.0, 1.0), (f32::NAN, 1.0, 2.0)] {
+        for (share, near, far) in
+            [(0.85, 0.1, 10.0), (0.5, 0.0, 5.0), (2.0, 2.0, 2.0), (-1.0, 3.0, 1.0), (f32::NAN, 1.0, 2.0)]
+        {
             let d = seen_depth(share, near, far);
             assert!(d.is_nan() == share.is_nan(), "{share}: {d}");
             if !share.is_nan() {

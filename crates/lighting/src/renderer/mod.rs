@@ -8,8 +8,8 @@ use glam::Vec3;
 use image::RgbaImage;
 use sylva_population::{FrameDraws, Representation};
 
-use crate::error::LightingError;
 use crate::cascades::CascadeConfig;
+use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::gpu_types::{GpuInstance, GpuPoint};
 use crate::instances::{InstanceChunks, PolygonInstances};

@@ -4,8 +4,8 @@
 
 use glam::{Vec2, Vec3};
 
-use super::hash::{pcg, unit};
 use super::grid::TILE_SIZE;
+use super::hash::{pcg, unit};
 use super::tile::{COVER_GRID, GroundTile};
 use super::{CoverParams, NO_COVER};
 
@@ -99,4 +99,3 @@ pub fn blade(tile: &GroundTile, covers: &[CoverParams], k: u32) -> Option<Blade>
         rank: k,
     })
 }
-

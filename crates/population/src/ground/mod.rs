@@ -23,13 +23,13 @@ use rayon::prelude::*;
 
 pub use bands::{Band, GroundFrame, band, line_fraction};
 pub use blade::{Blade, CLUMP_RADIUS, CLUMPS_PER_TILE, blade};
-pub use hash::{pcg, tile_seed, unit};
 pub use cover::{CoverField, CoverParams, TrunkGrid, UniformCover};
 pub use grid::{TILE_SIZE, TileKey};
+pub use hash::{pcg, tile_seed, unit};
 pub use tile::{COVER_GRID, GroundTile, HEIGHT_GRID, MAX_TRUNKS};
 
-use crate::error::PopulationError;
 use crate::camera::Camera;
+use crate::error::PopulationError;
 use crate::terrain::Terrain;
 
 /// Cover index of bare ground.

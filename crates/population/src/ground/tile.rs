@@ -15,7 +15,6 @@ pub const COVER_GRID: usize = 16;
 /// Most trunks a tile keeps clear (the largest, when more stand in one 16 m² tile).
 pub const MAX_TRUNKS: usize = 8;
 
-
 /// A tile's record.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroundTile {

@@ -146,7 +146,8 @@ pub(super) fn decode_chunks(
         if let Some(sample) = in_place.filter(|_| !tiled && dw == w as usize) {
             // A strip spans whole rows: decoded into its rows of the heights themselves.
             let at = y0 as usize * w as usize;
-            let rows = sink.heights.get_mut(at..at + dw * dh).with_context(|| format!("strip {i} of {n}: past the raster"))?;
+            let rows =
+                sink.heights.get_mut(at..at + dw * dh).with_context(|| format!("strip {i} of {n}: past the raster"))?;
             decode_strip_in_place(d, i, rows, sample).with_context(|| format!("strip {i} of {n}"))?;
             sink.classify(at..at + dw * dh);
             continue;
