@@ -323,7 +323,7 @@ impl ApplicationHandler for App {
                     if size.width > 0 && size.height > 0 {
                         g.surface.configure(&g.gpu.device, &g.config);
                         if let Err(e) = g.frames.resize(&g.gpu, size.width, size.height) {
-                            self.error = Some(e.into());
+                            self.error = Some(e);
                             event_loop.exit();
                             return;
                         }

@@ -217,7 +217,7 @@ fn graph_of(src: &Path) -> BTreeMap<ModPath, BTreeSet<ModPath>> {
     let resolve = |p: &ModPath| -> ModPath {
         let mut p = p.clone();
         for _ in 0..8 {
-            let n = (0..=p.len()).rev().find(|&n| modules.contains(&p[..n].to_vec())).unwrap_or(0);
+            let n = (0..=p.len()).rev().find(|&n| modules.contains(&p[..n])).unwrap_or(0);
             let m = p[..n].to_vec();
             let Some(item) = p.get(n) else { return m };
             match exports.get(&m).and_then(|e| e.get(item)) {

@@ -109,7 +109,7 @@ impl ApplicationHandler for App {
                 (e.config.width, e.config.height) = (s.width, s.height);
                 e.surface.configure(&e.gpu.device, &e.config);
                 let resized = e.sylva.resize(&e.gpu, s.width, s.height);
-                self.error = resized.err().map(Into::into);
+                self.error = resized.err();
             }
             WindowEvent::RedrawRequested => {
                 self.frames += 1;
