@@ -313,9 +313,7 @@ fn run_one(a: &StreamArgs, which: &str) -> Result<Row> {
 /// Mean FLIP of the streamed views against the same views of the scene loaded resident.
 /// Forgets which cascades were crowded (as a fresh renderer knows none): a crowded cascade's
 /// next map takes coarser texels, so the streamed view (after its walk) and the resident
-/// one (after the views before it) would otherwise compare maps of different texels: the
-/// 1 M forest's first view differed by FLIP 0.0125 with the walk's state (its texels
-/// coarser; the resident's map drawn before it knew its casters crowded), 0.0018 without.
+/// one (after the views before it) would otherwise compare maps of different texels.
 fn fresh_shadows(frames: &mut Frames) {
     for k in 0..sylva_lighting::cascades::MAX_CASCADES {
         frames.renderer_mut().set_crowded_casters(k, None);

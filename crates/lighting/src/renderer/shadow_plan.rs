@@ -50,8 +50,7 @@ pub struct CascadePlan {
     /// Occlusion is statistical (a crown's core closes a share of each bin it covers, gaps
     /// or not) and a caster's box is judged by the bins inside the volume alone: in the
     /// rectangle, at an 8° sun, the crowns at the sun's end of the volume hid the casters
-    /// whose shadows reach the walker's feet (1 M forest's fly: FLIP 0.23 against the frame
-    /// without occlusion, 0.008 with the square's casters).
+    /// whose shadows reach the walker's feet.
     pub casters: LightFit,
     /// Texels a side of `casters`' square (its occlusion bins follow them).
     pub caster_texels: u32,

@@ -1,6 +1,6 @@
 //! One blade of a ground tile, made from the tile's record and the blade's number alone: the
 //! CPU reference of `shaders/grass_select.wgsl`, which makes the same blades on the GPU (the
-//! same integer hash, the same float steps; `tests/grass_twins.rs` compares them).
+//! same integer hash, the same float steps; `tests/frames/ground.rs` compares them).
 
 use glam::{Vec2, Vec3};
 

@@ -46,10 +46,8 @@ pub struct CasterLight<'a> {
     /// map filling its layer, fewer for one filling part of it, so that a bin spans the
     /// same texels (the same metres) whatever part a map fills. Occlusion is statistical
     /// (a crown closes [`super::CROWN_OPACITY`] of each bin it covers, whatever its gaps),
-    /// so finer bins hide more: a crowded far map of 368² texels had 64 bins of under 6
-    /// texels. With the layer's bin size the 1 M forest's first frame (full maps and
-    /// crowded parts) came closer to its frame drawn with every caster: FLIP 0.0219 →
-    /// 0.0145.
+    /// so finer bins hide more: the layer's bin size keeps a small map from hiding more
+    /// than a full one would.
     pub occlusion_bins: (u32, u32),
 }
 
@@ -84,13 +82,8 @@ pub fn occlusion_bins_for_map((width, height): (u32, u32), layer: u32) -> (u32, 
 /// choosing its representation (polygons, mixed, lines, points) by its leaves' size in the
 /// map as well as on screen: the lookup filters a shadow over 2 × 2 bilinear taps on a
 /// 3 × 3 grid (PCF radius 1), about four texels across, so a leaf three texels wide casts
-/// little shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`]).
-/// On the 1 M forest's fly at 320 × 180 (`sylva fly --scene target/stream/1000000/scene.toml
-/// --stream on --frames 8`), mean FLIP against 4096² maps drawn every frame with every
-/// caster, 30° and 8° sun: 2 texels 0.0232 and 0.0084, 3 texels 0.0224 and 0.0070; the
-/// 100 M forest's 40-frame fly, shadow pass 133 → 114 ms (docs/PERFORMANCE.md). For every
-/// map (not only crowded ones) 2 texels cost `bench shadows` on the built-in scene 0.0525 →
-/// 0.0534 and a lone broadleaf's self-shadow, sun behind, FLIP 0.07 against its polygons.
+/// little shape its points would not. Used for crowded maps ([`CasterLight::shape_texel`])
+/// only: a lone plant's map keeps polygons for its self-shadow.
 const TEXELS_PER_SHAPE_PIXEL: f32 = 3.0;
 
 /// Share of the view's point density that shadow casters get.

@@ -55,10 +55,8 @@ const LEAST_DISC_PIXELS: f32 = 1.130_973;
 /// The lighting pass's rule for drawing an instance's points as pixels: where every one of
 /// them, at the instance's nearest distance, takes the least quad size anyway (a disc of
 /// 1.2 pixels), it is drawn as one-pixel point primitives, one vertex each instead of a
-/// triangle's three. Where a point's own disc is larger, pixels do not stand for it: with
-/// discs up to 1.8 pixels drawn as that many more pixels, the crowns of the built-in scene
-/// thinned (FLIP 0.12 against its triangles, the sky showing through); at the least size
-/// the frames' mean colour keeps within 0.1 % of the triangles' (docs/PERFORMANCE.md).
+/// triangle's three. Where a point's own disc is larger, pixels do not stand for it (the
+/// crowns would thin and show the sky); at the least size they cover what the triangles do.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PixelPoints {
     /// Radians a pixel of the view spans (0: never pixels).
