@@ -56,6 +56,11 @@ struct Frame {
     sh: array<vec4<f32>, 9>,
     // Camera-relative (x, z) → uv of the cover tint map: scale (xy), offset (zw).
     cover_map: vec4<f32>,
+    // Where the terrain shows its sward (see sward.wgsl): blades drawn over it as far as x,
+    // fewer to none at y; z: 1 where blades are drawn at all.
+    sward_band: vec4<f32>,
+    // Per cover type (index 0: none), three rows of SwardCover.
+    sward: array<vec4<f32>, 48>,
 };
 
 // Weight of cascade `k` (not the last) at view depth `depth`: 1 up to where its blend band
@@ -115,6 +120,12 @@ const VIEW_LUMINANCE_TERM: u32 = 2u;
 const VIEW_VISIBILITY: u32 = 3u;
 const VIEW_CASCADES: u32 = 4u;
 const VIEW_DISTANCE: u32 = 5u;
+const VIEW_SURFACE: u32 = 6u;
+
+// VIEW_SURFACE: pure green for the terrain and its ground cover, pure red for plants.
+fn surface_code(ground: bool) -> vec3<f32> {
+    return select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), ground);
+}
 
 // VIEW_DISTANCE: the distance of camera-relative `p` from the eye in whole metres (0 to 255)
 // as the red byte of the 8-bit sRGB target (written linear, so that the target's encoding

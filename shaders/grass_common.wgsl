@@ -57,7 +57,7 @@ struct GroundFrame {
     groups: u32,
     polygon_capacity: u32,
     line_capacity: u32,
-    _pad0: u32,
+    coverage: u32,
     _pad1: u32,
     _pad2: u32,
 };

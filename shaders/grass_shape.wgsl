@@ -1,13 +1,7 @@
 // A blade's shape and light, shared by the choosing pass (which lights far blades once) and
 // the drawing pass (which lights near blades per vertex). Needs model.wgsl, frame.wgsl,
 // grass_common.wgsl, shadow_lookup.wgsl and the bindings `frame`, `shadow_map`,
-// `shadow_sampler` and `covers` in the same module.
-
-// Interval shift, specular, Phong exponent and translucency weight of grass.
-const GRASS_SHIFT: f32 = 0.35;
-const GRASS_SPECULAR: f32 = 0.12;
-const GRASS_SHININESS: f32 = 14.0;
-const GRASS_TRANSMISSION: f32 = 0.35;
+// `shadow_sampler` and `covers` in the same module, and sward.wgsl before it.
 
 // A blade's geometry: its cover, its curve, its width axis.
 struct Geometry {
@@ -55,23 +49,6 @@ fn blade_shadow(p: vec3<f32>, n: vec3<f32>) -> f32 {
     return sun_shadow_by_depth(p, n);
 }
 
-// The model's parameters for grass facing `n` (aligned toward the viewer): two-sided and
-// translucent, no crown, the SH ambient where the sky light is on.
-fn grass_params(n: vec3<f32>) -> ShadeParams {
-    var sp: ShadeParams;
-    sp.effects = frame.effects & ~(EFFECT_ALIGN | EFFECT_LUMINANCE);
-    sp.two_sided = 1u;
-    sp.falloff = FALLOFF_LINEAR;
-    sp.ambient = frame.ambient;
-    if ((sp.effects & EFFECT_SKY_SH) != 0u) { sp.ambient = sh_irradiance(n, frame.sh) * (frame.sh_scale / 3.14159265); }
-    sp.shift = GRASS_SHIFT;
-    sp.sun = frame.sun_color;
-    sp.specular = GRASS_SPECULAR;
-    sp.shininess = GRASS_SHININESS;
-    sp.transmission = GRASS_TRANSMISSION;
-    return sp;
-}
-
 // The lit colour of the blade `t` of the way up (0 base, 1 tip), at height `y` above its
 // base, seen from `to_eye`, with the aligned normal `n`, its parameters and shadow.
 fn blade_color(g: Geometry, sp: ShadeParams, n: vec3<f32>, to_eye: vec3<f32>, t: f32, y: f32, shadow: f32) -> vec3<f32> {
@@ -80,6 +57,7 @@ fn blade_color(g: Geometry, sp: ShadeParams, n: vec3<f32>, to_eye: vec3<f32>, t:
     // Depth into the sward: from the cover's mean height down to the ground.
     let mean_h = 0.5 * (g.cover.height_min + g.cover.height_max);
     let sward = sward_light(1.0 - y / mean_h, g.cover.lai);
+    if (frame.view == VIEW_SURFACE) { return surface_code(true); }
     if (frame.view != VIEW_LIT) {
         var term = mix(0.25, 1.0, shadow);
         if (frame.view == VIEW_LUMINANCE_TERM) { term = sward; }

@@ -126,6 +126,7 @@ fn lod_lit(rel_pos: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>
         var c = color * debug_view_term(material, shadow, lum);
         if (frame.view == VIEW_CASCADES) { c = c * cascade_tint(rel_pos); }
         if (frame.view == VIEW_DISTANCE) { c = distance_code(rel_pos); }
+        if (frame.view == VIEW_SURFACE) { c = surface_code(false); }
         return c;
     }
     let p = shade_params(material, effects, n);

@@ -77,19 +77,33 @@ fn lit(in: VsOut, front: bool, tex: vec4<f32>) -> vec4<f32> {
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = sun_shadow(in.rel_pos, geometric, true); }
     let p = shade_params(material, effects, n);
     var albedo = tex.rgb;
+    var cover = 0u;
     if (material.cover_tint > 0.0) {
-        // Where a cover grows the ground shows the sward's base between the blades, and past
-        // the blades the sward itself.
-        let tint = textureSampleLevel(cover_tint, cover_sampler, in.rel_pos.xz * frame.cover_map.xy + frame.cover_map.zw, 0.0);
-        albedo = mix(albedo, tint.rgb, tint.a);
+        // Where a cover grows the ground shows the sward's base between the blades drawn,
+        // and the sward's mean where they are not (below). The tint map's alpha is the cover
+        // index over 15, read unfiltered.
+        let uv = in.rel_pos.xz * frame.cover_map.xy + frame.cover_map.zw;
+        let tint = textureSampleLevel(cover_tint, cover_sampler, uv, 0.0);
+        albedo = mix(albedo, tint.rgb, clamp(tint.a * 15.0, 0.0, 1.0));
+        let size = vec2<f32>(textureDimensions(cover_tint));
+        let texel = vec2<i32>(clamp(floor(uv * size), vec2<f32>(0.0), size - 1.0));
+        cover = u32(round(textureLoad(cover_tint, texel, 0).a * 15.0));
     }
     if (frame.view != VIEW_LIT) {
         var c = albedo * debug_view_term(material, shadow, in.lum);
         if (frame.view == VIEW_CASCADES) { c = c * cascade_tint(in.rel_pos); }
         if (frame.view == VIEW_DISTANCE) { c = distance_code(in.rel_pos); }
+        if (frame.view == VIEW_SURFACE) { c = surface_code(material.cover_tint > 0.0); }
         return vec4<f32>(c, 1.0);
     }
     var c = shade(p, albedo, n, frame.to_sun, -in.rel_pos, shadow, in.lum);
+    if (cover > 0u) {
+        let drawn = blades_drawn(length(in.rel_pos));
+        if (drawn < 1.0) {
+            let sward = sward_mean(sward_cover(cover), geometric, safe_unit(-in.rel_pos), shadow, c);
+            c = mix(sward, c, drawn);
+        }
+    }
     // Aerial perspective: distant plants fade toward the horizon colour.
     let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
     c = mix(c, frame.sky_horizon, fog);

@@ -118,10 +118,11 @@ impl Frames {
         };
         let settings = GroundSettings { viewport_height: config.renderer.height as f32, ..config.ground };
         let ground = crate::ground::ground_cover(scene, settings, scene.terrain.seed ^ GROUND_SEED)?;
-        let tint =
-            ground.as_ref().and(scene.ground_cover.as_ref()).map(|s| crate::ground::cover_tint(s, &scene.terrain));
-        let ground_cover = ground.as_ref().zip(tint.as_ref()).map(|(g, (img, bounds))| GroundCoverAsset {
-            covers: g.covers(),
+        // The terrain shows the sward's mean wherever a cover grows, blades drawn or not.
+        let spec = scene.ground_cover.as_ref().filter(|s| s.grows());
+        let tint = spec.map(|s| crate::ground::cover_tint(s, &scene.terrain));
+        let ground_cover = spec.zip(tint.as_ref()).map(|(s, (img, bounds))| GroundCoverAsset {
+            covers: ground.as_ref().map_or(&s.covers[..], |g| g.covers()),
             tint: img,
             tint_bounds: *bounds,
         });

@@ -31,7 +31,9 @@ pub fn sward_color(c: &CoverParams) -> [f32; 3] {
     std::array::from_fn(|i| 0.5 * (c.base_color[i] + c.tip_color[i]) * k)
 }
 
-/// The terrain's cover tint map (sRGB, alpha 255 where a cover grows) and its world corners.
+/// The terrain's cover tint map and its world corners: sRGB the sward's colour half way
+/// down (what shows between blades drawn), alpha the cover's index over 15 (0: none), which
+/// the terrain reads unfiltered to shade the sward's mean where no blades are drawn.
 pub fn cover_tint(spec: &GroundSpec, terrain: &Terrain) -> (RgbaImage, ([f32; 2], [f32; 2])) {
     let (c, h) = (terrain.center, terrain.half_extent());
     let (lo, hi) = (c - h, c + h);
@@ -47,7 +49,8 @@ pub fn cover_tint(spec: &GroundSpec, terrain: &Terrain) -> (RgbaImage, ([f32; 2]
             if i == NO_COVER as usize {
                 [0; 4]
             } else {
-                [linear_to_srgb8(s[0]), linear_to_srgb8(s[1]), linear_to_srgb8(s[2]), 255]
+                let index = (i.min(15) * 17) as u8;
+                [linear_to_srgb8(s[0]), linear_to_srgb8(s[1]), linear_to_srgb8(s[2]), index]
             }
         })
         .collect();

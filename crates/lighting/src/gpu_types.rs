@@ -175,7 +175,22 @@ gpu_struct! {
         pub sh: [[f32; 4]; 9],
         /// Camera-relative (x, z) → the cover tint map's uv: scale (xy) and offset (zw).
         pub cover_map: [f32; 4],
+        /// Where the terrain shows the sward's mean: blades are drawn over it as far as x
+        /// metres, fewer to none at y; z 1 where blades are drawn at all, else 0.
+        pub sward_band: [f32; 4],
+        /// Per cover type, its three rows of `SwardCover` (see [`sward_rows`]).
+        pub sward: [[f32; 4]; 48],
     }
+}
+
+/// A cover's rows of the sward table (`SwardCover` in `sward.wgsl`): linear base colour and
+/// side-on optical depth, linear tip colour and optical depth from above, leaf area index
+/// and mean bend.
+pub fn sward_rows(c: &sylva_population::ground::CoverParams) -> [[f32; 4]; 3] {
+    let o = crate::sward::sward_optics(c);
+    let [b0, b1, b2] = c.base_color;
+    let [t0, t1, t2] = c.tip_color;
+    [[b0, b1, b2, o.side], [t0, t1, t2, o.top], [c.leaf_area_index(), c.bend, 0.0, 0.0]]
 }
 
 gpu_struct! {

@@ -17,6 +17,7 @@ mod settings;
 pub mod shaders;
 mod shadow_fit;
 pub mod sky;
+pub mod sward;
 mod species_gpu;
 mod targets;
 mod terrain_gpu;

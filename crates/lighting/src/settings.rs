@@ -50,7 +50,7 @@ pub struct SceneAssets<'a> {
 pub struct GroundCoverAsset<'a> {
     /// Cover types (index 0: none), as `sylva_population::ground::GroundCover::covers`.
     pub covers: &'a [sylva_population::ground::CoverParams],
-    /// The cover's colour over the terrain (sRGB, alpha the share of cover), seen where the
+    /// The cover's colour over the terrain (sRGB; alpha the cover's index over 15), seen where the
     /// blades end and between them.
     pub tint: &'a RgbaImage,
     /// World (x, z) of the tint map's corners: the first pixel's outer corner and the last's.
@@ -170,21 +170,33 @@ pub enum DebugView {
     /// 8-bit path (green and blue 0; the sky keeps its colour): for benches that judge
     /// pixels by distance.
     Distance,
+    /// What each pixel shows, on the 8-bit path: pure green where the terrain or its ground
+    /// cover is nearest, pure red where a plant is, the sky its own colour: for benches that
+    /// judge the ground region alone.
+    Surface,
 }
 
 impl DebugView {
     /// Every view, in shader-number order.
-    pub const ALL: [DebugView; 6] = [
+    pub const ALL: [DebugView; 7] = [
         DebugView::Lit,
         DebugView::ShadowTerm,
         DebugView::LuminanceTerm,
         DebugView::Visibility,
         DebugView::Cascades,
         DebugView::Distance,
+        DebugView::Surface,
     ];
     /// The WGSL constants of [`DebugView::ALL`] (`frame.wgsl`).
-    pub const WGSL_NAMES: [&'static str; 6] =
-        ["VIEW_LIT", "VIEW_SHADOW_TERM", "VIEW_LUMINANCE_TERM", "VIEW_VISIBILITY", "VIEW_CASCADES", "VIEW_DISTANCE"];
+    pub const WGSL_NAMES: [&'static str; 7] = [
+        "VIEW_LIT",
+        "VIEW_SHADOW_TERM",
+        "VIEW_LUMINANCE_TERM",
+        "VIEW_VISIBILITY",
+        "VIEW_CASCADES",
+        "VIEW_DISTANCE",
+        "VIEW_SURFACE",
+    ];
 }
 
 impl FrameSettings {
@@ -272,7 +284,8 @@ pub struct PassTimes {
     pub shadow_ms: f64,
     /// Lighting pass (sky, terrain, polygons, lines, points).
     pub lighting_ms: f64,
-    /// Ground vegetation's drawing pass (zero without one); its choosing compute pass runs
-    /// just before it and is counted in neither.
+    /// Ground vegetation's drawing pass, its coverage resolve included (zero without one).
     pub ground_ms: f64,
+    /// Ground vegetation's choosing compute pass, which runs just before it (zero without one).
+    pub ground_select_ms: f64,
 }

@@ -37,7 +37,7 @@ macro_rules! shaders {
 
 shaders! {
     /// Lighting pass over polygons.
-    SCENE = ["model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "shadow_lookup.wgsl", "scene.wgsl"];
+    SCENE = ["model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "shadow_lookup.wgsl", "sward.wgsl", "scene.wgsl"];
     /// Lighting and shadow passes over points and lines.
     POINTS = ["model.wgsl", "frame.wgsl", "points.wgsl", "shadow_lookup.wgsl"];
     /// Depth pass from the sun.
@@ -51,9 +51,9 @@ shaders! {
     /// Copy of the frame into a texture of another format (a window surface).
     BLIT = ["fullscreen.wgsl", "blit.wgsl"];
     /// Choosing the frame's blades of ground vegetation (compute).
-    GRASS_SELECT = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "grass_shape.wgsl", "grass_select.wgsl", "shadow_lookup.wgsl"];
+    GRASS_SELECT = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "sward.wgsl", "grass_shape.wgsl", "grass_select.wgsl", "shadow_lookup.wgsl"];
     /// Drawing the chosen blades: strips near, lines further out.
-    GRASS = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
+    GRASS = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "sward.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
     /// Compute harness that evaluates the model functions (used by the GPU twin test).
     MODEL_EVAL = ["model.wgsl", "frame.wgsl", "model_eval.wgsl"];
 }

@@ -178,8 +178,14 @@ pub(crate) struct Samplers {
     pub(crate) repeat: wgpu::Sampler,
 }
 
+/// Anisotropy of the terrain's repeating texture where the adapter filters anisotropically:
+/// toward the horizon a pixel's footprint on the ground is long and thin, and isotropic
+/// filtering takes the mip of its long side, smearing the ground.
+pub(crate) const TERRAIN_ANISOTROPY: u16 = 16;
+
 impl Samplers {
-    pub(crate) fn new(device: &wgpu::Device) -> Self {
+    /// The samplers; `anisotropic`: whether the adapter filters anisotropically.
+    pub(crate) fn new(device: &wgpu::Device, anisotropic: bool) -> Self {
         let linear = wgpu::SamplerDescriptor {
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
@@ -192,7 +198,7 @@ impl Samplers {
                 label: Some("repeat"),
                 address_mode_u: wgpu::AddressMode::Repeat,
                 address_mode_v: wgpu::AddressMode::Repeat,
-                anisotropy_clamp: 1,
+                anisotropy_clamp: if anisotropic { TERRAIN_ANISOTROPY } else { 1 },
                 ..linear
             }),
         }

@@ -1,4 +1,4 @@
-//! GPU times of the shadow, lighting and ground passes from timestamp queries, where the
+//! GPU times of the shadow, lighting, ground choosing and ground drawing passes from timestamp queries, where the
 //! adapter has them.
 
 use crate::error::LightingError;
@@ -15,10 +15,12 @@ pub(crate) struct PassTimer {
     ground_ran: bool,
 }
 
-/// Query indices: shadow pass begin/end, lighting pass begin/end, ground pass begin/end.
+/// Query indices: shadow pass begin/end, lighting pass begin/end, ground drawing pass
+/// begin/end, ground choosing (compute) pass begin/end.
 const SHADOW: u32 = 0;
 const LIGHTING: u32 = 2;
 const GROUND: u32 = 4;
+const GROUND_SELECT: u32 = 6;
 
 impl PassTimer {
     /// A timer, or `None` when the device has no timestamp queries.
@@ -28,19 +30,19 @@ impl PassTimer {
             set: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass times"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 6,
+                count: 8,
             }),
             // Resolve offsets must be 256-aligned: shadow queries at 0, lighting at 256,
-            // ground at 512.
+            // ground at 512, ground choosing at 768.
             resolve: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamps"),
-                size: 768,
+                size: 1024,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
             readback: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamps readback"),
-                size: 48,
+                size: 64,
                 usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                 mapped_at_creation: false,
             }),
@@ -80,6 +82,15 @@ impl PassTimer {
         self.writes(GROUND)
     }
 
+    /// Timestamp writes of the ground's choosing compute pass.
+    pub(crate) fn ground_select(&self) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: Some(GROUND_SELECT),
+            end_of_pass_write_index: Some(GROUND_SELECT + 1),
+        }
+    }
+
     /// Resolves the queries of the passes that ran into the readback buffer.
     pub(crate) fn resolve(&mut self, enc: &mut wgpu::CommandEncoder, shadow_ran: bool, ground_ran: bool) {
         if shadow_ran {
@@ -91,6 +102,8 @@ impl PassTimer {
         if ground_ran {
             enc.resolve_query_set(&self.set, GROUND..GROUND + 2, &self.resolve, 512);
             enc.copy_buffer_to_buffer(&self.resolve, 512, &self.readback, 32, 16);
+            enc.resolve_query_set(&self.set, GROUND_SELECT..GROUND_SELECT + 2, &self.resolve, 768);
+            enc.copy_buffer_to_buffer(&self.resolve, 768, &self.readback, 48, 16);
         }
         self.shadow_ran = shadow_ran;
         self.ground_ran = ground_ran;
@@ -105,6 +118,7 @@ impl PassTimer {
             shadow_ms: if self.shadow_ran { ms(v[0], v[1]) } else { 0.0 },
             lighting_ms: ms(v[2], v[3]),
             ground_ms: if self.ground_ran { ms(v[4], v[5]) } else { 0.0 },
+            ground_select_ms: if self.ground_ran { ms(v[6], v[7]) } else { 0.0 },
         })
     }
 }

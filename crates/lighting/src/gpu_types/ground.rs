@@ -106,8 +106,8 @@ gpu_struct! {
         pub polygon_capacity: u32,
         /// Room in the line list.
         pub line_capacity: u32,
-        /// Padding.
-        pub _pad0: u32,
+        /// 1: blades carry their coverage (see `GroundSettings::coverage`); 0: opaque.
+        pub coverage: u32,
         /// Padding.
         pub _pad1: u32,
         /// Padding.

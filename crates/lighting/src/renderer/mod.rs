@@ -57,6 +57,8 @@ pub struct Renderer {
     ground: Option<GroundPass>,
     /// World (x, z) corners of the cover tint map.
     cover_bounds: Option<([f32; 2], [f32; 2])>,
+    /// The cover types' rows of the sward table (`FrameUniform::sward`).
+    sward: [[f32; 4]; 48],
     tonemap: Option<ToneMapPass>,
     taa: Option<TaaPass>,
     blit: Option<BlitPass>,
@@ -111,7 +113,9 @@ impl Renderer {
         }
         let targets = FrameTargets::new(device, config.width, config.height, config.hdr, samples, config.taa)?;
         let layouts = BindLayouts::new(device);
-        let samplers = Samplers::new(device);
+        let anisotropic =
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
+        let samplers = Samplers::new(device, anisotropic);
         let map_size = if config.shadow_cache {
             (config.shadow_size as f32 * CACHE_SCALE).round() as u32
         } else {
@@ -154,6 +158,13 @@ impl Renderer {
             ),
             ground,
             cover_bounds: scene.ground_cover.map(|g| g.tint_bounds),
+            sward: scene.ground_cover.map_or([[0.0; 4]; 48], |g| {
+                let mut t = [[0.0; 4]; 48];
+                for (i, c) in g.covers.iter().enumerate().skip(1).take(15) {
+                    t[3 * i..3 * i + 3].copy_from_slice(&crate::gpu_types::sward_rows(c));
+                }
+                t
+            }),
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
             taa: config.taa.then(|| TaaPass::new(device, &targets, lit)),
             blit: None,
@@ -199,7 +210,8 @@ impl Renderer {
         let shadows = settings.effects.shadows && settings.to_sun.y > 0.0;
         let drawn: Vec<usize> =
             if shadows { plan.drawn().into_iter().filter(|&k| k < casters.len()).collect() } else { Vec::new() };
-        let uniform = self.frame_uniform(settings, plan, shadows);
+        let mut uniform = self.frame_uniform(settings, plan, shadows);
+        uniform.sward_band = sward_band(&visible.ground);
         self.frame.write(queue, &uniform);
         for &k in &drawn {
             let mut u = uniform;
@@ -258,7 +270,7 @@ impl Renderer {
         (stats.points, stats.lines) = (points.main.points, points.main.lines);
         let ground_ran = self.ground.as_ref().is_some_and(GroundPass::active);
         if let Some(g) = self.ground.as_ref().filter(|g| g.active()) {
-            let ts = self.timer.as_ref().map(PassTimer::ground);
+            let ts = (self.timer.as_ref().map(PassTimer::ground_select), self.timer.as_ref().map(PassTimer::ground));
             g.record(&mut enc, &self.targets, &self.frame, ts, &mut stats);
             stats.ground_candidates = visible.ground.evaluated();
         }
@@ -390,4 +402,23 @@ impl Renderer {
     pub fn upload_cell(&mut self, gpu: &Gpu, cell: u32, origin: Vec3, points: &[GpuPoint]) {
         self.points.upload_cell(&gpu.device, cell, origin, points);
     }
+}
+
+/// Where the terrain shows the sward's mean (`FrameUniform::sward_band`): between polygon
+/// blades it shows the ground under them; from the polygons' end on it fades to the mean;
+/// with no blades drawn it is the mean everywhere.
+fn sward_band(g: &sylva_population::ground::GroundDraws) -> [f32; 4] {
+    let f = &g.frame;
+    if g.tiles.is_empty() {
+        return [0.0; 4];
+    }
+    if f.polygon_distance >= f.line_distance {
+        // Every blade a polygon to the end: no fade.
+        return [f.line_distance, f.line_distance + 1e-3, 1.0, 0.0];
+    }
+    // A line stands for the blades around it, not for the ground between them: past the
+    // polygons the gaps show the sward's mean (the soil's share of it is hidden at the
+    // grazing views of the line band), so the lines' thinning toward their end leaves no
+    // darker seam.
+    [f.polygon_distance, 1.25 * f.polygon_distance, 1.0, 0.0]
 }

@@ -30,6 +30,12 @@ impl Renderer {
         self.ground.as_ref().map_or(Ok((0, 0)), |g| g.read_counts(gpu))
     }
 
+    /// Whether the last frame chose more blades than the device's largest storage binding
+    /// holds, so that some were not drawn (waits for it); false without a ground cover.
+    pub fn ground_cut(&self, gpu: &Gpu) -> Result<bool, LightingError> {
+        self.ground.as_ref().map_or(Ok(false), |g| g.read_cut(gpu))
+    }
+
     /// The blades the last frame drew (camera-relative), as polygons and as lines: for tests
     /// against the CPU reference and for tools. Waits for the frame.
     pub fn ground_lists(

@@ -85,6 +85,8 @@ impl Renderer {
             _pad3: 0.0,
             sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
             cover_map: self.cover_map(cam.eye),
+            sward_band: [0.0; 4],
+            sward: self.sward,
         }
     }
 

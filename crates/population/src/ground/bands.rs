@@ -17,6 +17,8 @@ pub struct GroundFrame {
     pub thin: f32,
     /// Candidates per tile: the largest density times a tile's area.
     pub candidates: u32,
+    /// See [`super::GroundSettings::coverage`].
+    pub coverage: bool,
 }
 
 /// How a blade is drawn.

@@ -55,6 +55,11 @@ pub struct GroundSettings {
     pub budget: u32,
     /// Frame height in pixels (for blade widths in pixels).
     pub viewport_height: f32,
+    /// Whether blades carry their coverage: strips and lines narrower than a pixel are
+    /// widened to one and blended with the share of it they cover, back to front, so that
+    /// many thin blades in a pixel give their mean colour. Off, every blade is drawn opaque
+    /// at its true width (one sample a pixel decides), as the brute-force truth is.
+    pub coverage: bool,
 }
 
 impl Default for GroundSettings {
@@ -66,14 +71,17 @@ impl Default for GroundSettings {
             line_px: 1.0,
             budget: 2_500_000,
             viewport_height: 360.0,
+            coverage: true,
         }
     }
 }
 
 impl GroundSettings {
-    /// Every blade in range as a polygon: the reference the bands are measured against.
+    /// Every blade in range as an opaque polygon at its true width: the brute-force
+    /// reference the bands are measured against.
     pub fn all_polygons(mut self) -> Self {
         self.polygon_distance = self.line_distance;
+        self.coverage = false;
         self.budget = self.budget.max(8_000_000);
         self
     }
@@ -207,6 +215,7 @@ impl GroundCover {
             line_px: s.line_px.max(0.1),
             thin: 1.0,
             candidates: self.candidates(),
+            coverage: s.coverage,
         }
     }
 

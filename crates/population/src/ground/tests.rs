@@ -194,6 +194,7 @@ fn the_bands_hand_over_at_their_distances() {
         line_px: 1.0,
         thin: 1.0,
         candidates: 48_000,
+        coverage: true,
     };
     assert_eq!(band(3.9, 47_999, 0.006, &f), Band::Polygon);
     assert_eq!(band(4.1, 0, 0.006, &f), Band::Line);

@@ -6,7 +6,7 @@
 mod records;
 
 use sylva_population::Camera;
-use sylva_population::ground::{CoverParams, GroundDraws};
+use sylva_population::ground::{CoverParams, GroundDraws, TILE_SIZE};
 
 use records::{Grown, entry, gpu_covers, gpu_tile, storage};
 
@@ -23,8 +23,8 @@ use crate::targets::FrameTargets;
 const GROUP: u32 = 64;
 /// Workgroups per row of the dispatch (`GROUP_ROW` in `grass_select.wgsl`).
 const GROUP_ROW: u32 = 32_768;
-/// Vertices of a near blade's strip (`2·SEGMENTS + 1` in `grass.wgsl`).
-const STRIP_VERTICES: u32 = 9;
+/// Vertices of a near blade's strip (`2·(SEGMENTS + 1)` in `grass.wgsl`).
+const STRIP_VERTICES: u32 = 10;
 
 /// The ground vegetation's passes and buffers.
 pub(crate) struct GroundPass {
@@ -32,8 +32,12 @@ pub(crate) struct GroundPass {
     finish: wgpu::ComputePipeline,
     select_layout: wgpu::BindGroupLayout,
     draw_layout: wgpu::BindGroupLayout,
-    strips: wgpu::RenderPipeline,
-    lines: wgpu::RenderPipeline,
+    /// Strips and lines drawn opaque, depth written: (strips, lines).
+    opaque: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    /// Strips and lines blended by their coverage, depth tested only.
+    blended: (wgpu::RenderPipeline, wgpu::RenderPipeline),
+    /// Whether this frame's blades carry their coverage.
+    coverage: bool,
     uniform: wgpu::Buffer,
     covers: wgpu::Buffer,
     tiles: Grown,
@@ -50,6 +54,8 @@ pub(crate) struct GroundPass {
     dispatch: u32,
     /// Most bytes a list may hold on this device (its largest storage binding).
     limit: u64,
+    /// This frame's most polygons and lines (the lists' room it asked for).
+    bounds: (u64, u64),
 }
 
 impl GroundPass {
@@ -109,7 +115,21 @@ impl GroundPass {
         });
         let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("grass draw"),
-            entries: &[storage(0, true, S::VERTEX), storage(1, true, S::VERTEX), storage(2, true, S::VERTEX)],
+            entries: &[
+                storage(0, true, S::VERTEX),
+                storage(1, true, S::VERTEX),
+                storage(2, true, S::VERTEX),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: S::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(size_of::<GroundUniform>() as u64),
+                    },
+                    count: None,
+                },
+            ],
         });
         let module = shaders::GRASS_SELECT.module(device);
         let compute_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -129,8 +149,19 @@ impl GroundPass {
         };
         let draw_module = shaders::GRASS.module(device);
         let layout = layouts.pipeline(device, "grass", true, Some(&draw_layout));
-        let targets = [Some(target.into())];
-        let pipeline = |entry: &str, topology: wgpu::PrimitiveTopology| {
+        let opaque_targets = [Some(target.into())];
+        let blend = wgpu::BlendState {
+            color: wgpu::BlendState::ALPHA_BLENDING.color,
+            alpha: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::Zero,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+        };
+        let blended_targets =
+            [Some(wgpu::ColorTargetState { format: target, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL })];
+        let pipeline = |entry: &str, topology: wgpu::PrimitiveTopology, blended: bool| {
+            let targets: &[Option<wgpu::ColorTargetState>] = if blended { &blended_targets } else { &opaque_targets };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&layout),
@@ -141,13 +172,13 @@ impl GroundPass {
                     buffers: &[],
                 },
                 primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
-                depth_stencil: Some(depth_state(true, wgpu::CompareFunction::Less, Default::default())),
+                depth_stencil: Some(depth_state(!blended, wgpu::CompareFunction::Less, Default::default())),
                 multisample: multisample(samples, false),
                 fragment: Some(wgpu::FragmentState {
                     module: &draw_module,
                     entry_point: Some("fs_grass"),
                     compilation_options: Default::default(),
-                    targets: &targets,
+                    targets,
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -169,8 +200,15 @@ impl GroundPass {
             finish: compute("cs_finish"),
             select_layout,
             draw_layout,
-            strips: pipeline("vs_blade", wgpu::PrimitiveTopology::TriangleStrip),
-            lines: pipeline("vs_line", wgpu::PrimitiveTopology::LineList),
+            opaque: (
+                pipeline("vs_blade", wgpu::PrimitiveTopology::TriangleStrip, false),
+                pipeline("vs_line", wgpu::PrimitiveTopology::LineList, false),
+            ),
+            blended: (
+                pipeline("vs_blade", wgpu::PrimitiveTopology::TriangleStrip, true),
+                pipeline("vs_line", wgpu::PrimitiveTopology::LineList, true),
+            ),
+            coverage: true,
             uniform: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("ground frame"),
                 size: size_of::<GroundUniform>() as u64,
@@ -214,6 +252,7 @@ impl GroundPass {
             ),
             dispatch: 0,
             limit,
+            bounds: (0, 0),
         }
     }
 
@@ -222,8 +261,23 @@ impl GroundPass {
         let (device, queue) = gpu;
         let eye = camera.eye;
         let tiles: Vec<GpuGroundTile> = draws.tiles.iter().map(|t| gpu_tile(&t.tile, t.evaluate, eye)).collect();
+        self.coverage = draws.frame.coverage;
+        // Blended blades are appended (and drawn) about in the order of their tiles' chunks:
+        // far to near, so that blending over the frame composites them back to front.
+        // Opaque ones near to far, so that depth tests reject what is hidden.
+        let mut order: Vec<usize> = (0..draws.tiles.len()).collect();
+        let distance = |i: usize| {
+            let o = draws.tiles[i].tile.origin;
+            let c = glam::Vec2::new(o.x + 0.5 * TILE_SIZE - eye.x, o.y + 0.5 * TILE_SIZE - eye.z);
+            c.length_squared()
+        };
+        order.sort_by(|&a, &b| distance(a).total_cmp(&distance(b)));
+        if self.coverage {
+            order.reverse();
+        }
         let mut chunks: Vec<[u32; 2]> = Vec::new();
-        for (i, t) in draws.tiles.iter().enumerate() {
+        for i in order {
+            let t = &draws.tiles[i];
             chunks.extend((0..t.evaluate.div_ceil(GROUP)).map(|c| [i as u32, c * GROUP]));
         }
         self.dispatch = chunks.len() as u32;
@@ -231,6 +285,7 @@ impl GroundPass {
             return;
         }
         let (polygons, lines) = draws.bounds();
+        self.bounds = (polygons, lines);
         let mut grown = self.tiles.reserve(device, tiles.len() as u64, u64::MAX);
         grown |= self.chunks.reserve(device, chunks.len() as u64, u64::MAX);
         grown |= self.polygon_list.reserve(device, polygons, self.limit / self.polygon_list.stride);
@@ -254,7 +309,7 @@ impl GroundPass {
             groups: self.dispatch,
             polygon_capacity: self.polygon_list.capacity as u32,
             line_capacity: self.line_list.capacity as u32,
-            _pad0: 0,
+            coverage: f.coverage as u32,
             _pad1: 0,
             _pad2: 0,
         };
@@ -286,7 +341,12 @@ impl GroundPass {
         let draw = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("grass draw"),
             layout: &self.draw_layout,
-            entries: &[entry(0, &self.covers), entry(1, &self.polygon_list.buffer), entry(2, &self.line_list.buffer)],
+            entries: &[
+                entry(0, &self.covers),
+                entry(1, &self.polygon_list.buffer),
+                entry(2, &self.line_list.buffer),
+                entry(3, &self.uniform),
+            ],
         });
         (select, draw)
     }
@@ -303,7 +363,10 @@ impl GroundPass {
         enc: &mut wgpu::CommandEncoder,
         targets: &FrameTargets,
         frame: &FrameBindings,
-        timestamps: Option<wgpu::RenderPassTimestampWrites>,
+        (select_timestamps, timestamps): (
+            Option<wgpu::ComputePassTimestampWrites>,
+            Option<wgpu::RenderPassTimestampWrites>,
+        ),
         stats: &mut FrameStats,
     ) {
         let Some((select, draw)) = &self.groups else { return };
@@ -313,7 +376,7 @@ impl GroundPass {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("grass select"),
-                timestamp_writes: None,
+                timestamp_writes: select_timestamps,
             });
             pass.set_pipeline(&self.select);
             pass.set_bind_group(0, select, &[]);
@@ -340,10 +403,19 @@ impl GroundPass {
         });
         pass.set_bind_group(0, &frame.scene, &[]);
         pass.set_bind_group(1, draw, &[]);
-        pass.set_pipeline(&self.strips);
-        pass.draw_indirect(&self.args, 0);
-        pass.set_pipeline(&self.lines);
-        pass.draw_indirect(&self.args, size_of::<GpuDrawArgs>() as u64);
+        let line_args = size_of::<GpuDrawArgs>() as u64;
+        if self.coverage {
+            // Far to near: the lines, then the strips in front of them.
+            pass.set_pipeline(&self.blended.1);
+            pass.draw_indirect(&self.args, line_args);
+            pass.set_pipeline(&self.blended.0);
+            pass.draw_indirect(&self.args, 0);
+        } else {
+            pass.set_pipeline(&self.opaque.0);
+            pass.draw_indirect(&self.args, 0);
+            pass.set_pipeline(&self.opaque.1);
+            pass.draw_indirect(&self.args, line_args);
+        }
         drop(pass);
         enc.copy_buffer_to_buffer(&self.args, 0, &self.readback, 0, 2 * size_of::<GpuDrawArgs>() as u64);
         stats.draw_calls += 2;
@@ -358,6 +430,14 @@ impl GroundPass {
         let polygons = bytemuck::cast_slice(&read(&self.polygon_list, p)?).to_vec();
         let lines = bytemuck::cast_slice(&read(&self.line_list, l)?).to_vec();
         Ok((polygons, lines))
+    }
+
+    /// Whether the last frame chose more blades than a list has room for on this device
+    /// (its largest storage binding), so that some were cut (waits for it).
+    pub(crate) fn read_cut(&self, gpu: &Gpu) -> Result<bool, LightingError> {
+        let (p, l) = self.read_counts(gpu)?;
+        let full = |n: u64, g: &Grown, bound: u64| n >= g.capacity && bound > g.capacity;
+        Ok(full(p, &self.polygon_list, self.bounds.0) || full(l, &self.line_list, self.bounds.1))
     }
 
     /// Blades the last frame drew as polygons and as lines (waits for it).

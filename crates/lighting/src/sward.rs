@@ -1,0 +1,206 @@
+//! The pre-integrated sward: what a pixel covering many blades of a cover shows, the CPU
+//! reference of `sward_mean` in `sward.wgsl`. The terrain shows it where blades are not drawn
+//! (beyond the lines, and fading in over their last quarter), so that the ground's mean
+//! colour runs on across the band edge, and bare ground looks like the meadow it stands for.
+//!
+//! A view ray descending through the sward at zenith angle θ crosses blades with optical
+//! depth τ = side·tan θ + top per sward height (`side`: blades' area seen side-on per ground
+//! area, `top`: seen from above, their lean). It ends on a blade at normalised depth z with
+//! density τ·e^(−τz), on the soil with the gap fraction e^(−τ). The blade there has the
+//! colour between base and tip of its height, darkened by the Beer–Lambert light of the
+//! blades above, and is lit as blades are (two-sided, translucent, aligned toward the viewer),
+//! averaged over its yaw.
+
+use glam::Vec3;
+use sylva_population::ground::CoverParams;
+
+use crate::model::{ShadeParams, ShadeInput, align_normal, shade, sward_light};
+
+/// Mean of a blade's taper (1 − t)^0.7 over its height (`grass.wgsl`'s strips).
+pub const TAPER_MEAN: f32 = 1.0 / 1.7;
+/// Mean horizontal reach of a leaning blade's area, over height · bend · width:
+/// 2·∫t(1 − t)^0.7 dt (the curve's lean grows as t²).
+pub const LEAN_AREA: f32 = 2.0 / (1.7 * 2.7);
+/// Depth samples (quantiles of the hit distribution) of [`sward_mean`].
+pub const SWARD_DEPTHS: usize = 3;
+/// Blade yaws averaged by [`sward_mean`].
+pub const SWARD_YAWS: usize = 4;
+
+/// A cover's optical depths per sward height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwardOptics {
+    /// Seen side-on, per unit of tan(view zenith): density × mean width × taper × 2/π ×
+    /// mean height (random yaws project 2/π of a blade's width).
+    pub side: f32,
+    /// Seen from straight above: density × mean width × mean height × bend × lean area.
+    pub top: f32,
+}
+
+/// The optical depths of cover `c`.
+pub fn sward_optics(c: &CoverParams) -> SwardOptics {
+    let h = 0.5 * (c.height.0 + c.height.1);
+    let area = c.density * c.width * h;
+    SwardOptics {
+        side: area * TAPER_MEAN * std::f32::consts::FRAC_2_PI,
+        top: area * c.bend * LEAN_AREA,
+    }
+}
+
+/// A cover as the sward needs it: colours, optics, leaf area index and bend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sward {
+    /// Linear base colour.
+    pub base: Vec3,
+    /// Linear tip colour.
+    pub tip: Vec3,
+    /// Optical depths.
+    pub optics: SwardOptics,
+    /// Leaf area index (for [`sward_light`]).
+    pub lai: f32,
+    /// Mean bend (tip reach over height).
+    pub bend: f32,
+}
+
+impl Sward {
+    /// The sward of cover `c`.
+    pub fn of(c: &CoverParams) -> Self {
+        Self {
+            base: Vec3::from(c.base_color),
+            tip: Vec3::from(c.tip_color),
+            optics: sward_optics(c),
+            lai: c.leaf_area_index(),
+            bend: c.bend,
+        }
+    }
+
+    /// The gap fraction seen from `to_eye` over ground of normal `up`: the share of view rays
+    /// that reach the soil.
+    pub fn gap(&self, up: Vec3, to_eye: Vec3) -> f32 {
+        (-self.tau(up, to_eye)).exp()
+    }
+
+    fn tau(&self, up: Vec3, to_eye: Vec3) -> f32 {
+        let cos_t = to_eye.dot(up).clamp(0.02, 1.0);
+        let tan_t = (1.0 - cos_t * cos_t).max(0.0).sqrt() / cos_t;
+        (self.optics.side * tan_t + self.optics.top).max(1e-4)
+    }
+}
+
+/// The sward's mean radiance over ground of normal `up`, seen from `to_eye` (unit), with
+/// sun visibility `shadow`, over `soil` (the lit ground between the blades); `params(n)`
+/// gives the grass's shading parameters for a blade facing `n`. Twin of `sward_mean`.
+pub fn sward_mean(
+    s: &Sward,
+    (up, to_eye, to_sun): (Vec3, Vec3, Vec3),
+    shadow: f32,
+    soil: Vec3,
+    params: impl Fn(Vec3) -> ShadeParams,
+) -> Vec3 {
+    let tau = s.tau(up, to_eye);
+    let gap = (-tau).exp();
+    let mut albedo = Vec3::ZERO;
+    for i in 0..SWARD_DEPTHS {
+        let u = (i as f32 + 0.5) / SWARD_DEPTHS as f32;
+        let z = (-(1.0 - u * (1.0 - gap)).ln() / tau).clamp(0.0, 1.0);
+        albedo += s.base.lerp(s.tip, 1.0 - z) * sward_light(z, s.lai);
+    }
+    albedo /= SWARD_DEPTHS as f32;
+    let mut lit = Vec3::ZERO;
+    for k in 0..SWARD_YAWS {
+        let a = (k as f32 + 0.5) / SWARD_YAWS as f32 * std::f32::consts::TAU;
+        let facing = Vec3::new(a.cos(), 0.0, a.sin());
+        let side = Vec3::new(-a.sin(), 0.0, a.cos());
+        let tangent = facing * s.bend + Vec3::new(0.0, 1.0 - 0.35 * s.bend, 0.0);
+        let n = align_normal(side.cross(tangent), to_eye);
+        lit += shade(&params(n), &ShadeInput { albedo, normal: n, to_sun, to_eye, shadow, lum: 1.0 });
+    }
+    lit / SWARD_YAWS as f32 * (1.0 - gap) + soil * gap
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meadow() -> CoverParams {
+        CoverParams {
+            name: "meadow".into(),
+            density: 3000.0,
+            height: (0.2, 0.55),
+            width: 0.006,
+            bend: 0.35,
+            base_color: [0.02, 0.05, 0.01],
+            tip_color: [0.1, 0.2, 0.03],
+            color_variation: 0.5,
+            clumping: 0.0,
+            row_spacing: 0.0,
+            accept: 1.0,
+        }
+    }
+
+    /// The gap fraction is a Monte Carlo count of rays through random vertical blades: rays
+    /// at 45° through a sward of random thin vertical strips reach the soil as often as
+    /// e^(−side·tan θ) says (the lean left out on both sides).
+    #[test]
+    fn the_gap_fraction_matches_rays_cast_through_random_blades() {
+        let mut c = meadow();
+        c.bend = 0.0;
+        let s = Sward::of(&c);
+        let (h, w, n) = (0.375f32, 0.006 * TAPER_MEAN, 3000.0f32);
+        // A ray at 45° crosses horizontal length h; a blade of random yaw φ and width w
+        // is hit when the ray passes within w/2·|sin(φ − ray)| of its axis: count over a
+        // strip of ground of width 1 m around the ray.
+        let mut rng = 0x1234_5678u32;
+        let mut next = || {
+            rng = sylva_population::ground::pcg(rng);
+            sylva_population::ground::unit(rng)
+        };
+        let (trials, mut reached) = (400, 0);
+        for _ in 0..trials {
+            let blades = (n * h * 1.0) as usize;
+            let mut hit = false;
+            for _ in 0..blades {
+                let (x, y, phi) = (next() * h, next() - 0.5, next() * std::f32::consts::PI);
+                let z = x / h; // the ray's depth at the blade: it must be below the blade's top
+                let half = 0.5 * w * phi.sin().abs();
+                if y.abs() < half && z <= 1.0 {
+                    hit = true;
+                    break;
+                }
+            }
+            reached += (!hit) as u32;
+        }
+        let measured = reached as f32 / trials as f32;
+        let up = Vec3::Y;
+        let to_eye = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let predicted = s.gap(up, to_eye);
+        assert!((measured - predicted).abs() < 0.05, "measured {measured}, predicted {predicted}");
+    }
+
+    /// Straight down the soil shows through the gaps; at a grazing view it is hidden, and the
+    /// sward's colour leans to the tips.
+    #[test]
+    fn the_soil_shows_from_above_and_hides_at_grazing_views() {
+        let s = Sward::of(&meadow());
+        let params = |_n: Vec3| ShadeParams {
+            effects: crate::model::Effects { shadows: false, ..crate::model::Effects::ALL },
+            ambient: Vec3::splat(0.3),
+            sun: Vec3::ONE,
+            shift: 0.35,
+            specular: 0.0,
+            shininess: 14.0,
+            transmission: 0.35,
+            falloff: crate::model::Falloff::Linear,
+            fit: None,
+            two_sided: true,
+        };
+        let sun = Vec3::new(0.3, 0.8, 0.2).normalize();
+        let soil = Vec3::new(0.5, 0.0, 0.0);
+        let down = sward_mean(&s, (Vec3::Y, Vec3::Y, sun), 1.0, soil, params);
+        let grazing = sward_mean(&s, (Vec3::Y, Vec3::new(1.0, 0.05, 0.0).normalize(), sun), 1.0, soil, params);
+        assert!(down.x > grazing.x, "red soil shows from above: {down} vs {grazing}");
+        assert!(s.gap(Vec3::Y, Vec3::Y) > 0.2 && s.gap(Vec3::Y, Vec3::new(1.0, 0.05, 0.0).normalize()) < 1e-3);
+        for v in [down, grazing] {
+            assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");
+        }
+    }
+}
