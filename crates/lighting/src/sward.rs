@@ -14,7 +14,7 @@
 use glam::Vec3;
 use sylva_population::ground::CoverParams;
 
-use crate::model::{ShadeParams, ShadeInput, align_normal, shade, sward_light};
+use crate::model::{ShadeInput, ShadeParams, align_normal, shade, sward_light};
 
 /// Mean of a blade's taper (1 − t)^0.7 over its height (`grass.wgsl`'s strips).
 pub const TAPER_MEAN: f32 = 1.0 / 1.7;
@@ -40,10 +40,7 @@ pub struct SwardOptics {
 pub fn sward_optics(c: &CoverParams) -> SwardOptics {
     let h = 0.5 * (c.height.0 + c.height.1);
     let area = c.density * c.width * h;
-    SwardOptics {
-        side: area * TAPER_MEAN * std::f32::consts::FRAC_2_PI,
-        top: area * c.bend * LEAN_AREA,
-    }
+    SwardOptics { side: area * TAPER_MEAN * std::f32::consts::FRAC_2_PI, top: area * c.bend * LEAN_AREA }
 }
 
 /// A cover as the sward needs it: colours, optics, leaf area index and bend.
