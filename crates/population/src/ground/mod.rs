@@ -57,8 +57,9 @@ pub struct GroundSettings {
     pub viewport_height: f32,
     /// Whether blades carry their coverage: strips and lines narrower than a pixel are
     /// widened to one and blended with the share of it they cover, back to front, so that
-    /// many thin blades in a pixel give their mean colour. Off, every blade is drawn opaque
-    /// at its true width (one sample a pixel decides), as the brute-force truth is.
+    /// many thin blades in a pixel give their mean colour. Off (the default: the blades are
+    /// appended by racing workgroups, so blended frames are not bit-identical from run to
+    /// run), every blade is drawn opaque at its true width, as the brute-force truth is.
     pub coverage: bool,
 }
 
@@ -71,7 +72,7 @@ impl Default for GroundSettings {
             line_px: 1.0,
             budget: 2_500_000,
             viewport_height: 360.0,
-            coverage: true,
+            coverage: false,
         }
     }
 }
