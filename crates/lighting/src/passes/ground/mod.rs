@@ -8,7 +8,7 @@ mod records;
 use sylva_population::Camera;
 use sylva_population::ground::{CoverParams, GroundDraws, TILE_SIZE};
 
-use records::{Grown, entry, gpu_covers, gpu_tile, storage};
+use records::{Grown, entry, gpu_covers, gpu_tile, storage, uniform};
 
 use super::{depth_state, multisample};
 use crate::error::LightingError;
@@ -73,32 +73,14 @@ impl GroundPass {
         let select_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("grass select"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: S::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(size_of::<GroundUniform>() as u64),
-                    },
-                    count: None,
-                },
+                uniform(0, size_of::<GroundUniform>(), S::COMPUTE),
                 storage(1, true, S::COMPUTE),
                 storage(2, true, S::COMPUTE),
                 storage(3, true, S::COMPUTE),
                 storage(4, false, S::COMPUTE),
                 storage(5, false, S::COMPUTE),
                 storage(6, false, S::COMPUTE),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 7,
-                    visibility: S::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(size_of::<crate::gpu_types::FrameUniform>() as u64),
-                    },
-                    count: None,
-                },
+                uniform(7, size_of::<crate::gpu_types::FrameUniform>(), S::COMPUTE),
                 wgpu::BindGroupLayoutEntry {
                     binding: 8,
                     visibility: S::COMPUTE,
@@ -119,16 +101,7 @@ impl GroundPass {
                 storage(0, true, S::VERTEX),
                 storage(1, true, S::VERTEX),
                 storage(2, true, S::VERTEX),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: S::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(size_of::<GroundUniform>() as u64),
-                    },
-                    count: None,
-                },
+                uniform(3, size_of::<GroundUniform>(), S::VERTEX_FRAGMENT),
             ],
         });
         let module = shaders::GRASS_SELECT.module(device);
