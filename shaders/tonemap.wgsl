@@ -1,10 +1,18 @@
 // HDR to display: automatic exposure from the frame's log-average luminance (smoothed over
-// frames) or a fixed one, then the ACES filmic fit. Needs model.wgsl and fullscreen.wgsl
-// before it.
+// the last EXPOSURE_WINDOW frames) or a fixed one, then the ACES filmic fit. Needs model.wgsl
+// and fullscreen.wgsl before it.
 
 @group(0) @binding(0) var hdr_texture: texture_2d<f32>;
-// [exposure, initialised, key, fixed exposure (> 0 to use it)]
-@group(0) @binding(1) var<storage, read_write> exposure_state: array<f32, 4>;
+// [exposure, frames measured (EXPOSURE_WINDOW + the ring's head once full), key, fixed
+// exposure (> 0 to use it), the last EXPOSURE_WINDOW frames' log target exposures (a ring)]
+@group(0) @binding(1) var<storage, read_write> exposure_state: array<f32, 20>;
+
+// Frames the exposure remembers: a finite window, so that frame i's exposure depends on
+// frames i − 15 … i only and a shard of a walk warmed up over 15 frames matches a whole run
+// (tonemap.rs: `exposure_from_window`, its CPU twin).
+const EXPOSURE_WINDOW: u32 = 16u;
+// Weight of each older frame against the next newer one (the adaptation's pace).
+const EXPOSURE_DECAY: f32 = 0.85;
 
 const GRID_X: u32 = 64u;
 const GRID_Y: u32 = 36u;
@@ -32,12 +40,22 @@ fn cs_exposure(@builtin(local_invocation_index) li: u32) {
         let target_e = clamp(exposure_state[2] / avg, 0.01, 100.0);
         if (exposure_state[3] > 0.0) {
             exposure_state[0] = exposure_state[3];
-        } else if (exposure_state[1] == 0.0) {
-            exposure_state[0] = target_e;
-            exposure_state[1] = 1.0;
-        } else {
-            exposure_state[0] = mix(exposure_state[0], target_e, 0.15);
+            return;
         }
+        let n = u32(exposure_state[1]);
+        exposure_state[4u + n % EXPOSURE_WINDOW] = log(target_e);
+        let m = min(n + 1u, EXPOSURE_WINDOW);
+        var sum = 0.0;
+        var weights = 0.0;
+        var w = 1.0;
+        for (var k = 0u; k < m; k++) {
+            sum += w * exposure_state[4u + (n + EXPOSURE_WINDOW - k) % EXPOSURE_WINDOW];
+            weights += w;
+            w *= EXPOSURE_DECAY;
+        }
+        exposure_state[0] = exp(sum / weights);
+        let next = n + 1u;
+        exposure_state[1] = f32(select(next, EXPOSURE_WINDOW + next % EXPOSURE_WINDOW, next >= EXPOSURE_WINDOW));
     }
 }
 

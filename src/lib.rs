@@ -1,6 +1,6 @@
 //! The Sylva application: the command line around the frame engine (`sylva_frames`) and
 //! the crates below it. [`cli`] holds the value types and parsers, [`commands`] one module
-//! a command, [`fly`] the fly-through, [`bench`] the benchmarks and their shared harness,
+//! a command, [`fly`] the fly-through, [`farm`] its shards on a Slurm cluster, [`bench`] the benchmarks and their shared harness,
 //! [`report`] statistics, plots and image metrics; every file goes through
 //! [`output`], the engine's one writer.
 #![warn(missing_docs)]
@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod cli;
 pub mod commands;
+pub mod farm;
 pub mod fly;
 pub mod report;
 

@@ -92,6 +92,22 @@ enum Command {
         #[command(subcommand)]
         command: SpeciesCommand,
     },
+    /// A walk split into shards over a Slurm job array, and the shards put back together.
+    Farm {
+        #[command(subcommand)]
+        command: FarmCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum FarmCommand {
+    /// Write a farm folder: the plan, a job-array script (one task a shard) and a merge
+    /// script that runs after every task succeeded; `--submit` submits both.
+    Slurm(sylva::farm::slurm::SlurmArgs),
+    /// One array task: render the frames of shard `--task` that are not done yet.
+    Shard(sylva::farm::shard::ShardArgs),
+    /// Put the shards together: every frame once, or an error naming the missing ones.
+    Merge(sylva::farm::merge::MergeArgs),
 }
 
 #[derive(Subcommand)]
@@ -156,6 +172,8 @@ enum BenchCommand {
     Shadows(sylva::bench::shadows::ShadowsArgs),
     /// Landscapes of millions of plants streamed by cells: start, peak memory, frame times.
     Stream(sylva::bench::stream::StreamArgs),
+    /// A walk rendered whole and as shards run back to back: wall time and FLIP per warm-up.
+    Farm(sylva::bench::farm::FarmArgs),
 }
 
 #[derive(Subcommand)]
@@ -242,6 +260,12 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Ground(a) => sylva::bench::ground::ground(&a),
             BenchCommand::Shadows(a) => sylva::bench::shadows::shadows(&a),
             BenchCommand::Stream(a) => sylva::bench::stream::stream(&a),
+            BenchCommand::Farm(a) => sylva::bench::farm::farm(&a),
+        },
+        Command::Farm { command } => match command {
+            FarmCommand::Slurm(a) => sylva::farm::slurm::slurm(&a),
+            FarmCommand::Shard(a) => sylva::farm::shard::shard(&a),
+            FarmCommand::Merge(a) => sylva::farm::merge::merge(&a),
         },
         Command::Species { command } => match command {
             SpeciesCommand::Export { out } => sylva::commands::species::export_species(&out),

@@ -11,6 +11,7 @@
 pub mod aa;
 pub mod cull;
 pub mod effects;
+pub mod farm;
 pub mod frame;
 pub mod ground;
 pub mod lod;

@@ -4,11 +4,14 @@
 //! SIGINT and SIGTERM stop after the current frame; what is kept on faults is described in
 //! [`crate::fly::output`].
 
+mod args;
 pub mod output;
 mod rows;
 pub mod video;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+pub use args::{DEFAULT_WARMUP, FlyArgs, parse_range};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
@@ -25,70 +28,6 @@ use crate::report::stats::percentile_sorted as percentile;
 use sylva_frames::{Frames, FramesConfig, draw_frame_timed};
 use sylva_scene::LoadedScene;
 
-/// Arguments of `sylva fly`.
-#[derive(clap::Args, Debug)]
-pub struct FlyArgs {
-    /// Scene file (TOML, see data/scenes/); default: the built-in scene.
-    #[arg(long)]
-    pub scene: Option<PathBuf>,
-    /// Plants of the built-in scene (ignored with --scene).
-    #[arg(long, default_value_t = 4000)]
-    pub plants: usize,
-    /// Frames along the path.
-    #[arg(long, default_value_t = 120)]
-    pub frames: usize,
-    /// Frame width.
-    #[arg(long, default_value_t = 800)]
-    pub width: u32,
-    /// Frame height.
-    #[arg(long, default_value_t = 450)]
-    pub height: u32,
-    /// Output folder.
-    #[arg(long, default_value = "fly")]
-    pub out: PathBuf,
-    /// Effects (as for `render`).
-    #[arg(long, default_value = "all")]
-    pub effects: String,
-    /// Level-of-detail quality (1 default).
-    #[arg(long, default_value_t = 1.0)]
-    pub quality: f32,
-    /// Do not write the frame PNGs (profile only).
-    #[arg(long)]
-    pub no_frames: bool,
-    /// HDR rendering with automatic exposure and tone mapping (`off`: the 8-bit path).
-    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
-    pub hdr: crate::cli::Switch,
-    /// Reuse the sun's shadow map while the view slice and the eye stay inside it (`off`:
-    /// draw it every frame; see `bench frame`).
-    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
-    pub shadow_cache: crate::cli::Switch,
-    /// Leave out plants hidden behind the crowns and trunks in front of them, in the view
-    /// and the shadow maps, and the parts of crowns outside the frame or hidden (`auto`:
-    /// where the scene streams; see `bench lod --occlusion`).
-    #[arg(long, value_enum, default_value_t = crate::cli::Occlusion::Auto)]
-    pub occlusion: crate::cli::Occlusion,
-    /// Anti-aliasing: TAA, none, or MSAA with alpha-to-coverage for leaves (see `bench aa`).
-    #[arg(long, value_enum, default_value_t = crate::cli::Aa::Taa)]
-    pub aa: crate::cli::Aa,
-    /// Ground vegetation of the scene's cover (`off`: bare, painted ground; see `bench ground`).
-    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
-    pub ground: crate::cli::Switch,
-    /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
-    #[arg(long)]
-    pub video: Option<PathBuf>,
-    /// Frames per second of the video.
-    #[arg(long, default_value_t = 30)]
-    pub fps: u32,
-    /// Stream the scene's sources by cells around the walker (`auto`: past the scene's
-    /// `[stream] budget`).
-    #[arg(long, value_enum, default_value_t = crate::cli::StreamChoice::Auto)]
-    pub stream: crate::cli::StreamChoice,
-    /// A streamed scene's plants beyond its reach drawn to `[stream] far` from the far-field
-    /// cache beside the scene (built at the first start, or by `sylva scene pack`).
-    #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
-    pub far: crate::cli::Switch,
-}
-
 /// Runs `sylva fly`. Everything that can fail (arguments, scene, models, adapter, frame
 /// size) is checked before the output folder is touched.
 pub fn fly(a: &FlyArgs) -> Result<()> {
@@ -98,6 +37,12 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
     }
     if !(a.quality > 0.0 && a.quality.is_finite()) {
         bail!("--quality {}: must be a positive number", a.quality);
+    }
+    if let Some(r) = a.range.as_ref().filter(|r| r.end > a.frames) {
+        bail!("--range {}..{}: the walk has {} frames (--frames)", r.start, r.end, a.frames);
+    }
+    if a.warmup > 1_000_000 {
+        bail!("--warmup {}: must be at most 1000000", a.warmup);
     }
     if let Some(v) = &a.video {
         crate::fly::video::check(v, a.width, a.height, a.fps)?;
@@ -181,13 +126,21 @@ impl Walk<'_> {
             sylva_frames::stream::stream_camera(loaded, far_field, c)
         };
         let eye = |c: &sylva_population::Camera| glam::Vec2::new(c.eye.x, c.eye.z);
+        let range = a.frame_range();
+        // A shard's warm-up: the walk's frames before its range, drawn and discarded. One
+        // that reaches the walk's start begins as a whole fly does.
+        let first = range.start.saturating_sub(a.warmup);
+        let still = if first == 0 { a.aa.still_frames() - 1 } else { 0 };
+        // Frame i of the walk gets the jitter a whole fly gives it, after its still frames
+        // (which, where drawn, take the cycle's first offsets).
+        frames.renderer_mut().set_jitter_index((a.aa.still_frames() - 1 - still + first) as u32);
         if let Some(s) = streamer.as_mut() {
-            // The first frame finds every cell within reach planted.
-            let c = camera(loaded, 0.0);
+            // The first frame drawn finds every cell within reach planted.
+            let c = camera(loaded, first as f32 / a.frames as f32);
             s.fill(frames, &mut loaded.scene.population, eye(&c))?;
         }
         let effects = self.effects;
-        let bar = indicatif::ProgressBar::new(a.frames as u64);
+        let bar = indicatif::ProgressBar::new((range.end - first) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} flying [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta} {msg}",
@@ -198,16 +151,31 @@ impl Walk<'_> {
         let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
         let mut rows = Vec::new();
         let mut interrupted = None;
-        // TAA: the first frame gets a history like every later one (not timed or written).
-        for _ in 1..a.aa.still_frames() {
+        // TAA: the walk's first frame gets a history like every later one (not timed or
+        // written).
+        for _ in 0..still {
             let mut s = FrameSettings::daylight(camera(loaded, 0.0), to_sun);
             s.effects = effects;
             draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
         }
-        for i in 0..a.frames {
+        for i in first..range.end {
             if let Some(sig) = self.signals.caught() {
-                interrupted = Some(Interrupted { done: rows.len(), requested: a.frames, ..sig });
+                interrupted = Some(Interrupted { done: rows.len(), requested: range.len(), ..sig });
                 break;
+            }
+            if i < range.start {
+                let _span = tracing::info_span!("warm-up frame", i).entered();
+                let cam = camera(loaded, i as f32 / a.frames as f32);
+                if let Some(st) = streamer.as_mut() {
+                    st.update(frames, &mut loaded.scene.population, eye(&cam))?;
+                }
+                let mut s = FrameSettings::daylight(cam, to_sun);
+                s.effects = effects;
+                draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
+                gpu.wait()?;
+                bar.set_message("warming up");
+                bar.inc(1);
+                continue;
             }
             let _span = tracing::info_span!("frame", i).entered();
             let cam = camera(loaded, i as f32 / a.frames as f32);
@@ -294,7 +262,11 @@ fn write_report(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool, fil
         "adapter": gpu.describe(),
         "width": a.width,
         "height": a.height,
-        "frames_requested": a.frames,
+        "walk_frames": a.frames,
+        "range": [a.frame_range().start, a.frame_range().end],
+        "warmup": if a.range.is_some() { a.warmup } else { 0 },
+        "host": gethostname::gethostname().to_string_lossy(),
+        "frames_requested": a.frame_range().len(),
         "frames_done": rows.len(),
         "gpu_timestamps": timestamps,
         "note": "total_ms is cull+LOD to device idle; readback and PNG writing are outside it. GPU pass times come from timestamp queries at pass boundaries (shadow; lighting = sky, terrain, polygons, lines and points together).",

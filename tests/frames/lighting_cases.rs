@@ -138,6 +138,34 @@ fn hdr_frames_are_finite_and_tone_mapped_within_bounds() {
     assert_eq!(frames.renderer().exposure(&gpu).unwrap(), Some(0.5));
 }
 
+/// The automatic exposure on the GPU is its CPU twin over the targets it remembers, and it
+/// forgets: two runs that differ only before the last 16 frames end with one exposure.
+#[test]
+fn automatic_exposure_remembers_its_window_only() {
+    let gpu = Gpu::headless().unwrap();
+    let s = scene(Vec2::ZERO, 4.0, 300);
+    let run = |first_el: f32| {
+        let mut frames = Frames::new(&gpu, &s, &FramesConfig::new(W, H)).unwrap();
+        let mut last = (0.0, 0.0);
+        for (i, el) in std::iter::repeat_n(first_el, 5)
+            .chain((0..sylva_lighting::EXPOSURE_WINDOW).map(|i| 10.0 + 4.0 * i as f32))
+            .enumerate()
+        {
+            let set = FrameSettings::daylight(camera(&s, Vec2::ZERO), FrameSettings::sun_direction(120.0, el));
+            render_frame(&gpu, &mut frames, &s, &set).unwrap();
+            let e = frames.renderer().exposure(&gpu).unwrap().unwrap();
+            let targets = frames.renderer().exposure_targets(&gpu).unwrap().unwrap();
+            assert_eq!(targets.len(), (i + 1).min(sylva_lighting::EXPOSURE_WINDOW));
+            let twin = sylva_lighting::exposure_from_window(&targets);
+            assert!((e - twin).abs() <= 1e-4 * twin, "frame {i}: GPU {e}, CPU twin {twin}");
+            last = (e, twin);
+        }
+        last.0
+    };
+    let (a, b) = (run(-2.0), run(80.0));
+    assert!((a - b).abs() <= 1e-5 * a, "the exposure remembers frames past its window: {a} vs {b}");
+}
+
 /// Mean absolute Laplacian of the luma in each vertical twelfth of the lower third.
 fn ground_detail(img: &image::RgbaImage) -> [f64; 12] {
     let (w, h) = img.dimensions();

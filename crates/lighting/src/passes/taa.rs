@@ -103,6 +103,10 @@ pub(crate) struct TaaPass {
     last: usize,
     /// Frames blended since the history was reset.
     frames: u32,
+    /// Index of the next frame's jitter in the cycle: counts frames as `frames` does, but
+    /// may be set, so that a walk's frame `i` gets the same jitter however many frames a
+    /// run drew before it (a shard of a walk starts mid-way).
+    jitter_index: u32,
     /// The previous frame's camera-relative view-projection and eye.
     prev: Option<(DMat4, DVec3)>,
 }
@@ -159,7 +163,7 @@ impl TaaPass {
             ..Default::default()
         });
         let (history, binds) = Self::history(device, &layout, targets, &uniform, &sampler);
-        Self { pipeline, layout, uniform, sampler, history, binds, last: 0, frames: 0, prev: None }
+        Self { pipeline, layout, uniform, sampler, history, binds, last: 0, frames: 0, jitter_index: 0, prev: None }
     }
 
     fn history(
@@ -214,7 +218,13 @@ impl TaaPass {
 
     /// Forgets the history: the next frame is shown as drawn (a cut, or a new scene).
     pub(crate) fn reset(&mut self) {
-        (self.frames, self.prev) = (0, None);
+        (self.frames, self.jitter_index, self.prev) = (0, 0, None);
+    }
+
+    /// Sets the jitter of the next frame to the cycle's offset `index` (modulo the cycle);
+    /// the history is kept.
+    pub(crate) fn set_jitter_index(&mut self, index: u32) {
+        self.jitter_index = index % JITTER_CYCLE;
     }
 
     /// The next frame's projection jitter, as a clip-space translation for a frame of
@@ -225,7 +235,7 @@ impl TaaPass {
     }
 
     fn jitter_ndc(&self, (width, height): (u32, u32)) -> Vec2 {
-        let px = jitter_pixels(self.frames);
+        let px = jitter_pixels(self.jitter_index);
         Vec2::new(2.0 * px.x / width as f32, -2.0 * px.y / height as f32)
     }
 
@@ -276,6 +286,7 @@ impl TaaPass {
         }
         self.last = write;
         self.frames = self.frames.saturating_add(1);
+        self.jitter_index = (self.jitter_index + 1) % JITTER_CYCLE;
         self.prev = Some((vp, eye));
     }
 }

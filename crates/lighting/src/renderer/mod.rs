@@ -337,6 +337,15 @@ impl Renderer {
         self.taa.is_some()
     }
 
+    /// Gives the next frame the TAA jitter of cycle offset `index` (the cycle repeats every
+    /// 16 frames), so that frame `i` of a walk is jittered alike whether a run starts at
+    /// its beginning or mid-way (a shard). No-op without TAA.
+    pub fn set_jitter_index(&mut self, index: u32) {
+        if let Some(t) = &mut self.taa {
+            t.set_jitter_index(index);
+        }
+    }
+
     /// Forgets the TAA history, so that the next frame is shown as drawn: call it at a cut
     /// (the camera jumps) or when the scene changes under the camera. No-op without TAA.
     pub fn reset_history(&mut self) {

@@ -19,6 +19,12 @@ impl Renderer {
         self.tonemap.as_ref().map(|t| t.exposure(gpu)).transpose()
     }
 
+    /// The target exposures of the frames the automatic exposure remembers, oldest first
+    /// (`None` on the 8-bit path): the exposure is [`crate::exposure_from_window`] of them.
+    pub fn exposure_targets(&self, gpu: &Gpu) -> Result<Option<Vec<f32>>, LightingError> {
+        self.tonemap.as_ref().map(|t| t.targets(gpu)).transpose()
+    }
+
     /// GPU pass times of the last frame (waits for it); `None` without timestamp queries.
     pub fn pass_times(&self, gpu: &Gpu) -> Result<Option<PassTimes>, LightingError> {
         self.timer.as_ref().map(|t| t.read(gpu)).transpose()
