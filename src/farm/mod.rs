@@ -31,7 +31,8 @@ pub struct Plan {
     pub shards: usize,
     /// Warm-up frames before each shard (`fly --warmup`).
     pub warmup: usize,
-    /// Further `fly` arguments, one string each.
+    /// Further `fly` arguments, one string each (with `--shadow-cache off` unless the user
+    /// chose: see [`shard_fly_args`]).
     pub fly_args: Vec<String>,
     /// Whether each part also writes a video and the merge joins them.
     pub video: bool,
@@ -103,6 +104,20 @@ impl Plan {
     }
 }
 
+/// The `fly` arguments every shard gets: the user's, and `--shadow-cache off` unless they
+/// set `--shadow-cache`. A cached shadow map is drawn again on a schedule that depends on
+/// every earlier frame (when its slice neared its edge, which cascade's deadline came
+/// first), which no warm-up rebuilds: `bench farm` found shard frames 0.0043 mean FLIP (worst
+/// 0.028) from a whole fly's with the cache, 0.0004 (worst 0.005) with every cascade drawn
+/// every frame, which also gives the sharper shadows (docs/GUIDE.md).
+pub fn shard_fly_args(user: Vec<String>) -> Vec<String> {
+    let mut v = user;
+    if !v.iter().any(|a| a == "--shadow-cache" || a.starts_with("--shadow-cache=")) {
+        v.extend(["--shadow-cache".to_string(), "off".to_string()]);
+    }
+    v
+}
+
 /// A part's video file name.
 pub const PART_VIDEO: &str = "video.mp4";
 
@@ -155,6 +170,8 @@ mod tests {
         };
         let a = parse_fly(&plan.fly_args(&(6..12), Path::new("/tmp/p"))).unwrap();
         assert_eq!((a.frames, a.width, a.height, a.range, a.warmup), (24, 320, 180, Some(6..12), 8));
+        assert_eq!(shard_fly_args(vec![]), ["--shadow-cache", "off"]);
+        assert_eq!(shard_fly_args(vec!["--shadow-cache=on".into()]), ["--shadow-cache=on"]);
         assert_eq!(plan.shard_of(11), 1);
         assert!(parse_fly(&["--bogus".into()]).is_err());
     }

@@ -31,8 +31,14 @@ pub struct SlurmArgs {
     /// Time limit of each task, HH:MM:SS.
     #[arg(long)]
     pub time: Option<String>,
+    /// Memory of each task (`--mem` of sbatch: 8G, 16000M); none asked by default.
+    #[arg(long)]
+    pub mem: Option<String>,
+    /// CPUs of each task (lavapipe renders on them); one by default.
+    #[arg(long)]
+    pub cpus_per_task: Option<u32>,
     /// Further `fly` arguments for every shard (one string, split as a shell would), e.g.
-    /// "--width 1920 --height 1080".
+    /// "--width 1920 --height 1080"; `--shadow-cache off` is added unless set here.
     #[arg(long, default_value = "", allow_hyphen_values = true)]
     pub fly_args: String,
     /// Warm-up frames before each shard (as `fly --warmup`).
@@ -76,6 +82,12 @@ fn header(a: &SlurmArgs, name: &str, log: &str, dir: &Path) -> String {
     }
     if let Some(t) = &a.time {
         h += &format!("#SBATCH --time={t}\n");
+    }
+    if let Some(m) = &a.mem {
+        h += &format!("#SBATCH --mem={m}\n");
+    }
+    if let Some(c) = a.cpus_per_task {
+        h += &format!("#SBATCH --cpus-per-task={c}\n");
     }
     h
 }
@@ -125,6 +137,14 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
     if let Some(t) = &a.time {
         check_time(t)?;
     }
+    if let Some(m) = &a.mem {
+        let digits = m.trim_end_matches(['K', 'M', 'G', 'T']);
+        ensure!(
+            !digits.is_empty() && digits.len() + 1 >= m.len() && digits.bytes().all(|b| b.is_ascii_digit()),
+            "--mem {m}: expected a size like 8G or 16000M"
+        );
+    }
+    ensure!(a.cpus_per_task != Some(0), "--cpus-per-task 0: must be at least 1");
     if let Some(p) = &a.partition {
         ensure!(
             !p.is_empty() && p.bytes().all(|b| b.is_ascii_alphanumeric() || b"_-.,".contains(&b)),
@@ -137,7 +157,7 @@ pub fn slurm(a: &SlurmArgs) -> Result<()> {
         frames: a.frames,
         shards: a.shards,
         warmup: a.warmup,
-        fly_args,
+        fly_args: super::shard_fly_args(fly_args),
         video: a.video,
         fps: a.fps,
     };
@@ -180,6 +200,8 @@ mod tests {
             out: "/farm dir".into(),
             partition: Some("gpu".into()),
             time: Some("01:00:00".into()),
+            mem: None,
+            cpus_per_task: None,
             fly_args: String::new(),
             warmup: 8,
             video: false,

@@ -75,10 +75,12 @@ pub struct FlyArgs {
     pub warmup: usize,
 }
 
-/// Warm-up frames of a shard by default: `bench farm` measures shard frames against a
-/// whole fly's for 0, 4, 8, 16 and 32 frames; from 8 on TAA history and exposure have let go
-/// of the shard's start (docs/PERFORMANCE.md).
-pub const DEFAULT_WARMUP: usize = 8;
+/// Warm-up frames of a shard by default: the automatic exposure remembers 16 frames
+/// (`sylva_lighting::EXPOSURE_WINDOW`), so from 15 on a shard's exposure is a whole fly's,
+/// and the TAA history keeps 0.9¹⁶ = 19 % of what came before, under the frame's own
+/// colour range. `bench farm` measures shard frames against a whole fly's
+/// (docs/PERFORMANCE.md).
+pub const DEFAULT_WARMUP: usize = 16;
 
 /// Parses `A..B` (frame indices, B exclusive) for `--range`.
 pub fn parse_range(s: &str) -> Result<std::ops::Range<usize>, String> {

@@ -93,7 +93,13 @@ fn a_slurm_array_renders_the_walk_a_one_run_fly_renders() {
         }
     };
     let one = root.join("one_run");
-    run(sylva().args(["fly", "--frames", &FRAMES.to_string()]).args(SIZE).arg("--out").arg(&one));
+    // The farm's shards fly with every cascade drawn every frame (a cached map's schedule
+    // depends on every earlier frame); so does the one run they are compared with.
+    run(sylva()
+        .args(["fly", "--frames", &FRAMES.to_string(), "--shadow-cache", "off"])
+        .args(SIZE)
+        .arg("--out")
+        .arg(&one));
 
     let farm = root.join("farm");
     let submitted = run(slurm

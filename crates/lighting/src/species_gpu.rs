@@ -178,7 +178,8 @@ pub(crate) struct Samplers {
     pub(crate) repeat: wgpu::Sampler,
 }
 
-/// Anisotropy of the terrain's repeating texture where the adapter filters anisotropically:
+/// Anisotropy of the terrain's repeating texture where the adapter filters anisotropically
+/// (hardware adapters; see `Renderer::new`):
 /// toward the horizon a pixel's footprint on the ground is long and thin, and isotropic
 /// filtering takes the mip of its long side, smearing the ground.
 pub(crate) const TERRAIN_ANISOTROPY: u16 = 16;

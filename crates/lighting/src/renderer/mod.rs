@@ -113,8 +113,12 @@ impl Renderer {
         }
         let targets = FrameTargets::new(device, config.width, config.height, config.hdr, samples, config.taa)?;
         let layouts = BindLayouts::new(device);
+        // Anisotropic filtering where the adapter offers it, except on a software rasteriser:
+        // lavapipe's takes 60× as long on some views at any anisotropy above 1 (frame 54 of
+        // the default walk at 320 × 180 under TAA: 30.1 s against 0.50 s).
         let anisotropic =
-            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING)
+                && gpu.adapter.get_info().device_type != wgpu::DeviceType::Cpu;
         let samplers = Samplers::new(device, anisotropic);
         let map_size = if config.shadow_cache {
             (config.shadow_size as f32 * CACHE_SCALE).round() as u32
