@@ -67,6 +67,8 @@ pub fn render_figures(out: &Path, species: &str, size: u32) -> Result<Vec<String
         s.view = fig.view;
         s.falloff_override = fig.falloff;
         s.fog_density = 0.0;
+        // Each figure exposed for itself, whatever came before it.
+        renderer.renderer().reset_exposure(&gpu);
         let (img, _) = render_frame(&gpu, &mut renderer, &scene, &s)?;
         let file = format!("{species}_{}.png", fig.name);
         write_png(&img, &out.join(&file))?;
@@ -87,6 +89,7 @@ pub fn render_figures(out: &Path, species: &str, size: u32) -> Result<Vec<String
         s.effects = effects;
         s.fog_density = 0.0;
         let frames = if hdr { &mut renderer } else { &mut ldr };
+        frames.renderer().reset_exposure(&gpu);
         let (img, _) = render_frame(&gpu, frames, &scene, &s)?;
         let file = format!("{species}_{name}.png");
         write_png(&img, &out.join(&file))?;

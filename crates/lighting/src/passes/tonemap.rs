@@ -125,6 +125,11 @@ impl ToneMapPass {
         pass.draw(0..3, 0..1);
     }
 
+    /// Forgets the frames measured: the next frame's exposure is its own target.
+    pub(crate) fn reset(&self, queue: &wgpu::Queue) {
+        queue.write_buffer(&self.exposure, 4, bytemuck::cast_slice(&[0.0f32]));
+    }
+
     /// The current exposure (waits for the GPU).
     pub(crate) fn exposure(&self, gpu: &Gpu) -> Result<f32, LightingError> {
         let b = gpu.read_buffer(&self.exposure, 16)?;

@@ -350,6 +350,15 @@ impl Renderer {
         }
     }
 
+    /// Forgets the frames the automatic exposure remembers, so that the next frame is exposed
+    /// for itself alone: call it between unrelated frames (a figure sequence). No-op on the
+    /// 8-bit path.
+    pub fn reset_exposure(&self, gpu: &Gpu) {
+        if let Some(t) = &self.tonemap {
+            t.reset(&gpu.queue);
+        }
+    }
+
     /// Forgets the TAA history, so that the next frame is shown as drawn: call it at a cut
     /// (the camera jumps) or when the scene changes under the camera. No-op without TAA.
     pub fn reset_history(&mut self) {
