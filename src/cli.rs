@@ -156,3 +156,17 @@ fn parse_numbers(s: &str) -> Result<Vec<f32>, String> {
         s.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
     if v.iter().all(|x| x.is_finite()) { Ok(v) } else { Err(format!("`{s}`: numbers must be finite")) }
 }
+
+/// The sun of `--date` at a scene's place (azimuth, elevation in degrees), saying once on
+/// standard error when a scene file names no place and the built-in scene's is taken.
+pub fn sun_of_date(place: &sylva_scene::SunPlace, date: &str, scene_file: bool) -> anyhow::Result<(f32, f32)> {
+    if scene_file && place.source == sylva_scene::PlaceSource::BuiltIn {
+        eprintln!(
+            "sylva: the scene has no crs and no [sun] latitude/longitude: its sun is computed at the built-in scene's place, {}° N {}° E ({})",
+            place.latitude,
+            place.longitude,
+            place.timezone.as_deref().unwrap_or("UTC")
+        );
+    }
+    anyhow::Context::with_context(place.sun_at(date, None), || format!("--date {date}"))
+}

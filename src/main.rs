@@ -92,6 +92,8 @@ enum Command {
         #[command(subcommand)]
         command: SpeciesCommand,
     },
+    /// The sun's azimuth and elevation at a date and a place (NREL's SPA), and its colour.
+    Sun(sylva::commands::sun::SunArgs),
     /// A walk split into shards over a Slurm job array, and the shards put back together.
     Farm {
         #[command(subcommand)]
@@ -262,6 +264,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Stream(a) => sylva::bench::stream::stream(&a),
             BenchCommand::Farm(a) => sylva::bench::farm::farm(&a),
         },
+        Command::Sun(a) => sylva::commands::sun::sun(&a),
         Command::Farm { command } => match command {
             FarmCommand::Slurm(a) => sylva::farm::slurm::slurm(&a),
             FarmCommand::Shard(a) => sylva::farm::shard::shard(&a),

@@ -11,4 +11,5 @@ pub mod pack;
 pub mod reference;
 pub mod render;
 pub mod species;
+pub mod sun;
 pub mod view;

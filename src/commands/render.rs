@@ -34,6 +34,10 @@ pub struct RenderArgs {
     /// (default: the scene file's sun, else the built-in still's, 200,28).
     #[arg(long, value_parser = crate::cli::parse_pair_arg, allow_hyphen_values = true)]
     pub sun: Option<(f32, f32)>,
+    /// The sun of a date at the scene's place (NREL's SPA): `YYYY-MM-DD` (12:00 local) or
+    /// `YYYY-MM-DDTHH:MM[:SS]` with an optional `±HH:MM`; overrides the scene file's sun.
+    #[arg(long, conflicts_with = "sun")]
+    pub date: Option<String>,
     /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
     pub effects: String,
@@ -201,7 +205,14 @@ pub fn render(a: &RenderArgs) -> Result<()> {
     };
     let eye = a.eye.map(place).unwrap_or(default_eye);
     let target = a.target.map(place).unwrap_or(default_target);
-    let sun = a.sun.or(scene_sun).unwrap_or(STILL_SUN);
+    let date_sun = match &a.date {
+        Some(d) => {
+            let place = loaded.as_ref().map_or_else(sylva_scene::SunPlace::built_in, |l| l.place.clone());
+            Some(crate::cli::sun_of_date(&place, d, loaded.is_some())?)
+        }
+        None => None,
+    };
+    let sun = a.sun.or(date_sun).or(scene_sun).unwrap_or(STILL_SUN);
     if (target - eye).length_squared() == 0.0 {
         bail!("--target must differ from --eye");
     }

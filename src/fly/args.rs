@@ -64,6 +64,10 @@ pub struct FlyArgs {
     /// cache beside the scene (built at the first start, or by `sylva scene pack`).
     #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
     pub far: crate::cli::Switch,
+    /// The sun of a date at the scene's place (NREL's SPA): `YYYY-MM-DD` (12:00 local) or
+    /// `YYYY-MM-DDTHH:MM[:SS]` with an optional `±HH:MM`; overrides the scene file's sun.
+    #[arg(long)]
+    pub date: Option<String>,
     /// Render only frames A to B of the walk (B exclusive), as a shard of a farm: the same
     /// files as a whole fly for those frames, named by their index in the walk.
     #[arg(long, value_parser = parse_range)]

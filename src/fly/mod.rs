@@ -48,6 +48,9 @@ pub fn fly(a: &FlyArgs) -> Result<()> {
         crate::fly::video::check(v, a.width, a.height, a.fps)?;
     }
     let mut loaded = LoadedScene::load_with(a.scene.as_deref(), a.plants, a.stream.mode())?;
+    if let Some(d) = &a.date {
+        loaded.sun = crate::cli::sun_of_date(&loaded.place, d, a.scene.is_some())?;
+    }
     let gpu = Gpu::headless()?;
     let lod = LodSettings {
         quality: a.quality,

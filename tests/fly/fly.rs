@@ -25,6 +25,7 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         fps: 30,
         stream: sylva::cli::StreamChoice::Auto,
         far: sylva::cli::Switch::On,
+        date: None,
         range: None,
         warmup: sylva::fly::DEFAULT_WARMUP,
     }

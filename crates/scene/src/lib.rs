@@ -22,6 +22,7 @@ mod scene_file;
 mod shaper;
 pub mod shaping;
 mod shipped;
+pub mod solar;
 mod stream;
 pub mod vector;
 
@@ -41,8 +42,8 @@ pub use scene::{
     STILL_SUN, Scene, SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
 pub use scene_file::{
-    DEFAULT_SUN, LoadedScene, Shadows, cover_areas, load_scene_file, load_scene_file_with, parse_scene,
-    parse_scene_with,
+    BUILT_IN_PLACE, DEFAULT_SUN, LoadedScene, PlaceSource, Shadows, SunPlace, cover_areas, load_scene_file,
+    load_scene_file_with, parse_scene, parse_scene_with,
 };
 pub use shaper::shaped_limit;
 pub use shipped::{DATA_ENV, data_dir, model_bytes, plants_dir, shipped_models};

@@ -13,11 +13,14 @@ mod schema;
 mod sources;
 mod species;
 mod streaming;
+mod sun;
 mod terrain;
 #[cfg(test)]
 mod tests;
 
 use std::path::Path;
+
+pub use sun::{BUILT_IN_PLACE, PlaceSource, SunPlace};
 
 use anyhow::{Context, Result, bail};
 use sylva_population::CameraPath;
@@ -45,6 +48,8 @@ pub struct LoadedScene {
     pub path: CameraPath,
     /// Sun (azimuth, elevation) in degrees.
     pub sun: (f32, f32),
+    /// Where the sun of a date is computed (see [`SunPlace::sun_at`]).
+    pub place: SunPlace,
     /// LOD cell side in metres.
     pub cell_size: f32,
     /// `[shadows]`: what the file sets of the shadow cascades (the renderer's defaults
@@ -78,6 +83,7 @@ impl LoadedScene {
             scene,
             path,
             sun: DEFAULT_SUN,
+            place: SunPlace::built_in(),
             cell_size: crate::CELL_SIZE,
             report: SceneReport::default(),
             shadows: Shadows::default(),
@@ -173,13 +179,8 @@ pub fn parse_scene_with(text: &str, name: &str, base: &Path, stream: StreamMode)
     if !(1.0..=terrain.size.max(1.0)).contains(&cell_size) {
         bail!("{}: {cell_size} m must lie in 1..{} (the terrain's size)", ctx("cells.size"), terrain.size);
     }
-    let sun = match &file.sun {
-        Some(s) => (finite(s.azimuth, &ctx("sun.azimuth"))?, finite(s.elevation, &ctx("sun.elevation"))?),
-        None => DEFAULT_SUN,
-    };
-    if !(-90.0..=90.0).contains(&sun.1) {
-        bail!("{}: {} must lie in -90..90", ctx("sun.elevation"), sun.1);
-    }
+    let place = sun::place_of(file.sun.as_ref(), &frame, &ctx)?;
+    let sun = sun::sun_of(file.sun.as_ref(), &place, DEFAULT_SUN, &ctx)?;
     let species = species::species_of(&file.species, &ctx, base)?;
     let path = match &file.camera {
         Some(c) => camera::camera_of(c, &ctx, base, &frame, &terrain)?,
@@ -197,7 +198,7 @@ pub fn parse_scene_with(text: &str, name: &str, base: &Path, stream: StreamMode)
         streaming::place_sources(&mut scene, &inventories, &areas, stream, settings, &ctx, &mut report)?;
     scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     let shadows = shadows_of(file.shadows.as_ref(), &ctx)?;
-    Ok(LoadedScene { scene, path, sun, cell_size, report, shadows, stream })
+    Ok(LoadedScene { scene, path, sun, place, cell_size, report, shadows, stream })
 }
 
 /// `[shadows]`, each value in its range (that the cascades' blend bands fit between their

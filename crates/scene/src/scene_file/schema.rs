@@ -113,8 +113,15 @@ pub(super) struct CellSpec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SunSpec {
-    pub(super) azimuth: f32,
-    pub(super) elevation: f32,
+    pub(super) azimuth: Option<f32>,
+    pub(super) elevation: Option<f32>,
+    /// A date (`YYYY-MM-DD` or `YYYY-MM-DDTHH:MM[:SS][±HH:MM]`) instead of the two angles.
+    pub(super) date: Option<String>,
+    /// The zone of dates without an offset (IANA name, UTC or ±HH:MM).
+    pub(super) timezone: Option<String>,
+    /// The place of a scene without a CRS, degrees.
+    pub(super) latitude: Option<f64>,
+    pub(super) longitude: Option<f64>,
 }
 
 /// `[[species]]`: a built-in species or a glTF model, with its share, scale and optics.
