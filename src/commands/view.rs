@@ -35,6 +35,9 @@ pub struct ViewArgs {
     /// Scene file (TOML) instead of the built-in scene.
     #[arg(long)]
     pub scene: Option<std::path::PathBuf>,
+    /// The sun of a date at the scene's place (as `fly --date`); the arrow keys move it on.
+    #[arg(long)]
+    pub date: Option<String>,
     /// Close after this many frames (for smoke tests); 0 runs until closed.
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
@@ -368,7 +371,10 @@ impl ApplicationHandler for App {
 
 /// Runs `sylva view`.
 pub fn view(args: ViewArgs) -> Result<()> {
-    let scene = LoadedScene::load(args.scene.as_deref(), args.plants)?;
+    let mut scene = LoadedScene::load(args.scene.as_deref(), args.plants)?;
+    if let Some(d) = &args.date {
+        scene.sun = crate::cli::sun_of_date(&scene.place, d, args.scene.is_some())?;
+    }
     let start = scene.path.camera(&scene.scene.terrain, 0.0, DEFAULT_FOV_DEG, 1.0);
     let sun = scene.sun;
     let args_aa = args.aa;

@@ -1,4 +1,5 @@
-//! Scene-file errors name their field; survey-offset models are placed by their base.
+//! Scene-file errors name their field; survey-offset models are placed by their base; a
+//! date gives the sun of the scene's place.
 
 use std::path::{Path, PathBuf};
 
@@ -135,4 +136,37 @@ fn ground_covers_are_named_checked_and_placed() {
     let name = |p: glam::Vec2| g.covers[g.field.cover_at(p) as usize].name.clone();
     assert_eq!(name(on), "lawn");
     assert_eq!(name(on + glam::Vec2::new(0.0, 4.0)), "meadow");
+}
+
+/// `[sun] date` gives the sun of SPA at the scene's place, local to its zone; a date with
+/// the two angles, a date without a zone or offset at a named place, and a bad zone are
+/// errors naming their field.
+#[test]
+fn a_date_gives_the_sun_of_the_place() {
+    use crate::solar::{Observer, sun_position, when};
+    let dir = std::env::temp_dir().join(format!("sylva-scene-sun-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sun = "[sun]\nazimuth = 200.0\nelevation = 25.0\n";
+    let dated = "[sun]\ndate = \"2026-06-21T17:00\"\ntimezone = \"Europe/Berlin\"\nlatitude = 52.5\nlongitude = 13.4\n";
+    let s = load_scene_file(&write(&dir, "dated.toml", &GOOD.replace(sun, dated))).unwrap();
+    let p = sun_position(when::unix_utc(2026, 6, 21, 15, 0, 0.0).unwrap(), &Observer::at(52.5, 13.4));
+    assert!((s.sun.0 - p.azimuth as f32).abs() < 1e-4 && (s.sun.1 - p.elevation as f32).abs() < 1e-4, "{:?}", s.sun);
+    assert_eq!(s.place.sun_at("2026-06-21T17:00", None).unwrap(), s.sun);
+    // Without a place the built-in scene's (Konstanz, Europe/Berlin) is taken.
+    let s =
+        load_scene_file(&write(&dir, "noplace.toml", &GOOD.replace(sun, "[sun]\ndate = \"2026-06-21\"\n"))).unwrap();
+    assert_eq!(s.place.source, super::PlaceSource::BuiltIn);
+    let cases = [
+        (dated.replace("[sun]\n", "[sun]\nazimuth = 10.0\n"), "sun: give a date"),
+        (dated.replace("timezone = \"Europe/Berlin\"\n", ""), "no [sun] timezone"),
+        (dated.replace("Europe/Berlin", "Mars/Olympus"), "sun.timezone"),
+        (dated.replace("latitude = 52.5", "latitude = 95.0"), "sun.latitude"),
+        (dated.replace("longitude = 13.4\n", ""), "latitude and longitude go together"),
+        (dated.replace("2026-06-21T17:00", "2026-02-30"), "sun.date"),
+    ];
+    for (text, want) in cases {
+        let e = format!("{:#}", load_scene_file(&write(&dir, "bad.toml", &GOOD.replace(sun, &text))).err().unwrap());
+        assert!(e.contains(want), "{want}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
