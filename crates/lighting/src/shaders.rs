@@ -56,6 +56,8 @@ shaders! {
     GRASS = ["model.wgsl", "frame.wgsl", "grass_common.wgsl", "sward.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
     /// Compute harness that evaluates the model functions (used by the GPU twin test).
     MODEL_EVAL = ["model.wgsl", "frame.wgsl", "model_eval.wgsl"];
+    /// Compute harness that evaluates the pre-integrated sward (used by its GPU twin test).
+    SWARD_EVAL = ["model.wgsl", "frame.wgsl", "sward.wgsl", "sward_eval.wgsl"];
 }
 
 #[cfg(test)]

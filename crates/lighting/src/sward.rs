@@ -14,7 +14,37 @@
 use glam::Vec3;
 use sylva_population::ground::CoverParams;
 
-use crate::model::{ShadeInput, ShadeParams, align_normal, shade, sward_light};
+use crate::model::{Effects, Falloff, FrameLight, ShadeInput, ShadeParams, align_normal, shade, sward_light};
+
+/// Interval shift of grass (`GRASS_SHIFT` in `sward.wgsl`).
+pub const GRASS_SHIFT: f32 = 0.35;
+/// Specular strength of grass (`GRASS_SPECULAR`).
+pub const GRASS_SPECULAR: f32 = 0.12;
+/// Phong exponent of grass (`GRASS_SHININESS`).
+pub const GRASS_SHININESS: f32 = 14.0;
+/// Translucency of grass (`GRASS_TRANSMISSION`).
+pub const GRASS_TRANSMISSION: f32 = 0.35;
+
+/// The model's parameters for grass facing `n` (aligned toward the viewer) under `light`
+/// with `effects`: two-sided and translucent, no crown, the SH ambient where the sky light
+/// is on. Twin of `grass_params` in `sward.wgsl`.
+pub fn grass_params(light: &FrameLight, effects: Effects, n: Vec3) -> ShadeParams {
+    let effects = Effects { align: false, luminance: false, ..effects };
+    let ambient =
+        if effects.sky_sh { light.sky.irradiance(n) * (light.sh_scale / std::f32::consts::PI) } else { light.ambient };
+    ShadeParams {
+        effects,
+        ambient,
+        sun: light.sun,
+        shift: GRASS_SHIFT,
+        specular: GRASS_SPECULAR,
+        shininess: GRASS_SHININESS,
+        transmission: GRASS_TRANSMISSION,
+        falloff: Falloff::Linear,
+        fit: None,
+        two_sided: true,
+    }
+}
 
 /// Mean of a blade's taper (1 − t)^0.7 over its height (`grass.wgsl`'s strips).
 pub const TAPER_MEAN: f32 = 1.0 / 1.7;

@@ -6,7 +6,8 @@
 //! (`shape_warp`, twin of `sylva_population::Shape::warp`) runs over the same cases, and the
 //! choice and blend of shadow cascades (each map's weight at and around its edges and blend
 //! bands, each cascade's weight by depth at and around every split, and the shares they
-//! make), for one to four cascades and several overlaps.
+//! make), for one to four cascades and several overlaps. The pre-integrated sward's twin is in
+//! `model_twins/sward_twin.rs`.
 
 use glam::{Vec3, Vec4};
 use rand::{Rng, SeedableRng};
@@ -18,6 +19,9 @@ use sylva_lighting::sky::{Sh9, SkyModel};
 use sylva_lighting::{Gpu, shaders};
 use sylva_population::Shape;
 use wgpu::util::DeviceExt;
+
+#[path = "model_twins/sward_twin.rs"]
+mod sward_twin;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
