@@ -170,3 +170,13 @@ pub fn sun_of_date(place: &sylva_scene::SunPlace, date: &str, scene_file: bool) 
     }
     anyhow::Context::with_context(place.sun_at(date, None), || format!("--date {date}"))
 }
+
+/// The renderer's sun colour for a sun at `elevation_deg`: the clear-sky direct beam
+/// (`sylva_scene::solar::beam`), scaled so that a sun at 40° has the renderer's default
+/// green (0.93); warm and dim toward the horizon, near white at noon, black once set.
+pub fn sun_colour(elevation_deg: f32) -> glam::Vec3 {
+    let sky = sylva_scene::solar::beam::ClearSky::default();
+    let reference = sky.sun_rgb(40.0)[1];
+    let c = sky.sun_rgb(f64::from(elevation_deg)).map(|v| (v / reference * 0.93) as f32);
+    glam::Vec3::from(c)
+}

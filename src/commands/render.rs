@@ -249,6 +249,9 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         (None, None) => bail!("no scene"),
     };
     let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
+    if date_sun.is_some() {
+        settings.sun_color = crate::cli::sun_colour(sun.1);
+    }
     settings.effects = effects;
     settings.falloff_override = falloff;
     settings.exposure = exposure;

@@ -68,6 +68,10 @@ pub struct FlyArgs {
     /// `YYYY-MM-DDTHH:MM[:SS]` with an optional `±HH:MM`; overrides the scene file's sun.
     #[arg(long)]
     pub date: Option<String>,
+    /// Move the sun through the day of `--date` over the walk's frames, `HH:MM..HH:MM` local
+    /// time (first frame at the start, last at the end); the shadow maps follow every frame.
+    #[arg(long, value_parser = crate::fly::sun::parse_time_lapse)]
+    pub time_lapse: Option<(u32, u32)>,
     /// Render only frames A to B of the walk (B exclusive), as a shard of a farm: the same
     /// files as a whole fly for those frames, named by their index in the walk.
     #[arg(long, value_parser = parse_range)]

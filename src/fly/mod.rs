@@ -7,6 +7,7 @@
 mod args;
 pub mod output;
 mod rows;
+pub mod sun;
 pub mod video;
 
 use std::path::Path;
@@ -122,7 +123,23 @@ impl Walk<'_> {
         files: &mut FlyFiles,
         mut video: Option<&mut crate::fly::video::Video>,
     ) -> Result<(Vec<FrameRow>, Option<Interrupted>)> {
-        let (a, gpu, sun) = (self.a, self.gpu, loaded.sun);
+        let (a, gpu) = (self.a, self.gpu);
+        let walk_sun = crate::fly::sun::WalkSun::new(a, loaded)?;
+        if walk_sun.moves() {
+            eprintln!(
+                "time-lapse: the sun moves every frame, so every frame draws its shadow cascades again (gpu_shadow_ms in the report)"
+            );
+        }
+        // A frame's settings: its camera, and the sun of its index.
+        let settings = |cam: sylva_population::Camera, i: usize| -> Result<FrameSettings> {
+            let (to_sun, colour) = walk_sun.at(i, a.frames)?;
+            let mut s = FrameSettings::daylight(cam, to_sun);
+            if let Some(c) = colour {
+                s.sun_color = c;
+            }
+            s.effects = self.effects;
+            Ok(s)
+        };
         let far_field = frames.far_field().is_some();
         let camera = |loaded: &LoadedScene, t: f32| {
             let c = loaded.path.camera(&loaded.scene.terrain, t, sylva_population::DEFAULT_FOV_DEG, aspect_of(a));
@@ -142,7 +159,6 @@ impl Walk<'_> {
             let c = camera(loaded, first as f32 / a.frames as f32);
             s.fill(frames, &mut loaded.scene.population, eye(&c))?;
         }
-        let effects = self.effects;
         let bar = indicatif::ProgressBar::new((range.end - first) as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -151,14 +167,12 @@ impl Walk<'_> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-        let to_sun = FrameSettings::sun_direction(sun.0, sun.1);
         let mut rows = Vec::new();
         let mut interrupted = None;
         // TAA: the walk's first frame gets a history like every later one (not timed or
         // written).
         for _ in 0..still {
-            let mut s = FrameSettings::daylight(camera(loaded, 0.0), to_sun);
-            s.effects = effects;
+            let s = settings(camera(loaded, 0.0), 0)?;
             draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
         }
         for i in first..range.end {
@@ -172,8 +186,7 @@ impl Walk<'_> {
                 if let Some(st) = streamer.as_mut() {
                     st.update(frames, &mut loaded.scene.population, eye(&cam))?;
                 }
-                let mut s = FrameSettings::daylight(cam, to_sun);
-                s.effects = effects;
+                let s = settings(cam, i)?;
                 draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
                 gpu.wait()?;
                 bar.set_message("warming up");
@@ -182,8 +195,7 @@ impl Walk<'_> {
             }
             let _span = tracing::info_span!("frame", i).entered();
             let cam = camera(loaded, i as f32 / a.frames as f32);
-            let mut s = FrameSettings::daylight(cam, to_sun);
-            s.effects = effects;
+            let s = settings(cam, i)?;
             let t0 = Instant::now();
             if let Some(st) = streamer.as_mut() {
                 let _s = tracing::info_span!("stream").entered();
