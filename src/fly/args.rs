@@ -1,4 +1,4 @@
-//! The arguments of `sylva fly`, and its range of frames for a shard of a farm.
+//! The arguments of `sylva fly`: its range of frames for a shard of a farm and its time-lapse.
 
 use std::path::PathBuf;
 
@@ -70,7 +70,7 @@ pub struct FlyArgs {
     pub date: Option<String>,
     /// Move the sun through the day of `--date` over the walk's frames, `HH:MM..HH:MM` local
     /// time (first frame at the start, last at the end); the shadow maps follow every frame.
-    #[arg(long, value_parser = crate::fly::sun::parse_time_lapse)]
+    #[arg(long, value_parser = parse_time_lapse)]
     pub time_lapse: Option<(u32, u32)>,
     /// Render only frames A to B of the walk (B exclusive), as a shard of a farm: the same
     /// files as a whole fly for those frames, named by their index in the walk.
@@ -105,5 +105,39 @@ impl FlyArgs {
     /// The frames this run writes: `--range`, or the whole walk.
     pub fn frame_range(&self) -> std::ops::Range<usize> {
         self.range.clone().unwrap_or(0..self.frames)
+    }
+}
+
+/// Parses `HH:MM..HH:MM` into seconds after midnight.
+pub fn parse_time_lapse(s: &str) -> Result<(u32, u32), String> {
+    let clock = |t: &str| -> Result<u32, String> {
+        let (h, m) = t.trim().split_once(':').ok_or_else(|| format!("`{t}`: expected HH:MM"))?;
+        let (h, m): (u32, u32) = (
+            h.parse().map_err(|_| format!("`{t}`: expected HH:MM"))?,
+            m.parse().map_err(|_| format!("`{t}`: expected HH:MM"))?,
+        );
+        if h > 24 || m > 59 || (h == 24 && m > 0) {
+            return Err(format!("`{t}`: not a time of day"));
+        }
+        Ok(h * 3600 + m * 60)
+    };
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("`{s}`: expected HH:MM..HH:MM, like 06:00..21:00"))?;
+    let (a, b) = (clock(a)?, clock(b)?);
+    if a >= b {
+        return Err(format!("`{s}`: the end must come after the start"));
+    }
+    Ok((a, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_time_lapse;
+
+    #[test]
+    fn time_lapses_are_two_times_of_day_in_order() {
+        assert_eq!(parse_time_lapse("06:00..21:30"), Ok((6 * 3600, 21 * 3600 + 1800)));
+        for bad in ["06:00", "21:00..06:00", "6..7", "25:00..26:00", "06:00..06:00"] {
+            assert!(parse_time_lapse(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -18,27 +18,6 @@ pub(crate) struct WalkSun {
     place: sylva_scene::SunPlace,
 }
 
-/// Parses `HH:MM..HH:MM` into seconds after midnight.
-pub fn parse_time_lapse(s: &str) -> Result<(u32, u32), String> {
-    let clock = |t: &str| -> Result<u32, String> {
-        let (h, m) = t.trim().split_once(':').ok_or_else(|| format!("`{t}`: expected HH:MM"))?;
-        let (h, m): (u32, u32) = (
-            h.parse().map_err(|_| format!("`{t}`: expected HH:MM"))?,
-            m.parse().map_err(|_| format!("`{t}`: expected HH:MM"))?,
-        );
-        if h > 24 || m > 59 || (h == 24 && m > 0) {
-            return Err(format!("`{t}`: not a time of day"));
-        }
-        Ok(h * 3600 + m * 60)
-    };
-    let (a, b) = s.split_once("..").ok_or_else(|| format!("`{s}`: expected HH:MM..HH:MM, like 06:00..21:00"))?;
-    let (a, b) = (clock(a)?, clock(b)?);
-    if a >= b {
-        return Err(format!("`{s}`: the end must come after the start"));
-    }
-    Ok((a, b))
-}
-
 impl WalkSun {
     /// The sun `a` asks for over `loaded`'s walk (its `sun` already follows `--date`).
     pub(crate) fn new(a: &FlyArgs, loaded: &LoadedScene) -> Result<Self> {
@@ -71,18 +50,5 @@ impl WalkSun {
     /// Whether the sun moves from frame to frame.
     pub(crate) fn moves(&self) -> bool {
         self.lapse.is_some()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::parse_time_lapse;
-
-    #[test]
-    fn time_lapses_are_two_times_of_day_in_order() {
-        assert_eq!(parse_time_lapse("06:00..21:30"), Ok((6 * 3600, 21 * 3600 + 1800)));
-        for bad in ["06:00", "21:00..06:00", "6..7", "25:00..26:00", "06:00..06:00"] {
-            assert!(parse_time_lapse(bad).is_err(), "{bad}");
-        }
     }
 }
