@@ -260,36 +260,52 @@ fn evaluate(
     frame: &FrameUniform,
     material: &MaterialUniform,
 ) -> Vec<[f32; 48]> {
+    let uniforms = [bytemuck::bytes_of(frame), bytemuck::bytes_of(material)];
+    bytemuck::cast_slice(&dispatch(gpu, pipeline, bytemuck::cast_slice(inputs), inputs.len(), 48, &uniforms)).to_vec()
+}
+
+/// Runs a compute harness: `inputs` (`count` items) at binding 0, an output of `floats`
+/// f32 a item at binding 1, then one uniform buffer a binding from 2; one invocation a
+/// item in workgroups of 64. Returns the output.
+pub(crate) fn dispatch(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    inputs: &[u8],
+    count: usize,
+    floats: usize,
+    uniforms: &[&[u8]],
+) -> Vec<f32> {
     let dev = &gpu.device;
     let init = |contents: &[u8], usage| {
         dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
     };
-    let input_buf = init(bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
-    let frame_buf = init(bytemuck::bytes_of(frame), wgpu::BufferUsages::UNIFORM);
-    let material_buf = init(bytemuck::bytes_of(material), wgpu::BufferUsages::UNIFORM);
-    let out_size = (inputs.len() * 48 * 4) as u64;
+    let input_buf = init(inputs, wgpu::BufferUsages::STORAGE);
+    let uniform_bufs: Vec<wgpu::Buffer> = uniforms.iter().map(|u| init(u, wgpu::BufferUsages::UNIFORM)).collect();
+    let out_size = (count * floats * 4) as u64;
     let out_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
+    let mut entries = vec![
+        wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
+        wgpu::BindGroupEntry { binding: 1, resource: out_buf.as_entire_binding() },
+    ];
+    for (k, b) in uniform_bufs.iter().enumerate() {
+        entries.push(wgpu::BindGroupEntry { binding: 2 + k as u32, resource: b.as_entire_binding() });
+    }
     let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: out_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: frame_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: material_buf.as_entire_binding() },
-        ],
+        entries: &entries,
     });
     let mut enc = dev.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
+        pass.dispatch_workgroups((count as u32).div_ceil(64), 1, 1);
     }
     gpu.queue.submit([enc.finish()]);
     let bytes = gpu.read_buffer(&out_buf, out_size).unwrap();

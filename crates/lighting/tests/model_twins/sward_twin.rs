@@ -11,7 +11,6 @@ use sylva_lighting::model::{Effects, FrameLight};
 use sylva_lighting::sward::{Sward, grass_params, sward_mean};
 use sylva_lighting::{Gpu, shaders};
 use sylva_population::ground::CoverParams;
-use wgpu::util::DeviceExt;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -39,37 +38,9 @@ fn covers() -> Vec<CoverParams> {
 }
 
 fn run(gpu: &Gpu, pipeline: &wgpu::ComputePipeline, inputs: &[SwardInput], frame: &FrameUniform) -> Vec<[f32; 4]> {
-    let dev = &gpu.device;
-    let init = |contents: &[u8], usage| {
-        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
-    };
-    let input_buf = init(bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
-    let frame_buf = init(bytemuck::bytes_of(frame), wgpu::BufferUsages::UNIFORM);
-    let size = (inputs.len() * 16) as u64;
-    let out = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: input_buf.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: frame_buf.as_entire_binding() },
-        ],
-    });
-    let mut enc = dev.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
-    }
-    gpu.queue.submit([enc.finish()]);
-    bytemuck::cast_slice(&gpu.read_buffer(&out, size).unwrap()).to_vec()
+    let out =
+        super::dispatch(gpu, pipeline, bytemuck::cast_slice(inputs), inputs.len(), 4, &[bytemuck::bytes_of(frame)]);
+    bytemuck::cast_slice(&out).to_vec()
 }
 
 #[test]
