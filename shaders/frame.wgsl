@@ -61,6 +61,10 @@ struct Frame {
     sward_band: vec4<f32>,
     // Per cover type (index 0: none), three rows of SwardCover.
     sward: array<vec4<f32>, 48>,
+    // The physical atmosphere (aerial.wgsl): x the sky's gain (0: the analytic sky and the
+    // fixed fog), y the tables' camera altitude (km), z the aerial volume's reach (m), w
+    // Mie's g.
+    atmosphere: vec4<f32>,
 };
 
 // Weight of cascade `k` (not the last) at view depth `depth`: 1 up to where its blend band

@@ -65,8 +65,7 @@ fn blade_color(g: Geometry, sp: ShadeParams, n: vec3<f32>, to_eye: vec3<f32>, t:
         return albedo * term;
     }
     let c = shade(sp, albedo, n, frame.to_sun, to_eye, shadow, 1.0) * sward;
-    let fog = 1.0 - exp(-length(to_eye) * frame.fog_density);
-    return mix(c, frame.sky_horizon, fog);
+    return aerial(c, -to_eye);
 }
 
 // The lit colour at point `p` (camera-relative) of the blade, `t` of the way up, facing `n_in`.

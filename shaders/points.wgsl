@@ -131,8 +131,7 @@ fn lod_lit(rel_pos: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>
     }
     let p = shade_params(material, effects, n);
     let c = shade(p, color, n, frame.to_sun, -rel_pos, shadow, lum);
-    let fog = 1.0 - exp(-length(rel_pos) * frame.fog_density);
-    return mix(c, frame.sky_horizon, fog);
+    return aerial(c, rel_pos);
 }
 
 // A point stands for `size`² of leaf; seen from direction `d` (unit) a leaf facing `n` covers

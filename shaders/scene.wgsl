@@ -104,8 +104,7 @@ fn lit(in: VsOut, front: bool, tex: vec4<f32>) -> vec4<f32> {
             c = mix(sward, c, drawn);
         }
     }
-    // Aerial perspective: distant plants fade toward the horizon colour.
-    let fog = 1.0 - exp(-length(in.rel_pos) * frame.fog_density);
-    c = mix(c, frame.sky_horizon, fog);
+    // Aerial perspective: distant surfaces seen through the air.
+    c = aerial(c, in.rel_pos);
     return vec4<f32>(c, 1.0);
 }

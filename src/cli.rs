@@ -184,6 +184,22 @@ pub fn sun_of_date(place: &sylva_scene::SunPlace, date: &str, scene_file: bool) 
     anyhow::Context::with_context(place.sun_at(date, None), || format!("--date {date}"))
 }
 
+/// The physical atmosphere of a scene's `[atmosphere]` under `--atmosphere` (`None`: the
+/// analytic sky): the flag wins, else the file's `enabled`; the haze from its visibility or
+/// turbidity, else a clear rural day's.
+pub fn atmosphere_of(air: &sylva_scene::Air, flag: Option<Switch>) -> Option<sylva_lighting::atmosphere::Atmosphere> {
+    use sylva_lighting::atmosphere::Atmosphere;
+    if !flag.map_or(air.enabled, Switch::on) {
+        return None;
+    }
+    let albedo = air.ground_albedo.unwrap_or(Atmosphere::default().ground_albedo);
+    Some(match (air.visibility_km, air.turbidity) {
+        (_, Some(t)) => Atmosphere::from_turbidity(t, albedo),
+        (Some(v), None) => Atmosphere::from_visibility_km(v, albedo),
+        (None, None) => Atmosphere { ground_albedo: albedo, ..Atmosphere::default() },
+    })
+}
+
 /// The renderer's sun colour for a sun at `elevation_deg`: the clear-sky direct beam
 /// (`sylva_scene::solar::beam`), scaled so that a sun at 40° has the renderer's default
 /// green (0.93); warm and dim toward the horizon, near white at noon, black once set.

@@ -38,6 +38,11 @@ pub struct RenderArgs {
     /// `YYYY-MM-DDTHH:MM[:SS]` with an optional `±HH:MM`; overrides the scene file's sun.
     #[arg(long, conflicts_with = "sun")]
     pub date: Option<String>,
+    /// The physical atmosphere: the sun's colour through the air, the sky, its SH light and
+    /// the aerial perspective from one model of the air (`off`: the analytic sky and fixed
+    /// fog; default: the scene's `[atmosphere]`, on).
+    #[arg(long, value_enum)]
+    pub atmosphere: Option<crate::cli::Switch>,
     /// Effects: `all`, `none`, `phong`, or a list of ambient,diffuse,shift,specular,align,shadows,luminance,translucency,sky_sh.
     #[arg(long, default_value = "all")]
     pub effects: String,
@@ -248,11 +253,13 @@ pub fn render(a: &RenderArgs) -> Result<()> {
         (None, Some(s)) => s,
         (None, None) => bail!("no scene"),
     };
+    let scene_air = loaded.as_ref().map_or_else(sylva_scene::Air::default, |l| l.air);
     let mut settings = FrameSettings::daylight(camera, FrameSettings::sun_direction(sun.0, sun.1));
     if date_sun.is_some() {
         settings.sun_color = crate::cli::sun_colour(sun.1);
     }
     settings.effects = effects;
+    settings.atmosphere = crate::cli::atmosphere_of(&scene_air, a.atmosphere);
     settings.falloff_override = falloff;
     settings.exposure = exposure;
     settings.view = a.view.debug_view();

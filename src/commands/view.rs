@@ -38,6 +38,11 @@ pub struct ViewArgs {
     /// The sun of a date at the scene's place (as `fly --date`); the arrow keys move it on.
     #[arg(long)]
     pub date: Option<String>,
+    /// The physical atmosphere: the sun's colour through the air, the sky, its SH light and
+    /// the aerial perspective from one model of the air (`off`: the analytic sky and fixed
+    /// fog; default: the scene's `[atmosphere]`, on).
+    #[arg(long, value_enum)]
+    pub atmosphere: Option<crate::cli::Switch>,
     /// Close after this many frames (for smoke tests); 0 runs until closed.
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
@@ -205,6 +210,7 @@ impl App {
         let mut s = FrameSettings::daylight(Camera { aspect, ..cam }, FrameSettings::sun_direction(sun.0, sun.1));
         s.effects = effects;
         s.view = view;
+        s.atmosphere = crate::cli::atmosphere_of(&self.scene.air, self.args.atmosphere);
         g.frames.set_lod_settings(LodSettings { quality, enabled: lod, ..*g.frames.lod_settings() });
         if let Some(ground) = g.frames.ground_mut() {
             ground.settings.enabled = blades;

@@ -68,6 +68,11 @@ pub struct FlyArgs {
     /// `YYYY-MM-DDTHH:MM[:SS]` with an optional `±HH:MM`; overrides the scene file's sun.
     #[arg(long)]
     pub date: Option<String>,
+    /// The physical atmosphere: the sun's colour through the air, the sky, its SH light and
+    /// the aerial perspective from one model of the air (`off`: the analytic sky and fixed
+    /// fog; default: the scene's `[atmosphere]`, on).
+    #[arg(long, value_enum)]
+    pub atmosphere: Option<crate::cli::Switch>,
     /// Move the sun through the day of `--date` over the walk's frames, `HH:MM..HH:MM` local
     /// time (first frame at the start, last at the end); the shadow maps follow every frame.
     #[arg(long, value_parser = parse_time_lapse)]

@@ -138,6 +138,7 @@ impl Walk<'_> {
                 s.sun_color = c;
             }
             s.effects = self.effects;
+            s.atmosphere = crate::cli::atmosphere_of(&loaded.air, a.atmosphere);
             Ok(s)
         };
         let far_field = frames.far_field().is_some();

@@ -154,10 +154,11 @@ impl Gpu {
             .ok_or_else(|| LightingError::Device("readback size mismatch".into()))
     }
 
-    /// Reads a texture of `bytes_per_texel` back, rows unpadded (they are padded to 256 bytes
-    /// on the GPU side).
+    /// Reads a texture of `bytes_per_texel` back, every layer or slice, rows unpadded (they
+    /// are padded to 256 bytes on the GPU side).
     pub fn read_texture(&self, texture: &wgpu::Texture, bytes_per_texel: u32) -> Result<Vec<u8>, LightingError> {
-        let (w, h) = (texture.width(), texture.height());
+        let (w, h) = (texture.width(), texture.height() * texture.depth_or_array_layers());
+        let (rows, layers) = (texture.height(), texture.depth_or_array_layers());
         let unpadded = w * bytes_per_texel;
         let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -171,9 +172,13 @@ impl Gpu {
             texture.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(rows),
+                },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d { width: w, height: rows, depth_or_array_layers: layers },
         );
         self.queue.submit([enc.finish()]);
         let bytes = self.map_read(&buffer)?;

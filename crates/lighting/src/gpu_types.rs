@@ -180,6 +180,9 @@ gpu_struct! {
         pub sward_band: [f32; 4],
         /// Per cover type, its three rows of `SwardCover` (see [`sward_rows`]).
         pub sward: [[f32; 4]; 48],
+        /// The physical atmosphere: the sky's gain (0: the analytic sky and the fixed fog),
+        /// the tables' camera altitude (km), the aerial volume's reach (m), Mie's g.
+        pub atmosphere: [f32; 4],
     }
 }
 

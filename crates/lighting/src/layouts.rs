@@ -1,7 +1,8 @@
 //! Bind-group layouts shared by the passes, and the frame uniform's bind groups.
 //!
 //! Group 0 is the frame: `basic` (the uniform alone, for passes that write the shadow map)
-//! or `scene` (uniform, shadow map, comparison sampler). Group 1 is what is drawn: a
+//! or `scene` (uniform, shadow map, comparison sampler, cover tint, the atmosphere's sky view
+//! and aerial volume). Group 1 is what is drawn: a
 //! `material` (uniform, base texture, sampler) or a level-of-detail `set` (uniform, points,
 //! lines).
 
@@ -58,6 +59,15 @@ fn texture_2d(sample_type: wgpu::TextureSampleType) -> wgpu::BindingType {
     wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false }
 }
 
+/// A filterable float table of the atmosphere.
+pub(crate) fn table_texture(view_dimension: wgpu::TextureViewDimension) -> wgpu::BindingType {
+    wgpu::BindingType::Texture {
+        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+        view_dimension,
+        multisampled: false,
+    }
+}
+
 /// The cascades' shadow maps: a depth texture of one layer a cascade.
 pub(crate) fn shadow_array() -> wgpu::BindingType {
     wgpu::BindingType::Texture {
@@ -85,6 +95,11 @@ impl BindLayouts {
                     vertex_fragment_entry(2, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
                     fragment_entry(3, texture_2d(wgpu::TextureSampleType::Float { filterable: true })),
                     fragment_entry(4, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                    // The atmosphere's sky view, aerial volume and their sampler (aerial.wgsl).
+                    vertex_fragment_entry(12, table_texture(wgpu::TextureViewDimension::D2Array)),
+                    vertex_fragment_entry(13, table_texture(wgpu::TextureViewDimension::D3)),
+                    vertex_fragment_entry(14, table_texture(wgpu::TextureViewDimension::D3)),
+                    vertex_fragment_entry(15, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
                 ],
             ),
             material: layout(
@@ -118,10 +133,9 @@ impl BindLayouts {
     }
 }
 
-/// The frame uniform buffer and its two bind groups.
+/// The frame uniform buffer, its scene bind group and the cascades' basic ones.
 pub(crate) struct FrameBindings {
     pub(crate) buffer: wgpu::Buffer,
-    pub(crate) basic: wgpu::BindGroup,
     pub(crate) scene: wgpu::BindGroup,
     /// Per cascade, the frame uniform its shadow pass draws with (`light_view_proj` that
     /// cascade's) and its bind group.
@@ -137,8 +151,10 @@ impl FrameBindings {
         layouts: &BindLayouts,
         shadow_view: &wgpu::TextureView,
         cover_tint: &wgpu::TextureView,
+        atmosphere: &crate::atmosphere::gpu::AtmosphereTables,
         cascades: usize,
     ) -> Self {
+        let (tables, table_sampler) = atmosphere.views();
         let uniform = |label: &str| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -177,9 +193,12 @@ impl FrameBindings {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&compare) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(cover_tint) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&tint_sampler) },
+                wgpu::BindGroupEntry { binding: 12, resource: wgpu::BindingResource::TextureView(&tables.sky_view) },
+                wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&tables.aerial[0]) },
+                wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::TextureView(&tables.aerial[1]) },
+                wgpu::BindGroupEntry { binding: 15, resource: wgpu::BindingResource::Sampler(table_sampler) },
             ],
         });
-        let basic = basic_group(&buffer);
         let cascades = (0..cascades)
             .map(|_| {
                 let b = uniform("cascade frame uniform");
@@ -187,7 +206,7 @@ impl FrameBindings {
                 (b, g)
             })
             .collect();
-        Self { buffer, basic, scene, cascades }
+        Self { buffer, scene, cascades }
     }
 
     /// Writes the uniform cascade `k`'s shadow pass draws with.

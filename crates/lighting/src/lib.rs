@@ -3,6 +3,7 @@
 //! their WGSL twins. `docs/ARCHITECTURE.md` shows the passes and who owns what.
 #![warn(missing_docs)]
 
+pub mod atmosphere;
 pub mod cascades;
 mod error;
 mod gpu;

@@ -131,8 +131,13 @@ pub struct FrameSettings {
     pub sky_zenith: Vec3,
     /// Sky colour at the horizon (also the fog colour).
     pub sky_horizon: Vec3,
-    /// Aerial-perspective density per metre (0: none).
+    /// Aerial-perspective density per metre (0: none), without the physical atmosphere.
     pub fog_density: f32,
+    /// The physical atmosphere: with it the sun's colour is its transmittance, the sky and
+    /// its SH light come from the sky-view table and distant surfaces from the
+    /// aerial-perspective volume (`sky_zenith`, `sky_horizon`, `fog_density` and
+    /// `sun_color` are then unused); `None` keeps the analytic sky.
+    pub atmosphere: Option<crate::atmosphere::Atmosphere>,
     /// Effects switched on.
     pub effects: Effects,
     /// Replaces every species' luminance falloff when set.
@@ -218,6 +223,7 @@ impl FrameSettings {
             sky_horizon: Vec3::new(0.62, 0.72, 0.82),
             // Haze of a walkable scene (600 m view); thinner where the view reaches farther.
             fog_density: 0.0015 * (600.0 / camera.far).min(1.0),
+            atmosphere: None,
             effects: Effects::ALL,
             falloff_override: None,
             shift: 1.0,

@@ -42,7 +42,7 @@ pub use scene::{
     STILL_SUN, Scene, SceneSpecies, check_plant_size, check_plants, default_terrain_size, load_builtin,
 };
 pub use scene_file::{
-    BUILT_IN_PLACE, DEFAULT_SUN, LoadedScene, PlaceSource, Shadows, SunPlace, cover_areas, load_scene_file,
+    Air, BUILT_IN_PLACE, DEFAULT_SUN, LoadedScene, PlaceSource, Shadows, SunPlace, cover_areas, load_scene_file,
     load_scene_file_with, parse_scene, parse_scene_with,
 };
 pub use shaper::shaped_limit;

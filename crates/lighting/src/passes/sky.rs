@@ -1,4 +1,5 @@
-//! The sky: a gradient from horizon to zenith with the sun's disc and glow, one full-screen
+//! The sky: the atmosphere's sky view or a gradient from horizon to zenith, with the sun's
+//! disc, one full-screen
 //! triangle drawn first in the lighting pass (no depth test or write).
 
 use super::depth_state;
@@ -14,7 +15,7 @@ pub(crate) struct SkyPass {
 impl SkyPass {
     pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat, samples: u32) -> Self {
         let module = shaders::SKY.module(device);
-        let layout = layouts.pipeline(device, "sky", false, None);
+        let layout = layouts.pipeline(device, "sky", true, None);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("sky"),
             layout: Some(&layout),
@@ -39,10 +40,11 @@ impl SkyPass {
         Self { pipeline }
     }
 
-    /// Draws the sky into a render pass (sets frame group 0 to the basic bindings).
+    /// Draws the sky into a render pass (sets frame group 0 to the scene bindings, which
+    /// hold the atmosphere's sky view).
     pub(crate) fn record(&self, pass: &mut wgpu::RenderPass, frame: &FrameBindings, stats: &mut FrameStats) {
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &frame.basic, &[]);
+        pass.set_bind_group(0, &frame.scene, &[]);
         pass.draw(0..3, 0..1);
         stats.draw_calls += 1;
     }

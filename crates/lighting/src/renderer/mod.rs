@@ -8,6 +8,7 @@ use glam::Vec3;
 use image::RgbaImage;
 use sylva_population::{FrameDraws, Representation};
 
+use crate::atmosphere::gpu::{AtmosphereTables, ViewKey};
 use crate::cascades::CascadeConfig;
 use crate::error::LightingError;
 use crate::gpu::Gpu;
@@ -65,6 +66,10 @@ pub struct Renderer {
     timer: Option<PassTimer>,
     timings: RenderTimings,
     sky_cache: Option<(SkyModel, Sh9)>,
+    /// The physical atmosphere's tables (black until a frame asks for the atmosphere).
+    atmosphere: AtmosphereTables,
+    /// The atmosphere's light for the tables' key: sun colour and SH sky.
+    atmosphere_light: Option<(ViewKey, Vec3, Sh9)>,
     /// Each cascade's cached map, when `RendererConfig::shadow_cache` is on.
     shadow_cache: Vec<Option<ShadowCache>>,
     /// Each cascade's recent motion, for where its next cached map goes.
@@ -132,7 +137,9 @@ impl Renderer {
         let tint_image = scene.ground_cover.map_or(&blank, |g| g.tint);
         let tint = crate::textures::upload(device, queue, tint_image, None, "cover tint");
         let tint_view = tint.create_view(&Default::default());
-        let frame = FrameBindings::new(device, &layouts, &shadow.view, &tint_view, config.cascades.count as usize);
+        let atmosphere = AtmosphereTables::new(device);
+        let frame =
+            FrameBindings::new(device, &layouts, &shadow.view, &tint_view, &atmosphere, config.cascades.count as usize);
         let species = (scene.species.iter().enumerate())
             .map(|(i, s)| SpeciesGpu::new((device, queue), &layouts, &samplers, s, i))
             .collect::<Result<Vec<_>, _>>()?;
@@ -142,7 +149,7 @@ impl Renderer {
             scene.species.iter().map(|s| (s.lod, s.optics, sylva_plants::anchors::crown_base(s.model))).collect();
         let ground = scene
             .ground_cover
-            .map(|g| GroundPass::new(device, &layouts, (lit, samples), (&frame, &shadow.view), g.covers));
+            .map(|g| GroundPass::new(device, &layouts, (lit, samples), (&frame, &shadow.view), &atmosphere, g.covers));
         Ok(Self {
             frame,
             species,
@@ -175,6 +182,8 @@ impl Renderer {
             timer: PassTimer::new(gpu),
             timings: RenderTimings::default(),
             sky_cache: None,
+            atmosphere,
+            atmosphere_light: None,
             shadow_cache: Vec::new(),
             shadow_motion: Vec::new(),
             crowded_casters: [None; crate::cascades::MAX_CASCADES],
@@ -214,7 +223,8 @@ impl Renderer {
         let shadows = settings.effects.shadows && settings.to_sun.y > 0.0;
         let drawn: Vec<usize> =
             if shadows { plan.drawn().into_iter().filter(|&k| k < casters.len()).collect() } else { Vec::new() };
-        let mut uniform = self.frame_uniform(settings, plan, shadows);
+        let atmosphere = self.update_atmosphere(gpu, settings);
+        let mut uniform = self.frame_uniform(settings, plan, shadows, atmosphere);
         uniform.sward_band = sward_band(&visible.ground);
         self.frame.write(queue, &uniform);
         for &k in &drawn {

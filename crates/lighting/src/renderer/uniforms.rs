@@ -6,7 +6,10 @@ use sylva_population::right_up;
 
 use super::Renderer;
 use super::ShadowPlan;
+use crate::atmosphere::gpu::ViewKey;
+use crate::atmosphere::light::{SUN_ABOVE_AIR, sky_sh, sun_colour};
 use crate::cascades::MAX_CASCADES;
+use crate::gpu::Gpu;
 use crate::gpu_types::FrameUniform;
 use crate::settings::FrameSettings;
 use crate::sky::{Sh9, SkyModel};
@@ -26,10 +29,21 @@ const MAX_PCF_RADIUS: u32 = 4;
 const SKY_GROUND_COLOR: Vec3 = Vec3::new(0.11, 0.14, 0.06);
 /// Share of the sun's colour in the sky's glow around it.
 const SUN_GLOW: f32 = 0.6;
+/// The default `sky_scale`: with the atmosphere the SH light is the sky's own at it.
+const ANALYTIC_SKY_SCALE: f32 = 0.65;
+/// Camera altitudes the atmosphere's tables are remade for (km): a walker's ups and downs
+/// change the sky by far less than this.
+const ALTITUDE_STEP_KM: f32 = 0.05;
 
 impl Renderer {
     /// The frame uniform for these settings.
-    pub(super) fn frame_uniform(&mut self, settings: &FrameSettings, plan: &ShadowPlan, shadows: bool) -> FrameUniform {
+    pub(super) fn frame_uniform(
+        &mut self,
+        settings: &FrameSettings,
+        plan: &ShadowPlan,
+        shadows: bool,
+        atmosphere: Option<ViewKey>,
+    ) -> FrameUniform {
         let cam = settings.camera;
         let jitter = self.taa.as_ref().map_or(glam::Mat4::IDENTITY, |t| t.jitter_matrix(self.targets.size()));
         let view_proj = jitter * cam.projection() * cam.view_rotation();
@@ -50,6 +64,17 @@ impl Renderer {
             let extent = c.texels.min(glam::UVec2::splat(self.shadow.size)).as_vec2() / self.shadow.size.max(1) as f32;
             (cascade_extent[k], cascade_extent_y[k]) = (extent.x, extent.y);
         }
+        // With the atmosphere: the sun's transmitted colour, its SH sky, and the sky at the
+        // sun's scale (the HDR path's sky factor is for the analytic sky).
+        let (sun_color, sh, sh_scale, atmosphere) = match atmosphere {
+            Some(key) => {
+                let (sun, sh) = self.atmosphere_light(key);
+                let gain = std::f32::consts::PI * SUN_ABOVE_AIR as f32 * sun_k;
+                let air = [gain, key.altitude_km, key.reach_km * 1000.0, key.air.mie_g as f32];
+                (sun, sh, settings.sky_scale / ANALYTIC_SKY_SCALE * sun_k, air)
+            }
+            None => (settings.sun_color, self.sky_sh(settings), settings.sky_scale * sky_k, [0.0; 4]),
+        };
         FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: cascades[0],
@@ -61,12 +86,12 @@ impl Renderer {
             cascade_extent_y,
             to_sun: l.to_array(),
             cascade_overlap: self.cascades.overlap,
-            sun_color: (settings.sun_color * sun_k).to_array(),
+            sun_color: (sun_color * sun_k).to_array(),
             shadow_texel: 1.0 / self.shadow.size as f32,
             ambient: (settings.ambient * sky_k).to_array(),
             fog_density: settings.fog_density.max(0.0),
             sky_zenith: (settings.sky_zenith * sky_k).to_array(),
-            sh_scale: settings.sky_scale * sky_k,
+            sh_scale,
             sky_horizon: (settings.sky_horizon * sky_k).to_array(),
             effects: effects.bits(),
             pcf_radius: settings.pcf_radius.min(MAX_PCF_RADIUS),
@@ -83,10 +108,11 @@ impl Renderer {
             _pad2: 0.0,
             light_up: light_up.to_array(),
             _pad3: 0.0,
-            sh: self.sky_sh(settings).c.map(|c| c.extend(0.0).to_array()),
+            sh: sh.c.map(|c| c.extend(0.0).to_array()),
             cover_map: self.cover_map(cam.eye),
             sward_band: [0.0; 4],
             sward: self.sward,
+            atmosphere,
         }
     }
 
@@ -114,5 +140,34 @@ impl Renderer {
         let sh = sky.sh();
         self.sky_cache = Some((sky, sh));
         sh
+    }
+
+    /// Brings the atmosphere's tables up to this frame's sun and camera (when the frame has
+    /// an atmosphere): the key the frame uniform's light is taken from.
+    pub(super) fn update_atmosphere(&mut self, gpu: &Gpu, settings: &FrameSettings) -> Option<ViewKey> {
+        let air = settings.atmosphere?;
+        let cam = settings.camera;
+        let altitude_km = ((cam.eye.y.max(0.0) / 1000.0) / ALTITUDE_STEP_KM).round() * ALTITUDE_STEP_KM;
+        let reach_km = (cam.far / 100.0).ceil().max(1.0) / 10.0;
+        let key = ViewKey { air, to_sun: settings.to_sun.normalize_or(Vec3::Y), altitude_km, reach_km };
+        let mut enc = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("atmosphere") });
+        if self.atmosphere.update(gpu, &mut enc, key) {
+            gpu.queue.submit([enc.finish()]);
+        }
+        Some(key)
+    }
+
+    /// The sun's colour and the SH sky of the atmosphere's key (cached per key).
+    fn atmosphere_light(&mut self, key: ViewKey) -> (Vec3, Sh9) {
+        if let Some((k, sun, sh)) = &self.atmosphere_light
+            && *k == key
+        {
+            return (*sun, *sh);
+        }
+        let Some(tables) = self.atmosphere.cpu().cloned() else { return (Vec3::ZERO, Sh9 { c: [Vec3::ZERO; 9] }) };
+        let (h, l) = (f64::from(key.altitude_km), key.to_sun.as_dvec3());
+        let (sun, sh) = (sun_colour(&tables, h, l.y), sky_sh(&tables, h, l));
+        self.atmosphere_light = Some((key, sun, sh));
+        (sun, sh)
     }
 }

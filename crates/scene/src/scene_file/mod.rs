@@ -7,6 +7,7 @@
 //! `camera.rs` and `sources.rs` check one section each and turn it into typed values;
 //! this module reads the file and assembles the scene in order.
 
+mod air;
 mod camera;
 mod ground;
 mod schema;
@@ -20,6 +21,7 @@ mod tests;
 
 use std::path::Path;
 
+pub use air::Air;
 pub use sun::{BUILT_IN_PLACE, PlaceSource, SunPlace};
 
 use anyhow::{Context, Result, bail};
@@ -50,6 +52,8 @@ pub struct LoadedScene {
     pub sun: (f32, f32),
     /// Where the sun of a date is computed (see [`SunPlace::sun_at`]).
     pub place: SunPlace,
+    /// `[atmosphere]`: the air of the physical sky.
+    pub air: Air,
     /// LOD cell side in metres.
     pub cell_size: f32,
     /// `[shadows]`: what the file sets of the shadow cascades (the renderer's defaults
@@ -84,6 +88,7 @@ impl LoadedScene {
             path,
             sun: DEFAULT_SUN,
             place: SunPlace::built_in(),
+            air: Air::default(),
             cell_size: crate::CELL_SIZE,
             report: SceneReport::default(),
             shadows: Shadows::default(),
@@ -198,7 +203,8 @@ pub fn parse_scene_with(text: &str, name: &str, base: &Path, stream: StreamMode)
         streaming::place_sources(&mut scene, &inventories, &areas, stream, settings, &ctx, &mut report)?;
     scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     let shadows = shadows_of(file.shadows.as_ref(), &ctx)?;
-    Ok(LoadedScene { scene, path, sun, place, cell_size, report, shadows, stream })
+    let air = air::air_of(file.atmosphere.as_ref(), &ctx)?;
+    Ok(LoadedScene { scene, path, sun, place, air, cell_size, report, shadows, stream })
 }
 
 /// `[shadows]`, each value in its range (that the cascades' blend bands fit between their

@@ -36,6 +36,8 @@ pub(super) struct SceneFile {
     pub(super) shadows: Option<ShadowsSpec>,
     /// `[stream]`: when and by which cells the sources stream.
     pub(super) stream: Option<StreamSpec>,
+    /// `[atmosphere]`: the air of the physical sky.
+    pub(super) atmosphere: Option<super::air::AirSpec>,
 }
 
 /// `[stream]`: source plants past which the scene streams, and the cells' side.

@@ -50,6 +50,9 @@ pub(crate) struct GroundPass {
     groups: Option<(wgpu::BindGroup, wgpu::BindGroup)>,
     /// The frame uniform, the shadow map and its sampler, for lighting the lines.
     light: (wgpu::Buffer, wgpu::TextureView, wgpu::Sampler),
+    /// The atmosphere's aerial volume (in-scattering, transmittance) and its sampler, for the
+    /// lines lit in the compute pass.
+    aerial: (wgpu::TextureView, wgpu::TextureView, wgpu::Sampler),
     /// Workgroups this frame (0: nothing to draw).
     dispatch: u32,
     /// Most bytes a list may hold on this device (its largest storage binding).
@@ -66,8 +69,10 @@ impl GroundPass {
         layouts: &BindLayouts,
         (target, samples): (wgpu::TextureFormat, u32),
         (frame, shadow_map): (&FrameBindings, &wgpu::TextureView),
+        atmosphere: &crate::atmosphere::gpu::AtmosphereTables,
         covers: &[CoverParams],
     ) -> Self {
+        let (tables, table_sampler) = atmosphere.views();
         use wgpu::BufferUsages as U;
         use wgpu::ShaderStages as S;
         let select_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -91,6 +96,24 @@ impl GroundPass {
                     binding: 9,
                     visibility: S::COMPUTE,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 13,
+                    visibility: S::COMPUTE,
+                    ty: crate::layouts::table_texture(wgpu::TextureViewDimension::D3),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 14,
+                    visibility: S::COMPUTE,
+                    ty: crate::layouts::table_texture(wgpu::TextureViewDimension::D3),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 15,
+                    visibility: S::COMPUTE,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
             ],
@@ -212,6 +235,7 @@ impl GroundPass {
                 mapped_at_creation: false,
             }),
             groups: None,
+            aerial: (tables.aerial[0].clone(), tables.aerial[1].clone(), table_sampler.clone()),
             light: (
                 frame.buffer.clone(),
                 shadow_map.clone(),
@@ -309,6 +333,9 @@ impl GroundPass {
                 entry(7, &self.light.0),
                 wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&self.light.1) },
                 wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::Sampler(&self.light.2) },
+                wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&self.aerial.0) },
+                wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::TextureView(&self.aerial.1) },
+                wgpu::BindGroupEntry { binding: 15, resource: wgpu::BindingResource::Sampler(&self.aerial.2) },
             ],
         });
         let draw = device.create_bind_group(&wgpu::BindGroupDescriptor {
