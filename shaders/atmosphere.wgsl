@@ -1,5 +1,5 @@
 // The atmosphere's tables on the GPU (after Hillaire 2020's passes): the transmittance
-// table, the sky-view table and the aerial-perspective volume, from the multiple-scattering
+// table (as optical depth), the sky-view table and the aerial-perspective volume, from the multiple-scattering
 // density the CPU iterates (atmosphere::multiple). Needs atmosphere_common.wgsl before it.
 // CPU twin: sylva_lighting::atmosphere::reference.
 
@@ -104,7 +104,8 @@ fn atm_transmittance_uv(h: f32, mu: f32) -> vec2<f32> {
 // Transmittance to the sun from (h, mu_s): zero where the planet hides it.
 fn atm_sun_transmittance(h: f32, mu_s: f32) -> vec3<f32> {
     if (atm_hits_ground(h, mu_s)) { return vec3<f32>(0.0); }
-    return textureSampleLevel(transmittance_lut, lut_sampler, atm_transmittance_uv(h, mu_s), 0.0).rgb;
+    // The table holds optical depth, smooth where the transmittance bends between texels.
+    return exp(-textureSampleLevel(transmittance_lut, lut_sampler, atm_transmittance_uv(h, mu_s), 0.0).rgb);
 }
 
 // Azimuth from the sun of a direction at cos zenith `mu` and cos `nu` from a sun at cos
@@ -216,7 +217,7 @@ fn cs_transmittance(@builtin(global_invocation_id) id: vec3<u32>) {
         let st = atm_march_step(k, TRANSMITTANCE_STEPS, len);
         tau += atm_medium(atm_advance(h, mu, st.x).x).extinction * st.y;
     }
-    textureStore(transmittance_out, id.xy, vec4<f32>(exp(-tau), 1.0));
+    textureStore(transmittance_out, id.xy, vec4<f32>(tau, 1.0));
 }
 
 @compute @workgroup_size(8, 8)

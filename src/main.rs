@@ -184,6 +184,9 @@ enum BenchCommand {
     Farm(sylva::bench::farm::FarmArgs),
     /// Shade maps: the park's summer day timed, and its hours against the truths (open ground, the terrain's ray march, light traced through the crowns).
     Shade(sylva::bench::shade::ShadeBenchArgs),
+    /// The physical atmosphere against the analytic sky along the walk, what a new sun
+    /// costs, and its tables against the brute-force truth (600 directions, ten suns).
+    Sky(sylva::bench::sky::SkyArgs),
 }
 
 #[derive(Subcommand)]
@@ -272,6 +275,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Stream(a) => sylva::bench::stream::stream(&a),
             BenchCommand::Farm(a) => sylva::bench::farm::farm(&a),
             BenchCommand::Shade(a) => sylva::bench::shade::shade(&a),
+            BenchCommand::Sky(a) => sylva::bench::sky::sky(&a),
         },
         Command::Sun(a) => sylva::commands::sun::sun(&a),
         Command::Shade(a) => sylva::commands::shade::shade(&a),

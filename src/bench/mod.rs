@@ -17,6 +17,8 @@ pub mod ground;
 pub mod lod;
 pub mod shade;
 pub mod shadows;
+pub mod sky;
+mod sky_tables;
 pub mod stream;
 pub mod stream_landscape;
 

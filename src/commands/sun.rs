@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail, ensure};
-use sylva_scene::solar::beam::ClearSky;
 use sylva_scene::solar::when::{Zone, parse_instant};
 use sylva_scene::solar::{Observer, sun_position};
 
@@ -99,7 +98,12 @@ pub fn sun(a: &SunArgs) -> Result<()> {
         delta_t: a.delta_t,
     };
     let p = sun_position(unix, &o);
-    let rgb = ClearSky { pressure: a.pressure, turbidity: a.turbidity, ..ClearSky::default() }.sun_rgb(p.elevation);
+    // The direct beam through the renderer's physical atmosphere of this turbidity, relative
+    // to the sun above the air, along the apparent (refracted) elevation.
+    let air = sylva_lighting::atmosphere::Atmosphere::from_turbidity(a.turbidity, 0.2);
+    let tables = sylva_lighting::atmosphere::reference::Tables::transmittance_only(air.coefficients());
+    let r = sylva_lighting::atmosphere::BOTTOM_RADIUS + (a.elevation / 1000.0).max(0.0);
+    let rgb = tables.sun_transmittance(r, p.elevation.to_radians().sin()).to_array();
     match &a.json {
         None => crate::outln!(
             "azimuth {:.4}°, elevation {:.4}° (zenith {:.4}°) at {lat}°, {lon}°; sun colour {:.3}, {:.3}, {:.3}",

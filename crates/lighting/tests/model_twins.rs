@@ -20,6 +20,8 @@ use sylva_lighting::{Gpu, shaders};
 use sylva_population::Shape;
 use wgpu::util::DeviceExt;
 
+#[path = "model_twins/atmosphere_twin.rs"]
+mod atmosphere_twin;
 #[path = "model_twins/sward_twin.rs"]
 mod sward_twin;
 

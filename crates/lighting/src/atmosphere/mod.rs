@@ -1,15 +1,18 @@
 //! A physical atmosphere after Hillaire (2020, "A scalable and production ready sky and
 //! atmosphere rendering technique"): Rayleigh and Mie scattering, Mie and ozone absorption
-//! over a spherical planet, tabulated as a transmittance table, a multiple-scattering table
-//! (Hillaire's Ψ_ms), a sky-view table and an aerial-perspective volume. [`reference`] is
+//! over a spherical planet, tabulated as a transmittance table, a multiple-scattering
+//! density, a sky-view table and an aerial-perspective volume. [`reference`] is
 //! the CPU twin of every table (`shaders/atmosphere.wgsl` computes them on the GPU);
-//! [`truth`] is a brute-force Monte Carlo of every scattering order that judges both.
+//! [`multiple`] iterates every scattering order (Bruneton & Neyret 2008) where Hillaire
+//! assumes isotropic orders beyond the first; [`truth`] judges the tables, and
+//! [`monte_carlo`] checks the truth.
 //!
 //! Lengths are kilometres, coefficients per kilometre; radiance is per unit irradiance of
 //! the sun above the air in each channel (linear red, green, blue at 680, 550, 440 nm).
 
 pub mod gpu;
 pub mod light;
+pub mod monte_carlo;
 pub mod multiple;
 pub mod reference;
 pub mod truth;

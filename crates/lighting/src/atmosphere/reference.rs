@@ -150,7 +150,8 @@ impl Gathered {
 pub struct Tables {
     /// The coefficients they were made for.
     pub coefficients: Coefficients,
-    /// Transmittance to the top of the air by (r, mu).
+    /// Optical depth to the top of the air by (r, mu): interpolated as depth, where the
+    /// transmittance itself would bend between texels, then exponentiated.
     pub transmittance: Table,
     /// The density of scattering orders two and up (made by [`Tables::with_multiple`]).
     pub multiple: Option<Multiple>,
@@ -161,7 +162,7 @@ impl Tables {
     pub fn transmittance_only(c: Coefficients) -> Tables {
         let transmittance = Table::build([TRANSMITTANCE[0], TRANSMITTANCE[1], 1], |x, y, _| {
             let (r, mu) = transmittance_r_mu(x, y);
-            exp3(-optical_depth_to_top(&c, r, mu, TRANSMITTANCE_STEPS))
+            optical_depth_to_top(&c, r, mu, TRANSMITTANCE_STEPS)
         });
         Tables { coefficients: c, transmittance, multiple: None }
     }
@@ -205,7 +206,7 @@ impl Tables {
             return DVec3::ZERO;
         }
         let (u, v) = transmittance_uv(r, mu_s);
-        self.transmittance.sample2(u, v, 0)
+        exp3(-self.transmittance.sample2(u, v, 0))
     }
 
     /// A march from (r, mu) over `len` km with the sun at cos zenith `mu_s` and cos `nu`

@@ -1,171 +1,145 @@
-use super::reference::{Tables, sky_from_view};
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+use super::light::{sky_radiance, sun_colour};
+use super::monte_carlo::MonteCarlo;
+use super::multiple::Grid;
+use super::reference::{Tables, sky_from_view, split_coord, split_elevation};
 use super::truth::Truth;
 use super::*;
 
-#[test]
-#[ignore]
-fn experiment_tables_against_truth() {
-    let air = Atmosphere::default();
-    let c = air.coefficients();
-    let t0 = std::time::Instant::now();
-    let tables = Tables::new(c);
-    eprintln!("tables {:?}", t0.elapsed());
-    let truth = Truth::new(c, 256);
-    for el_s in [-4.0f64, -2.0, 0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 90.0] {
-        let mu_s = el_s.to_radians().sin();
-        let t1 = std::time::Instant::now();
-        let view = tables.sky_view(0.0, mu_s);
-        let tv = t1.elapsed();
-        let t2 = std::time::Instant::now();
-        let mut worst: f64 = 0.0;
-        let mut sum = 0.0;
-        let n = 24;
-        for i in 0..n {
-            let e = (i % 6) as f64 / 6.0 * 80f64.to_radians() + 0.02;
-            let az = (i / 6) as f64 / 3.0 * std::f64::consts::PI;
-            let a = sky_from_view(&view, &c, 0.0, mu_s, e, az);
-            let b = truth.radiance(0.0, mu_s, e, az, i as u64);
-            let err = ((a - b) / b).abs().max_element();
-            worst = worst.max(err);
-            sum += err;
-            if err > 0.03 {
-                eprintln!(
-                    "  el {:.1} az {:.0}: table {:?} truth {:?} err {:.3}",
-                    e.to_degrees(),
-                    az.to_degrees(),
-                    a,
-                    b,
-                    err
-                );
-            }
-        }
-        eprintln!(
-            "sun {el_s}: mean {:.4} worst {:.4} (view {:?}, truth {:?})",
-            sum / n as f64,
-            worst,
-            tv,
-            t2.elapsed()
-        );
-    }
+fn tables() -> std::sync::Arc<Tables> {
+    Tables::shared(Atmosphere::default().coefficients())
+}
+
+fn luminance(v: DVec3) -> f64 {
+    0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z
 }
 
 #[test]
-#[ignore]
-fn experiment_split() {
-    let vis: f64 = std::env::var("VIS").map(|v| v.parse().unwrap()).unwrap_or(40.0);
-    let c = Atmosphere::from_visibility_km(vis, 0.2).coefficients();
-    let tables = Tables::new(c);
-    let truth = Truth::new(c, 512);
-    for el_s in [-2.0f64, 2.0, 5.0, 10.0] {
-        let mu_s = el_s.to_radians().sin();
-        for (e, az) in [(0.4f64, 2.0f64), (1.2, 3.0), (0.05, 1.0), (0.02, 0.2), (0.1, 3.1)] {
-            let r = BOTTOM_RADIUS + 1e-4;
-            let (mu, nu) = reference::direction_cosines(e, az, mu_s);
-            let (len, ground) = ray_length(r, mu);
-            let g = tables.gather(r, mu, mu_s, nu, len, ground, 64, tables.multiple.as_ref());
-            let ss_table = g.rayleigh * rayleigh_phase(nu) + g.mie * mie_phase(c.mie_g, nu);
-            let p = glam::DVec3::new(0.0, r, 0.0);
-            let sun = glam::DVec3::new((1.0 - mu_s * mu_s).sqrt(), mu_s, 0.0);
-            let d = glam::DVec3::new(e.cos() * az.cos(), e.sin(), e.cos() * az.sin());
-            let (ss_truth, _) = truth.single(p, d, sun);
-            let all = truth.radiance(0.0, mu_s, e, az, 3);
-            let all2 = truth.radiance(0.0, mu_s, e, az, 4);
-            eprintln!("noise {:?}", (all - all2) / all);
-            eprintln!(
-                "sun {el_s} e {e} az {az}: ss table {:?} truth {:?}; ms table {:?} truth {:?}",
-                ss_table,
-                ss_truth,
-                g.multiple,
-                all - ss_truth
-            );
-        }
+fn grids_round_trip_their_coordinates() {
+    let g = Grid::TABLE;
+    for j in 0..g.dims[1] {
+        assert!((g.sun_coord(g.sun_of(j).sin()) - j as f64).abs() < 1e-9, "sun {j}");
     }
+    for h in [1e-4, 0.3, 12.0] {
+        let r = BOTTOM_RADIUS + h;
+        for y in 0..32 {
+            // Within the nudge off the horizon (1e-5 rad, magnified by the sqrt next to it).
+            let c = split_coord(r, split_elevation(r, y, 32), 32);
+            assert!((c - y as f64).abs() < 0.05, "h {h} y {y}: {c}");
+        }
+        // Just above and below the horizon fall in different halves.
+        let e_h = reference::horizon_elevation(r);
+        assert!(split_coord(r, e_h + 1e-7, 32) >= 16.0 && split_coord(r, e_h - 1e-7, 32) <= 15.0);
+    }
+    // The GPU's uniform holds one ground irradiance a sun grid row.
+    assert_eq!(g.dims[1], 32);
 }
 
 #[test]
-#[ignore]
-fn experiment_convergence() {
-    use super::multiple::Grid;
+fn transmittance_table_within_one_percent_of_a_fine_march() {
     let c = Atmosphere::default().coefficients();
-    let t0 = std::time::Instant::now();
-    let tables = Tables::new(c);
-    eprintln!("tables {:?}", t0.elapsed());
-    let dims: Vec<usize> =
-        std::env::var("FINE").unwrap_or("24,48,48,16".into()).split(',').map(|v| v.parse().unwrap()).collect();
-    let orders: usize = std::env::var("ORDERS").map(|v| v.parse().unwrap()).unwrap_or(10);
-    let grid = Grid { dims: [dims[0], dims[1], dims[2], dims[3]], orders, steps: 48 };
-    let t0 = std::time::Instant::now();
-    let fine = Tables::transmittance_only(c).with_multiple_on(grid);
-    eprintln!("fine {:?}", t0.elapsed());
-    let truth = Truth::new(c, 1);
-    for el_s in [-4.0f64, -2.0, 0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 60.0, 90.0] {
-        let mu_s = el_s.to_radians().sin();
-        let view = tables.sky_view(0.0, mu_s);
-        let (mut worst, mut sum, mut n, mut within) = (0.0f64, 0.0, 0, 0);
-        for i in 0..60 {
-            let e = ((i % 10) as f64 + 0.5) / 10.0 * 88f64.to_radians() + 0.005;
-            let az = ((i / 10) as f64 + 0.5) / 6.0 * std::f64::consts::PI;
-            let a = sky_from_view(&view, &c, 0.0, mu_s, e, az);
-            let r = BOTTOM_RADIUS + 1e-4;
-            let (mu, nu) = reference::direction_cosines(e, az, mu_s);
-            let (len, ground) = ray_length(r, mu);
-            let g = fine.gather(r, mu, mu_s, nu, len, ground, 256, fine.multiple.as_ref());
-            let p = glam::DVec3::new(0.0, r, 0.0);
-            let sun = glam::DVec3::new((1.0 - mu_s * mu_s).sqrt(), mu_s, 0.0);
-            let d = glam::DVec3::new(e.cos() * az.cos(), e.sin(), e.cos() * az.sin());
-            let (ss, _) = truth.single(p, d, sun);
-            let b = ss + g.multiple;
-            let err = ((a - b) / b).abs().max_element();
-            worst = worst.max(err);
-            sum += err;
-            n += 1;
-            if err <= 0.03 {
-                within += 1;
+    let t = Tables::transmittance_only(c);
+    let truth = MonteCarlo::new(c, 0);
+    let mut worst: f64 = 0.0;
+    for h in [0.0, 0.4, 2.0, 9.0, 30.0] {
+        for k in 0..40 {
+            let el = -2.0 + 92.0 * (k as f64 / 39.0).powi(2);
+            let mu = el.to_radians().sin();
+            let r = BOTTOM_RADIUS + h + 1e-4;
+            if hits_ground(r, mu) {
+                continue;
             }
-            if err > 0.06 && std::env::var("SHOW").is_ok() {
-                eprintln!(
-                    "  el {:.1} az {:.0}: table {:?} fine {:?} err {:.3}",
-                    e.to_degrees(),
-                    az.to_degrees(),
-                    a,
-                    b,
-                    err
-                );
+            let p = DVec3::new(0.0, r, 0.0);
+            let d = DVec3::new((1.0 - mu * mu).sqrt(), mu, 0.0);
+            let (len, _) = monte_carlo::segment(p, d);
+            let tau = truth.optical_depth(p, d, len);
+            let want = DVec3::new((-tau.x).exp(), (-tau.y).exp(), (-tau.z).exp());
+            let got = t.sun_transmittance(r, mu);
+            for ch in 0..3 {
+                if want[ch] > 1e-3 {
+                    worst = worst.max((got[ch] - want[ch]).abs() / want[ch]);
+                }
             }
         }
-        eprintln!("sun {el_s}: mean {:.4} worst {:.4} within3% {within}/{n}", sum / n as f64, worst);
+    }
+    assert!(worst < 0.01, "worst relative error {worst}");
+}
+
+#[test]
+fn the_sun_reddens_toward_the_horizon() {
+    let t = tables();
+    let ratio = |el: f64| {
+        let c = sun_colour(&t, 0.0, el.to_radians().sin());
+        c.x / c.z
+    };
+    let (low, high) = (ratio(5.0), ratio(60.0));
+    assert!(low >= 1.3 * high, "red/blue at 5°: {low}, at 60°: {high}");
+    let noon = sun_colour(&t, 0.0, 60f64.to_radians().sin());
+    assert!(noon.min_element() > 0.6 * noon.max_element(), "near white at noon: {noon}");
+    assert_eq!(sun_colour(&t, 0.0, -0.05), glam::Vec3::ZERO, "set below the horizon");
+}
+
+#[test]
+fn the_noon_horizon_is_brighter_than_the_zenith() {
+    let t = tables();
+    let c = t.coefficients;
+    let mu_s = 60f64.to_radians().sin();
+    let view = t.sky_view(0.0, mu_s);
+    for az in [0.5, 1.5, 3.0] {
+        let horizon = luminance(sky_from_view(&view, &c, 0.0, mu_s, 0.01, az));
+        let zenith = luminance(sky_from_view(&view, &c, 0.0, mu_s, PI / 2.0 - 1e-3, az));
+        assert!(horizon > zenith, "azimuth {az}: horizon {horizon}, zenith {zenith}");
     }
 }
 
 #[test]
-#[ignore]
-fn experiment_mc_vs_fine() {
-    use super::multiple::Grid;
-    let c = Atmosphere::default().coefficients();
-    let grid = Grid { dims: [24, 48, 48, 16], orders: 10, steps: 48 };
-    let fine = Tables::transmittance_only(c).with_multiple_on(grid);
-    let paths: u32 = std::env::var("PATHS").map(|v| v.parse().unwrap()).unwrap_or(4096);
-    let truth = Truth::new(c, paths);
-    for el_s in [2.0f64, 20.0] {
+fn a_twilight_sky_is_finite_and_darker_than_the_day() {
+    let t = tables();
+    let c = t.coefficients;
+    for el in [-4.0f64, -8.0, -30.0] {
+        let mu_s = el.to_radians().sin();
+        let view = t.sky_view(0.0, mu_s);
+        assert!(view.texels.iter().all(|v| v.is_finite() && v.min_element() >= 0.0), "sun at {el}°");
+        let day = sky_from_view(&t.sky_view(0.0, 0.5), &c, 0.0, 0.5, 0.3, 1.0);
+        let dusk = sky_from_view(&view, &c, 0.0, mu_s, 0.3, 1.0);
+        assert!(luminance(dusk) < 0.2 * luminance(day), "sun at {el}°: {dusk} against {day}");
+    }
+    let below = sky_radiance(&t, 0.0, DVec3::new(0.0, -0.2, 0.98).normalize(), DVec3::new(0.3, -0.5, 0.8).normalize());
+    assert!(below.is_finite());
+}
+
+/// The sky-view table against the brute-force truth (its orders on a coarse grid here, to
+/// keep the test short; `sylva bench sky` runs the full truth over 600 directions and ten
+/// suns) and the truth against Monte Carlo at two directions.
+#[test]
+fn the_sky_view_follows_the_truth() {
+    let t = tables();
+    let c = t.coefficients;
+    let truth = Truth::on(c, Grid { dims: [16, 24, 40, 12], orders: 8, steps: 32 });
+    for el_s in [3.0f64, 30.0] {
         let mu_s = el_s.to_radians().sin();
-        for (e, az) in [(0.4f64, 2.0f64), (1.2, 3.0), (0.05, 1.0), (0.1, 3.1)] {
-            let r = BOTTOM_RADIUS + 1e-4;
-            let (mu, nu) = reference::direction_cosines(e, az, mu_s);
-            let (len, ground) = ray_length(r, mu);
-            let g = fine.gather(r, mu, mu_s, nu, len, ground, 256, fine.multiple.as_ref());
-            let p = glam::DVec3::new(0.0, r, 0.0);
-            let sun = glam::DVec3::new((1.0 - mu_s * mu_s).sqrt(), mu_s, 0.0);
-            let d = glam::DVec3::new(e.cos() * az.cos(), e.sin(), e.cos() * az.sin());
-            let (ss, _) = truth.single(p, d, sun);
-            let a = truth.radiance(0.0, mu_s, e, az, 11) - ss;
-            let b = truth.radiance(0.0, mu_s, e, az, 12) - ss;
-            eprintln!(
-                "sun {el_s} e {e} az {az}: fine ms {:?} mc {:?} mc2 {:?} rel {:?}",
-                g.multiple,
-                a,
-                b,
-                (g.multiple - 0.5 * (a + b)) / (ss + g.multiple)
-            );
+        let view = t.sky_view(0.0, mu_s);
+        let mut errs = Vec::new();
+        for i in 0..24 {
+            let e = ((i % 6) as f64 + 0.5) / 6.0 * 1.5;
+            let az = ((i / 6) as f64 + 0.5) / 4.0 * PI;
+            let a = sky_from_view(&view, &c, 0.0, mu_s, e, az);
+            let b = truth.radiance(0.0, mu_s, e, az);
+            errs.push(((a - b) / b).abs().max_element());
         }
+        let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+        let worst = errs.iter().cloned().fold(0.0, f64::max);
+        assert!(mean < 0.02 && worst < 0.05, "sun {el_s}°: mean {mean}, worst {worst}");
+    }
+    let mc = MonteCarlo::new(c, 1500);
+    for (e, az) in [(0.3, 2.0), (0.9, 0.8)] {
+        let mu_s = 30f64.to_radians().sin();
+        let a = truth.radiance(0.0, mu_s, e, az);
+        let b = mc.radiance(0.0, mu_s, e, az, 5);
+        let err = ((a - b) / b).abs().max_element();
+        assert!(err < 0.06, "direction ({e}, {az}): truth {a}, Monte Carlo {b}");
     }
 }
