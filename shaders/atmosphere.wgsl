@@ -24,7 +24,7 @@ struct AtmosphereParams {
 @group(0) @binding(2) var lut_sampler: sampler;
 @group(0) @binding(3) var ms_rayleigh: texture_3d<f32>;
 @group(0) @binding(4) var ms_mie: texture_3d<f32>;
-@group(0) @binding(10) var transmittance_out: texture_storage_2d<rgba16float, write>;
+@group(0) @binding(10) var transmittance_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(11) var sky_view_out: texture_storage_2d_array<rgba16float, write>;
 @group(0) @binding(12) var aerial_scatter_out: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(13) var aerial_transmit_out: texture_storage_3d<rgba16float, write>;
@@ -104,8 +104,16 @@ fn atm_transmittance_uv(h: f32, mu: f32) -> vec2<f32> {
 // Transmittance to the sun from (h, mu_s): zero where the planet hides it.
 fn atm_sun_transmittance(h: f32, mu_s: f32) -> vec3<f32> {
     if (atm_hits_ground(h, mu_s)) { return vec3<f32>(0.0); }
-    // The table holds optical depth, smooth where the transmittance bends between texels.
-    return exp(-textureSampleLevel(transmittance_lut, lut_sampler, atm_transmittance_uv(h, mu_s), 0.0).rgb);
+    // The table holds optical depth (f32, not filterable: blended here), smooth where the
+    // transmittance bends between texels.
+    let size = vec2<f32>(ATM_TRANSMITTANCE);
+    let x = clamp(atm_transmittance_uv(h, mu_s) * size - 0.5, vec2<f32>(0.0), size - 1.0);
+    let i0 = vec2<u32>(floor(x));
+    let i1 = min(i0 + 1u, ATM_TRANSMITTANCE - 1u);
+    let f = x - floor(x);
+    let a = mix(textureLoad(transmittance_lut, i0, 0).rgb, textureLoad(transmittance_lut, vec2<u32>(i1.x, i0.y), 0).rgb, f.x);
+    let b = mix(textureLoad(transmittance_lut, vec2<u32>(i0.x, i1.y), 0).rgb, textureLoad(transmittance_lut, i1, 0).rgb, f.x);
+    return exp(-mix(a, b, f.y));
 }
 
 // Azimuth from the sun of a direction at cos zenith `mu` and cos `nu` from a sun at cos

@@ -128,3 +128,23 @@ fn huge_plant_counts_are_refused_everywhere() {
     assert!(err.contains("--frames 0"), "{err}");
     assert!(!std::path::Path::new(&json).exists() && !std::path::Path::new("/tmp/sylva-never-fly").exists());
 }
+
+/// `sylva sun`'s `sun_rgb` is the beam through the atmosphere: red over blue at a 5° sun
+/// (06:05 on 21 June at Konstanz) at least 1.3× that at 60° (12:00).
+#[test]
+fn the_sun_reddens_toward_the_horizon() {
+    let ratio = |time: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_sylva"))
+            .args(["sun", "--date", &format!("2026-06-21T{time}"), "--json", "-"])
+            .output()
+            .expect("running sylva");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let rgb: Vec<f64> = v["sun_rgb"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+        (v["elevation_deg"].as_f64().unwrap(), rgb[0] / rgb[2])
+    };
+    let (low_el, low) = ratio("06:05");
+    let (high_el, high) = ratio("12:00");
+    assert!((4.5..5.5).contains(&low_el) && (59.5..61.5).contains(&high_el), "{low_el}°, {high_el}°");
+    assert!(low >= 1.3 * high, "red/blue {low} at {low_el}°, {high} at {high_el}°");
+}

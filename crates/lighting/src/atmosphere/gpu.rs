@@ -48,6 +48,16 @@ pub struct ViewKey {
 }
 
 fn texture(device: &wgpu::Device, label: &str, size: [u32; 3], dim: wgpu::TextureDimension) -> wgpu::Texture {
+    texture_of(device, label, size, dim, wgpu::TextureFormat::Rgba16Float)
+}
+
+fn texture_of(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 3],
+    dim: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
     use wgpu::TextureUsages as U;
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -55,7 +65,7 @@ fn texture(device: &wgpu::Device, label: &str, size: [u32; 3], dim: wgpu::Textur
         mip_level_count: 1,
         sample_count: 1,
         dimension: dim,
-        format: wgpu::TextureFormat::Rgba16Float,
+        format,
         usage: U::TEXTURE_BINDING | U::STORAGE_BINDING | U::COPY_SRC | U::COPY_DST,
         view_formats: &[],
     })
@@ -96,7 +106,14 @@ impl AtmosphereTables {
         use wgpu::TextureDimension::{D2, D3};
         use wgpu::TextureViewDimension as V;
         let grid = Grid::TABLE.dims;
-        let transmittance = texture(device, "atmosphere transmittance", [TRANSMITTANCE[0], TRANSMITTANCE[1], 1], D2);
+        // Optical depth in f32: a twilight ray's depth of 15 would keep only 0.7 % in f16.
+        let transmittance = texture_of(
+            device,
+            "atmosphere transmittance",
+            [TRANSMITTANCE[0], TRANSMITTANCE[1], 1],
+            D2,
+            wgpu::TextureFormat::Rgba32Float,
+        );
         let ms_size = [(grid[2] * grid[3]) as u32, grid[1] as u32, grid[0] as u32];
         let ms =
             [texture(device, "atmosphere ms rayleigh", ms_size, D3), texture(device, "atmosphere ms mie", ms_size, D3)];
@@ -250,7 +267,7 @@ impl AtmosphereTables {
         }
     }
 
-    /// Reads the transmittance table, the sky-view table (three layers) and the aerial
+    /// Reads the optical-depth table, the sky-view table (three layers) and the aerial
     /// volume (in-scattering, transmittance) back as RGBA f32, for the twin tests.
     pub fn read(&self, gpu: &Gpu) -> Result<[Vec<[f32; 4]>; 4], LightingError> {
         let read = |t: &wgpu::Texture| -> Result<Vec<[f32; 4]>, LightingError> {
@@ -261,7 +278,10 @@ impl AtmosphereTables {
                 .collect();
             Ok(bits.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
         };
-        Ok([read(&self.transmittance)?, read(&self.sky_view)?, read(&self.aerial[0])?, read(&self.aerial[1])?])
+        let depth = gpu.read_texture(&self.transmittance, 16)?;
+        let depth: Vec<[f32; 4]> =
+            bytemuck::cast_slice::<u8, f32>(&depth).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        Ok([depth, read(&self.sky_view)?, read(&self.aerial[0])?, read(&self.aerial[1])?])
     }
 }
 

@@ -14,6 +14,7 @@ pub mod gpu;
 pub mod light;
 pub mod monte_carlo;
 pub mod multiple;
+mod orders;
 pub mod reference;
 pub mod truth;
 
@@ -197,6 +198,67 @@ pub fn advance(r: f64, mu: f64, t: f64) -> (f64, f64) {
     let r_t = (t * t + 2.0 * r * mu * t + r * r).max(0.0).sqrt();
     let mu_t = if r_t > 0.0 { ((r * mu + t) / r_t).clamp(-1.0, 1.0) } else { mu };
     (r_t, mu_t)
+}
+
+/// Each half of a split elevation grid keeps this far (radians) off the horizon: a ray
+/// exactly at the horizon grazes the ground.
+const HORIZON_EPS: f64 = 1e-5;
+
+/// Position along a march of `steps` over `len`: step `i`'s midpoint and length
+/// (quadratic spacing, as the shader's `march_step`).
+pub fn march_step(i: u32, steps: u32, len: f64) -> (f64, f64) {
+    let n = steps as f64;
+    let (a, b) = (i as f64 / n, (i + 1) as f64 / n);
+    (len * (0.5 * (a + b)).powi(2), len * (b * b - a * a))
+}
+
+/// Elevation (radians) of the horizon seen from radius `r`.
+pub fn horizon_elevation(r: f64) -> f64 {
+    let h = (r - BOTTOM_RADIUS).max(0.0);
+    -((h * (2.0 * BOTTOM_RADIUS + h)).sqrt() / BOTTOM_RADIUS).atan()
+}
+
+/// Continuous texel coordinate (0 to n − 1) of a view at `elevation` from radius `r` on a
+/// grid of `n` elevations split at the horizon: the upper half from the horizon up, the
+/// lower from it down, each squeezed toward the horizon (sqrt); a coordinate never falls
+/// between the halves, so no lookup blends sky with ground.
+pub fn split_coord(r: f64, elevation: f64, n: u32) -> f64 {
+    let half = (n / 2) as f64;
+    let e_h = horizon_elevation(r);
+    if elevation >= e_h {
+        let t = ((elevation - e_h) / (std::f64::consts::FRAC_PI_2 - e_h)).clamp(0.0, 1.0);
+        half + t.sqrt() * (half - 1.0)
+    } else {
+        let t = ((e_h - elevation) / (e_h + std::f64::consts::FRAC_PI_2)).clamp(0.0, 1.0);
+        half - 1.0 - t.sqrt() * (half - 1.0)
+    }
+}
+
+/// The elevation of texel `y` of [`split_coord`]'s grid (nudged off the horizon itself).
+pub fn split_elevation(r: f64, y: u32, n: u32) -> f64 {
+    let half = n / 2;
+    let e_h = horizon_elevation(r);
+    if y >= half {
+        let s = (y - half) as f64 / (half - 1) as f64;
+        e_h + HORIZON_EPS + s * s * (std::f64::consts::FRAC_PI_2 - e_h - HORIZON_EPS)
+    } else {
+        let s = (half - 1 - y) as f64 / (half - 1) as f64;
+        e_h - HORIZON_EPS - s * s * (e_h + std::f64::consts::FRAC_PI_2 - HORIZON_EPS)
+    }
+}
+
+/// (cos zenith, cos from the sun) of a view at elevation `e` and azimuth `az` from the sun.
+pub fn direction_cosines(e: f64, az: f64, mu_s: f64) -> (f64, f64) {
+    let mu = e.sin();
+    let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+    (mu, (e.cos() * az.cos() * sin_s + mu * mu_s).clamp(-1.0, 1.0))
+}
+
+/// The local azimuth from the sun of a direction of cos zenith `mu` at cos `nu` from a sun
+/// at cos zenith `mu_s`.
+pub fn azimuth_from_sun(mu: f64, mu_s: f64, nu: f64) -> f64 {
+    let d = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).max(0.0).sqrt();
+    if d < 1e-9 { 0.0 } else { ((nu - mu * mu_s) / d).clamp(-1.0, 1.0).acos() }
 }
 
 /// The table sizes, shared with `shaders/atmosphere.wgsl`.

@@ -4,14 +4,15 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::multiple::{Grid, Multiple, azimuth_from_sun};
+use super::multiple::Multiple;
 use super::size::{AERIAL, SKY_STEPS, SKY_VIEW, TRANSMITTANCE, TRANSMITTANCE_STEPS};
-use super::{BOTTOM_RADIUS, Coefficients, TOP_RADIUS, advance, hits_ground, mie_phase, ray_length, rayleigh_phase};
+use super::{
+    BOTTOM_RADIUS, Coefficients, TOP_RADIUS, advance, azimuth_from_sun, hits_ground, mie_phase, ray_length,
+    rayleigh_phase,
+};
+pub use super::{direction_cosines, horizon_elevation, march_step, split_coord, split_elevation};
 
 const PI: f64 = std::f64::consts::PI;
-/// Below this the sky-view table's upper half starts: a ray exactly at the horizon grazes the
-/// ground, so each half keeps this far (radians) from it.
-const HORIZON_EPS: f64 = 1e-5;
 
 /// A table of RGB texels looked up as a linearly filtered, edge-clamped texture.
 #[derive(Debug, Clone)]
@@ -106,14 +107,6 @@ pub fn optical_depth_to_top(c: &Coefficients, r: f64, mu: f64, steps: u32) -> DV
     tau
 }
 
-/// Position along a march of `steps` over `len`: step `i`'s midpoint and length
-/// (quadratic spacing, as the shader's `march_step`).
-pub fn march_step(i: u32, steps: u32, len: f64) -> (f64, f64) {
-    let n = steps as f64;
-    let (a, b) = (i as f64 / n, (i + 1) as f64 / n);
-    (len * (0.5 * (a + b)).powi(2), len * (b * b - a * a))
-}
-
 /// What a march along a ray gathered.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Gathered {
@@ -165,39 +158,6 @@ impl Tables {
             optical_depth_to_top(&c, r, mu, TRANSMITTANCE_STEPS)
         });
         Tables { coefficients: c, transmittance, multiple: None }
-    }
-
-    /// The tables of the air `c`, made once a process: every renderer and test of the same
-    /// air shares them (iterating the orders takes seconds).
-    pub fn shared(c: Coefficients) -> std::sync::Arc<Tables> {
-        use std::sync::{Arc, Mutex};
-        static CACHE: Mutex<Vec<(Coefficients, Arc<Tables>)>> = Mutex::new(Vec::new());
-        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, t)) = cache.iter().find(|(k, _)| *k == c) {
-            return t.clone();
-        }
-        let t = Arc::new(Tables::new(c));
-        if cache.len() >= 4 {
-            cache.remove(0);
-        }
-        cache.push((c, t.clone()));
-        t
-    }
-
-    /// Every table of the air `c`: transmittance and every order of multiple scattering.
-    pub fn new(c: Coefficients) -> Tables {
-        Tables::transmittance_only(c).with_multiple()
-    }
-
-    /// These tables with the multiple scattering iterated over their transmittance.
-    pub fn with_multiple(self) -> Tables {
-        self.with_multiple_on(Grid::TABLE)
-    }
-
-    /// These tables with the multiple scattering iterated on `grid`.
-    pub fn with_multiple_on(mut self, grid: Grid) -> Tables {
-        self.multiple = Some(Multiple::new(&self, grid));
-        self
     }
 
     /// Transmittance to the sun from (r, mu_s): zero where the planet hides it.
@@ -302,41 +262,6 @@ fn exp3(v: DVec3) -> DVec3 {
     DVec3::new(v.x.exp(), v.y.exp(), v.z.exp())
 }
 
-/// Elevation (radians) of the horizon seen from radius `r`.
-pub fn horizon_elevation(r: f64) -> f64 {
-    let h = (r - BOTTOM_RADIUS).max(0.0);
-    -((h * (2.0 * BOTTOM_RADIUS + h)).sqrt() / BOTTOM_RADIUS).atan()
-}
-
-/// Continuous texel coordinate (0 to n − 1) of a view at `elevation` from radius `r` on a
-/// grid of `n` elevations split at the horizon: the upper half from the horizon up, the
-/// lower from it down, each squeezed toward the horizon (sqrt); a coordinate never falls
-/// between the halves, so no lookup blends sky with ground.
-pub fn split_coord(r: f64, elevation: f64, n: u32) -> f64 {
-    let half = (n / 2) as f64;
-    let e_h = horizon_elevation(r);
-    if elevation >= e_h {
-        let t = ((elevation - e_h) / (PI / 2.0 - e_h)).clamp(0.0, 1.0);
-        half + t.sqrt() * (half - 1.0)
-    } else {
-        let t = ((e_h - elevation) / (e_h + PI / 2.0)).clamp(0.0, 1.0);
-        half - 1.0 - t.sqrt() * (half - 1.0)
-    }
-}
-
-/// The elevation of texel `y` of [`split_coord`]'s grid (nudged off the horizon itself).
-pub fn split_elevation(r: f64, y: u32, n: u32) -> f64 {
-    let half = n / 2;
-    let e_h = horizon_elevation(r);
-    if y >= half {
-        let s = (y - half) as f64 / (half - 1) as f64;
-        e_h + HORIZON_EPS + s * s * (PI / 2.0 - e_h - HORIZON_EPS)
-    } else {
-        let s = (half - 1 - y) as f64 / (half - 1) as f64;
-        e_h - HORIZON_EPS - s * s * (e_h + PI / 2.0 - HORIZON_EPS)
-    }
-}
-
 /// Sky-view texture coordinates of a view at `elevation` (radians) and `azimuth` from the
 /// sun (radians, 0 to π) from radius `r` ([`split_coord`] over the elevations).
 pub fn sky_view_uv(r: f64, elevation: f64, azimuth: f64) -> (f64, f64) {
@@ -352,13 +277,6 @@ fn sky_view_direction(r: f64, mu_s: f64, x: u32, y: u32) -> (f64, f64) {
     let e = split_elevation(r, y, h);
     let az = x as f64 / (w - 1) as f64 * PI;
     direction_cosines(e, az, mu_s)
-}
-
-/// (cos zenith, cos from the sun) of a view at elevation `e` and azimuth `az` from the sun.
-pub fn direction_cosines(e: f64, az: f64, mu_s: f64) -> (f64, f64) {
-    let mu = e.sin();
-    let sin_s = (1.0 - mu_s * mu_s).max(0.0).sqrt();
-    (mu, (e.cos() * az.cos() * sin_s + mu * mu_s).clamp(-1.0, 1.0))
 }
 
 /// Aerial-perspective texture coordinates (u, v) of a view at `elevation` and `azimuth`

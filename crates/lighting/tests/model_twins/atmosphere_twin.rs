@@ -30,7 +30,10 @@ fn atmosphere_tables_match_their_cpu_twins() {
     let air = Atmosphere::default();
     let cpu = Tables::shared(air.coefficients());
     let mut tables = AtmosphereTables::new(&gpu.device);
-    for (elevation, altitude_km, reach_km) in [(25.0f32, 0.05f32, 2.0f32), (-3.0, 0.4, 6.0)] {
+    // Below the horizon the sky is light that grazed the planet through an optical depth of
+    // 15 or more, where f32 against f64 moves a few per cent: texels under 3 % of the
+    // table's brightest are held to that share of it.
+    for (elevation, altitude_km, reach_km, floor) in [(25.0f32, 0.05f32, 2.0f32, 0.01), (-3.0, 0.4, 6.0, 0.03)] {
         let (s, c) = elevation.to_radians().sin_cos();
         let to_sun = Vec3::new(0.32 * c, s, -0.95 * c);
         let key = ViewKey { air, to_sun, altitude_km, reach_km };
@@ -42,10 +45,10 @@ fn atmosphere_tables_match_their_cpu_twins() {
         let h = f64::from(altitude_km);
         let t = worst(&transmittance, &cpu.transmittance.texels, 1e-3);
         assert!(t < 0.01, "optical depth: worst {t}");
-        let s = worst(&sky, &cpu.sky_view(h, mu_s).texels, 0.01);
+        let s = worst(&sky, &cpu.sky_view(h, mu_s).texels, floor);
         assert!(s < 0.03, "sky view at sun {elevation}°: worst {s}");
         let (cs, ct) = cpu.aerial(h, mu_s, f64::from(reach_km));
-        let (a, b) = (worst(&scatter, &cs.texels, 0.01), worst(&transmit, &ct.texels, 1e-3));
+        let (a, b) = (worst(&scatter, &cs.texels, floor), worst(&transmit, &ct.texels, 1e-3));
         assert!(a < 0.03 && b < 0.01, "aerial at sun {elevation}°: in-scattering {a}, transmittance {b}");
     }
 }

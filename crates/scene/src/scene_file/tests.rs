@@ -37,6 +37,12 @@ fn errors_name_the_field() {
     let with = write(&dir, "shadows.toml", &(GOOD.to_string() + "[shadows]\ncascades = 3\nmax_distance = 400.0\n"));
     let sh = load_scene_file(&with).unwrap().shadows;
     assert_eq!((sh.cascades, sh.max_distance, sh.first_far), (Some(3), Some(400.0), None));
+    assert_eq!(s.air, super::Air::default());
+    let hazy = write(&dir, "air.toml", &(GOOD.to_string() + "[atmosphere]\nvisibility = 12.5\nground_albedo = 0.3\n"));
+    let air = load_scene_file(&hazy).unwrap().air;
+    assert_eq!((air.enabled, air.visibility_km, air.turbidity, air.ground_albedo), (true, Some(12.5), None, Some(0.3)));
+    let off = write(&dir, "off.toml", &(GOOD.to_string() + "[atmosphere]\nenabled = false\n"));
+    assert!(!load_scene_file(&off).unwrap().air.enabled);
     let cases = [
         (GOOD.replace("relief = 3.0", "relief = 3.0\nhills = 2"), "hills"),
         (GOOD.replace("size = 120.0", "size = nan"), "terrain.size"),
@@ -58,6 +64,11 @@ fn errors_name_the_field() {
         (GOOD.to_string() + "[shadows]\noverlap = 0.9\n", "shadows.overlap"),
         (GOOD.to_string() + "[shadows]\nfirst_far = 50.0\nmax_distance = 20.0\n", "shadows.max_distance"),
         (GOOD.to_string() + "[shadows]\nmap_size = 100000\n", "shadows.map_size"),
+        (GOOD.to_string() + "[atmosphere]\nvisibility = 20.0\nturbidity = 0.1\n", "atmosphere"),
+        (GOOD.to_string() + "[atmosphere]\nvisibility = 0.0\n", "atmosphere.visibility"),
+        (GOOD.to_string() + "[atmosphere]\nturbidity = -1.0\n", "atmosphere.turbidity"),
+        (GOOD.to_string() + "[atmosphere]\nground_albedo = 1.5\n", "atmosphere.ground_albedo"),
+        (GOOD.to_string() + "[atmosphere]\nhaze = 1.0\n", "haze"),
         (GOOD.to_string() + "[shadows]\nfirst_far = nan\n", "shadows.first_far"),
     ];
     for (text, field) in cases {
