@@ -127,7 +127,7 @@ impl Walk<'_> {
         let walk_sun = crate::fly::sun::WalkSun::new(a, loaded)?;
         if walk_sun.moves() {
             eprintln!(
-                "time-lapse: the sun moves every frame, so every frame draws its shadow cascades again (gpu_shadow_ms in the report)"
+                "time-lapse: the sun moves every frame, so every frame draws its shadow cascades again (gpu_shadow_ms in the report) and, with the atmosphere, remakes its sky tables (bench sky's \"new sun\" row: about 0.1 s on lavapipe)"
             );
         }
         // A frame's settings: its camera, and the sun of its index.

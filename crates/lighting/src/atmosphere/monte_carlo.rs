@@ -123,7 +123,7 @@ impl MonteCarlo {
         let multiple: Vec<f64> = (0..3usize)
             .into_par_iter()
             .map(|k| {
-                let mut rng = Rng(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ (k as u64 + 1) * 0x9E37_79B9);
+                let mut rng = Rng(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ ((k as u64 + 1) * 0x9E37_79B9));
                 let sum: f64 = (0..self.paths).map(|_| self.path(&mut rng, p, d, sun, k)).sum();
                 sum / self.paths.max(1) as f64
             })
