@@ -25,9 +25,16 @@ struct AtmosphereParams {
 @group(0) @binding(3) var ms_rayleigh: texture_3d<f32>;
 @group(0) @binding(4) var ms_mie: texture_3d<f32>;
 @group(0) @binding(10) var transmittance_out: texture_storage_2d<rgba32float, write>;
-@group(0) @binding(11) var sky_view_out: texture_storage_2d_array<rgba16float, write>;
-@group(0) @binding(12) var aerial_scatter_out: texture_storage_3d<rgba16float, write>;
-@group(0) @binding(13) var aerial_transmit_out: texture_storage_3d<rgba16float, write>;
+// The sky view and the aerial volume are written as packed half floats into buffers and
+// copied into their textures (GL binds one layer of a layered storage image only).
+@group(0) @binding(11) var<storage, read_write> sky_view_out: array<vec2<u32>>;
+@group(0) @binding(12) var<storage, read_write> aerial_scatter_out: array<vec2<u32>>;
+@group(0) @binding(13) var<storage, read_write> aerial_transmit_out: array<vec2<u32>>;
+
+// An RGB texel as RGBA half floats (alpha 1), as the copy into the texture reads it.
+fn atm_pack(c: vec3<f32>) -> vec2<u32> {
+    return vec2<u32>(pack2x16float(c.rg), pack2x16float(vec2<f32>(c.b, 1.0)));
+}
 
 const SKY_STEPS: u32 = 64u;
 const AERIAL_STEPS: u32 = 16u;
@@ -237,9 +244,11 @@ fn cs_sky_view(@builtin(global_invocation_id) id: vec3<u32>) {
     let dc = atm_direction_cosines(e, f32(id.x) / f32(ATM_SKY_VIEW.x - 1u) * ATM_PI, mu_s);
     let ray = atm_ray_length(h, dc.x);
     let g = atm_gather(h, dc.x, mu_s, dc.y, ray.x, ray.y > 0.5, SKY_STEPS);
-    textureStore(sky_view_out, id.xy, 0, vec4<f32>(g.rayleigh, 1.0));
-    textureStore(sky_view_out, id.xy, 1, vec4<f32>(g.mie, 1.0));
-    textureStore(sky_view_out, id.xy, 2, vec4<f32>(g.multiple + g.ground, 1.0));
+    let layer = ATM_SKY_VIEW.x * ATM_SKY_VIEW.y;
+    let i = id.y * ATM_SKY_VIEW.x + id.x;
+    sky_view_out[i] = atm_pack(g.rayleigh);
+    sky_view_out[layer + i] = atm_pack(g.mie);
+    sky_view_out[2u * layer + i] = atm_pack(g.multiple + g.ground);
 }
 
 @compute @workgroup_size(4, 4, 4)
@@ -255,6 +264,7 @@ fn cs_aerial(@builtin(global_invocation_id) id: vec3<u32>) {
     let d = f32(id.z) / f32(ATM_AERIAL.z - 1u) * atm.view.y;
     let g = atm_gather(h, dc.x, mu_s, dc.y, d, false, AERIAL_STEPS);
     let radiance = g.rayleigh * atm_rayleigh_phase(dc.y) + g.mie * atm_mie_phase(atm.mie_scattering.w, dc.y) + g.multiple;
-    textureStore(aerial_scatter_out, id, vec4<f32>(radiance, 1.0));
-    textureStore(aerial_transmit_out, id, vec4<f32>(g.transmittance, 1.0));
+    let i = (id.z * ATM_AERIAL.y + id.y) * ATM_AERIAL.x + id.x;
+    aerial_scatter_out[i] = atm_pack(radiance);
+    aerial_transmit_out[i] = atm_pack(g.transmittance);
 }

@@ -78,6 +78,8 @@ fn view(t: &wgpu::Texture, dim: wgpu::TextureViewDimension) -> wgpu::TextureView
 /// The tables and the passes that make them.
 pub struct AtmosphereTables {
     uniform: wgpu::Buffer,
+    /// What the sky-view and aerial passes write, copied into their textures.
+    staging: [wgpu::Buffer; 3],
     transmittance: wgpu::Texture,
     ms: [wgpu::Texture; 2],
     sky_view: wgpu::Texture,
@@ -137,6 +139,19 @@ impl AtmosphereTables {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let staging_buffer = |label: &str, dims: [u32; 3]| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: u64::from(dims[0] * dims[1] * dims[2]) * 8,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let staging = [
+            staging_buffer("sky view out", SKY_VIEW),
+            staging_buffer("aerial scatter out", AERIAL),
+            staging_buffer("aerial transmit out", AERIAL),
+        ];
         let module = shaders::ATMOSPHERE.module(device);
         let pipeline = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -151,6 +166,7 @@ impl AtmosphereTables {
         let pipelines = [pipeline("cs_transmittance"), pipeline("cs_sky_view"), pipeline("cs_aerial")];
         AtmosphereTables {
             uniform,
+            staging,
             transmittance,
             ms,
             sky_view,
@@ -204,22 +220,34 @@ impl AtmosphereTables {
             label: Some("atmosphere views"),
             timestamp_writes: None,
         });
-        let sky = self.group(device, 1, &[(11, wgpu::BindingResource::TextureView(&self.views.sky_view))]);
+        let sky = self.group(device, 1, &[(11, self.staging[0].as_entire_binding())]);
         pass.set_pipeline(&self.pipelines[1]);
         pass.set_bind_group(0, &sky, &[]);
         pass.dispatch_workgroups(SKY_VIEW[0].div_ceil(8), SKY_VIEW[1].div_ceil(8), 1);
         let aerial = self.group(
             device,
             2,
-            &[
-                (12, wgpu::BindingResource::TextureView(&self.views.aerial[0])),
-                (13, wgpu::BindingResource::TextureView(&self.views.aerial[1])),
-            ],
+            &[(12, self.staging[1].as_entire_binding()), (13, self.staging[2].as_entire_binding())],
         );
         pass.set_pipeline(&self.pipelines[2]);
         pass.set_bind_group(0, &aerial, &[]);
         pass.dispatch_workgroups(AERIAL[0].div_ceil(4), AERIAL[1].div_ceil(4), AERIAL[2].div_ceil(4));
         drop(pass);
+        for (buffer, texture) in self.staging.iter().zip([&self.sky_view, &self.aerial[0], &self.aerial[1]]) {
+            let size = texture.size();
+            enc.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(size.width * 8),
+                        rows_per_image: Some(size.height),
+                    },
+                },
+                texture.as_image_copy(),
+                size,
+            );
+        }
         self.key = Some(key);
         true
     }
