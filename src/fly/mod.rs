@@ -188,6 +188,9 @@ impl Walk<'_> {
                     st.update(frames, &mut loaded.scene.population, eye(&cam))?;
                 }
                 let s = settings(cam, i)?;
+                if walk_sun.moves() {
+                    frames.renderer().reset_exposure(gpu);
+                }
                 draw_frame_timed(gpu, frames, &loaded.scene, &s)?;
                 gpu.wait()?;
                 bar.set_message("warming up");
@@ -197,6 +200,11 @@ impl Walk<'_> {
             let _span = tracing::info_span!("frame", i).entered();
             let cam = camera(loaded, i as f32 / a.frames as f32);
             let s = settings(cam, i)?;
+            // A time-lapse's frames lie minutes to hours apart: each is exposed for itself
+            // (the smoothed exposure would carry a dark dawn into the bright morning).
+            if walk_sun.moves() {
+                frames.renderer().reset_exposure(gpu);
+            }
             let t0 = Instant::now();
             if let Some(st) = streamer.as_mut() {
                 let _s = tracing::info_span!("stream").entered();
