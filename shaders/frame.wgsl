@@ -67,6 +67,10 @@ struct Frame {
     atmosphere: vec4<f32>,
     // The season's factor on the ground cover's colours (xyz, linear; 1: its own green).
     ground_season: vec4<f32>,
+    // The wind (wind.wgsl): unit (x, z) it blows toward, mean speed, gustiness.
+    wind: vec4<f32>,
+    // Time (s), the eye's world x and z, unused.
+    wind_clock: vec4<f32>,
 };
 
 // Weight of cascade `k` (not the last) at view depth `depth`: 1 up to where its blend band
@@ -163,7 +167,8 @@ struct Material {
     organ: u32,
     // 1 where the texture repeats (its sampler wraps), 0 where it is clamped.
     repeat: u32,
-    _pad: u32,
+    // The stem's diameter at the base in model units (0: none), for the wind.
+    stem: f32,
 };
 
 struct Vertex {

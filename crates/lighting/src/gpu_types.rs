@@ -185,6 +185,12 @@ gpu_struct! {
         pub atmosphere: [f32; 4],
         /// The season's factor on the ground cover's colours (xyz, linear; w unused).
         pub ground_season: [f32; 4],
+        /// The wind: unit (x, z) it blows toward, mean speed (m/s), gustiness (see
+        /// [`crate::wind::WindState::rows`]).
+        pub wind: [f32; 4],
+        /// The wind's clock: time (s), the eye's world x and z (the gusts are fixed to the
+        /// ground, not to the camera), unused.
+        pub wind_clock: [f32; 4],
     }
 }
 
@@ -234,8 +240,9 @@ gpu_struct! {
         /// 1 where the texture repeats (its sampler wraps): the shadow pass's alpha test
         /// reads texels itself and wraps its UVs the same way; 0: clamped.
         pub repeat: u32,
-        /// Padding.
-        pub _pad: u32,
+        /// The species' stem diameter at its base in model units (0: no woody stem), which
+        /// the wind's bend is stiffened by.
+        pub stem: f32,
     }
 }
 

@@ -21,6 +21,7 @@ pub mod sky;
 mod species_gpu;
 pub mod sun_map;
 pub mod sward;
+pub mod wind;
 mod targets;
 mod terrain_gpu;
 mod textures;

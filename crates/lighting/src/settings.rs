@@ -154,6 +154,10 @@ pub struct FrameSettings {
     pub sky_scale: f32,
     /// Fixed exposure (HDR only); `None` adapts to the frame's log-average luminance.
     pub exposure: Option<f32>,
+    /// The wind that moves plants and blades (calm: nothing moves).
+    pub wind: sylva_population::Wind,
+    /// Seconds since the walk began: where the gusts and every sway are.
+    pub time: f32,
 }
 
 /// Views of single terms, for figures and debugging.
@@ -232,6 +236,8 @@ impl FrameSettings {
             view: DebugView::Lit,
             sky_scale: 0.65,
             exposure: None,
+            wind: sylva_population::Wind::CALM,
+            time: 0.0,
         }
     }
 }

@@ -37,11 +37,11 @@ macro_rules! shaders {
 
 shaders! {
     /// Lighting pass over polygons.
-    SCENE = ["model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "shadow_lookup.wgsl", "sward.wgsl", "scene.wgsl"];
+    SCENE = ["model.wgsl", "frame.wgsl", "scene_bindings.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "shadow_lookup.wgsl", "sward.wgsl", "wind.wgsl", "scene.wgsl"];
     /// Lighting and shadow passes over points and lines.
-    POINTS = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "points.wgsl", "shadow_lookup.wgsl"];
+    POINTS = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "wind.wgsl", "points.wgsl", "shadow_lookup.wgsl"];
     /// Depth pass from the sun.
-    SHADOW = ["model.wgsl", "frame.wgsl", "shadow.wgsl"];
+    SHADOW = ["model.wgsl", "frame.wgsl", "wind.wgsl", "shadow.wgsl"];
     /// Sky background.
     SKY = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "fullscreen.wgsl", "sky.wgsl"];
     /// Automatic exposure and tone mapping of the HDR frame.
@@ -51,11 +51,13 @@ shaders! {
     /// Copy of the frame into a texture of another format (a window surface).
     BLIT = ["fullscreen.wgsl", "blit.wgsl"];
     /// Choosing the frame's blades of ground vegetation (compute).
-    GRASS_SELECT = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "grass_common.wgsl", "sward.wgsl", "grass_shape.wgsl", "grass_select.wgsl", "shadow_lookup.wgsl"];
+    GRASS_SELECT = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "grass_common.wgsl", "sward.wgsl", "wind.wgsl", "grass_shape.wgsl", "grass_select.wgsl", "shadow_lookup.wgsl"];
     /// Drawing the chosen blades: strips near, lines further out.
-    GRASS = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "grass_common.wgsl", "sward.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
+    GRASS = ["model.wgsl", "frame.wgsl", "atmosphere_common.wgsl", "aerial.wgsl", "grass_common.wgsl", "sward.wgsl", "wind.wgsl", "grass_shape.wgsl", "grass.wgsl", "shadow_lookup.wgsl"];
     /// Compute harness that evaluates the model functions (used by the GPU twin test).
     MODEL_EVAL = ["model.wgsl", "frame.wgsl", "model_eval.wgsl"];
+    /// Compute harness that evaluates the wind's displacements (used by its GPU twin test).
+    WIND_EVAL = ["model.wgsl", "frame.wgsl", "wind.wgsl", "wind_eval.wgsl"];
     /// Compute harness that evaluates the pre-integrated sward (used by its GPU twin test).
     SWARD_EVAL = ["model.wgsl", "frame.wgsl", "sward.wgsl", "sward_eval.wgsl"];
     /// The atmosphere's transmittance, sky-view and aerial-perspective tables (compute).

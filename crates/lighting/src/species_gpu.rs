@@ -41,7 +41,7 @@ impl MaterialUniform {
             knee: 0.0,
             organ: two_sided as u32,
             repeat: 0,
-            _pad: 0,
+            stem: 0.0,
         }
     }
 
@@ -61,7 +61,7 @@ impl MaterialUniform {
             knee: 0.0,
             organ: 0,
             repeat: 1,
-            _pad: 0,
+            stem: 0.0,
         }
     }
 
@@ -212,6 +212,23 @@ impl Samplers {
     }
 }
 
+/// What the shaders need of a model besides its mesh: the crown base (shaping's knee) and
+/// the stem's diameter at the base (the wind's stiffness), in model units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ModelConsts {
+    pub(crate) knee: f32,
+    pub(crate) stem: f32,
+}
+
+impl ModelConsts {
+    pub(crate) fn of(model: &sylva_plants::PlantModel) -> Self {
+        ModelConsts {
+            knee: sylva_plants::anchors::crown_base(model),
+            stem: sylva_plants::anchors::base_stem_diameter(model),
+        }
+    }
+}
+
 /// A species on the GPU: its parts, optics and triangle count.
 pub(crate) struct SpeciesGpu {
     pub(crate) parts: Vec<Part>,
@@ -230,7 +247,7 @@ impl SpeciesGpu {
     ) -> Result<Self, LightingError> {
         let (model, optics) = (asset.model, asset.optics);
         let mut parts = Vec::new();
-        let knee = sylva_plants::anchors::crown_base(model);
+        let ModelConsts { knee, stem } = ModelConsts::of(model);
         for (pi, p) in model.primitives.iter().enumerate().filter(|(_, p)| !p.indices.is_empty()) {
             let mat = model.materials.get(p.material).ok_or_else(|| {
                 LightingError::Invalid(format!("{}: primitive {pi} uses missing material {}", model.name, p.material))
@@ -238,6 +255,7 @@ impl SpeciesGpu {
             let o = Optics { transmission: mat.transmission.unwrap_or(optics.transmission), ..optics };
             let uniform = MaterialUniform {
                 knee,
+                stem,
                 organ: (p.kind() != PartKind::Stem) as u32,
                 repeat: mat.repeat as u32,
                 ..MaterialUniform::plant(&o, mat.alpha_cutoff.unwrap_or(0.0), mat.double_sided)

@@ -8,7 +8,8 @@
 //! bands, each cascade's weight by depth at and around every split, and the shares they
 //! make), for one to four cascades and several overlaps, and whether a leaf of a rank is kept
 //! at a leaf share (`organ_kept`). The inputs are in `model_twins/cases.rs`, the
-//! pre-integrated sward's twin in `model_twins/sward_twin.rs`.
+//! pre-integrated sward's twin in `model_twins/sward_twin.rs`, the wind's in
+//! `model_twins/wind_twin.rs`.
 
 use cases::cases;
 use glam::{Vec3, Vec4};
@@ -27,6 +28,8 @@ mod atmosphere_twin;
 mod cases;
 #[path = "model_twins/sward_twin.rs"]
 mod sward_twin;
+#[path = "model_twins/wind_twin.rs"]
+mod wind_twin;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -131,7 +134,7 @@ fn uniforms(c: &Config, light: &FrameLight) -> (FrameUniform, MaterialUniform) {
         knee: KNEE,
         organ: 0,
         repeat: 0,
-        _pad: 0,
+        stem: 0.0,
     };
     (frame, material)
 }

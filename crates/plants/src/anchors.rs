@@ -67,6 +67,24 @@ pub fn crown_base(model: &PlantModel) -> f32 {
     if low.is_finite() { low.max(floor) } else { floor }
 }
 
+/// A model's stem diameter at its base in model units: twice the widest stem vertex's
+/// distance from the vertical axis in the lowest 3 % of the model's height (at least its
+/// lowest 0.3 units); 0 for a model without stems there (a herb). The wind's stiffness
+/// goes with its fourth power.
+pub fn base_stem_diameter(model: &PlantModel) -> f32 {
+    let Some((lo, hi)) = model.bounds() else { return 0.0 };
+    let top = lo[1] + (0.03 * (hi[1] - lo[1])).max(0.3);
+    let r = model
+        .primitives
+        .iter()
+        .filter(|p| p.kind() == PartKind::Stem)
+        .flat_map(|p| p.positions.iter())
+        .filter(|v| v[1] <= top)
+        .map(|v| (v[0] * v[0] + v[2] * v[2]).sqrt())
+        .fold(0.0f32, f32::max);
+    2.0 * r
+}
+
 /// Connected components of a triangle list (union–find over shared vertices).
 pub(crate) fn components(p: &Primitive) -> Vec<Vec<u32>> {
     let n = p.positions.len();

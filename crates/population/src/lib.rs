@@ -55,6 +55,7 @@ mod path;
 mod shape;
 mod terrain;
 mod terrain_tiles;
+mod wind;
 mod world;
 
 pub use camera::{Camera, DEFAULT_FOV_DEG, DEFAULT_NEAR, EYE_HEIGHT, Frustum, WALKER_FAR, right_up, up_hint};
@@ -76,4 +77,5 @@ pub use path::CameraPath;
 pub use shape::{SHAPE_FACTORS, Shape, Warper};
 pub use terrain::{Terrain, TerrainMesh};
 pub use terrain_tiles::{TILE_QUADS, TILE_VERTICES, TerrainTiles, TileId};
+pub use wind::{MAX_WIND_SPEED, Wind};
 pub use world::{Form, MAX_SPECIES_IDS, Population, SpeciesId, SpeciesInfo, Transform, WorldSphere};

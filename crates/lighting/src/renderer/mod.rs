@@ -13,6 +13,7 @@ use crate::cascades::CascadeConfig;
 use crate::error::LightingError;
 use crate::gpu::Gpu;
 use crate::gpu_types::{GpuInstance, GpuPoint};
+use crate::species_gpu::ModelConsts;
 use crate::instances::{InstanceChunks, PolygonInstances};
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::passes::Geometry;
@@ -127,8 +128,7 @@ impl Renderer {
             .collect::<Result<Vec<_>, _>>()?;
         let terrain = TerrainGpu::new((device, queue), &layouts, &samplers, &scene.terrain, scene.ground);
         let lit = targets.lit_format();
-        let sets: Vec<_> =
-            scene.species.iter().map(|s| (s.lod, s.optics, sylva_plants::anchors::crown_base(s.model))).collect();
+        let sets: Vec<_> = scene.species.iter().map(|s| (s.lod, s.optics, ModelConsts::of(s.model))).collect();
         let ground = scene
             .ground_cover
             .map(|g| GroundPass::new(device, &layouts, (lit, samples), (&frame, &shadow.view), &atmosphere, g.covers));

@@ -90,6 +90,7 @@ impl Renderer {
             }
             None => (settings.sun_color, self.sky_sh(settings), settings.sky_scale * sky_k, [0.0; 4]),
         };
+        let wind = crate::wind::WindState::new(settings.wind, settings.time).rows(cam.eye);
         FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: cascades[0],
@@ -129,6 +130,8 @@ impl Renderer {
             sward: self.seasoned_sward(),
             atmosphere,
             ground_season: [self.ground_season[0], self.ground_season[1], self.ground_season[2], 0.0],
+            wind: wind[0],
+            wind_clock: wind[1],
         }
     }
 

@@ -18,6 +18,7 @@ use crate::instances::InstanceChunks;
 use crate::layouts::BindLayouts;
 use crate::settings::{FrameSettings, FrameStats};
 use crate::shaders;
+use crate::species_gpu::ModelConsts;
 
 /// The point and line pipelines, sets and this frame's draws.
 pub(crate) struct PointsPass {
@@ -65,7 +66,7 @@ impl PointsPass {
         device: &wgpu::Device,
         layouts: &BindLayouts,
         target: wgpu::TextureFormat,
-        sets: &[(Option<&LodSets>, Optics, f32)],
+        sets: &[(Option<&LodSets>, Optics, ModelConsts)],
         (indexed, vertex_shaded, pixels): (bool, bool, bool),
         samples: u32,
     ) -> Self {

@@ -12,6 +12,7 @@ use sylva_population::{PointChunk, chunk_points};
 
 use crate::gpu_types::{GpuLine, GpuPoint, MaterialUniform, pack_rgb};
 use crate::settings::FrameSettings;
+use crate::species_gpu::ModelConsts;
 
 /// Most far cells kept on the GPU.
 const MAX_CELLS: usize = 4096;
@@ -99,7 +100,7 @@ impl LodSetsGpu {
     pub(crate) fn new(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        sets: &[(Option<&LodSets>, Optics, f32)],
+        sets: &[(Option<&LodSets>, Optics, ModelConsts)],
     ) -> Self {
         let dummy = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lod dummy"),
@@ -133,7 +134,7 @@ impl LodSetsGpu {
         };
         let species = sets
             .iter()
-            .map(|(s, optics, knee)| {
+            .map(|(s, optics, consts)| {
                 let Some(s) = s else {
                     return SpeciesSets { organ: None, organ_chunks: Vec::new(), stem: None, lines: None };
                 };
@@ -145,7 +146,11 @@ impl LodSetsGpu {
                 let stem: Vec<GpuPoint> =
                     s.stem_points.iter().map(|p| GpuPoint::from_sample(p, s.stem_point_size)).collect();
                 let lines: Vec<GpuLine> = s.lines.iter().map(gpu_line).collect();
-                let shaped = |organ| MaterialUniform { knee: *knee, ..MaterialUniform::lod_set(Some(optics), organ) };
+                let shaped = |organ| MaterialUniform {
+                    knee: consts.knee,
+                    stem: consts.stem,
+                    ..MaterialUniform::lod_set(Some(optics), organ)
+                };
                 let (organ_mat, plain_mat) = (shaped(true), shaped(false));
                 SpeciesSets {
                     organ: make_set(
