@@ -251,11 +251,13 @@ fn shape_warp(p: vec3<f32>, offset: vec3<f32>, knee: f32, s: vec4<f32>, organ: b
 // A vertex of a material's part under an instance's shape, in model space. A leaf the plant
 // has not (or no longer) kept collapses onto its anchor: no area, no fragments, no shadow.
 fn shaped_position(v: Vertex, inst: Instance, m: Material) -> vec3<f32> {
-    let offset = vertex_offset(v);
-    if (!organ_kept(vertex_code(v), inst.foliage.w)) {
-        return shape_warp(v.position - offset, vec3<f32>(0.0), m.knee, instance_shape(inst), m.organ != 0u);
-    }
-    return shape_warp(v.position, offset, m.knee, instance_shape(inst), m.organ != 0u);
+    if (!organ_kept(vertex_code(v), inst.foliage.w)) { return shaped_anchor(v, inst, m); }
+    return shape_warp(v.position, vertex_offset(v), m.knee, instance_shape(inst), m.organ != 0u);
+}
+
+// A vertex's anchor under the instance's shape, in model space.
+fn shaped_anchor(v: Vertex, inst: Instance, m: Material) -> vec3<f32> {
+    return shape_warp(v.position - vertex_offset(v), vec3<f32>(0.0), m.knee, instance_shape(inst), m.organ != 0u);
 }
 
 // A model normal in world space, unnormalised. For m = T·R·S the inverse transpose is

@@ -1,7 +1,7 @@
 // A blade's shape and light, shared by the choosing pass (which lights far blades once) and
 // the drawing pass (which lights near blades per vertex). Needs model.wgsl, frame.wgsl,
 // grass_common.wgsl, shadow_lookup.wgsl and the bindings `frame`, `shadow_map`,
-// `shadow_sampler` and `covers` in the same module, and sward.wgsl before it.
+// `shadow_sampler` and `covers` in the same module, and sward.wgsl and wind.wgsl before it.
 
 // A blade's geometry: its cover, its curve, its width axis.
 struct Geometry {
@@ -13,6 +13,10 @@ struct Geometry {
     width: f32,
     bend: f32,
     tint: f32,
+    // The tip's horizontal reach over the height: the blade's own bend toward its facing
+    // plus the wind's lean (blade_lean), and its length.
+    lean: vec3<f32>,
+    reach: f32,
 };
 
 fn geometry(b: Blade) -> Geometry {
@@ -27,18 +31,26 @@ fn geometry(b: Blade) -> Geometry {
     g.width = g.cover.width * (0.7 + 0.6 * s.width);
     g.bend = g.cover.bend * (0.5 + s.bend);
     g.tint = s.tint;
+    g.lean = g.facing * g.bend;
+    g.reach = g.bend;
+    if (frame.wind.z > 0.0) {
+        let w = blade_lean(wind_state(), wind_world(b.base.xz));
+        g.lean = g.lean + vec3<f32>(w.x, 0.0, w.y);
+        g.reach = length(g.lean.xz);
+    }
     return g;
 }
 
 // Point `t` (0 base, 1 tip) of the blade's curve: a parabola leaning toward its facing.
+// (The wind's lean bends the curve the same way, so the blade keeps about its length.)
 fn curve(g: Geometry, t: f32) -> vec3<f32> {
-    let up = g.height * t * (1.0 - 0.35 * g.bend * t);
-    return g.base + g.facing * (g.bend * g.height * t * t) + vec3<f32>(0.0, up, 0.0);
+    let up = g.height * t * (1.0 - 0.35 * g.reach * t);
+    return g.base + g.lean * (g.height * t * t) + vec3<f32>(0.0, up, 0.0);
 }
 
 // The curve's unit normal at `t`: across the tangent and the width axis.
 fn curve_normal(g: Geometry, t: f32) -> vec3<f32> {
-    let tangent = g.facing * (2.0 * g.bend * g.height * t) + vec3<f32>(0.0, g.height * (1.0 - 0.7 * g.bend * t), 0.0);
+    let tangent = g.lean * (2.0 * g.height * t) + vec3<f32>(0.0, g.height * (1.0 - 0.7 * g.reach * t), 0.0);
     return safe_unit(cross(g.side, tangent));
 }
 

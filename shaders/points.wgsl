@@ -178,8 +178,10 @@ fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
     let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let center = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
-    let leaf_n = safe_unit(normal_to_world(m, p.normal));
+    let placed = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
+    let moved = lod_wind(inst, placed, inst.two_sided != 0u);
+    let center = moved.xyz;
+    let leaf_n = flutter_rotate(wind_state(), safe_unit(normal_to_world(m, p.normal)), moved.w);
     var n = leaf_n;
     let to_eye = -center;
     // Points have no facing: the vertex test aligns two-sided organs toward the viewer.
@@ -190,6 +192,15 @@ fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
     let s = quad_size(p.size * scale * inst.point_scale * sqrt(facing), length(center)) * 0.5;
     let tint = organ_tint(point_code(p), inst.foliage);
     return PointFacts(center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb) * tint, s);
+}
+
+// A point or a line's end `p` (camera-relative) of a plant under the wind, anchored at
+// itself: moved (xyz) and its leaf's flutter angle (w). Far cells' merged points (a stem
+// below 0: no single plant) stay still.
+fn lod_wind(inst: LodInstance, p: vec3<f32>, organ: bool) -> vec4<f32> {
+    if (!(frame.wind.z > 0.0) || material.stem < 0.0) { return vec4<f32>(p, 0.0); }
+    let stem = material.stem * length(inst.m0.xyz) * inst.m3.w;
+    return displace(wind_state(), plant_sway(inst.m3.xyz, inst.sphere, stem), p, p, organ);
 }
 
 // Whether point `k` of the instance's set lies on a leaf the plant keeps.
@@ -226,8 +237,8 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let ln = lines[k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let a = (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
-    let b = (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
+    let a = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
+    let b = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
     let c = quad_corner(vi);
     let t = c.y * 0.5 + 0.5;
     let p = mix(a, b, t);
@@ -263,7 +274,8 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
     let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let center = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
+    let moved = lod_wind(inst, (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz, inst.two_sided != 0u);
+    let center = moved.xyz;
     // The point's leaf area in its leaf's plane: it shows the sun the area the leaf shows
     // (edge-on leaves almost none) and has the leaf's depth across it, so that it does not
     // shadow the rest of its own leaf as a sun-facing one would. Drawn as one triangle of the
@@ -271,7 +283,7 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
     // is bound by the points' vertices and setup, and a map's texels cannot tell the shape
     // of a leaf point), with no discarding fragment stage. Without a normal: facing the sun,
     // half size.
-    let n = safe_unit(normal_to_world(m, p.normal));
+    let n = flutter_rotate(wind_state(), safe_unit(normal_to_world(m, p.normal)), moved.w);
     var a = frame.light_right;
     var b = frame.light_up;
     var side = p.size * length(inst.m0.xyz) * part_scale(shape, inst.two_sided != 0u) * inst.point_scale * 0.5;
@@ -296,8 +308,8 @@ fn vs_lines_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShad
     let ln = lines[k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let a = (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
-    let b = (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
+    let a = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
+    let b = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
     let c = quad_corner(vi);
     let p = mix(a, b, c.y * 0.5 + 0.5);
     var side = safe_unit(cross(b - a, frame.to_sun));

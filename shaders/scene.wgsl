@@ -15,8 +15,11 @@ struct VsOut {
 @vertex
 fn vs_main(v: Vertex, inst: Instance) -> VsOut {
     let m = instance_matrix(inst);
-    let wp = m * vec4<f32>(shaped_position(v, inst, material), 1.0);
-    let n = safe_unit(normal_to_world(m, v.normal));
+    let placed = (m * vec4<f32>(shaped_position(v, inst, material), 1.0)).xyz;
+    let moved = polygon_wind(v, inst, material, placed);
+    let wp = vec4<f32>(moved.xyz, 1.0);
+    // A fluttering leaf turns its normal with it.
+    let n = flutter_rotate(wind_state(), safe_unit(normal_to_world(m, v.normal)), moved.w);
     let l = frame.to_sun;
     var out: VsOut;
     out.clip = frame.view_proj * wp;
@@ -106,7 +109,10 @@ fn lit(in: VsOut, front: bool, tex: vec4<f32>) -> vec4<f32> {
     if (cover > 0u) {
         let drawn = blades_drawn(length(in.rel_pos));
         if (drawn < 1.0) {
-            let sward = sward_mean(sward_cover(cover), geometric, safe_unit(-in.rel_pos), shadow, c);
+            var sc = sward_cover(cover);
+            // The sward's sheen rolls with the gusts as its blades lean.
+            if (frame.wind.z > 0.0) { sc.lean = blade_lean(wind_state(), wind_world(in.rel_pos.xz)); }
+            let sward = sward_mean(sc, geometric, safe_unit(-in.rel_pos), shadow, c);
             c = mix(sward, c, drawn);
         }
     }

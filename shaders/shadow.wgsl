@@ -14,7 +14,8 @@ struct ShadowOut {
 @vertex
 fn vs_shadow(v: Vertex, inst: Instance) -> ShadowOut {
     var out: ShadowOut;
-    out.clip = frame.light_view_proj * (instance_matrix(inst) * vec4<f32>(shaped_position(v, inst, material), 1.0));
+    let placed = (instance_matrix(inst) * vec4<f32>(shaped_position(v, inst, material), 1.0)).xyz;
+    out.clip = frame.light_view_proj * vec4<f32>(polygon_wind(v, inst, material, placed).xyz, 1.0);
     out.uv = v.uv;
     return out;
 }

@@ -35,11 +35,14 @@ struct SwardCover {
     tip: vec4<f32>,
     // Leaf area index, mean bend, unused, unused.
     shape: vec4<f32>,
+    // The wind's lean of the blades ((x, z) of the tip's added reach over the height; zero
+    // as the table gives it, set where the wind blows).
+    lean: vec2<f32>,
 };
 
 fn sward_cover(i: u32) -> SwardCover {
     let k = 3u * min(i, 15u);
-    return SwardCover(frame.sward[k], frame.sward[k + 1u], frame.sward[k + 2u]);
+    return SwardCover(frame.sward[k], frame.sward[k + 1u], frame.sward[k + 2u], vec2<f32>(0.0));
 }
 
 // Share of the sward drawn as blades `d` metres from the eye (the terrain shows the rest
@@ -81,7 +84,10 @@ fn sward_mean(c: SwardCover, up: vec3<f32>, to_eye: vec3<f32>, shadow: f32, soil
         let facing = vec3<f32>(cos(a), 0.0, sin(a));
         let side = vec3<f32>(-sin(a), 0.0, cos(a));
         // The blade's normal half way up (curve_normal at t = 0.5).
-        let tangent = facing * bend + vec3<f32>(0.0, 1.0 - 0.35 * bend, 0.0);
+        // Each yaw's blade leans by its own bend and the wind's (grass_shape.wgsl's curve).
+        let lean = facing * bend + vec3<f32>(c.lean.x, 0.0, c.lean.y);
+        let reach = select(length(lean.xz), bend, all(c.lean == vec2<f32>(0.0)));
+        let tangent = lean + vec3<f32>(0.0, 1.0 - 0.35 * reach, 0.0);
         let n = align_normal(cross(side, tangent), to_eye);
         lit += shade(grass_params(n), albedo, n, frame.to_sun, to_eye, shadow, 1.0);
     }

@@ -3,7 +3,7 @@
 // model.wgsl, frame.wgsl and sward.wgsl before it.
 
 struct SwardInput {
-    up: vec4<f32>,       // the ground's normal (xyz)
+    up: vec4<f32>,       // the ground's normal (xyz), the wind's lean along x (w)
     to_eye: vec4<f32>,   // toward the eye (xyz, unit), sun visibility (w)
     soil: vec4<f32>,     // the lit soil between the blades (xyz), cover index (w)
 };
@@ -17,6 +17,7 @@ fn eval_sward(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
     if (i >= arrayLength(&sward_inputs)) { return; }
     let x = sward_inputs[i];
-    let c = sward_cover(u32(x.soil.w));
+    var c = sward_cover(u32(x.soil.w));
+    c.lean = vec2<f32>(x.up.w, 0.0);
     sward_outputs[i] = vec4<f32>(sward_mean(c, x.up.xyz, x.to_eye.xyz, x.to_eye.w, x.soil.xyz), 0.0);
 }

@@ -168,3 +168,14 @@ fn blade_lean(w: WindState, xz: vec2<f32>) -> vec2<f32> {
     let reach = clamp(0.06 * s + ripple, 0.0, 0.9);
     return w.toward * reach;
 }
+
+// A polygon vertex under the wind: `wp` the shaped, placed vertex (camera-relative) moved
+// (xyz), and its leaf's flutter angle (w). Its anchor is placed the same way; its plant's
+// stem is the model's (`m.stem`) times the instance's scale and stem factor. A material
+// whose stem is below 0 is no plant's (the terrain) and stays still.
+fn polygon_wind(v: Vertex, inst: Instance, m: Material, wp: vec3<f32>) -> vec4<f32> {
+    if (!(frame.wind.z > 0.0) || m.stem < 0.0) { return vec4<f32>(wp, 0.0); }
+    let anchor = (instance_matrix(inst) * vec4<f32>(shaped_anchor(v, inst, m), 1.0)).xyz;
+    let stem = m.stem * length(inst.m0.xyz) * inst.m3.w;
+    return displace(wind_state(), plant_sway(inst.m3.xyz, inst.sphere, stem), wp, anchor, m.organ != 0u);
+}

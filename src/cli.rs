@@ -227,3 +227,43 @@ pub fn sun_colour(elevation_deg: f32) -> glam::Vec3 {
     let c = sky.sun_rgb(f64::from(elevation_deg)).map(|v| (v / reference * 0.93) as f32);
     glam::Vec3::from(c)
 }
+
+/// `--wind` and `--gustiness`, shared by render, fly and view.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct WindArgs {
+    /// The wind the plants and the meadow move in: `SPEED,DIRECTION`, metres a second and
+    /// the degrees from north it blows from (`6,240`: a west-south-westerly; `0,240`: calm).
+    /// Default: the scene file's `[wind]`, else calm.
+    #[arg(long, value_parser = parse_wind, allow_hyphen_values = true)]
+    pub wind: Option<(f32, f32)>,
+    /// How strongly gusts vary the wind, 0 (steady) to 1 (default: the scene's, else 0.5).
+    #[arg(long)]
+    pub gustiness: Option<f32>,
+}
+
+impl WindArgs {
+    /// The wind these flags give over the scene's own.
+    pub fn resolve(&self, scene: sylva_population::Wind) -> anyhow::Result<sylva_population::Wind> {
+        let (speed, direction) = self.wind.unwrap_or((scene.speed, scene.direction_deg));
+        let gustiness = self.gustiness.unwrap_or(scene.gustiness);
+        if !(0.0..=1.0).contains(&gustiness) {
+            anyhow::bail!("--gustiness {gustiness}: must lie in 0..1");
+        }
+        sylva_population::Wind::with_gusts(speed, direction, gustiness)
+            .ok_or_else(|| anyhow::anyhow!("--wind {speed},{direction}: out of range"))
+    }
+}
+
+/// `SPEED,DIRECTION` of `--wind`.
+fn parse_wind(s: &str) -> Result<(f32, f32), String> {
+    let (a, b) = s.split_once(',').ok_or("expected SPEED,DIRECTION (m/s, degrees from north), e.g. 6,240")?;
+    let speed: f32 = a.trim().parse().map_err(|_| format!("speed {a:?} is no number"))?;
+    let direction: f32 = b.trim().parse().map_err(|_| format!("direction {b:?} is no number"))?;
+    if !(0.0..=sylva_population::MAX_WIND_SPEED).contains(&speed) {
+        return Err(format!("speed {speed} m/s must lie in 0..{}", sylva_population::MAX_WIND_SPEED));
+    }
+    if !direction.is_finite() {
+        return Err(format!("direction {direction} must be degrees from north"));
+    }
+    Ok((speed, direction))
+}

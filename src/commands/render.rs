@@ -112,6 +112,12 @@ pub struct RenderArgs {
     /// A streamed scene's plants beyond its reach, from the far-field cache (see `fly --far`).
     #[arg(long, value_enum, default_value_t = crate::cli::Switch::On)]
     pub far: crate::cli::Switch,
+    /// The wind (`--wind`, `--gustiness`).
+    #[command(flatten)]
+    pub wind: crate::cli::WindArgs,
+    /// Seconds into the wind's motion the still is posed at (a fly's frame i is at i / fps).
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f32,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
     pub out: PathBuf,
@@ -289,6 +295,11 @@ pub(crate) fn render_one(a: &RenderArgs) -> Result<image::RgbaImage> {
     settings.falloff_override = falloff;
     settings.exposure = exposure;
     settings.view = a.view.debug_view();
+    settings.wind = a.wind.resolve(loaded.as_ref().map_or(sylva_population::Wind::CALM, |l| l.wind))?;
+    if !(a.time.is_finite() && a.time >= 0.0) {
+        bail!("--time {}: must be seconds from 0 on", a.time);
+    }
+    settings.time = a.time;
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {
         sylva_frames::draw_frame(&gpu, &mut frames, scene, &settings)?;

@@ -47,6 +47,9 @@ pub struct ViewArgs {
     /// fog; default: the scene's `[atmosphere]`, on).
     #[arg(long, value_enum)]
     pub atmosphere: Option<crate::cli::Switch>,
+    /// The wind (`--wind`, `--gustiness`).
+    #[command(flatten)]
+    pub wind: crate::cli::WindArgs,
     /// Close after this many frames (for smoke tests); 0 runs until closed.
     #[arg(long, default_value_t = 0)]
     pub frames: u64,
@@ -90,6 +93,9 @@ struct App {
     drawn: u64,
     ms: f64,
     aa: crate::cli::Aa,
+    /// The wind, and when the window opened (the wind's clock runs in real time).
+    wind: sylva_population::Wind,
+    opened: Instant,
 }
 
 /// Walking speed along the camera path (m/s).
@@ -216,6 +222,8 @@ impl App {
         s.effects = effects;
         s.view = view;
         s.atmosphere = crate::cli::atmosphere_of(&self.scene.air, self.args.atmosphere);
+        s.wind = self.wind;
+        s.time = self.opened.elapsed().as_secs_f32();
         g.frames.set_lod_settings(LodSettings { quality, enabled: lod, ..*g.frames.lod_settings() });
         if let Some(ground) = g.frames.ground_mut() {
             ground.settings.enabled = blades;
@@ -392,6 +400,7 @@ pub fn view(args: ViewArgs) -> Result<()> {
     let start = scene.path.camera(&scene.scene.terrain, 0.0, DEFAULT_FOV_DEG, 1.0);
     let sun = scene.sun;
     let args_aa = args.aa;
+    let wind = args.wind.resolve(scene.wind)?;
     let event_loop = EventLoop::new()
         .map_err(|e| anyhow!("no window system ({e}); `sylva view` needs a display, `sylva fly` runs headless"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
@@ -416,6 +425,8 @@ pub fn view(args: ViewArgs) -> Result<()> {
         drawn: 0,
         ms: 0.0,
         aa: args_aa,
+        wind,
+        opened: Instant::now(),
     };
     app.look(start.eye, start.forward());
     event_loop.run_app(&mut app).map_err(|e| anyhow!("event loop: {e}"))?;

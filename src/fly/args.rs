@@ -53,9 +53,13 @@ pub struct FlyArgs {
     /// Also encode the walk as an H.264 video (MP4) with the system's ffmpeg, while rendering.
     #[arg(long)]
     pub video: Option<PathBuf>,
-    /// Frames per second of the video.
+    /// Frames per second of the walk: frame i is at i / fps seconds (the wind's time) and
+    /// the video plays at this rate.
     #[arg(long, default_value_t = 30)]
     pub fps: u32,
+    /// The wind (`--wind`, `--gustiness`).
+    #[command(flatten)]
+    pub wind: crate::cli::WindArgs,
     /// Stream the scene's sources by cells around the walker (`auto`: past the scene's
     /// `[stream] budget`).
     #[arg(long, value_enum, default_value_t = crate::cli::StreamChoice::Auto)]

@@ -133,7 +133,8 @@ impl Walk<'_> {
                 "time-lapse: the sun moves every frame, so every frame draws its shadow cascades again (gpu_shadow_ms in the report) and, with the atmosphere, remakes its sky tables (bench sky's \"new sun\" row: about 0.1 s on lavapipe)"
             );
         }
-        // A frame's settings: its camera, and the sun of its index.
+        let wind = a.wind.resolve(loaded.wind)?;
+        // A frame's settings: its camera, the sun of its index, the wind at its time.
         let settings = |cam: sylva_population::Camera, i: usize| -> Result<FrameSettings> {
             let (to_sun, colour) = walk_sun.at(i, a.frames)?;
             let mut s = FrameSettings::daylight(cam, to_sun);
@@ -142,6 +143,8 @@ impl Walk<'_> {
             }
             s.effects = self.effects;
             s.atmosphere = crate::cli::atmosphere_of(&loaded.air, a.atmosphere);
+            s.wind = wind;
+            s.time = i as f32 / a.fps.max(1) as f32;
             Ok(s)
         };
         let far_field = frames.far_field().is_some();

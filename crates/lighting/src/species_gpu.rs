@@ -61,7 +61,8 @@ impl MaterialUniform {
             knee: 0.0,
             organ: 0,
             repeat: 1,
-            stem: 0.0,
+            // The ground does not sway (wind.wgsl's `polygon_wind`).
+            stem: -1.0,
         }
     }
 
@@ -72,6 +73,8 @@ impl MaterialUniform {
         Self {
             luminance_on: o.is_some() as u32,
             transmission: if organ { optics.transmission } else { 0.0 },
+            // Merged points of many plants do not sway (points.wgsl's `lod_wind`).
+            stem: if o.is_some() { 0.0 } else { -1.0 },
             ..Self::plant(&optics, 0.0, organ)
         }
     }

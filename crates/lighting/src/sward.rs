@@ -86,6 +86,9 @@ pub struct Sward {
     pub lai: f32,
     /// Mean bend (tip reach over height).
     pub bend: f32,
+    /// The wind's lean of the blades, (x, z) of the tip's added reach over the height
+    /// ([`crate::wind::blade_lean`]; zero in calm air).
+    pub lean: glam::Vec2,
 }
 
 impl Sward {
@@ -97,6 +100,7 @@ impl Sward {
             optics: sward_optics(c),
             lai: c.leaf_area_index(),
             bend: c.bend,
+            lean: glam::Vec2::ZERO,
         }
     }
 
@@ -137,7 +141,10 @@ pub fn sward_mean(
         let a = (k as f32 + 0.5) / SWARD_YAWS as f32 * std::f32::consts::TAU;
         let facing = Vec3::new(a.cos(), 0.0, a.sin());
         let side = Vec3::new(-a.sin(), 0.0, a.cos());
-        let tangent = facing * s.bend + Vec3::new(0.0, 1.0 - 0.35 * s.bend, 0.0);
+        // Each yaw's blade leans by its own bend and the wind's (grass_shape.wgsl's curve).
+        let lean = facing * s.bend + Vec3::new(s.lean.x, 0.0, s.lean.y);
+        let reach = if s.lean == glam::Vec2::ZERO { s.bend } else { Vec3::new(lean.x, 0.0, lean.z).length() };
+        let tangent = lean + Vec3::new(0.0, 1.0 - 0.35 * reach, 0.0);
         let n = align_normal(side.cross(tangent), to_eye);
         lit += shade(&params(n), &ShadeInput { albedo, normal: n, to_sun, to_eye, shadow, lum: 1.0 });
     }

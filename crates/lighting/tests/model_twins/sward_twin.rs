@@ -1,6 +1,6 @@
 //! The pre-integrated sward's WGSL twin (`sward_mean` with `grass_params`, through the frame
 //! uniform's cover rows) agrees with the CPU reference over covers from sparse to dense,
-//! ground normals tilted to 40°, views from overhead to grazing and from below the ground,
+//! ground normals tilted to 40°, blades leaning in the wind or not, views from overhead to grazing and from below the ground,
 //! suns high, low and below the horizon, with and without the SH sky light.
 
 use glam::Vec3;
@@ -81,12 +81,13 @@ fn wgsl_sward_matches_cpu_reference() {
         };
         let shadow = if i % 3 == 0 { 1.0 } else { rng.random_range(0.0..1.0) };
         let soil = Vec3::new(rng.random_range(0.0..0.6), rng.random_range(0.0..0.6), rng.random_range(0.0..0.4));
-        cases.push((up, to_eye, shadow, soil, i % covers.len()));
+        let lean = if i % 3 == 1 { rng.random_range(0.0..0.9) } else { 0.0 };
+        cases.push((up, to_eye, shadow, soil, i % covers.len(), lean));
     }
     let inputs: Vec<SwardInput> = cases
         .iter()
-        .map(|(up, e, s, soil, k)| {
-            SwardInput([up.extend(0.0).to_array(), e.extend(*s).to_array(), soil.extend(*k as f32).to_array()])
+        .map(|(up, e, s, soil, k, lean)| {
+            SwardInput([up.extend(*lean).to_array(), e.extend(*s).to_array(), soil.extend(*k as f32).to_array()])
         })
         .collect();
     let mut worst = 0.0f32;
@@ -108,9 +109,9 @@ fn wgsl_sward_matches_cpu_reference() {
             frame.sward[3 * k..3 * k + 3].copy_from_slice(&sward_rows(c));
         }
         let out = run(&gpu, &pipeline, &inputs, &frame);
-        for ((up, e, s, soil, k), g) in cases.iter().zip(&out) {
-            let cpu =
-                sward_mean(&Sward::of(&covers[*k]), (*up, *e, to_sun), *s, *soil, |n| grass_params(&light, effects, n));
+        for ((up, e, s, soil, k, lean), g) in cases.iter().zip(&out) {
+            let sward = Sward { lean: glam::Vec2::new(*lean, 0.0), ..Sward::of(&covers[*k]) };
+            let cpu = sward_mean(&sward, (*up, *e, to_sun), *s, *soil, |n| grass_params(&light, effects, n));
             let gpu_v = Vec3::new(g[0], g[1], g[2]);
             let err = (gpu_v - cpu).abs().max_element() / cpu.abs().max_element().max(1.0);
             assert!(err.is_finite(), "NaN at up {up}, eye {e}: GPU {gpu_v}, CPU {cpu}");

@@ -65,6 +65,8 @@ pub struct LoadedScene {
     pub shadows: Shadows,
     /// The sources streamed by cells (`None`: every plant is resident in `scene`).
     pub stream: Option<std::sync::Arc<crate::StreamSources>>,
+    /// `[wind]`: the wind its plants move in (calm without one).
+    pub wind: sylva_population::Wind,
 }
 
 /// A scene's shadow settings; `None` keeps the renderer's default.
@@ -98,6 +100,7 @@ impl LoadedScene {
             report: SceneReport::default(),
             shadows: Shadows::default(),
             stream: None,
+            wind: sylva_population::Wind::CALM,
         })
     }
 
@@ -256,7 +259,26 @@ pub fn parse_scene_at(
     scene.ground_cover = ground::ground_of(&file, (&ctx, base), &scene.frame, &path, &stands)?;
     let shadows = shadows_of(file.shadows.as_ref(), &ctx)?;
     let air = air::air_of(file.atmosphere.as_ref(), &ctx)?;
-    Ok(LoadedScene { scene, path, sun, place, air, day, cell_size, report, shadows, stream })
+    let wind = wind_of(file.wind.as_ref(), &ctx)?;
+    Ok(LoadedScene { scene, path, sun, place, air, day, cell_size, report, shadows, stream, wind })
+}
+
+/// `[wind]`, checked: each field's range named where it is out of it.
+fn wind_of(spec: Option<&schema::WindSpec>, ctx: &dyn Fn(&str) -> String) -> Result<sylva_population::Wind> {
+    use sylva_population::{MAX_WIND_SPEED, Wind};
+    let Some(w) = spec else { return Ok(Wind::CALM) };
+    if !(0.0..=MAX_WIND_SPEED).contains(&w.speed) {
+        bail!("{}: {} m/s must lie in 0..{MAX_WIND_SPEED}", ctx("wind.speed"), w.speed);
+    }
+    let direction = w.direction.unwrap_or(Wind::CALM.direction_deg);
+    if !direction.is_finite() {
+        bail!("{}: {direction} must be degrees from north", ctx("wind.direction"));
+    }
+    let gustiness = w.gustiness.unwrap_or(Wind::CALM.gustiness);
+    if !(0.0..=1.0).contains(&gustiness) {
+        bail!("{}: {gustiness} must lie in 0..1", ctx("wind.gustiness"));
+    }
+    Wind::with_gusts(w.speed, direction, gustiness).with_context(|| ctx("wind"))
 }
 
 /// `[shadows]`, each value in its range (that the cascades' blend bands fit between their

@@ -40,6 +40,17 @@ pub(super) struct SceneFile {
     pub(super) atmosphere: Option<super::air::AirSpec>,
     pub(super) time: Option<TimeSpec>,
     pub(super) season: Option<SeasonSpec>,
+    /// `[wind]`: the wind the plants and the meadow move in.
+    pub(super) wind: Option<WindSpec>,
+}
+
+/// `[wind]`: mean speed (m/s), where it blows from (degrees from north), gustiness (0..1).
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WindSpec {
+    pub(super) speed: f32,
+    pub(super) direction: Option<f32>,
+    pub(super) gustiness: Option<f32>,
 }
 
 /// `[stream]`: source plants past which the scene streams, and the cells' side.
