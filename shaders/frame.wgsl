@@ -69,7 +69,7 @@ struct Frame {
     ground_season: vec4<f32>,
     // The wind (wind.wgsl): unit (x, z) it blows toward, mean speed, gustiness.
     wind: vec4<f32>,
-    // Time (s), the eye's world x and z, unused.
+    // Time (s), the eye's world x and z, the time of the frame TAA's history holds.
     wind_clock: vec4<f32>,
 };
 
@@ -121,6 +121,17 @@ fn cascade_clip(k: u32, p: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
 fn cascade_weight(k: u32, count: u32, depth: f32, clip: vec3<f32>) -> f32 {
     if (k + 1u >= count) { return 1.0; }
     return max(cascade_depth_weight(k, depth), cascade_map_weight(clip));
+}
+
+// What the lighting pass's fragments write: the lit colour, and what the wind moved their
+// surface since the last frame, in NDC (the motion target's, with TAA; ignored without).
+struct LitOut {
+    @location(0) color: vec4<f32>,
+    @location(1) motion: vec2<f32>,
+};
+
+fn lit_out(color: vec4<f32>, motion: vec2<f32>) -> LitOut {
+    return LitOut(color, motion);
 }
 
 // What the lighting pass shows (DebugView).

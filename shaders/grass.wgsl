@@ -25,7 +25,15 @@ struct GrassOut {
     @location(0) color: vec3<f32>,
     // Strips: (offset across in pixels, true half width in pixels, 1); lines: (0, −1, alpha).
     @location(1) cover: vec3<f32>,
+    // What the wind moved the vertex since the last frame (NDC).
+    @location(2) motion: vec2<f32>,
 };
+
+// What the wind moved point `t` of blade `b` (at `now`) since the last frame.
+fn blade_motion(b: Blade, t: f32, now: vec3<f32>) -> vec2<f32> {
+    if (!wind_moves()) { return vec2<f32>(0.0); }
+    return wind_motion(now, curve(geometry_at(b, wind_then()), t));
+}
 
 @vertex
 fn vs_blade(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> GrassOut {
@@ -53,6 +61,7 @@ fn vs_blade(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) ->
     let p = c + g.side * (s * drawn);
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.color = blade_lit(g, p, curve_normal(g, t), t);
+    out.motion = blade_motion(blades[ii], t, c);
     return out;
 }
 
@@ -67,6 +76,7 @@ fn vs_line(@builtin(vertex_index) vi: u32) -> GrassOut {
     let p = curve(g, select(0.0, 1.0, top));
     var out: GrassOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
+    out.motion = blade_motion(Blade(b.base, b.shape), select(0.0, 1.0, top), p);
     let rg = unpack2x16float(b.color.x);
     let bt = unpack2x16float(b.color.y);
     let tg = unpack2x16float(b.color.z);
@@ -85,7 +95,7 @@ fn coverage(c: vec3<f32>) -> f32 {
 }
 
 @fragment
-fn fs_grass(in: GrassOut) -> @location(0) vec4<f32> {
-    if (gf.coverage == 0u) { return vec4<f32>(in.color, 1.0); }
-    return vec4<f32>(in.color, coverage(in.cover));
+fn fs_grass(in: GrassOut) -> LitOut {
+    if (gf.coverage == 0u) { return lit_out(vec4<f32>(in.color, 1.0), in.motion); }
+    return lit_out(vec4<f32>(in.color, coverage(in.cover)), in.motion);
 }

@@ -20,6 +20,11 @@ struct Geometry {
 };
 
 fn geometry(b: Blade) -> Geometry {
+    return geometry_at(b, wind_state());
+}
+
+// The blade's geometry in wind `w` (this frame's, or the last frame's for its motion).
+fn geometry_at(b: Blade, w: WindState) -> Geometry {
     let s = unpack_shape(b.shape);
     var g: Geometry;
     g.cover = covers[s.cover];
@@ -33,9 +38,9 @@ fn geometry(b: Blade) -> Geometry {
     g.tint = s.tint;
     g.lean = g.facing * g.bend;
     g.reach = g.bend;
-    if (frame.wind.z > 0.0) {
-        let w = blade_lean(wind_state(), wind_world(b.base.xz));
-        g.lean = g.lean + vec3<f32>(w.x, 0.0, w.y);
+    if (w.speed > 0.0) {
+        let l = blade_lean(w, wind_world(b.base.xz));
+        g.lean = g.lean + vec3<f32>(l.x, 0.0, l.y);
         g.reach = length(g.lean.xz);
     }
     return g;

@@ -60,6 +60,8 @@ struct LodOut {
     @location(3) center: vec3<f32>,
     @location(4) lum: f32,
     @location(5) corner: vec2<f32>,
+    // What the wind moved the point's (line's) centre since the last frame (NDC).
+    @location(6) motion: vec2<f32>,
 };
 
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
@@ -104,7 +106,7 @@ fn culled() -> LodOut {
     return out;
 }
 
-fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, inst: LodInstance, corner: vec2<f32>) -> LodOut {
+fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, inst: LodInstance, corner: vec2<f32>, motion: vec2<f32>) -> LodOut {
     let l = frame.to_sun;
     var out: LodOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
@@ -118,6 +120,7 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
         out.lum = 0.0;
     }
     out.corner = corner;
+    out.motion = motion;
     if (VERTEX_SHADED) {
         out.color = lod_lit(center, center, n, color, out.lum);
     }
@@ -172,6 +175,7 @@ struct PointFacts {
     n: vec3<f32>,
     color: vec3<f32>,
     half_size: f32,
+    motion: vec2<f32>,
 };
 
 fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
@@ -179,8 +183,9 @@ fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
     let placed = (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz;
-    let moved = lod_wind(inst, placed, inst.two_sided != 0u);
+    let moved = lod_wind(inst, placed, inst.two_sided != 0u, wind_state());
     let center = moved.xyz;
+    let motion = lod_motion(inst, placed, center, inst.two_sided != 0u);
     let leaf_n = flutter_rotate(wind_state(), safe_unit(normal_to_world(m, p.normal)), moved.w);
     var n = leaf_n;
     let to_eye = -center;
@@ -191,16 +196,22 @@ fn point_facts(k: u32, inst: LodInstance) -> PointFacts {
     let facing = facing_area(leaf_n, safe_unit(to_eye)) * FOUR_OVER_PI;
     let s = quad_size(p.size * scale * inst.point_scale * sqrt(facing), length(center)) * 0.5;
     let tint = organ_tint(point_code(p), inst.foliage);
-    return PointFacts(center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb) * tint, s);
+    return PointFacts(center, n, srgb_to_linear(unpack4x8unorm(p.color).rgb) * tint, s, motion);
 }
 
 // A point or a line's end `p` (camera-relative) of a plant under the wind, anchored at
 // itself: moved (xyz) and its leaf's flutter angle (w). Far cells' merged points (a stem
 // below 0: no single plant) stay still.
-fn lod_wind(inst: LodInstance, p: vec3<f32>, organ: bool) -> vec4<f32> {
-    if (!(frame.wind.z > 0.0) || material.stem < 0.0) { return vec4<f32>(p, 0.0); }
+fn lod_wind(inst: LodInstance, p: vec3<f32>, organ: bool, w: WindState) -> vec4<f32> {
+    if (!(w.speed > 0.0) || material.stem < 0.0) { return vec4<f32>(p, 0.0); }
     let stem = material.stem * length(inst.m0.xyz) * inst.m3.w;
-    return displace(wind_state(), plant_sway(inst.m3.xyz, inst.sphere, stem), p, p, organ);
+    return displace(w, plant_sway(inst.m3.xyz, inst.sphere, stem), p, p, organ);
+}
+
+// What the wind moved point or line end `p` (placed, before the wind) since the last frame.
+fn lod_motion(inst: LodInstance, p: vec3<f32>, now: vec3<f32>, organ: bool) -> vec2<f32> {
+    if (!wind_moves()) { return vec2<f32>(0.0); }
+    return wind_motion(now, lod_wind(inst, p, organ, wind_then()).xyz);
 }
 
 // Whether point `k` of the instance's set lies on a leaf the plant keeps.
@@ -215,7 +226,7 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let f = point_facts(k, inst);
     let c = quad_corner(vi);
     let world = f.center + (frame.cam_right * c.x + frame.cam_up * c.y) * f.half_size;
-    return finish(world, f.center, f.n, f.color, inst, c);
+    return finish(world, f.center, f.n, f.color, inst, c, f.motion);
 }
 
 // A point whose disc would take the least size (`quad_size`: 1.2 pixels) as one pixel: a
@@ -227,7 +238,7 @@ fn vs_points(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
 fn vs_points_pixel(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     if (vi >= inst.prefix || !point_kept(vi, inst)) { return culled(); }
     let f = point_facts(vi, inst);
-    return finish(f.center, f.center, f.n, f.color, inst, vec2<f32>(0.0));
+    return finish(f.center, f.center, f.n, f.color, inst, vec2<f32>(0.0), f.motion);
 }
 
 @vertex
@@ -237,8 +248,10 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let ln = lines[k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let a = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
-    let b = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
+    let pa = (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
+    let pb = (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz;
+    let a = lod_wind(inst, pa, false, wind_state()).xyz;
+    let b = lod_wind(inst, pb, false, wind_state()).xyz;
     let c = quad_corner(vi);
     let t = c.y * 0.5 + 0.5;
     let p = mix(a, b, t);
@@ -250,15 +263,16 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
     let world = p + side * (c.x * w);
     // A tube seen from the side: its normal points at the viewer, bent by the side offset.
     let n = safe_unit(to_eye - axis * dot(to_eye, axis) + side * (c.x * 0.7));
-    return finish(world, p, n, srgb_to_linear(unpack4x8unorm(ln.color).rgb), inst, vec2<f32>(0.0, c.y));
+    let motion = lod_motion(inst, mix(pa, pb, t), p, false);
+    return finish(world, p, n, srgb_to_linear(unpack4x8unorm(ln.color).rgb), inst, vec2<f32>(0.0, c.y), motion);
 }
 
 @fragment
-fn fs_lod(in: LodOut) -> @location(0) vec4<f32> {
+fn fs_lod(in: LodOut) -> LitOut {
     // Round points: leaves are not square.
     if (dot(in.corner, in.corner) > 1.0) { discard; }
-    if (VERTEX_SHADED) { return vec4<f32>(in.color, 1.0); }
-    return vec4<f32>(lod_lit(in.rel_pos, in.center, in.normal, in.color, in.lum), 1.0);
+    if (VERTEX_SHADED) { return lit_out(vec4<f32>(in.color, 1.0), in.motion); }
+    return lit_out(vec4<f32>(lod_lit(in.rel_pos, in.center, in.normal, in.color, in.lum), 1.0), in.motion);
 }
 
 // Shadow pass: the same quads facing the sun.
@@ -274,7 +288,7 @@ fn vs_points_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodSha
     let p = points[inst.first + k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let moved = lod_wind(inst, (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz, inst.two_sided != 0u);
+    let moved = lod_wind(inst, (m * vec4<f32>(shape_warp(p.position, vec3<f32>(0.0), material.knee, shape, inst.two_sided != 0u), 1.0)).xyz, inst.two_sided != 0u, wind_state());
     let center = moved.xyz;
     // The point's leaf area in its leaf's plane: it shows the sun the area the leaf shows
     // (edge-on leaves almost none) and has the leaf's depth across it, so that it does not
@@ -308,8 +322,8 @@ fn vs_lines_shadow(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodShad
     let ln = lines[k];
     let m = columns_matrix(inst.m0, inst.m1, inst.m2, inst.m3);
     let shape = vec4<f32>(inst.m0.w, inst.m1.w, inst.m2.w, inst.m3.w);
-    let a = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
-    let b = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false).xyz;
+    let a = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.a, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false, wind_state()).xyz;
+    let b = lod_wind(inst, (m * vec4<f32>(shape_warp(ln.b, vec3<f32>(0.0), material.knee, shape, false), 1.0)).xyz, false, wind_state()).xyz;
     let c = quad_corner(vi);
     let p = mix(a, b, c.y * 0.5 + 0.5);
     var side = safe_unit(cross(b - a, frame.to_sun));

@@ -10,13 +10,16 @@ struct VsOut {
     @location(4) lum: f32,
     // The plant's factor on this organ's colour (its leaves' season).
     @location(5) @interpolate(flat) tint: vec3<f32>,
+    // What the wind moved the vertex since the last frame (NDC).
+    @location(6) motion: vec2<f32>,
 };
 
-@vertex
-fn vs_main(v: Vertex, inst: Instance) -> VsOut {
+// The vertex placed, shaped and moved by the wind; with `motion`, also what the wind moved it
+// since the last frame (the depth pre-pass needs none; @invariant keeps their depths equal).
+fn place_vertex(v: Vertex, inst: Instance, motion: bool) -> VsOut {
     let m = instance_matrix(inst);
     let placed = (m * vec4<f32>(shaped_position(v, inst, material), 1.0)).xyz;
-    let moved = polygon_wind(v, inst, material, placed);
+    let moved = polygon_wind(v, inst, material, placed, wind_state());
     let wp = vec4<f32>(moved.xyz, 1.0);
     // A fluttering leaf turns its normal with it.
     let n = flutter_rotate(wind_state(), safe_unit(normal_to_world(m, v.normal)), moved.w);
@@ -33,14 +36,29 @@ fn vs_main(v: Vertex, inst: Instance) -> VsOut {
         out.lum = 0.0;
     }
     out.tint = organ_tint(vertex_code(v), inst.foliage);
+    out.motion = vec2<f32>(0.0);
+    if (motion && wind_moves()) {
+        out.motion = wind_motion(moved.xyz, polygon_wind(v, inst, material, placed, wind_then()).xyz);
+    }
     return out;
 }
 
+@vertex
+fn vs_main(v: Vertex, inst: Instance) -> VsOut {
+    return place_vertex(v, inst, true);
+}
+
+// The depth pre-pass's: the same placing, without the motion.
+@vertex
+fn vs_depth(v: Vertex, inst: Instance) -> VsOut {
+    return place_vertex(v, inst, false);
+}
+
 @fragment
-fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> LitOut {
     let tex = textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias);
     if (tex.a < material.alpha_cutoff) { discard; }
-    return lit(in, front, tex);
+    return lit_out(lit(in, front, tex), in.motion);
 }
 
 // MSAA with alpha-to-coverage: the outline's alpha, sharpened to about one pixel's width
@@ -60,8 +78,8 @@ fn fs_main_a2c(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) ve
 // After a depth pre-pass: only the nearest fragment passes the Equal depth test, so there is
 // nothing to discard (and without discard the rasteriser tests depth before shading).
 @fragment
-fn fs_main_prepassed(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    return lit(in, front, textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias));
+fn fs_main_prepassed(in: VsOut, @builtin(front_facing) front: bool) -> LitOut {
+    return lit_out(lit(in, front, textureSampleBias(base_texture, base_sampler, in.uv, frame.mip_bias)), in.motion);
 }
 
 // Depth pre-pass of alpha-masked parts: the same outline test as fs_main.

@@ -15,7 +15,7 @@ struct ShadowOut {
 fn vs_shadow(v: Vertex, inst: Instance) -> ShadowOut {
     var out: ShadowOut;
     let placed = (instance_matrix(inst) * vec4<f32>(shaped_position(v, inst, material), 1.0)).xyz;
-    out.clip = frame.light_view_proj * vec4<f32>(polygon_wind(v, inst, material, placed).xyz, 1.0);
+    out.clip = frame.light_view_proj * vec4<f32>(polygon_wind(v, inst, material, placed, wind_state()).xyz, 1.0);
     out.uv = v.uv;
     return out;
 }

@@ -5,7 +5,7 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 
 @fragment
-fn fs_sky(in: FullscreenOut) -> @location(0) vec4<f32> {
+fn fs_sky(in: FullscreenOut) -> LitOut {
     let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
     let dir = safe_unit(far.xyz / far.w);
     let l = frame.to_sun;
@@ -14,7 +14,7 @@ fn fs_sky(in: FullscreenOut) -> @location(0) vec4<f32> {
         // The disc: the sun's transmitted colour (the table holds the aureole around it).
         var c = atm_sky_radiance(dir);
         if (dir.y >= atm_horizon(frame.atmosphere.y)) { c += frame.sun_color * (pow(cs, 600.0) * 2.0); }
-        return vec4<f32>(c, 1.0);
+        return lit_out(vec4<f32>(c, 1.0), vec2<f32>(0.0));
     }
     let up = max(dir.y, 0.0);
     var c = mix(frame.sky_horizon, frame.sky_zenith, pow(up, 0.6));
@@ -23,5 +23,5 @@ fn fs_sky(in: FullscreenOut) -> @location(0) vec4<f32> {
     if (l.y > -0.05) {
         c += frame.sun_color * (pow(cs, 600.0) * 2.0 + pow(cs, 12.0) * 0.12);
     }
-    return vec4<f32>(c, 1.0);
+    return lit_out(vec4<f32>(c, 1.0), vec2<f32>(0.0));
 }

@@ -1,6 +1,6 @@
 // Temporal anti-aliasing. Each frame is drawn with a sub-pixel jitter of the projection; a
-// pixel's history is found in the previous frame by its depth (plants and ground are static,
-// only the camera moves), limited to the colour range of the current 3×3 neighbourhood (so
+// pixel's history is found in the previous frame by its depth (the camera's motion) and the
+// motion target (what the wind moved its surface), limited to the colour range of the current 3×3 neighbourhood (so
 // that what was uncovered or changed does not ghost), and blended with the new sample.
 // Colours are blended as YCoCg of c / (1 + luma): a bright sample weighs no more than a dim
 // one, which keeps sun glints on leaves from flickering. Needs fullscreen.wgsl before it.
@@ -27,6 +27,8 @@ struct TaaUniform {
 @group(0) @binding(2) var taa_history: texture_2d<f32>;
 @group(0) @binding(3) var taa_linear: sampler;
 @group(0) @binding(4) var<uniform> taa: TaaUniform;
+// What the wind moved each pixel's surface since the last frame (NDC, RG).
+@group(0) @binding(5) var taa_motion: texture_2d<f32>;
 
 struct TaaOut {
     // The anti-aliased frame (the lit target).
@@ -82,6 +84,7 @@ fn fs_taa(in: FullscreenOut) -> TaaOut {
     var m2 = vec3<f32>(0.0);
     var here = vec3<f32>(0.0);
     var depth = 1.0;
+    var nearest = p;
     for (var dy = -1; dy <= 1; dy++) {
         for (var dx = -1; dx <= 1; dx++) {
             let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), dims - 1);
@@ -92,7 +95,11 @@ fn fs_taa(in: FullscreenOut) -> TaaOut {
                 here = c;
             }
             // The nearest depth around: a thin twig's pixel follows the twig, not the sky.
-            depth = min(depth, textureLoad(taa_depth, q, 0).r);
+            let d = textureLoad(taa_depth, q, 0).r;
+            if (d < depth) {
+                depth = d;
+                nearest = q;
+            }
         }
     }
     let mean = m1 / 9.0;
@@ -105,7 +112,8 @@ fn fs_taa(in: FullscreenOut) -> TaaOut {
     let then = pos + taa.eye_delta;
     let prev = taa.prev_view_proj * vec4<f32>(then, 1.0);
     if (taa.alpha < 1.0 && prev.w > 0.0) {
-        let ndc = prev.xy / prev.w;
+        // The camera's motion from depth, then the wind's own (of the nearest surface).
+        let ndc = prev.xy / prev.w - textureLoad(taa_motion, nearest, 0).xy;
         let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
         if (all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0))) {
             // Where the history saw a surface at another distance than this pixel's was

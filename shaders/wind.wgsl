@@ -27,6 +27,27 @@ fn wind_state() -> WindState {
     return WindState(frame.wind.xy, frame.wind.z, frame.wind.w, frame.wind_clock.x);
 }
 
+// The wind as it was at the last frame (wind_clock.w; the frame's own time where no motion
+// is wanted).
+fn wind_then() -> WindState {
+    return WindState(frame.wind.xy, frame.wind.z, frame.wind.w, frame.wind_clock.w);
+}
+
+// Whether this frame's vertices need their motion: a wind blows and time has passed since
+// the last frame that is kept (TAA's history).
+fn wind_moves() -> bool {
+    return frame.wind.z > 0.0 && frame.wind_clock.w != frame.wind_clock.x;
+}
+
+// The motion in NDC of a vertex the wind has at `now` and had at `then` (camera-relative),
+// both through this frame's camera: its jitter cancels.
+fn wind_motion(now: vec3<f32>, then: vec3<f32>) -> vec2<f32> {
+    let a = frame.view_proj * vec4<f32>(now, 1.0);
+    let b = frame.view_proj * vec4<f32>(then, 1.0);
+    if (!(a.w > 1e-6) || !(b.w > 1e-6)) { return vec2<f32>(0.0); }
+    return a.xy / a.w - b.xy / b.w;
+}
+
 // Camera-relative (x, z) → world (x, z).
 fn wind_world(rel_xz: vec2<f32>) -> vec2<f32> {
     return rel_xz + frame.wind_clock.yz;
@@ -173,9 +194,9 @@ fn blade_lean(w: WindState, xz: vec2<f32>) -> vec2<f32> {
 // (xyz), and its leaf's flutter angle (w). Its anchor is placed the same way; its plant's
 // stem is the model's (`m.stem`) times the instance's scale and stem factor. A material
 // whose stem is below 0 is no plant's (the terrain) and stays still.
-fn polygon_wind(v: Vertex, inst: Instance, m: Material, wp: vec3<f32>) -> vec4<f32> {
-    if (!(frame.wind.z > 0.0) || m.stem < 0.0) { return vec4<f32>(wp, 0.0); }
+fn polygon_wind(v: Vertex, inst: Instance, m: Material, wp: vec3<f32>, w: WindState) -> vec4<f32> {
+    if (!(w.speed > 0.0) || m.stem < 0.0) { return vec4<f32>(wp, 0.0); }
     let anchor = (instance_matrix(inst) * vec4<f32>(shaped_anchor(v, inst, m), 1.0)).xyz;
     let stem = m.stem * length(inst.m0.xyz) * inst.m3.w;
-    return displace(wind_state(), plant_sway(inst.m3.xyz, inst.sphere, stem), wp, anchor, m.organ != 0u);
+    return displace(w, plant_sway(inst.m3.xyz, inst.sphere, stem), wp, anchor, m.organ != 0u);
 }

@@ -194,6 +194,9 @@ enum BenchCommand {
     Stream(sylva::bench::stream::StreamArgs),
     /// A walk rendered whole and as shards run back to back: wall time and FLIP per warm-up.
     Farm(sylva::bench::farm::FarmArgs),
+    /// Wind: the walk in calm air and in a wind, interleaved: frame time, cascades drawn a
+    /// frame, TAA's FLIP against a truth of the same instant.
+    Wind(sylva::bench::wind::WindBenchArgs),
     /// Shade maps: the park's summer day timed, and its hours against the truths (open ground, the terrain's ray march, light traced through the crowns).
     Shade(sylva::bench::shade::ShadeBenchArgs),
     /// The physical atmosphere against the analytic sky along the walk, what a new sun
@@ -308,6 +311,7 @@ fn run(cli: Cli) -> Result<()> {
             BenchCommand::Farm(a) => sylva::bench::farm::farm(&a),
             BenchCommand::Shade(a) => sylva::bench::shade::shade(&a),
             BenchCommand::Sky(a) => sylva::bench::sky::sky(&a),
+            BenchCommand::Wind(a) => sylva::bench::wind::wind(&a),
         },
         Command::Sun(a) => sylva::commands::sun::sun(&a),
         Command::Shade(a) => sylva::commands::shade::shade(&a),

@@ -21,6 +21,7 @@ pub mod sky;
 mod sky_tables;
 pub mod stream;
 pub mod stream_landscape;
+pub mod wind;
 
 use std::path::Path;
 use std::time::Instant;

@@ -189,7 +189,8 @@ gpu_struct! {
         /// [`crate::wind::WindState::rows`]).
         pub wind: [f32; 4],
         /// The wind's clock: time (s), the eye's world x and z (the gusts are fixed to the
-        /// ground, not to the camera), unused.
+        /// ground, not to the camera), the time of the frame TAA's history holds (the
+        /// wind's motion is taken from it; the frame's own time: none).
         pub wind_clock: [f32; 4],
     }
 }

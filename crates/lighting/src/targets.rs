@@ -12,6 +12,31 @@ pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// Depth format of the frame and the shadow map.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// Format of the motion target: the NDC motion of each pixel's surface since the last frame
+/// that the wind made (TAA only; the camera's is found from depth).
+pub const MOTION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
+
+/// What the lighting pass's pipelines draw into: the lit colour's format and samples, and
+/// whether the motion target follows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct LitTarget {
+    pub(crate) format: wgpu::TextureFormat,
+    pub(crate) samples: u32,
+    pub(crate) motion: bool,
+}
+
+impl LitTarget {
+    /// A pipeline's colour targets: the lit colour as `colour` says, then the motion target
+    /// (unblended: the nearest or, among blended blades, the last fragment's).
+    pub(crate) fn targets(&self, colour: wgpu::ColorTargetState) -> Vec<Option<wgpu::ColorTargetState>> {
+        let mut t = vec![Some(colour)];
+        if self.motion {
+            t.push(Some(MOTION_FORMAT.into()));
+        }
+        t
+    }
+}
+
 /// The frame's textures at one size.
 pub(crate) struct FrameTargets {
     pub(crate) color: wgpu::Texture,
@@ -23,8 +48,9 @@ pub(crate) struct FrameTargets {
     /// draws into, resolved into [`FrameTargets::lit_view`].
     ms: Option<(wgpu::TextureView, wgpu::TextureView)>,
     /// With TAA: the jittered frame the lighting pass draws (lit format), resolved into
-    /// [`FrameTargets::lit_view`] by the TAA pass.
-    taa: Option<wgpu::TextureView>,
+    /// [`FrameTargets::lit_view`] by the TAA pass, and the motion target beside it (what the
+    /// wind moved each pixel's surface since the last frame, in NDC).
+    taa: Option<(wgpu::TextureView, wgpu::TextureView)>,
     samples: u32,
 }
 
@@ -96,8 +122,10 @@ impl FrameTargets {
             let (_, d) = texture_ms(device, "depth (multisampled)", size, DEPTH_FORMAT, U::RENDER_ATTACHMENT, samples);
             (c, d)
         });
-        let taa = (taa && samples <= 1)
-            .then(|| texture(device, "jittered frame", size, lit, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING).1);
+        let taa = (taa && samples <= 1).then(|| {
+            let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING;
+            (texture(device, "jittered frame", size, lit, usage).1, texture(device, "motion", size, MOTION_FORMAT, usage).1)
+        });
         Ok(Self { color, color_view, depth_view, hdr, ms, taa, samples: samples.max(1) })
     }
 
@@ -110,14 +138,49 @@ impl FrameTargets {
     pub(crate) fn pass_color_view(&self) -> &wgpu::TextureView {
         match (&self.ms, &self.taa) {
             (Some((c, _)), _) => c,
-            (None, Some(t)) => t,
+            (None, Some((t, _))) => t,
             (None, None) => self.lit_view(),
         }
     }
 
     /// The jittered frame the TAA pass resolves (TAA only).
     pub(crate) fn taa_input(&self) -> Option<&wgpu::TextureView> {
-        self.taa.as_ref()
+        self.taa.as_ref().map(|(t, _)| t)
+    }
+
+    /// The wind's motion target (TAA only).
+    pub(crate) fn motion_view(&self) -> Option<&wgpu::TextureView> {
+        self.taa.as_ref().map(|(_, m)| m)
+    }
+
+    /// What the lighting pass's pipelines draw into.
+    pub(crate) fn lit_target(&self) -> LitTarget {
+        LitTarget { format: self.lit_format(), samples: self.samples, motion: self.taa.is_some() }
+    }
+
+    /// The colour attachments of a pass in the lighting pass's targets: the lit colour
+    /// (loaded or cleared to black) and, with TAA, the motion target (cleared to no motion
+    /// with the colour).
+    pub(crate) fn pass_attachments(&self, clear: bool) -> Vec<Option<wgpu::RenderPassColorAttachment<'_>>> {
+        let ops = |c| wgpu::Operations {
+            load: if clear { wgpu::LoadOp::Clear(c) } else { wgpu::LoadOp::Load },
+            store: wgpu::StoreOp::Store,
+        };
+        let mut out = vec![Some(wgpu::RenderPassColorAttachment {
+            view: self.pass_color_view(),
+            depth_slice: None,
+            resolve_target: self.resolve_view(),
+            ops: ops(wgpu::Color::BLACK),
+        })];
+        if let Some(m) = self.motion_view() {
+            out.push(Some(wgpu::RenderPassColorAttachment {
+                view: m,
+                depth_slice: None,
+                resolve_target: None,
+                ops: ops(wgpu::Color::TRANSPARENT),
+            }));
+        }
+        out
     }
 
     /// Where the lighting pass resolves to (MSAA only).

@@ -67,9 +67,10 @@ impl WindState {
     }
 
     /// The frame uniform's rows: (toward x, toward z, speed, gustiness) and (time, eye x,
-    /// eye z, 0).
+    /// eye z, the last frame's time: here the same, no motion; the renderer sets it under
+    /// TAA).
     pub fn rows(&self, eye: Vec3) -> [[f32; 4]; 2] {
-        [[self.toward.x, self.toward.y, self.speed, self.gustiness], [self.time, eye.x, eye.z, 0.0]]
+        [[self.toward.x, self.toward.y, self.speed, self.gustiness], [self.time, eye.x, eye.z, self.time]]
     }
 }
 
@@ -231,6 +232,26 @@ pub fn displace(w: &WindState, plant: &PlantSway, p: Vec3, a: Vec3, organ: bool)
     (moved + flutter_rotate(w, o, angle) - o, angle)
 }
 
+/// How fast (m/s) the wind moves a slender tree's top at most (a 12 m birch of 15 cm stem,
+/// the most mobile of the built-in trees): its sway about its lean in the strongest gust,
+/// the change of that lean as gusts pass, a branch's sway at the crown's edge and a leaf's
+/// flutter. A cached shadow map is kept
+/// while this times its age is under its texel (0 in calm air: kept as long as the sun).
+pub fn sway_speed(wind: &Wind) -> f32 {
+    if wind.is_calm() {
+        return 0.0;
+    }
+    let birch = PlantSway { base: Vec3::ZERO, world: Vec2::ZERO, height: 12.0, stem: 0.15, crown: 5.4 };
+    let (u, g) = (wind.speed, 0.9 * 1.25 * wind.gustiness);
+    let (high, low) = (u * (1.0 + g), u * (1.0 - g).max(0.0));
+    let sway = lean(&birch, high) * 0.25 * TAU * frequency(&birch);
+    let gusts = (lean(&birch, high) - lean(&birch, low)) * u / GUST_CELL;
+    let r = 0.5 * birch.crown;
+    let branches = (0.015 * r * (high * high / 36.0)).min(0.08 * r) * TAU * (2.5 * frequency(&birch)).min(3.0);
+    let flutter = 0.05 * (0.06 * high).min(0.5) * TAU * FLUTTER_HZ;
+    sway + gusts + branches + flutter
+}
+
 /// A blade's lean under the wind at its base's world (x, z): (x, z) of the tip's added
 /// reach over the blade's height, toward the wind, with a ripple of its own.
 pub fn blade_lean(w: &WindState, xz: Vec2) -> Vec2 {
@@ -321,6 +342,24 @@ mod tests {
         let (moved_anchor, _) = displace(&w, &t, a, a, true);
         assert!(angle.abs() > 0.0);
         assert!(((moved_leaf - moved_anchor).length() - (p - a).length()).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_sway_speed_grows_with_the_wind() {
+        assert_eq!(sway_speed(&Wind::CALM), 0.0);
+        let (breeze, gale) = (sway_speed(&Wind::new(3.0, 0.0).unwrap()), sway_speed(&Wind::new(15.0, 0.0).unwrap()));
+        assert!(0.05 < breeze && breeze < gale && gale < 5.0, "{breeze} {gale}");
+        // The top's measured speed stays under it.
+        let w = Wind::new(6.0, 240.0).unwrap();
+        let birch = PlantSway { base: Vec3::ZERO, world: Vec2::new(40.0, 9.0), height: 12.0, stem: 0.15, crown: 5.4 };
+        let top = Vec3::new(0.0, 12.0, 0.0);
+        let dt = 1.0 / 30.0;
+        let mut fastest = 0.0f32;
+        for i in 0..900 {
+            let at = |t: f32| displace(&WindState::new(w, t), &birch, top, top, false).0;
+            fastest = fastest.max((at((i + 1) as f32 * dt) - at(i as f32 * dt)).length() / dt);
+        }
+        assert!(fastest < sway_speed(&w), "{fastest} m/s against {}", sway_speed(&w));
     }
 
     #[test]

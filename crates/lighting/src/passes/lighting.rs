@@ -8,7 +8,7 @@ use crate::instances::TERRAIN;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
-use crate::targets::FrameTargets;
+use crate::targets::{FrameTargets, LitTarget};
 
 /// The polygon pipelines of the lighting pass.
 pub(crate) struct LightingPass {
@@ -24,13 +24,13 @@ impl LightingPass {
     pub(crate) fn new(
         device: &wgpu::Device,
         layouts: &BindLayouts,
-        target: wgpu::TextureFormat,
+        lit: LitTarget,
         prepassed: bool,
-        samples: u32,
     ) -> Self {
+        let (target, samples) = (lit.format, lit.samples);
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));
-        let targets = [Some(target.into())];
+        let targets = lit.targets(target.into());
         // Alpha-to-coverage writes the outline's alpha as coverage; the target keeps the
         // clear's opaque alpha.
         let a2c_targets =
@@ -79,12 +79,7 @@ impl LightingPass {
     ) {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("lighting"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: targets.pass_color_view(),
-                depth_slice: None,
-                resolve_target: targets.resolve_view(),
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-            })],
+            color_attachments: &targets.pass_attachments(true),
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: targets.pass_depth_view(),
                 depth_ops: Some(wgpu::Operations {

@@ -6,6 +6,7 @@ use super::depth_state;
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
+use crate::targets::LitTarget;
 
 /// The sky pipeline.
 pub(crate) struct SkyPass {
@@ -13,7 +14,8 @@ pub(crate) struct SkyPass {
 }
 
 impl SkyPass {
-    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, target: wgpu::TextureFormat, samples: u32) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, lit: LitTarget) -> Self {
+        let targets = lit.targets(lit.format.into());
         let module = shaders::SKY.module(device);
         let layout = layouts.pipeline(device, "sky", true, None);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -27,12 +29,12 @@ impl SkyPass {
             },
             primitive: Default::default(),
             depth_stencil: Some(depth_state(false, wgpu::CompareFunction::Always, Default::default())),
-            multisample: super::multisample(samples, false),
+            multisample: super::multisample(lit.samples, false),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_sky"),
                 compilation_options: Default::default(),
-                targets: &[Some(target.into())],
+                targets: &targets,
             }),
             multiview_mask: None,
             cache: None,

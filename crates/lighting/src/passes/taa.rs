@@ -109,6 +109,8 @@ pub(crate) struct TaaPass {
     jitter_index: u32,
     /// The previous frame's camera-relative view-projection and eye.
     prev: Option<(DMat4, DVec3)>,
+    /// The previous frame's time (the wind's clock): the wind's motion is taken from it.
+    prev_time: Option<f32>,
 }
 
 fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
@@ -133,6 +135,7 @@ impl TaaPass {
                 texture_entry(1, wgpu::TextureSampleType::Float { filterable: false }),
                 texture_entry(2, wgpu::TextureSampleType::Float { filterable: true }),
                 entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                texture_entry(5, wgpu::TextureSampleType::Float { filterable: false }),
                 entry(
                     4,
                     wgpu::BindingType::Buffer {
@@ -163,7 +166,19 @@ impl TaaPass {
             ..Default::default()
         });
         let (history, binds) = Self::history(device, &layout, targets, &uniform, &sampler);
-        Self { pipeline, layout, uniform, sampler, history, binds, last: 0, frames: 0, jitter_index: 0, prev: None }
+        Self {
+            pipeline,
+            layout,
+            uniform,
+            sampler,
+            history,
+            binds,
+            last: 0,
+            frames: 0,
+            jitter_index: 0,
+            prev: None,
+            prev_time: None,
+        }
     }
 
     fn history(
@@ -203,6 +218,10 @@ impl TaaPass {
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(read) },
                     wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
                     wgpu::BindGroupEntry { binding: 4, resource: uniform.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: wgpu::BindingResource::TextureView(targets.motion_view().expect("targets made with TAA")),
+                    },
                 ],
             })
         };
@@ -218,7 +237,7 @@ impl TaaPass {
 
     /// Forgets the history: the next frame is shown as drawn (a cut, or a new scene).
     pub(crate) fn reset(&mut self) {
-        (self.frames, self.jitter_index, self.prev) = (0, 0, None);
+        (self.frames, self.jitter_index, self.prev, self.prev_time) = (0, 0, None, None);
     }
 
     /// Sets the jitter of the next frame to the cycle's offset `index` (modulo the cycle);
@@ -239,13 +258,18 @@ impl TaaPass {
         Vec2::new(2.0 * px.x / width as f32, -2.0 * px.y / height as f32)
     }
 
-    /// Records the resolve of the frame just drawn with `camera` into `output`.
+    /// The time of the frame the history holds (`None` before the first, or after a reset).
+    pub(crate) fn prev_time(&self) -> Option<f32> {
+        self.prev_time
+    }
+
+    /// Records the resolve of the frame just drawn with `camera` at `time` into `output`.
     pub(crate) fn record(
         &mut self,
         queue: &wgpu::Queue,
         enc: &mut wgpu::CommandEncoder,
         output: &wgpu::TextureView,
-        camera: &Camera,
+        (camera, time): (&Camera, f32),
     ) {
         let (vp, eye) = (view_proj(camera), camera.eye.as_dvec3());
         let (r, alpha) = match self.prev {
@@ -288,6 +312,7 @@ impl TaaPass {
         self.frames = self.frames.saturating_add(1);
         self.jitter_index = (self.jitter_index + 1) % JITTER_CYCLE;
         self.prev = Some((vp, eye));
+        self.prev_time = Some(time);
     }
 }
 

@@ -127,19 +127,19 @@ impl Renderer {
             .map(|(i, s)| SpeciesGpu::new((device, queue), &layouts, &samplers, s, i))
             .collect::<Result<Vec<_>, _>>()?;
         let terrain = TerrainGpu::new((device, queue), &layouts, &samplers, &scene.terrain, scene.ground);
-        let lit = targets.lit_format();
+        let lit = targets.lit_target();
         let sets: Vec<_> = scene.species.iter().map(|s| (s.lod, s.optics, ModelConsts::of(s.model))).collect();
         let ground = scene
             .ground_cover
-            .map(|g| GroundPass::new(device, &layouts, (lit, samples), (&frame, &shadow.view), &atmosphere, g.covers));
+            .map(|g| GroundPass::new(device, &layouts, lit, (&frame, &shadow.view), &atmosphere, g.covers));
         Ok(Self {
             frame,
             species,
             terrain,
             instances: InstanceChunks::new(device, "instances"),
             shadow,
-            sky: SkyPass::new(device, &layouts, lit, samples),
-            lighting: LightingPass::new(device, &layouts, lit, config.depth_prepass, samples),
+            sky: SkyPass::new(device, &layouts, lit),
+            lighting: LightingPass::new(device, &layouts, lit, config.depth_prepass),
             prepass: config.depth_prepass.then(|| PrepassPass::new(device, &layouts, samples)),
             points: PointsPass::new(
                 device,
@@ -147,7 +147,6 @@ impl Renderer {
                 lit,
                 &sets,
                 (config.indexed_quads, config.points_shaded_once, config.pixel_points),
-                samples,
             ),
             ground,
             cover_bounds: scene.ground_cover.map(|g| g.tint_bounds),
@@ -163,7 +162,7 @@ impl Renderer {
             ground_season: [1.0; 3],
             cover_tint: tint,
             tonemap: config.hdr.then(|| ToneMapPass::new(device, &targets, COLOR_FORMAT)),
-            taa: config.taa.then(|| TaaPass::new(device, &targets, lit)),
+            taa: config.taa.then(|| TaaPass::new(device, &targets, lit.format)),
             blit: None,
             timer: PassTimer::new(gpu),
             timings: RenderTimings::default(),
@@ -275,7 +274,7 @@ impl Renderer {
             stats.ground_candidates = visible.ground.evaluated();
         }
         if let Some(t) = &mut self.taa {
-            t.record(queue, &mut enc, self.targets.lit_view(), &settings.camera);
+            t.record(queue, &mut enc, self.targets.lit_view(), (&settings.camera, settings.time));
             stats.draw_calls += 1;
         }
         if let Some(t) = &self.tonemap {

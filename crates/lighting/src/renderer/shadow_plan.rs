@@ -117,6 +117,8 @@ pub(super) struct ShadowCache {
     /// The view's heading a tight map was fitted for: its rectangle holds the slice at that
     /// heading only.
     heading: Vec3,
+    /// The wind's time it was drawn at: in a wind its casters have moved since.
+    time: f32,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
@@ -169,7 +171,9 @@ impl Renderer {
     /// The shadow maps of a frame: each cascade fitted to its slice of the view and drawn
     /// every frame, or (with `RendererConfig::shadow_cache`) a map around the slice drawn
     /// again only when the sun, the shadow settings or the plants (`generation`, see
-    /// `PlantIndex::generation`) change or the slice is about to leave it. Cull each drawn
+    /// `PlantIndex::generation`) change or the slice is about to leave it, and in a wind
+    /// once its casters may have moved a texel since it was drawn (at the plants' fastest,
+    /// [`crate::wind::sway_speed`]). Cull each drawn
     /// cascade's casters with its `fit.frustum`.
     pub fn plan_shadow(&mut self, settings: &FrameSettings, generation: u64) -> ShadowPlan {
         let c = &settings.camera;
@@ -222,6 +226,7 @@ impl Renderer {
             let center = eye + slice(k).0.as_dvec3();
             self.shadow_motion[k].update(eye, center, c.forward());
         }
+        let sway = crate::wind::sway_speed(&settings.wind);
         let mut plans = Vec::with_capacity(n);
         // Each reused cascade's frames left before its slice would leave its map.
         let mut left: Vec<(usize, f64)> = Vec::new();
@@ -233,8 +238,11 @@ impl Renderer {
             let reach_from =
                 |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
             let reached = self.shadow_cache[k].as_ref().map(|cache| reach_from(cache.center));
+            // In a wind a map is kept while its casters have moved less than a texel since
+            // it was drawn (the nearest, of the finest texels, is drawn every frame).
             if let Some(cache) = &mut self.shadow_cache[k]
                 && let Some(reached) = reached
+                && (settings.time - cache.time).abs() * sway < cache.fit.texel_world
                 && cache.drawn
                 && cache.key == key
                 && reached <= cache.radius
@@ -393,6 +401,7 @@ impl Renderer {
             caster_side: side,
             tight,
             heading: c.forward(),
+            time: settings.time,
         });
         CascadePlan {
             fit,

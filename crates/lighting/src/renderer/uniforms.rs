@@ -90,7 +90,10 @@ impl Renderer {
             }
             None => (settings.sun_color, self.sky_sh(settings), settings.sky_scale * sky_k, [0.0; 4]),
         };
-        let wind = crate::wind::WindState::new(settings.wind, settings.time).rows(cam.eye);
+        let mut wind = crate::wind::WindState::new(settings.wind, settings.time).rows(cam.eye);
+        // The time TAA's history was drawn at, from which the wind's motion is taken (the
+        // frame's own where there is none: no motion).
+        wind[1][3] = self.taa.as_ref().and_then(|t| t.prev_time()).unwrap_or(settings.time);
         FrameUniform {
             view_proj: view_proj.to_cols_array_2d(),
             light_view_proj: cascades[0],

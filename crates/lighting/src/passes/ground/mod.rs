@@ -16,7 +16,7 @@ use crate::gpu_types::{GpuBlade, GpuDrawArgs, GpuGroundTile, GpuLineBlade, Groun
 use crate::layouts::{BindLayouts, FrameBindings};
 use crate::settings::FrameStats;
 use crate::shaders;
-use crate::targets::FrameTargets;
+use crate::targets::{FrameTargets, LitTarget};
 
 /// Candidates per workgroup of the choosing pass (`@workgroup_size` of `cs_select`).
 const GROUP: u32 = 64;
@@ -66,7 +66,7 @@ impl GroundPass {
     pub(crate) fn new(
         device: &wgpu::Device,
         layouts: &BindLayouts,
-        (target, samples): (wgpu::TextureFormat, u32),
+        lit: LitTarget,
         (frame, shadow_map): (&FrameBindings, &wgpu::TextureView),
         atmosphere: &crate::atmosphere::gpu::AtmosphereTables,
         covers: &[CoverParams],
@@ -144,7 +144,8 @@ impl GroundPass {
         };
         let draw_module = shaders::GRASS.module(device);
         let layout = layouts.pipeline(device, "grass", true, Some(&draw_layout));
-        let opaque_targets = [Some(target.into())];
+        let (target, samples) = (lit.format, lit.samples);
+        let opaque_targets = lit.targets(target.into());
         let blend = wgpu::BlendState {
             color: wgpu::BlendState::ALPHA_BLENDING.color,
             alpha: wgpu::BlendComponent {
@@ -154,7 +155,7 @@ impl GroundPass {
             },
         };
         let blended_targets =
-            [Some(wgpu::ColorTargetState { format: target, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL })];
+            lit.targets(wgpu::ColorTargetState { format: target, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL });
         let pipeline = |entry: &str, topology: wgpu::PrimitiveTopology, blended: bool| {
             let targets: &[Option<wgpu::ColorTargetState>] = if blended { &blended_targets } else { &opaque_targets };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -385,12 +386,7 @@ impl GroundPass {
         }
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ground"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: targets.pass_color_view(),
-                depth_slice: None,
-                resolve_target: targets.resolve_view(),
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
+            color_attachments: &targets.pass_attachments(false),
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: targets.pass_depth_view(),
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),

@@ -18,6 +18,7 @@ use crate::instances::InstanceChunks;
 use crate::layouts::BindLayouts;
 use crate::settings::{FrameSettings, FrameStats};
 use crate::shaders;
+use crate::targets::LitTarget;
 use crate::species_gpu::ModelConsts;
 
 /// The point and line pipelines, sets and this frame's draws.
@@ -65,11 +66,11 @@ impl PointsPass {
     pub(crate) fn new(
         device: &wgpu::Device,
         layouts: &BindLayouts,
-        target: wgpu::TextureFormat,
+        lit: LitTarget,
         sets: &[(Option<&LodSets>, Optics, ModelConsts)],
         (indexed, vertex_shaded, pixels): (bool, bool, bool),
-        samples: u32,
     ) -> Self {
+        let samples = lit.samples;
         let module = shaders::POINTS.module(device);
         #[allow(non_upper_case_globals)]
         const Triangles: wgpu::PrimitiveTopology = wgpu::PrimitiveTopology::TriangleList;
@@ -77,7 +78,7 @@ impl PointsPass {
         // The shadow pass cannot bind the map it writes: its entry points use only the uniform.
         let shadow_layout = layouts.pipeline(device, "lod shadow", false, Some(&layouts.lod_set));
         let buffers = [Some(GpuLodInstance::layout(wgpu::VertexStepMode::Instance))];
-        let targets = [Some(wgpu::ColorTargetState::from(target))];
+        let targets = lit.targets(lit.format.into());
         let constants = [
             ("QUAD_VERTICES", if indexed { 4.0 } else { 6.0 }),
             ("VERTEX_SHADED", if vertex_shaded { 1.0 } else { 0.0 }),
