@@ -5,6 +5,7 @@
 //! sharpness (ghosts behind what moves, shadows that lag) is read from one report.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{Result, ensure};
 use serde::Serialize;
@@ -12,7 +13,7 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, DEFAULT_FOV_DEG, Wind};
 use sylva_scene::{LoadedScene, Scene};
 
-use super::{BENCH_SUN, fixed_exposure, interleaved, settle, truth_frames, write_report};
+use super::{BENCH_SUN, fixed_exposure, settle, truth_frames, write_report};
 use crate::report::image_metrics::flip_mean;
 use crate::report::stats::{mean, median};
 use sylva_frames::{Frames, FramesConfig, draw_frame};
@@ -29,7 +30,8 @@ pub struct WindBenchArgs {
     /// Frame height.
     #[arg(long, default_value_t = 360)]
     pub height: u32,
-    /// Frames of the walk measured, from its start (each a 30th of a second after the last).
+    /// Frames of the walk measured, after a few from its start that warm up (each a 30th of a
+    /// second after the last).
     #[arg(long, default_value_t = 24)]
     pub frames: usize,
     /// Frames the whole walk would take: 7200 walk the default loop at about 1.6 m/s.
@@ -72,6 +74,10 @@ struct Row {
     flip_vs_calm: f64,
 }
 
+/// Walk frames drawn before the timed ones (shader compiles, the first cell uploads and the
+/// shadow cache's first maps), not recorded.
+const WARMUP: usize = 4;
+
 /// Per configuration: its frames and what it measured.
 struct Run {
     frames: Frames,
@@ -95,7 +101,7 @@ pub fn wind(a: &WindBenchArgs) -> Result<()> {
     let gpu = Gpu::headless()?;
     let sun = FrameSettings::sun_direction(BENCH_SUN.0, BENCH_SUN.1);
     let aspect = a.width as f32 / a.height as f32;
-    let cameras: Vec<Camera> = (0..a.frames)
+    let cameras: Vec<Camera> = (0..WARMUP + a.frames)
         .map(|i| loaded.path.camera(&scene.terrain, i as f32 / a.walk_frames as f32, DEFAULT_FOV_DEG, aspect))
         .collect();
     let winds = [Wind::CALM, windy];
@@ -105,7 +111,8 @@ pub fn wind(a: &WindBenchArgs) -> Result<()> {
         time: i as f32 / a.fps as f32,
         ..fixed_exposure(cameras[i], sun)
     };
-    let config = FramesConfig::new(a.width, a.height).antialias(crate::cli::Aa::Taa.samples(), true);
+    // As `fly` draws a walk: TAA, cached shadow maps.
+    let config = FramesConfig::new(a.width, a.height).antialias(crate::cli::Aa::Taa.samples(), true).shadow_cache(true);
     let mut runs = Vec::new();
     for k in 0..2 {
         let mut frames = Frames::new(&gpu, &scene, &config)?;
@@ -113,22 +120,28 @@ pub fn wind(a: &WindBenchArgs) -> Result<()> {
         settle(&gpu, &mut frames, &scene, &settings(k, 0))?;
         runs.push(Run { frames, cascades: Vec::new(), flip: Vec::new() });
     }
-    let compared: Vec<usize> = (0..a.frames).filter(|i| i % a.truth_every == 0).collect();
+    let compared: Vec<usize> = (WARMUP..WARMUP + a.frames).filter(|i| (i - WARMUP).is_multiple_of(a.truth_every)).collect();
     let mut shots: Vec<Vec<image::RgbaImage>> = vec![Vec::new(), Vec::new()];
-    let times = interleaved(
-        &gpu,
-        &mut runs,
-        2,
-        (0, a.frames),
-        |runs, i, k| Ok(draw_frame(&gpu, &mut runs[k].frames, &scene, &settings(k, i))?),
-        |runs, i, k, stats| {
+    // Rounds alternate which row goes first (A B, B A, ...): on lavapipe whichever draws
+    // first in a round ran slower with the ground on.
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(), Vec::new()];
+    for i in 0..WARMUP + a.frames {
+        let order = if i % 2 == 0 { [0, 1] } else { [1, 0] };
+        for k in order {
+            gpu.wait()?;
+            let start = Instant::now();
+            let stats = draw_frame(&gpu, &mut runs[k].frames, &scene, &settings(k, i))?;
+            gpu.wait()?;
+            if i < WARMUP {
+                continue;
+            }
+            times[k].push(start.elapsed().as_secs_f64() * 1e3);
             runs[k].cascades.push(stats.cascades_drawn);
-            if i % a.truth_every == 0 {
+            if (i - WARMUP).is_multiple_of(a.truth_every) {
                 shots[k].push(runs[k].frames.read_frame(&gpu)?);
             }
-            Ok(())
-        },
-    )?;
+        }
+    }
     eprintln!("walk: {} frames of each row; truths of {} frames each", a.frames, compared.len());
     let mut rows: Vec<Row> = Vec::new();
     for (k, run) in runs.iter_mut().enumerate() {
@@ -164,7 +177,7 @@ pub fn wind(a: &WindBenchArgs) -> Result<()> {
         "plants": a.plants,
         "size": [a.width, a.height],
         "wind": { "speed": windy.speed, "direction": windy.direction_deg, "gustiness": windy.gustiness },
-        "walk": { "frames": a.frames, "walk_frames": a.walk_frames, "fps": a.fps },
+        "walk": { "frames": a.frames, "warmup": WARMUP, "walk_frames": a.walk_frames, "fps": a.fps },
         "truth": "4×4 supersampled full polygons, no anti-aliasing, box filtered in linear light, at the frame's instant",
         "ground": a.ground.on(),
     });

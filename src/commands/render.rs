@@ -116,7 +116,7 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub wind: crate::cli::WindArgs,
     /// Seconds into the wind's motion the still is posed at (a fly's frame i is at i / fps).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub time: f32,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
@@ -170,6 +170,10 @@ pub fn render(a: &RenderArgs) -> Result<()> {
 /// One frame of `render` to its PNG, returned.
 pub(crate) fn render_one(a: &RenderArgs) -> Result<image::RgbaImage> {
     let effects = Effects::parse(&a.effects).map_err(|e| anyhow::anyhow!("--effects: {e}"))?;
+    if !(a.time.is_finite() && a.time >= 0.0) {
+        bail!("--time {}: must be seconds from 0 on", a.time);
+    }
+    a.wind.resolve(sylva_population::Wind::CALM)?;
     let falloff = match &a.luminance {
         Some(s) => {
             Some(Falloff::parse(s).with_context(|| format!("--luminance `{s}`: expected linear, quadratic or sqrt"))?)
@@ -296,9 +300,6 @@ pub(crate) fn render_one(a: &RenderArgs) -> Result<image::RgbaImage> {
     settings.exposure = exposure;
     settings.view = a.view.debug_view();
     settings.wind = a.wind.resolve(loaded.as_ref().map_or(sylva_population::Wind::CALM, |l| l.wind))?;
-    if !(a.time.is_finite() && a.time >= 0.0) {
-        bail!("--time {}: must be seconds from 0 on", a.time);
-    }
     settings.time = a.time;
     // TAA accumulates a still over a jitter cycle; the frames before the last are not read.
     for _ in 1..a.aa.still_frames() {

@@ -36,7 +36,7 @@ pub struct Plan {
     pub fly_args: Vec<String>,
     /// Whether each part also writes a video and the merge joins them.
     pub video: bool,
-    /// Frames per second of the video.
+    /// Frames per second: the wind's clock (frame i at i / fps) and the video's rate.
     pub fps: u32,
 }
 
@@ -95,9 +95,10 @@ impl Plan {
         v.extend(self.fly_args.iter().cloned());
         v.extend(["--range".to_string(), format!("{}..{}", range.start, range.end)]);
         v.extend(["--warmup".to_string(), self.warmup.to_string()]);
+        // The wind's clock runs at it too, so every part is at its frames' times.
+        v.extend(["--fps".to_string(), self.fps.to_string()]);
         if self.video {
             v.extend(["--video".to_string(), out.join(PART_VIDEO).display().to_string()]);
-            v.extend(["--fps".to_string(), self.fps.to_string()]);
         }
         v.extend(["--out".to_string(), out.display().to_string()]);
         v

@@ -60,6 +60,10 @@ pub struct FlyArgs {
     /// The wind (`--wind`, `--gustiness`).
     #[command(flatten)]
     pub wind: crate::cli::WindArgs,
+    /// Hold the camera at the walk's start: a still camera watching the wind (the frames'
+    /// times run on).
+    #[arg(long)]
+    pub hold: bool,
     /// Stream the scene's sources by cells around the walker (`auto`: past the scene's
     /// `[stream] budget`).
     #[arg(long, value_enum, default_value_t = crate::cli::StreamChoice::Auto)]

@@ -148,7 +148,9 @@ impl Walk<'_> {
             Ok(s)
         };
         let far_field = frames.far_field().is_some();
+        // With --hold the camera stays at the walk's start while time runs on.
         let camera = |loaded: &LoadedScene, t: f32| {
+            let t = if a.hold { 0.0 } else { t };
             let c = loaded.path.camera(&loaded.scene.terrain, t, sylva_population::DEFAULT_FOV_DEG, aspect_of(a));
             sylva_frames::stream::stream_camera(loaded, far_field, c)
         };

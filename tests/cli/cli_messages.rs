@@ -50,6 +50,20 @@ fn messages_name_the_mistake_once() {
     assert_eq!(code, 2);
     assert!(err.contains("WGPU_ADAPTER_NAME=no-such-gpu") && err.contains("adapters here:"), "{err}");
     assert!(!std::path::Path::new("/tmp/sylva-never.png").exists());
+    // The wind's flags: a speed without a direction, a storm past the range, gusts past 1.
+    for (args, want) in [
+        (&["--wind", "6"][..], "SPEED,DIRECTION"),
+        (&["--wind", "40,240"][..], "must lie in 0..32"),
+        (&["--wind", "6,240", "--gustiness", "3"][..], "--gustiness 3"),
+        (&["--wind", "6,240", "--time", "-1"][..], "--time -1"),
+    ] {
+        let mut a = vec!["render", "--plants", "1", "--out", "/tmp/sylva-never.png"];
+        a.extend_from_slice(args);
+        let (code, err) = sylva(&a, &[]);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    assert!(!std::path::Path::new("/tmp/sylva-never.png").exists());
 }
 
 /// `scene info` prints each inventory column's counts; a required gap names line and column.

@@ -23,6 +23,8 @@ fn args(out: PathBuf, scene: Option<PathBuf>) -> FlyArgs {
         ground: sylva::cli::Switch::On,
         video: None,
         fps: 30,
+        wind: Default::default(),
+        hold: false,
         stream: sylva::cli::StreamChoice::Auto,
         far: sylva::cli::Switch::On,
         date: None,
@@ -137,4 +139,41 @@ builtin = "bush"
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A fly in a wind: its frames differ from the calm fly's from the first on (crowns and
+/// grass), and the same windy fly twice gives the same bytes (without the ground, whose
+/// racing compute workgroups append blades in no fixed order).
+#[test]
+fn a_windy_fly_moves_from_its_first_frame_and_repeats_bit_for_bit() {
+    let base = std::env::temp_dir().join(format!("sylva-fly-wind-{}", std::process::id()));
+    let run = |name: &str, wind: Option<(f32, f32)>, ground: sylva::cli::Switch| {
+        let out = base.join(name);
+        let mut a = args(out.clone(), None);
+        a.frames = 2;
+        a.ground = ground;
+        a.wind = sylva::cli::WindArgs { wind, gustiness: None };
+        fly(&a).unwrap();
+        (0..2).map(|i| std::fs::read(out.join(format!("frames/{i:04}.png"))).unwrap()).collect::<Vec<_>>()
+    };
+    let windy = run("windy", Some((8.0, 240.0)), sylva::cli::Switch::Off);
+    assert_eq!(windy, run("again", Some((8.0, 240.0)), sylva::cli::Switch::Off), "the same wind twice differs");
+    let calm = run("calm", None, sylva::cli::Switch::Off);
+    assert_ne!(windy[0], calm[0], "frame 0 in a wind is the calm frame");
+    let decode = |b: &[u8]| image::load_from_memory(b).unwrap().to_rgba8();
+    // With the meadow: the grass moves too.
+    let (windy, calm) = (
+        run("windy_ground", Some((8.0, 240.0)), sylva::cli::Switch::On),
+        run("calm_ground", None, sylva::cli::Switch::On),
+    );
+    let (w, c) = (decode(&windy[0]), decode(&calm[0]));
+    let h = w.height();
+    // The frame's lower third is meadow at the walk's start.
+    let low_diff = w
+        .enumerate_pixels()
+        .filter(|(_, y, _)| *y > 2 * h / 3)
+        .filter(|(x, y, p)| p.0 != c.get_pixel(*x, *y).0)
+        .count();
+    assert!(low_diff > 100, "{low_diff} meadow pixels differ");
+    std::fs::remove_dir_all(&base).ok();
 }

@@ -21,11 +21,11 @@ pub mod sky;
 mod species_gpu;
 pub mod sun_map;
 pub mod sward;
-pub mod wind;
 mod targets;
 mod terrain_gpu;
 mod textures;
 mod timestamps;
+pub mod wind;
 
 pub use cascades::CascadeConfig;
 pub use error::{LightingError, NO_ADAPTER_HELP};

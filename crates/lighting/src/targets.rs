@@ -124,7 +124,10 @@ impl FrameTargets {
         });
         let taa = (taa && samples <= 1).then(|| {
             let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING;
-            (texture(device, "jittered frame", size, lit, usage).1, texture(device, "motion", size, MOTION_FORMAT, usage).1)
+            (
+                texture(device, "jittered frame", size, lit, usage).1,
+                texture(device, "motion", size, MOTION_FORMAT, usage).1,
+            )
         });
         Ok(Self { color, color_view, depth_view, hdr, ms, taa, samples: samples.max(1) })
     }

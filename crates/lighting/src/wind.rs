@@ -142,7 +142,7 @@ pub fn lean(p: &PlantSway, s: f32) -> f32 {
     let h = p.height.max(0.05);
     let cap = 0.2 * h * (1.0 - (-s / 8.0).exp());
     let d = p.stem;
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return cap;
     }
     let force = 0.5 * AIR_DENSITY * CROWN_DRAG * CROWN_AREA * p.crown * p.crown * s * s;
@@ -155,7 +155,7 @@ pub fn lean(p: &PlantSway, s: f32) -> f32 {
 /// The stem's natural frequency (Hz).
 pub fn frequency(p: &PlantSway) -> f32 {
     let h = p.height.max(0.05);
-    if !(p.stem > 0.0) {
+    if p.stem.is_nan() || p.stem <= 0.0 {
         return FREQUENCY_RANGE.1;
     }
     (FREQUENCY_PER_SLENDERNESS * p.stem / (h * h)).clamp(FREQUENCY_RANGE.0, FREQUENCY_RANGE.1)
@@ -183,7 +183,7 @@ pub fn bend(w: &WindState, q: Vec3, height: f32, top: Vec2) -> Vec3 {
     let moved = q + shift;
     let len = q.length();
     let ml = moved.length();
-    if !(ml > 1e-9) {
+    if ml.is_nan() || ml <= 1e-9 {
         return Vec3::ZERO;
     }
     moved * (len / ml) - q
@@ -217,7 +217,7 @@ pub fn flutter_rotate(w: &WindState, v: Vec3, angle: f32) -> Vec3 {
 /// point or a line's end is its own anchor), `organ` whether it flutters (leaves and
 /// petals). Returns the moved vertex and the flutter angle (its normal turns with it).
 pub fn displace(w: &WindState, plant: &PlantSway, p: Vec3, a: Vec3, organ: bool) -> (Vec3, f32) {
-    if !(w.speed > 0.0) {
+    if w.speed.is_nan() || w.speed <= 0.0 {
         return (p, 0.0);
     }
     let s = speed_at(w, plant.world);
@@ -255,7 +255,7 @@ pub fn sway_speed(wind: &Wind) -> f32 {
 /// A blade's lean under the wind at its base's world (x, z): (x, z) of the tip's added
 /// reach over the blade's height, toward the wind, with a ripple of its own.
 pub fn blade_lean(w: &WindState, xz: Vec2) -> Vec2 {
-    if !(w.speed > 0.0) {
+    if w.speed.is_nan() || w.speed <= 0.0 {
         return Vec2::ZERO;
     }
     let s = speed_at(w, xz);

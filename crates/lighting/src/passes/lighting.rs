@@ -21,12 +21,7 @@ pub(crate) struct LightingPass {
 impl LightingPass {
     /// Pipelines writing `target`; with `prepassed`, polygons are shaded where their depth
     /// equals the pre-pass's (no depth write, no discard).
-    pub(crate) fn new(
-        device: &wgpu::Device,
-        layouts: &BindLayouts,
-        lit: LitTarget,
-        prepassed: bool,
-    ) -> Self {
+    pub(crate) fn new(device: &wgpu::Device, layouts: &BindLayouts, lit: LitTarget, prepassed: bool) -> Self {
         let (target, samples) = (lit.format, lit.samples);
         let module = shaders::SCENE.module(device);
         let layout = layouts.pipeline(device, "scene", true, Some(&layouts.material));

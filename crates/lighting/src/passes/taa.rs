@@ -220,7 +220,9 @@ impl TaaPass {
                     wgpu::BindGroupEntry { binding: 4, resource: uniform.as_entire_binding() },
                     wgpu::BindGroupEntry {
                         binding: 5,
-                        resource: wgpu::BindingResource::TextureView(targets.motion_view().expect("targets made with TAA")),
+                        resource: wgpu::BindingResource::TextureView(
+                            targets.motion_view().expect("targets made with TAA"),
+                        ),
                     },
                 ],
             })

@@ -36,10 +36,12 @@ fn wgsl_wind_matches_cpu_reference() {
             1 => rng.random_range(0.005..0.05),
             _ => rng.random_range(0.05..1.2),
         };
-        let base = Vec3::new(rng.random_range(-300.0..300.0), rng.random_range(-5.0..5.0), rng.random_range(-300.0..300.0));
+        let base =
+            Vec3::new(rng.random_range(-300.0..300.0), rng.random_range(-5.0..5.0), rng.random_range(-300.0..300.0));
         let crown = height * rng.random_range(0.2..0.8);
         let sphere = (base + Vec3::Y * (height - 0.5 * crown)).extend(crown);
-        let a = base + Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(0.0..1.4) * height, rng.random_range(-4.0..4.0));
+        let a = base
+            + Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(0.0..1.4) * height, rng.random_range(-4.0..4.0));
         let p = match i % 4 {
             0 => a,
             1 => base,
@@ -51,16 +53,30 @@ fn wgsl_wind_matches_cpu_reference() {
     let inputs: Vec<WindInput> = cases
         .iter()
         .map(|(p, a, sphere, base, stem, organ)| {
-            WindInput([p.extend(*organ as u32 as f32).to_array(), a.extend(*stem).to_array(), sphere.to_array(), base.extend(0.0).to_array()])
+            WindInput([
+                p.extend(*organ as u32 as f32).to_array(),
+                a.extend(*stem).to_array(),
+                sphere.to_array(),
+                base.extend(0.0).to_array(),
+            ])
         })
         .collect();
     let mut worst = [0.0f32; 4];
     let eye = Vec3::new(1234.5, 80.0, -8765.25);
-    for (speed, gustiness, time) in [(0.0, 0.5, 3.0), (2.0, 0.2, 0.0), (6.0, 0.5, 1.7), (6.0, 1.0, 600.3), (25.0, 0.8, 33.0)] {
+    for (speed, gustiness, time) in
+        [(0.0, 0.5, 3.0), (2.0, 0.2, 0.0), (6.0, 0.5, 1.7), (6.0, 1.0, 600.3), (25.0, 0.8, 33.0)]
+    {
         let w = WindState::new(Wind::with_gusts(speed, 240.0, gustiness).unwrap(), time);
         let mut frame: FrameUniform = bytemuck::Zeroable::zeroed();
         [frame.wind, frame.wind_clock] = w.rows(eye);
-        let out = super::dispatch(&gpu, &pipeline, bytemuck::cast_slice(&inputs), inputs.len(), 12, &[bytemuck::bytes_of(&frame)]);
+        let out = super::dispatch(
+            &gpu,
+            &pipeline,
+            bytemuck::cast_slice(&inputs),
+            inputs.len(),
+            12,
+            &[bytemuck::bytes_of(&frame)],
+        );
         for ((p, a, sphere, base, stem, organ), g) in cases.iter().zip(out.chunks_exact(12)) {
             let plant = PlantSway {
                 base: *base,

@@ -1,4 +1,4 @@
-//! Scene-file errors name their field; survey-offset models are placed by their base; a
+//! Scene-file errors name their field (the wind's too); survey-offset models are placed by their base; a
 //! date gives the sun of the scene's place.
 
 use std::path::{Path, PathBuf};
@@ -43,6 +43,10 @@ fn errors_name_the_field() {
     assert_eq!((air.enabled, air.visibility_km, air.turbidity, air.ground_albedo), (true, Some(12.5), None, Some(0.3)));
     let off = write(&dir, "off.toml", &(GOOD.to_string() + "[atmosphere]\nenabled = false\n"));
     assert!(!load_scene_file(&off).unwrap().air.enabled);
+    assert!(s.wind.is_calm());
+    let windy = write(&dir, "wind.toml", &(GOOD.to_string() + "[wind]\nspeed = 4.0\ndirection = 270\n"));
+    let w = load_scene_file(&windy).unwrap().wind;
+    assert_eq!((w.speed, w.direction_deg, w.gustiness), (4.0, 270.0, 0.5));
     let cases = [
         (GOOD.replace("relief = 3.0", "relief = 3.0\nhills = 2"), "hills"),
         (GOOD.replace("size = 120.0", "size = nan"), "terrain.size"),
@@ -70,6 +74,11 @@ fn errors_name_the_field() {
         (GOOD.to_string() + "[atmosphere]\nground_albedo = 1.5\n", "atmosphere.ground_albedo"),
         (GOOD.to_string() + "[atmosphere]\nhaze = 1.0\n", "haze"),
         (GOOD.to_string() + "[shadows]\nfirst_far = nan\n", "shadows.first_far"),
+        (GOOD.to_string() + "[wind]\nspeed = 40.0\n", "wind.speed"),
+        (GOOD.to_string() + "[wind]\nspeed = -1.0\n", "wind.speed"),
+        (GOOD.to_string() + "[wind]\nspeed = 3.0\ndirection = nan\n", "wind.direction"),
+        (GOOD.to_string() + "[wind]\nspeed = 3.0\ngustiness = 2.0\n", "wind.gustiness"),
+        (GOOD.to_string() + "[wind]\ndirection = 90.0\n", "speed"),
     ];
     for (text, field) in cases {
         let p = write(&dir, "bad.toml", &text);

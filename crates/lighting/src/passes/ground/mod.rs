@@ -154,8 +154,11 @@ impl GroundPass {
                 operation: wgpu::BlendOperation::Add,
             },
         };
-        let blended_targets =
-            lit.targets(wgpu::ColorTargetState { format: target, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL });
+        let blended_targets = lit.targets(wgpu::ColorTargetState {
+            format: target,
+            blend: Some(blend),
+            write_mask: wgpu::ColorWrites::ALL,
+        });
         let pipeline = |entry: &str, topology: wgpu::PrimitiveTopology, blended: bool| {
             let targets: &[Option<wgpu::ColorTargetState>] = if blended { &blended_targets } else { &opaque_targets };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

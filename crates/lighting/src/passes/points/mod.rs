@@ -18,8 +18,8 @@ use crate::instances::InstanceChunks;
 use crate::layouts::BindLayouts;
 use crate::settings::{FrameSettings, FrameStats};
 use crate::shaders;
-use crate::targets::LitTarget;
 use crate::species_gpu::ModelConsts;
+use crate::targets::LitTarget;
 
 /// The point and line pipelines, sets and this frame's draws.
 pub(crate) struct PointsPass {
