@@ -13,9 +13,9 @@ struct Geometry {
     width: f32,
     bend: f32,
     tint: f32,
-    // The tip's horizontal reach over the height: the blade's own bend toward its facing
-    // plus the wind's lean (blade_lean), and its length.
-    lean: vec3<f32>,
+    // The wind's lean (blade_lean: the tip's added horizontal reach over the height), and
+    // the length of the whole reach, the blade's own bend toward its facing with it.
+    wind: vec3<f32>,
     reach: f32,
 };
 
@@ -36,12 +36,12 @@ fn geometry_at(b: Blade, w: WindState) -> Geometry {
     g.width = g.cover.width * (0.7 + 0.6 * s.width);
     g.bend = g.cover.bend * (0.5 + s.bend);
     g.tint = s.tint;
-    g.lean = g.facing * g.bend;
+    g.wind = vec3<f32>(0.0);
     g.reach = g.bend;
     if (w.speed > 0.0) {
         let l = blade_lean(w, wind_world(b.base.xz));
-        g.lean = g.lean + vec3<f32>(l.x, 0.0, l.y);
-        g.reach = length(g.lean.xz);
+        g.wind = vec3<f32>(l.x, 0.0, l.y);
+        g.reach = length(g.facing.xz * g.bend + l);
     }
     return g;
 }
@@ -50,12 +50,13 @@ fn geometry_at(b: Blade, w: WindState) -> Geometry {
 // (The wind's lean bends the curve the same way, so the blade keeps about its length.)
 fn curve(g: Geometry, t: f32) -> vec3<f32> {
     let up = g.height * t * (1.0 - 0.35 * g.reach * t);
-    return g.base + g.lean * (g.height * t * t) + vec3<f32>(0.0, up, 0.0);
+    return g.base + g.facing * (g.bend * g.height * t * t) + g.wind * (g.height * t * t) + vec3<f32>(0.0, up, 0.0);
 }
 
 // The curve's unit normal at `t`: across the tangent and the width axis.
 fn curve_normal(g: Geometry, t: f32) -> vec3<f32> {
-    let tangent = g.lean * (2.0 * g.height * t) + vec3<f32>(0.0, g.height * (1.0 - 0.7 * g.reach * t), 0.0);
+    let tangent = g.facing * (2.0 * g.bend * g.height * t) + g.wind * (2.0 * g.height * t)
+        + vec3<f32>(0.0, g.height * (1.0 - 0.7 * g.reach * t), 0.0);
     return safe_unit(cross(g.side, tangent));
 }
 

@@ -14,9 +14,10 @@ struct VsOut {
     @location(6) motion: vec2<f32>,
 };
 
-// The vertex placed, shaped and moved by the wind; with `motion`, also what the wind moved it
-// since the last frame (the depth pre-pass needs none; @invariant keeps their depths equal).
-fn place_vertex(v: Vertex, inst: Instance, motion: bool) -> VsOut {
+// The vertex placed, shaped and moved by the wind, and what the wind moved it since the last
+// frame. The depth pre-pass runs it too: the same entry point gives the same depth.
+@vertex
+fn vs_main(v: Vertex, inst: Instance) -> VsOut {
     let m = instance_matrix(inst);
     let placed = (m * vec4<f32>(shaped_position(v, inst, material), 1.0)).xyz;
     let moved = polygon_wind(v, inst, material, placed, wind_state());
@@ -37,22 +38,12 @@ fn place_vertex(v: Vertex, inst: Instance, motion: bool) -> VsOut {
     }
     out.tint = organ_tint(vertex_code(v), inst.foliage);
     out.motion = vec2<f32>(0.0);
-    if (motion && wind_moves()) {
+    if (wind_moves()) {
         out.motion = wind_motion(moved.xyz, polygon_wind(v, inst, material, placed, wind_then()).xyz);
     }
     return out;
 }
 
-@vertex
-fn vs_main(v: Vertex, inst: Instance) -> VsOut {
-    return place_vertex(v, inst, true);
-}
-
-// The depth pre-pass's: the same placing, without the motion.
-@vertex
-fn vs_depth(v: Vertex, inst: Instance) -> VsOut {
-    return place_vertex(v, inst, false);
-}
 
 @fragment
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> LitOut {

@@ -163,6 +163,7 @@ fn flutter_angle(w: WindState, p: PlantSway, qa: vec3<f32>, s: f32) -> f32 {
 }
 
 fn flutter_rotate(w: WindState, v: vec3<f32>, angle: f32) -> vec3<f32> {
+    if (angle == 0.0) { return v; }
     let k = vec3<f32>(-w.toward.y, 0.0, w.toward.x);
     let s = sin(angle);
     let c = cos(angle);

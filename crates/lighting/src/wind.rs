@@ -208,6 +208,10 @@ pub fn flutter_angle(w: &WindState, p: &PlantSway, qa: Vec3, s: f32) -> f32 {
 
 /// `v` rotated by `angle` about the horizontal axis across the wind (Rodrigues).
 pub fn flutter_rotate(w: &WindState, v: Vec3, angle: f32) -> Vec3 {
+    // Exactly `v` where nothing flutters (a calm frame is the frame without wind).
+    if angle == 0.0 {
+        return v;
+    }
     let k = Vec3::new(-w.toward.y, 0.0, w.toward.x);
     let (s, c) = angle.sin_cos();
     v * c + k.cross(v) * s + k * (k.dot(v) * (1.0 - c))

@@ -259,7 +259,7 @@ mod tests {
             })
             .collect();
         let poly = Polygon::new(LineString::new(ring), Vec::new());
-        // (A test of every pair of edges would take hours; the times are in PERFORMANCE.md.)
+        // (A test of every pair of edges would take hours; the times are in docs/PERFORMANCE_LANDSCAPES.md.)
         assert_eq!(invalid_reason(&poly), None);
         let inside = Inside::new(&MultiPolygon::new(vec![poly]));
         assert!(inside.part_contains(0, 0.0, 0.0) && !inside.part_contains(0, 150.0, 0.0));

@@ -23,9 +23,10 @@ impl PrepassPass {
                 label: "depth pre-pass",
                 layout: &layout,
                 module: &module,
-                // The lighting pass's own placing of a vertex (`place_vertex`, its position
-                // @invariant) without the wind's motion: the same depth, bit for bit.
-                vertex: "vs_depth",
+                // The lighting pass's own vertex shader: the same depth, bit for bit (a vertex
+                // stage of its own, even one computing the same position, left pixels of the
+                // Equal test unshaded on lavapipe).
+                vertex: "vs_main",
                 cull,
                 depth: depth_state(true, wgpu::CompareFunction::Less, Default::default()),
                 fragment: masked.then_some(("fs_depth_masked", &[][..])),
