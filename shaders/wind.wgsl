@@ -13,7 +13,7 @@ const WIND_PRESSURE_HEIGHT: f32 = 0.7;
 const WIND_FREQUENCY_PER_SLENDERNESS: f32 = 400.0;
 const WIND_FREQUENCY_MIN: f32 = 0.15;
 const WIND_FREQUENCY_MAX: f32 = 2.0;
-const WIND_FLUTTER_HZ: f32 = 3.2;
+const WIND_FLUTTER_HZ: f32 = 2.6;
 const WIND_TAU: f32 = 6.2831853;
 
 struct WindState {
@@ -151,7 +151,7 @@ fn bend(w: WindState, q: vec3<f32>, height: f32, top: vec2<f32>) -> vec3<f32> {
 fn branch(w: WindState, p: PlantSway, qa: vec3<f32>, s: f32) -> vec3<f32> {
     let r = length(qa.xz);
     let amp = min(0.015 * r * (s * s / 36.0), 0.08 * r);
-    let f = min(2.5 * wind_frequency(p), 3.0);
+    let f = min(1.8 * wind_frequency(p), 2.0);
     let phase = plant_phase(p.world) + 0.9 * qa.x + 0.6 * qa.y + 0.8 * qa.z;
     let t = w.toward;
     return vec3<f32>(0.6 * t.x, 0.8, 0.6 * t.y) * (amp * sin(WIND_TAU * f * w.time + phase));
@@ -159,7 +159,7 @@ fn branch(w: WindState, p: PlantSway, qa: vec3<f32>, s: f32) -> vec3<f32> {
 
 fn flutter_angle(w: WindState, p: PlantSway, qa: vec3<f32>, s: f32) -> f32 {
     let psi = plant_phase(p.world) + 3.1 * qa.x + 2.3 * qa.y + 2.9 * qa.z;
-    return min(0.06 * s, 0.5) * sin(WIND_TAU * WIND_FLUTTER_HZ * w.time + psi);
+    return min(0.025 * s, 0.3) * sin(WIND_TAU * WIND_FLUTTER_HZ * w.time + psi);
 }
 
 fn flutter_rotate(w: WindState, v: vec3<f32>, angle: f32) -> vec3<f32> {

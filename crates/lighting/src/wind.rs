@@ -43,7 +43,7 @@ const FREQUENCY_PER_SLENDERNESS: f32 = 400.0;
 /// Natural frequencies taken (Hz).
 const FREQUENCY_RANGE: (f32, f32) = (0.15, 2.0);
 /// Leaf flutter (Hz).
-const FLUTTER_HZ: f32 = 3.2;
+const FLUTTER_HZ: f32 = 2.6;
 const TAU: f32 = std::f32::consts::TAU;
 
 /// The frame's wind as the shaders read it (`Frame.wind`, `Frame.wind_clock`).
@@ -194,7 +194,7 @@ pub fn bend(w: &WindState, q: Vec3, height: f32, top: Vec2) -> Vec3 {
 pub fn branch(w: &WindState, p: &PlantSway, qa: Vec3, s: f32) -> Vec3 {
     let r = Vec2::new(qa.x, qa.z).length();
     let amp = (0.015 * r * (s * s / 36.0)).min(0.08 * r);
-    let f = (2.5 * frequency(p)).min(3.0);
+    let f = (1.8 * frequency(p)).min(2.0);
     let phase = plant_phase(p.world) + 0.9 * qa.x + 0.6 * qa.y + 0.8 * qa.z;
     let t = w.toward;
     Vec3::new(0.6 * t.x, 0.8, 0.6 * t.y) * (amp * (TAU * f * w.time + phase).sin())
@@ -203,7 +203,7 @@ pub fn branch(w: &WindState, p: &PlantSway, qa: Vec3, s: f32) -> Vec3 {
 /// A leaf's flutter angle (radians) at anchor `qa` under speed `s`.
 pub fn flutter_angle(w: &WindState, p: &PlantSway, qa: Vec3, s: f32) -> f32 {
     let psi = plant_phase(p.world) + 3.1 * qa.x + 2.3 * qa.y + 2.9 * qa.z;
-    (0.06 * s).min(0.5) * (TAU * FLUTTER_HZ * w.time + psi).sin()
+    (0.025 * s).min(0.3) * (TAU * FLUTTER_HZ * w.time + psi).sin()
 }
 
 /// `v` rotated by `angle` about the horizontal axis across the wind (Rodrigues).
@@ -251,8 +251,8 @@ pub fn sway_speed(wind: &Wind) -> f32 {
     let sway = lean(&birch, high) * 0.25 * TAU * frequency(&birch);
     let gusts = (lean(&birch, high) - lean(&birch, low)) * u / GUST_CELL;
     let r = 0.5 * birch.crown;
-    let branches = (0.015 * r * (high * high / 36.0)).min(0.08 * r) * TAU * (2.5 * frequency(&birch)).min(3.0);
-    let flutter = 0.05 * (0.06 * high).min(0.5) * TAU * FLUTTER_HZ;
+    let branches = (0.015 * r * (high * high / 36.0)).min(0.08 * r) * TAU * (1.8 * frequency(&birch)).min(2.0);
+    let flutter = 0.05 * (0.025 * high).min(0.3) * TAU * FLUTTER_HZ;
     sway + gusts + branches + flutter
 }
 
