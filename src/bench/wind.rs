@@ -120,7 +120,8 @@ pub fn wind(a: &WindBenchArgs) -> Result<()> {
         settle(&gpu, &mut frames, &scene, &settings(k, 0))?;
         runs.push(Run { frames, cascades: Vec::new(), flip: Vec::new() });
     }
-    let compared: Vec<usize> = (WARMUP..WARMUP + a.frames).filter(|i| (i - WARMUP).is_multiple_of(a.truth_every)).collect();
+    let compared: Vec<usize> =
+        (WARMUP..WARMUP + a.frames).filter(|i| (i - WARMUP).is_multiple_of(a.truth_every)).collect();
     let mut shots: Vec<Vec<image::RgbaImage>> = vec![Vec::new(), Vec::new()];
     // Rounds alternate which row goes first (A B, B A, ...): on lavapipe whichever draws
     // first in a round ran slower with the ground on.

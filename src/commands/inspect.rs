@@ -182,6 +182,12 @@ pub fn scene_info(file: Option<&Path>, plants: usize, when: &When) -> Result<()>
     if let Some(d) = day {
         say(leaves_line(s, d))?;
     }
+    let w = l.wind;
+    say(if w.is_calm() {
+        "wind: calm".to_string()
+    } else {
+        format!("wind: {} m/s from {}°, gustiness {}", w.speed, w.direction_deg, w.gustiness)
+    })?;
     match &s.ground_cover {
         Some(g) => {
             // Sampled every 50 cm (4,096 samples a side at most).

@@ -165,6 +165,13 @@ fn scene_info_lists_covers_and_bad_covers_are_named() {
     for cover in ["lawn", "meadow", "forest_floor"] {
         assert!(line.contains(&format!("{cover} ")), "{line}");
     }
+    assert!(stdout.lines().any(|l| l == "wind: calm"), "{stdout}");
+    // The meadow's [wind].
+    let meadow = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/meadow.toml");
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_sylva")).args(["scene", "info", "--scene"]).arg(&meadow).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.lines().any(|l| l == "wind: 4 m/s from 240°, gustiness 0.5"), "{stdout}");
     let dir = std::env::temp_dir().join(format!("sylva-cover-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("moss.toml");
