@@ -57,12 +57,19 @@ fn blades_drawn(d: f32) -> f32 {
 const SWARD_DEPTHS: u32 = 3u;
 const SWARD_YAWS: u32 = 4u;
 
+// The depth above which a share `d` of the blades' area lies (they taper as (1 − t)^0.7:
+// the area above z is z^1.7). Twin of sylva_lighting::sward::taper_depth.
+fn taper_depth(d: f32) -> f32 {
+    if (d <= 0.0) { return 0.0; }
+    return exp2(log2(d) / 1.7);
+}
+
 // The mean radiance of a sward of cover `c` over the ground of normal `up`, seen from
 // `to_eye` (unit) with sun visibility `shadow`, over `soil` (the lit ground between the
 // blades): what a pixel covering many blades shows. A view ray descending through the sward
-// crosses blades with optical depth τ = side·tan θ + top per sward height; it ends on a
-// blade at normalised depth z with density τ·e^(−τz) (in quantiles here), on the soil with
-// the gap fraction e^(−τ). A blade there has the colour between base and tip of its height,
+// crosses blades with optical depth τ = side·tan θ + top per sward height, spread over the
+// depth as the tapering blades' area is (z^1.7 of it above depth z); it ends on a blade at
+// normalised depth z (in quantiles here), on the soil with the gap fraction e^(−τ). A blade there has the colour between base and tip of its height,
 // darkened by the Beer–Lambert light of the blades above, lit as the blades are (two-sided,
 // translucent, aligned toward the viewer), averaged over its yaw.
 fn sward_mean(c: SwardCover, up: vec3<f32>, to_eye: vec3<f32>, shadow: f32, soil: vec3<f32>) -> vec3<f32> {
@@ -73,7 +80,7 @@ fn sward_mean(c: SwardCover, up: vec3<f32>, to_eye: vec3<f32>, shadow: f32, soil
     var albedo = vec3<f32>(0.0);
     for (var i = 0u; i < SWARD_DEPTHS; i++) {
         let u = (f32(i) + 0.5) / f32(SWARD_DEPTHS);
-        let z = clamp(-log(1.0 - u * (1.0 - gap)) / tau, 0.0, 1.0);
+        let z = taper_depth(clamp(-log(1.0 - u * (1.0 - gap)) / tau, 0.0, 1.0));
         albedo += mix(c.base.xyz, c.tip.xyz, 1.0 - z) * sward_light(z, c.shape.x);
     }
     albedo = albedo / f32(SWARD_DEPTHS);

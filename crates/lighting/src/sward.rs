@@ -5,8 +5,10 @@
 //!
 //! A view ray descending through the sward at zenith angle θ crosses blades with optical
 //! depth τ = side·tan θ + top per sward height (`side`: blades' area seen side-on per ground
-//! area, `top`: seen from above, their lean). It ends on a blade at normalised depth z with
-//! density τ·e^(−τz), on the soil with the gap fraction e^(−τ). The blade there has the
+//! area, `top`: seen from above, their lean), spread over the depth as the blades' area is:
+//! they taper toward their tips, so the area above normalised depth z is z^1.7 of it. The ray
+//! ends on a blade at depth z with density 1.7·τ·z^0.7·e^(−τz^1.7), on the soil with the gap
+//! fraction e^(−τ). The blade there has the
 //! colour between base and tip of its height, darkened by the Beer–Lambert light of the
 //! blades above, and is lit as blades are (two-sided, translucent, aligned toward the viewer),
 //! averaged over its yaw.
@@ -117,6 +119,13 @@ impl Sward {
     }
 }
 
+/// The depth z (0 at the sward's top, 1 at the ground) above which a share `d` of its blade
+/// area lies: blades taper as (1 − t)^0.7 up their height, so the area above z grows as
+/// z^1.7 and a ray meets most of it deep down. Twin of `taper_depth` in `sward.wgsl`.
+pub fn taper_depth(d: f32) -> f32 {
+    if d <= 0.0 { 0.0 } else { (d.log2() / 1.7).exp2() }
+}
+
 /// The sward's mean radiance over ground of normal `up`, seen from `to_eye` (unit), with
 /// sun visibility `shadow`, over `soil` (the lit ground between the blades); `params(n)`
 /// gives the grass's shading parameters for a blade facing `n`. Twin of `sward_mean`.
@@ -132,7 +141,7 @@ pub fn sward_mean(
     let mut albedo = Vec3::ZERO;
     for i in 0..SWARD_DEPTHS {
         let u = (i as f32 + 0.5) / SWARD_DEPTHS as f32;
-        let z = (-(1.0 - u * (1.0 - gap)).ln() / tau).clamp(0.0, 1.0);
+        let z = taper_depth((-(1.0 - u * (1.0 - gap)).ln() / tau).clamp(0.0, 1.0));
         albedo += s.base.lerp(s.tip, 1.0 - z) * sward_light(z, s.lai);
     }
     albedo /= SWARD_DEPTHS as f32;
@@ -235,6 +244,155 @@ mod tests {
         assert!(s.gap(Vec3::Y, Vec3::Y) > 0.2 && s.gap(Vec3::Y, Vec3::new(1.0, 0.05, 0.0).normalize()) < 1e-3);
         for v in [down, grazing] {
             assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod monte_carlo {
+    use super::*;
+    use sylva_population::ground::{pcg, unit};
+
+    fn tri(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<f32> {
+        let e1 = b - a;
+        let e2 = c - a;
+        let p = d.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let s = o - a;
+        let u = s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            return None;
+        }
+        let q = s.cross(e1);
+        let v = d.dot(q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            return None;
+        }
+        let t = e2.dot(q) * inv;
+        (t > 0.0).then_some(t)
+    }
+
+    /// `sward_mean` against rays cast through an explicit sward of the same cover (blades of
+    /// random yaw, height, width and bend, tapered, curved as `grass_shape.wgsl` draws them,
+    /// four segments each, a 1 m patch repeated), each hit shaded as a blade is: within 15 %
+    /// a channel at 45° and 70° from the zenith (before the hit depth followed the taper the
+    /// model read 21–27 % brighter in green).
+    #[test]
+    fn the_sward_mean_matches_rays_through_explicit_blades() {
+        let c = CoverParams {
+            name: "meadow".into(),
+            density: 3000.0,
+            height: (0.2, 0.55),
+            width: 0.006,
+            bend: 0.35,
+            base_color: [0.02, 0.05, 0.01],
+            tip_color: [0.1, 0.2, 0.03],
+            color_variation: 0.0,
+            clumping: 0.0,
+            row_spacing: 0.0,
+            accept: 1.0,
+        };
+        let patch = 1.0f32;
+        let mut rng = 99u32;
+        let mut next = || {
+            rng = pcg(rng);
+            unit(rng)
+        };
+        // quads: (4 corners, t0, t1)
+        let mut quads: Vec<([Vec3; 4], f32, f32, f32, Vec3, Vec3, f32)> = Vec::new();
+        let n = (c.density * patch * patch) as usize;
+        let mean_h = 0.5 * (c.height.0 + c.height.1);
+        for _ in 0..n {
+            let (x, z) = (next() * patch, next() * patch);
+            let a = next() * std::f32::consts::TAU;
+            let h = c.height.0 + (c.height.1 - c.height.0) * next();
+            let w = c.width * (0.7 + 0.6 * next());
+            let bend = c.bend * (0.5 + next());
+            let facing = Vec3::new(a.cos(), 0.0, a.sin());
+            let side = Vec3::new(-a.sin(), 0.0, a.cos());
+            let base = Vec3::new(x, 0.0, z);
+            let curve =
+                |t: f32| base + facing * (bend * h * t * t) + Vec3::new(0.0, h * t * (1.0 - 0.35 * bend * t), 0.0);
+            let half = |t: f32| 0.5 * w * (1.0f32 - t).max(0.0).powf(0.7);
+            for s in 0..4 {
+                let (t0, t1) = (s as f32 / 4.0, (s + 1) as f32 / 4.0);
+                let (c0, c1) = (curve(t0), curve(t1));
+                quads.push((
+                    [c0 - side * half(t0), c0 + side * half(t0), c1 + side * half(t1), c1 - side * half(t1)],
+                    t0,
+                    t1,
+                    h,
+                    facing,
+                    side,
+                    bend,
+                ));
+            }
+        }
+        let s = Sward::of(&c);
+        let sun = Vec3::new(-0.5, 0.37, -0.78).normalize();
+        let light = FrameLight {
+            ambient: Vec3::new(0.28, 0.32, 0.38),
+            sun: Vec3::new(1.0, 0.93, 0.82),
+            sky: crate::sky::Sh9 { c: [Vec3::ZERO; 9] },
+            sh_scale: 0.0,
+        };
+        let eff = Effects { sky_sh: false, shadows: false, ..Effects::ALL };
+        let params = |n: Vec3| grass_params(&light, eff, n);
+        // Past 75° a ray crosses more patches than are tested here.
+        for zen in [45.0f32, 70.0] {
+            let th = zen.to_radians();
+            let to_eye = Vec3::new(th.sin(), th.cos(), 0.0);
+            let d = -to_eye;
+            let rays = 240;
+            let (mut soil, mut hits) = (0, 0);
+            let mut lit_sum = Vec3::ZERO;
+            for _ in 0..rays {
+                let o = Vec3::new(next() * patch, c.height.1 + 0.01, next() * patch);
+                let reach = (o.y / th.cos()) * th.sin();
+                let cells = (reach / patch).ceil() as i32 + 1;
+                let mut best: Option<(f32, f32, f32, Vec3)> = None;
+                for ix in -1..=cells {
+                    for iz in -1..=1 {
+                        let off = Vec3::new(ix as f32 * patch, 0.0, iz as f32 * patch);
+                        for (q, t0, t1, h, facing, side, bend) in &quads {
+                            let [a, b, cc, dd] = q.map(|p| p + off);
+                            for tt in [tri(o, d, a, b, cc), tri(o, d, a, cc, dd)] {
+                                if let Some(t) = tt
+                                    && best.is_none_or(|b| t < b.0)
+                                {
+                                    let p = o + d * t;
+                                    let along = t0 + (t1 - t0) * ((p.y - a.y) / (cc.y - a.y).max(1e-6)).clamp(0.0, 1.0);
+                                    let tangent = *facing * (2.0 * bend * h * along)
+                                        + Vec3::new(0.0, h * (1.0 - 0.7 * bend * along), 0.0);
+                                    best = Some((t, along, p.y, side.cross(tangent).normalize()));
+                                }
+                            }
+                        }
+                    }
+                }
+                match best {
+                    Some((_, along, y, n)) => {
+                        let col = s.base.lerp(s.tip, along) * sward_light(1.0 - y / mean_h, s.lai);
+                        let n = align_normal(n, to_eye);
+                        lit_sum += shade(
+                            &params(n),
+                            &ShadeInput { albedo: col, normal: n, to_sun: sun, to_eye, shadow: 1.0, lum: 1.0 },
+                        );
+                        hits += 1;
+                    }
+                    None => soil += 1,
+                }
+            }
+            let model_lit = sward_mean(&s, (Vec3::Y, to_eye, sun), 1.0, Vec3::ZERO, params);
+            let mc = lit_sum / hits.max(1) as f32;
+            let err = ((model_lit - mc).abs() / mc.max(Vec3::splat(0.02))).max_element();
+            eprintln!("zenith {zen}: rays {mc}, sward_mean {model_lit}: {:.1} %", err * 100.0);
+            assert!(err < 0.15, "zenith {zen}: rays {mc}, sward_mean {model_lit}");
+            assert!((soil as f32 / rays as f32 - s.gap(Vec3::Y, to_eye)).abs() < 0.08, "gap at {zen}");
         }
     }
 }
