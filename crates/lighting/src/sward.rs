@@ -281,6 +281,17 @@ mod monte_carlo {
     /// four segments each, a 1 m patch repeated), each hit shaded as a blade is: within 15 %
     /// a channel at 45° and 70° from the zenith (before the hit depth followed the taper the
     /// model read 21–27 % brighter in green).
+    /// One of a blade's four segments: its corners, the stretch of the blade it spans, and
+    /// the blade's height, facing, width axis and bend (for its normal at a hit).
+    struct Segment {
+        corners: [Vec3; 4],
+        t: (f32, f32),
+        height: f32,
+        facing: Vec3,
+        side: Vec3,
+        bend: f32,
+    }
+
     #[test]
     fn the_sward_mean_matches_rays_through_explicit_blades() {
         let c = CoverParams {
@@ -302,8 +313,7 @@ mod monte_carlo {
             rng = pcg(rng);
             unit(rng)
         };
-        // quads: (4 corners, t0, t1)
-        let mut quads: Vec<([Vec3; 4], f32, f32, f32, Vec3, Vec3, f32)> = Vec::new();
+        let mut quads: Vec<Segment> = Vec::new();
         let n = (c.density * patch * patch) as usize;
         let mean_h = 0.5 * (c.height.0 + c.height.1);
         for _ in 0..n {
@@ -321,15 +331,14 @@ mod monte_carlo {
             for s in 0..4 {
                 let (t0, t1) = (s as f32 / 4.0, (s + 1) as f32 / 4.0);
                 let (c0, c1) = (curve(t0), curve(t1));
-                quads.push((
-                    [c0 - side * half(t0), c0 + side * half(t0), c1 + side * half(t1), c1 - side * half(t1)],
-                    t0,
-                    t1,
-                    h,
+                quads.push(Segment {
+                    corners: [c0 - side * half(t0), c0 + side * half(t0), c1 + side * half(t1), c1 - side * half(t1)],
+                    t: (t0, t1),
+                    height: h,
                     facing,
                     side,
                     bend,
-                ));
+                });
             }
         }
         let s = Sward::of(&c);
@@ -358,17 +367,18 @@ mod monte_carlo {
                 for ix in -1..=cells {
                     for iz in -1..=1 {
                         let off = Vec3::new(ix as f32 * patch, 0.0, iz as f32 * patch);
-                        for (q, t0, t1, h, facing, side, bend) in &quads {
-                            let [a, b, cc, dd] = q.map(|p| p + off);
+                        for q in &quads {
+                            let [a, b, cc, dd] = q.corners.map(|p| p + off);
+                            let ((t0, t1), h, bend) = (q.t, q.height, q.bend);
                             for tt in [tri(o, d, a, b, cc), tri(o, d, a, cc, dd)] {
                                 if let Some(t) = tt
                                     && best.is_none_or(|b| t < b.0)
                                 {
                                     let p = o + d * t;
                                     let along = t0 + (t1 - t0) * ((p.y - a.y) / (cc.y - a.y).max(1e-6)).clamp(0.0, 1.0);
-                                    let tangent = *facing * (2.0 * bend * h * along)
+                                    let tangent = q.facing * (2.0 * bend * h * along)
                                         + Vec3::new(0.0, h * (1.0 - 0.7 * bend * along), 0.0);
-                                    best = Some((t, along, p.y, side.cross(tangent).normalize()));
+                                    best = Some((t, along, p.y, q.side.cross(tangent).normalize()));
                                 }
                             }
                         }
