@@ -164,7 +164,7 @@ pub fn sward_mean(
 mod tests {
     use super::*;
 
-    fn meadow() -> CoverParams {
+    pub(super) fn meadow() -> CoverParams {
         CoverParams {
             name: "meadow".into(),
             density: 3000.0,
@@ -276,11 +276,6 @@ mod monte_carlo {
         (t > 0.0).then_some(t)
     }
 
-    /// `sward_mean` against rays cast through an explicit sward of the same cover (blades of
-    /// random yaw, height, width and bend, tapered, curved as `grass_shape.wgsl` draws them,
-    /// four segments each, a 1 m patch repeated), each hit shaded as a blade is: within 15 %
-    /// a channel at 45° and 70° from the zenith (before the hit depth followed the taper the
-    /// model read 21–27 % brighter in green).
     /// One of a blade's four segments: its corners, the stretch of the blade it spans, and
     /// the blade's height, facing, width axis and bend (for its normal at a hit).
     struct Segment {
@@ -292,21 +287,15 @@ mod monte_carlo {
         bend: f32,
     }
 
+    /// `sward_mean` against rays cast through an explicit sward of the same cover (blades of
+    /// random yaw, height, width and bend, tapered, curved as `grass_shape.wgsl` draws them,
+    /// four segments each, a 1 m patch repeated), each hit shaded as a blade is: within 15 %
+    /// a channel at 45° and 70° from the zenith (before the hit depth followed the taper the
+    /// model read 21–27 % brighter in green).
     #[test]
     fn the_sward_mean_matches_rays_through_explicit_blades() {
-        let c = CoverParams {
-            name: "meadow".into(),
-            density: 3000.0,
-            height: (0.2, 0.55),
-            width: 0.006,
-            bend: 0.35,
-            base_color: [0.02, 0.05, 0.01],
-            tip_color: [0.1, 0.2, 0.03],
-            color_variation: 0.0,
-            clumping: 0.0,
-            row_spacing: 0.0,
-            accept: 1.0,
-        };
+        // The unit tests' meadow, every blade of one colour.
+        let c = CoverParams { color_variation: 0.0, ..super::tests::meadow() };
         let patch = 1.0f32;
         let mut rng = 99u32;
         let mut next = || {
