@@ -216,3 +216,56 @@ fn a_map_its_slice_outruns_is_drawn_tight_until_the_walker_slows() {
     }
     assert!(back, "the nearest map stayed tight at 0.5 m a frame");
 }
+
+/// In a wind (6 m/s) at a walker's pace (1.6 m/s, 30 frames a second) every map is drawn
+/// again before its casters' crowns may have moved `WIND_TEXELS` of its texels (the
+/// fastest of them, measured when it was drawn, times its age), the nearest every frame,
+/// fitted tight; besides the maps the wind forces every frame no frame draws more than
+/// one; and a map drawn in the wind asks its casters only for the eyes the walk reaches
+/// before the wind forces it again (centimetres to a metre, not the metres of its slack).
+#[test]
+fn in_a_wind_each_map_is_drawn_again_before_its_casters_move_its_tolerance() {
+    let scene = Scene::default_scene(600, 5).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let mut frames = Frames::new(&gpu, &scene, &FramesConfig::new(W, H).shadow_cache(true)).unwrap();
+    let size = frames.renderer().shadow_map_size();
+    let wind = sylva_population::Wind::new(6.0, 240.0).unwrap();
+    let tolerance = sylva_lighting::WIND_TEXELS as f32;
+    let (fps, pace) = (30.0f32, 1.6f32);
+    // Each cascade's last drawing: its time and texel size.
+    let mut drawn_at: Vec<Option<(f32, f32)>> = vec![None; 4];
+    let mut count = [0usize; 4];
+    for i in 0..24 {
+        let time = i as f32 / fps;
+        let s = FrameSettings { wind, time, ..settings(&scene, 80.0 - pace * time, 200.0) };
+        render_frame(&gpu, &mut frames, &scene, &s).unwrap();
+        let plan = frames.shadow_plan().cloned().unwrap();
+        let mut beyond_every_frame = 0;
+        for (k, c) in plan.cascades.iter().enumerate() {
+            assert!(c.sway > 0.5, "frame {i}: cascade {k}'s casters sway at {} m/s", c.sway);
+            let every_frame = tolerance * c.fit.texel_world / c.sway < 1.0 / fps;
+            if c.redraw {
+                drawn_at[k] = Some((time, c.fit.texel_world));
+                count[k] += 1;
+                beyond_every_frame += !every_frame as usize;
+                // The walk (at a brisk 2 m/s at least) until the wind forces it again, a frame
+                // spare: not the metres of slack a calm map's casters allow for.
+                let walk = 2.0 * (tolerance * c.fit.texel_world / c.sway + 1.0 / fps);
+                assert!(c.caster_margin <= walk * 1.01, "frame {i}: cascade {k}'s margin {} m", c.caster_margin);
+                if every_frame && i > 1 {
+                    assert!(c.texels.x < size && c.texels.y < size, "frame {i}: cascade {k} is not tight");
+                }
+            } else {
+                let (t0, texel) = drawn_at[k].expect("a reused map was drawn before");
+                let moved = (time - t0) * c.sway;
+                assert!(moved < tolerance * texel, "frame {i}: cascade {k} moved {moved} m, texel {texel} m");
+            }
+        }
+        if i > 0 {
+            assert!(beyond_every_frame <= 1, "frame {i} drew {:?}", plan.drawn());
+        }
+    }
+    eprintln!("cascades drawn over 24 windy frames: {count:?}");
+    assert_eq!(count[0], 24, "the nearest map, of 2 cm texels, is drawn every frame");
+    assert!(count[3] < count[1], "the far map ({} draws) outlives the second ({})", count[3], count[1]);
+}

@@ -31,7 +31,7 @@ pub use cascades::CascadeConfig;
 pub use error::{LightingError, NO_ADAPTER_HELP};
 pub use gpu::{Gpu, adapter_score};
 pub use passes::tonemap::{EXPOSURE_KEY, EXPOSURE_WINDOW, exposure_from_window};
-pub use renderer::{CascadePlan, Renderer, ShadowPlan};
+pub use renderer::{CascadePlan, Renderer, ShadowPlan, WIND_TEXELS};
 pub use settings::{
     DebugView, FrameSettings, FrameStats, GroundCoverAsset, PassTimes, RenderTimings, RendererConfig, SceneAssets,
     SpeciesAsset, TerrainAsset,

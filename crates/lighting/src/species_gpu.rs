@@ -232,11 +232,30 @@ impl ModelConsts {
     }
 }
 
-/// A species on the GPU: its parts, optics and triangle count.
+/// What bounds how fast the wind moves a model's crown (model units): its base stem
+/// diameter and how far out its branches reach.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct SwayForm {
+    pub(crate) stem: f32,
+    pub(crate) reach: f32,
+}
+
+impl SwayForm {
+    pub(crate) fn of(model: &sylva_plants::PlantModel) -> Self {
+        SwayForm {
+            stem: sylva_plants::anchors::base_stem_diameter(model),
+            reach: sylva_plants::anchors::horizontal_reach(model),
+        }
+    }
+}
+
+/// A species on the GPU: its parts, optics and triangle count, and what bounds its model's
+/// sway.
 pub(crate) struct SpeciesGpu {
     pub(crate) parts: Vec<Part>,
     pub(crate) optics: Optics,
     pub(crate) triangles: u64,
+    pub(crate) sway: SwayForm,
 }
 
 impl SpeciesGpu {
@@ -278,7 +297,7 @@ impl SpeciesGpu {
             parts.push(Part::new(gpu, layouts, mesh, texture, uniform, mat.alpha_cutoff.is_some(), &label));
         }
         let triangles = parts.iter().map(Part::triangles).sum();
-        Ok(Self { parts, optics, triangles })
+        Ok(Self { parts, optics, triangles, sway: SwayForm::of(model) })
     }
 
     /// Applies a frame's falloff override and shift to every part.

@@ -236,24 +236,32 @@ pub fn displace(w: &WindState, plant: &PlantSway, p: Vec3, a: Vec3, organ: bool)
     (moved + flutter_rotate(w, o, angle) - o, angle)
 }
 
-/// How fast (m/s) the wind moves a slender tree's top at most (a 12 m birch of 15 cm stem,
-/// the most mobile of the built-in trees): its sway about its lean in the strongest gust,
-/// the change of that lean as gusts pass, a branch's sway at the crown's edge and a leaf's
-/// flutter. A cached shadow map is kept
-/// while this times its age is under its texel (0 in calm air: kept as long as the sun).
+/// How fast (m/s) the wind moves a slender tree's crown at most (a 12 m birch of 15 cm stem
+/// whose branches reach 2.7 m out, [`crown_speed`]): the bound of a map whose casters are
+/// not known yet (0 in calm air).
 pub fn sway_speed(wind: &Wind) -> f32 {
+    let birch = PlantSway { base: Vec3::ZERO, world: Vec2::ZERO, height: 12.0, stem: 0.15, crown: 5.4 };
+    crown_speed(wind, &birch, 2.7)
+}
+
+/// How fast (m/s) the wind moves the crown of plant `p` at most, whose anchors lie up to
+/// `reach` (m) from its stem: its top's sway about its lean in the strongest gust (along and
+/// across the wind), the change of that lean as a gust rises over the time the wind takes
+/// to cross a gust cell, and a branch's sway at `reach`. Leaves' flutter about their
+/// anchors is left out: it turns each leaf within its place in the crown, a phase of its
+/// own, changing the dapple inside a crown's shadow rather than moving the shadow (a cached
+/// map holds the flutter of the moment it was drawn). 0 in calm air.
+pub fn crown_speed(wind: &Wind, p: &PlantSway, reach: f32) -> f32 {
     if wind.is_calm() {
         return 0.0;
     }
-    let birch = PlantSway { base: Vec3::ZERO, world: Vec2::ZERO, height: 12.0, stem: 0.15, crown: 5.4 };
     let (u, g) = (wind.speed, 0.9 * 1.25 * wind.gustiness);
     let (high, low) = (u * (1.0 + g), u * (1.0 - g).max(0.0));
-    let sway = lean(&birch, high) * 0.25 * TAU * frequency(&birch);
-    let gusts = (lean(&birch, high) - lean(&birch, low)) * u / GUST_CELL;
-    let r = 0.5 * birch.crown;
-    let branches = (0.015 * r * (high * high / 36.0)).min(0.08 * r) * TAU * (1.8 * frequency(&birch)).min(2.0);
-    let flutter = 0.05 * (0.025 * high).min(0.3) * TAU * FLUTTER_HZ;
-    sway + gusts + branches + flutter
+    let f = frequency(p);
+    let sway = lean(p, high) * (0.25 + 0.12 * 1.37) * TAU * f;
+    let gusts = 1.25 * (lean(p, high) - lean(p, low)) * u / GUST_CELL;
+    let branches = (0.015 * reach * (high * high / 36.0)).min(0.08 * reach) * TAU * (1.8 * f).min(2.0);
+    sway + gusts + branches
 }
 
 /// A blade's lean under the wind at its base's world (x, z): (x, z) of the tip's added
@@ -349,21 +357,32 @@ mod tests {
     }
 
     #[test]
-    fn the_sway_speed_grows_with_the_wind() {
+    fn the_crown_speed_grows_with_the_wind_and_bounds_the_crowns_motion() {
         assert_eq!(sway_speed(&Wind::CALM), 0.0);
         let (breeze, gale) = (sway_speed(&Wind::new(3.0, 0.0).unwrap()), sway_speed(&Wind::new(15.0, 0.0).unwrap()));
         assert!(0.05 < breeze && breeze < gale && gale < 5.0, "{breeze} {gale}");
-        // The top's measured speed stays under it.
+        // The top's and an outer branch's measured speed stay under it, for a slender birch
+        // and a thick broadleaf whose branches reach 7 m out.
         let w = Wind::new(6.0, 240.0).unwrap();
         let birch = PlantSway { base: Vec3::ZERO, world: Vec2::new(40.0, 9.0), height: 12.0, stem: 0.15, crown: 5.4 };
-        let top = Vec3::new(0.0, 12.0, 0.0);
-        let dt = 1.0 / 30.0;
-        let mut fastest = 0.0f32;
-        for i in 0..900 {
-            let at = |t: f32| displace(&WindState::new(w, t), &birch, top, top, false).0;
-            fastest = fastest.max((at((i + 1) as f32 * dt) - at(i as f32 * dt)).length() / dt);
+        let oak = PlantSway { base: Vec3::ZERO, world: Vec2::new(-13.0, 50.0), height: 13.0, stem: 0.55, crown: 14.0 };
+        let dt = 1.0 / 120.0;
+        for (plant, reach) in [(birch, 2.7), (oak, 7.0)] {
+            let bound = crown_speed(&w, &plant, reach);
+            let mut measured = 0.0f32;
+            for anchor in [Vec3::new(0.0, plant.height, 0.0), Vec3::new(reach * 0.6, 0.7 * plant.height, reach * 0.8)] {
+                let mut fastest = 0.0f32;
+                for i in 0..3600 {
+                    let at = |t: f32| displace(&WindState::new(w, t), &plant, anchor, anchor, false).0;
+                    fastest = fastest.max((at((i + 1) as f32 * dt) - at(i as f32 * dt)).length() / dt);
+                }
+                assert!(fastest < bound, "{fastest} m/s at {anchor} against {bound}");
+                measured = measured.max(fastest);
+            }
+            // A bound, not a guess far above: the peaks of the sway, the gusts and the
+            // branches rarely meet.
+            assert!(measured > 0.3 * bound, "{measured} m/s: the bound {bound} is loose");
         }
-        assert!(fastest < sway_speed(&w), "{fastest} m/s against {}", sway_speed(&w));
     }
 
     #[test]

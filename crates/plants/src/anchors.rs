@@ -52,6 +52,21 @@ pub fn max_offset(prims: &[Primitive]) -> f32 {
     prims.iter().flat_map(vertex_offsets).map(|o| Vec3::from(o).length()).fold(0.0, f32::max)
 }
 
+/// The farthest any vertex or anchor of a model lies from its vertical axis (model units):
+/// how far out its branches reach (the wind's branch sway grows with an anchor's distance
+/// from the stem, and a point or line end is its own anchor).
+pub fn horizontal_reach(model: &PlantModel) -> f32 {
+    let radius = |v: Vec3| (v.x * v.x + v.z * v.z).sqrt();
+    let mut reach = 0.0f32;
+    for p in &model.primitives {
+        for (q, o) in p.positions.iter().zip(vertex_offsets(p)) {
+            let q = Vec3::from(*q);
+            reach = reach.max(radius(q)).max(radius(q - Vec3::from(o)));
+        }
+    }
+    reach
+}
+
 /// Height of a model's crown base in model space: where its lowest leaf or petal hangs from
 /// (its anchor; 0 for a model without organs, which is crown from the ground up). Shaping
 /// stretches the bole below it and the crown above it separately; the organ's own vertices

@@ -38,12 +38,14 @@ mod msaa;
 mod readback;
 mod shadow_motion;
 mod shadow_plan;
+mod shadow_wind;
 mod uniforms;
 
 use msaa::check_msaa;
 use shadow_motion::SliceMotion;
 use shadow_plan::{CACHE_SCALE, ShadowCache};
 pub use shadow_plan::{CascadePlan, ShadowPlan};
+pub use shadow_wind::WIND_TEXELS;
 
 /// The renderer: GPU-resident species and terrain, frame targets and the passes.
 pub struct Renderer {
@@ -244,6 +246,7 @@ impl Renderer {
             runs: &polygons.species,
         };
         let mut terrain_bases = Vec::new();
+        let forms: Vec<_> = self.species.iter().map(|s| s.sway).collect();
         for (slot, &k) in drawn.iter().enumerate() {
             let ts = self.timer.as_ref().and_then(|t| t.shadow(slot, drawn.len()));
             let texels = plan.cascades[k].texels;
@@ -254,6 +257,7 @@ impl Renderer {
             stats.shadow_instances += (c.instances() - c.count(Representation::Polygons)) as u64;
             if let Some(cache) = self.shadow_cache.get_mut(k).and_then(Option::as_mut) {
                 cache.drawn = true;
+                cache.sway = shadow_wind::casters_sway(&settings.wind, c, &forms);
             }
         }
         (stats.shadow_points, stats.shadow_lines) = (points.shadow.points, points.shadow.lines);

@@ -7,7 +7,11 @@ use glam::{DVec3, Vec3};
 
 /// Frames of headroom the schedule keeps before a map's predicted deadline: the walk may
 /// speed up or turn faster than the last frames showed.
-const SAFETY_FRAMES: f64 = 1.0;
+pub(super) const SAFETY_FRAMES: f64 = 1.0;
+
+/// Seconds a frame assumed before a second frame shows the clock's rate (a fly's default
+/// 30 frames a second).
+const DEFAULT_TIME_STEP: f64 = 1.0 / 30.0;
 
 /// Share of a new map's slack it is placed ahead of its slice (and the casters' eye ahead of
 /// the eye) along their motion of the last frames: a walker crosses the map twice as far
@@ -30,12 +34,16 @@ pub(super) struct SliceMotion {
     /// `Quat::from_rotation_y` turns) and its rate, smoothed.
     yaw: f64,
     pub(super) yaw_velocity: f64,
+    /// Last frame's wind time and the seconds between frames, smoothed (the wind's clock:
+    /// 0 while it stands still).
+    time: f32,
+    pub(super) time_step: f64,
     seen: bool,
 }
 
 impl SliceMotion {
-    /// Takes this frame's eye, slice centre and view direction.
-    pub(super) fn update(&mut self, eye: DVec3, center: DVec3, forward: Vec3) {
+    /// Takes this frame's eye, slice centre, view direction and wind time (seconds).
+    pub(super) fn update(&mut self, eye: DVec3, center: DVec3, forward: Vec3, time: f32) {
         let yaw = (forward.x as f64).atan2(forward.z as f64);
         if self.seen {
             self.eye_velocity = 0.5 * self.eye_velocity + 0.5 * (eye - self.eye);
@@ -44,8 +52,11 @@ impl SliceMotion {
             let turned =
                 (yaw - self.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             self.yaw_velocity = 0.5 * self.yaw_velocity + 0.5 * turned;
+            self.time_step = 0.5 * self.time_step + 0.5 * (time - self.time).abs() as f64;
+        } else {
+            self.time_step = DEFAULT_TIME_STEP;
         }
-        (self.eye, self.center, self.yaw, self.seen) = (eye, center, yaw, true);
+        (self.eye, self.center, self.yaw, self.time, self.seen) = (eye, center, yaw, time, true);
     }
 }
 
@@ -83,11 +94,13 @@ mod tests {
         assert!((lead(DVec3::new(3.0, 0.0, 0.0), 10.0) - DVec3::new(LEAD * 10.0, 0.0, 0.0)).length() < 1e-9);
         assert!((lead(DVec3::new(0.0, 0.0, -0.01), 10.0) - DVec3::new(0.0, 0.0, -0.3)).length() < 1e-9);
         let mut m = SliceMotion::default();
-        m.update(DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0), glam::Vec3::Z);
+        m.update(DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0), glam::Vec3::Z, 0.0);
         assert_eq!(m.center_velocity, DVec3::ZERO, "one frame shows no motion");
-        m.update(DVec3::new(0.0, 0.0, 2.0), DVec3::new(5.0, 0.0, 4.0), glam::Vec3::new(-0.1, 0.0, -1.0));
+        assert!((m.time_step - 1.0 / 30.0).abs() < 1e-12, "a fly's rate until the clock shows one");
+        m.update(DVec3::new(0.0, 0.0, 2.0), DVec3::new(5.0, 0.0, 4.0), glam::Vec3::new(-0.1, 0.0, -1.0), 0.1);
         assert!((m.eye_velocity - DVec3::new(0.0, 0.0, 1.0)).length() < 1e-9);
         assert!((m.center_velocity - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-9);
+        assert!((m.time_step - (0.5 / 30.0 + 0.05)).abs() < 1e-7, "{}", m.time_step);
         // Turned from +z to nearly −z through −x: the shorter way, half of it in the rate.
         let turned = (-0.1f64).atan2(-1.0);
         assert!((m.yaw_velocity - 0.5 * turned).abs() < 1e-9, "{}", m.yaw_velocity);

@@ -17,6 +17,7 @@ use glam::{DVec3, UVec2, Vec3};
 use super::Renderer;
 use super::map_side::{TIGHT_STEP, seen_depth, view_resolved_side};
 use super::shadow_motion::{LEAD, SliceMotion, early_redraw, lead};
+use super::shadow_wind::{wind_deadline, wind_holds, wind_life, wind_margin};
 use crate::cascades::MAX_CASCADES;
 use crate::settings::FrameSettings;
 use crate::shadow_fit::{self, LightFit};
@@ -54,6 +55,10 @@ pub struct CascadePlan {
     pub casters: LightFit,
     /// Texels a side of `casters`' square (its occlusion bins follow them).
     pub caster_texels: u32,
+    /// How fast (m/s) the wind moves the map's casters' crowns at most: a reused map's is its
+    /// casters' when it was drawn; a drawn map's is the estimate its schedule starts from
+    /// (its cascade's last casters', else the built-in trees' bound). 0 in calm air.
+    pub sway: f32,
 }
 
 /// The shadow maps of a frame, one per cascade.
@@ -80,6 +85,7 @@ pub(super) struct ShadowKey {
     aspect: f32,
     near: f32,
     generation: u64,
+    wind: sylva_population::Wind,
 }
 
 pub(super) struct ShadowCache {
@@ -119,6 +125,9 @@ pub(super) struct ShadowCache {
     heading: Vec3,
     /// The wind's time it was drawn at: in a wind its casters have moved since.
     time: f32,
+    /// How fast its casters move at most (m/s, `shadow_wind::casters_sway`; before they are
+    /// chosen, the last map's of this cascade or the built-in trees' bound).
+    pub(super) sway: f32,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
@@ -198,6 +207,7 @@ impl Renderer {
                         texels: UVec2::splat(self.shadow.size),
                         casters: fit,
                         caster_texels: self.shadow.size,
+                        sway: crate::wind::sway_speed(&settings.wind),
                     }
                 })
                 .collect();
@@ -218,15 +228,15 @@ impl Renderer {
             aspect: c.aspect,
             near: c.near,
             generation,
+            wind: settings.wind,
         };
         let eye = c.eye.as_dvec3();
         self.shadow_cache.resize_with(n, || None);
         self.shadow_motion.resize_with(n, SliceMotion::default);
         for k in 0..n {
             let center = eye + slice(k).0.as_dvec3();
-            self.shadow_motion[k].update(eye, center, c.forward());
+            self.shadow_motion[k].update(eye, center, c.forward(), settings.time);
         }
-        let sway = crate::wind::sway_speed(&settings.wind);
         let mut plans = Vec::with_capacity(n);
         // Each reused cascade's frames left before its slice would leave its map.
         let mut left: Vec<(usize, f64)> = Vec::new();
@@ -238,11 +248,13 @@ impl Renderer {
             let reach_from =
                 |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
             let reached = self.shadow_cache[k].as_ref().map(|cache| reach_from(cache.center));
-            // In a wind a map is kept while its casters have moved less than a texel since
-            // it was drawn (the nearest, of the finest texels, is drawn every frame).
+            // In a wind a map is kept while its casters have moved less than `WIND_TEXELS`
+            // of its texels since it was drawn (the nearest, of the finest texels, is drawn
+            // every frame).
+            let step = self.shadow_motion[k].time_step;
             if let Some(cache) = &mut self.shadow_cache[k]
                 && let Some(reached) = reached
-                && (settings.time - cache.time).abs() * sway < cache.fit.texel_world
+                && wind_holds(cache.sway, cache.fit.texel_world, settings.time - cache.time)
                 && cache.drawn
                 && cache.key == key
                 && reached <= cache.radius
@@ -258,7 +270,8 @@ impl Renderer {
                 cache.rate = delta.abs().max(cache.rate * 0.7).max(1e-4);
                 cache.used = used;
                 let to_go = if delta < 0.0 { 1.0 + used.max(0.0) } else { 1.0 - used };
-                left.push((k, to_go / cache.rate));
+                let wind_left = wind_deadline(cache.sway, cache.fit.texel_world, settings.time - cache.time, step);
+                left.push((k, (to_go / cache.rate).min(wind_left)));
                 cache.frames += 1;
                 let fit = cache.fit.moved((eye - cache.eye).as_vec3());
                 plans.push(CascadePlan {
@@ -271,12 +284,19 @@ impl Renderer {
                     texels: cache.side,
                     casters: cache.casters.moved((eye - cache.eye).as_vec3()),
                     caster_texels: cache.caster_side,
+                    sway: cache.sway,
                 });
                 continue;
             }
             plans.push(self.refit(k, settings, key, (slice(k), points), (nears[k], fars[k])));
         }
-        if !plans.iter().any(|p| p.redraw)
+        // A map the wind outruns within a frame is drawn every frame whatever the schedule
+        // does: it does not count as the frame's one redraw.
+        let every_frame = |k: usize| {
+            let life = self.shadow_cache[k].as_ref().map_or(0.0, |c| wind_life(c.sway, c.fit.texel_world));
+            life < self.shadow_motion[k].time_step
+        };
+        if !(0..n).any(|k| plans[k].redraw && !every_frame(k))
             && let Some(k) = early_redraw(left)
         {
             plans[k] = self.refit(k, settings, key, (slice(k), &all_points[k]), (nears[k], fars[k]));
@@ -338,12 +358,17 @@ impl Renderer {
             layer
         };
         let texel = 2.0 * slice_radius * reach / size as f32;
+        // A map the wind forces again by the next frame (the nearest, of the finest
+        // texels) is a per-frame map: fitted tight like one the walk outruns.
+        let prev = self.shadow_cache[k].as_ref().filter(|p| p.drawn);
+        let sway =
+            prev.filter(|p| p.key.wind == key.wind).map_or_else(|| crate::wind::sway_speed(&settings.wind), |p| p.sway);
+        let blown = wind_life(sway, texel) < motion.time_step;
         // A tight map holds its slice inside the band where lookups take it whole (the
         // outer `overlap` of its half-width blends into the next cascade).
         let tight_side = ((size as f32 / reach / (1.0 - self.cascades.overlap).max(0.5)).ceil() as u32)
             .div_ceil(TIGHT_STEP)
             * TIGHT_STEP;
-        let prev = self.shadow_cache[k].as_ref().filter(|p| p.drawn);
         // Frames a slack map would last at the slice's speed, without the lead, and frames in
         // a row a tight map's slice has been that slow.
         let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
@@ -351,6 +376,7 @@ impl Renderer {
         let tight = swept.is_none()
             && tight_side < size
             && (outrun
+                || blown
                 || prev.is_some_and(|p| {
                     if p.tight { slow_for < SLACK_AFTER_FRAMES } else { p.key == key && p.frames <= TIGHT_AFTER_FRAMES }
                 }));
@@ -359,7 +385,14 @@ impl Renderer {
         // Walking straight on, the slice leaves the map when the eye has moved this far. A
         // tight map is a per-frame map (reused only while the eye stands still): its casters
         // are chosen for this eye, as fine as its shadows are seen from here.
-        let margin = if tight { 0.0 } else { radius - slice_radius as f64 };
+        // In a wind the map is drawn again once its casters may have moved `WIND_TEXELS`:
+        // they need be fine only for the eyes the walk reaches before that.
+        let margin = if tight {
+            0.0
+        } else {
+            let slack = radius - slice_radius as f64;
+            wind_margin(sway, texel, motion.time_step, motion.eye_velocity.length(), slack)
+        };
         // The map and the casters' eye go ahead of where the slice and the eye are heading.
         let ahead = lead(velocity, margin);
         let caster_eye = eye + lead(motion.eye_velocity, margin);
@@ -402,6 +435,7 @@ impl Renderer {
             tight,
             heading: c.forward(),
             time: settings.time,
+            sway,
         });
         CascadePlan {
             fit,
@@ -413,6 +447,7 @@ impl Renderer {
             texels,
             casters: square,
             caster_texels: side,
+            sway,
         }
     }
 }
