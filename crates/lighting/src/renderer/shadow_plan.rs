@@ -181,8 +181,8 @@ impl Renderer {
     /// every frame, or (with `RendererConfig::shadow_cache`) a map around the slice drawn
     /// again only when the sun, the shadow settings or the plants (`generation`, see
     /// `PlantIndex::generation`) change or the slice is about to leave it, and in a wind
-    /// once its casters may have moved a texel since it was drawn (at the plants' fastest,
-    /// [`crate::wind::sway_speed`]). Cull each drawn
+    /// once its casters' crowns may have moved [`super::WIND_TEXELS`] of its texels since it
+    /// was drawn (at the fastest of them, [`crate::wind::crown_speed`]). Cull each drawn
     /// cascade's casters with its `fit.frustum`.
     pub fn plan_shadow(&mut self, settings: &FrameSettings, generation: u64) -> ShadowPlan {
         let c = &settings.camera;
@@ -248,9 +248,9 @@ impl Renderer {
             let reach_from =
                 |center: DVec3| points.iter().map(|p| (eye + p.as_dvec3()).distance(center)).fold(0.0, f64::max);
             let reached = self.shadow_cache[k].as_ref().map(|cache| reach_from(cache.center));
-            // In a wind a map is kept while its casters have moved less than `WIND_TEXELS`
-            // of its texels since it was drawn (the nearest, of the finest texels, is drawn
-            // every frame).
+            // In a wind a map is kept while its casters' crowns have moved less than
+            // `WIND_TEXELS` of its texels since it was drawn (the nearest, of the finest
+            // texels, is drawn every frame).
             let step = self.shadow_motion[k].time_step;
             if let Some(cache) = &mut self.shadow_cache[k]
                 && let Some(reached) = reached
