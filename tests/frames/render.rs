@@ -284,3 +284,31 @@ fn far_crowns_as_points_shadow_themselves_like_polygons() {
     assert!((with - without).abs() < 3.0, "shadows change the LOD's gap by {:+.2} levels", with - without);
     assert!(without.abs() < 1.0, "without shadows the LOD frame is {without:+.2} levels off the polygons' mean");
 }
+
+/// In a wind the view takes the plants whose crowns may lean into it from beyond its edges
+/// (culling widened by how far the wind moves the scene's plants at most): every plant drawn
+/// in calm air is drawn, and a few more at the edges.
+#[test]
+fn in_a_wind_plants_leaning_into_the_view_are_drawn() {
+    let scene = Scene::default_scene(2000, 5).unwrap();
+    let gpu = Gpu::headless().unwrap();
+    let mut frames = Frames::new(&gpu, &scene, &FramesConfig::new(W, H)).unwrap();
+    let drawn = |frames: &mut Frames, wind| {
+        let s = FrameSettings { wind, ..settings(&scene) };
+        render_frame(&gpu, frames, &scene, &s).unwrap();
+        let mut plants: Vec<(u32, u32)> = frames
+            .visible()
+            .species
+            .iter()
+            .flat_map(|d| sylva_population::Representation::ALL.into_iter().flat_map(move |r| d.list(r)))
+            .map(|i| (i.transform.position.x.to_bits(), i.transform.position.z.to_bits()))
+            .collect();
+        plants.sort_unstable();
+        plants
+    };
+    let calm = drawn(&mut frames, sylva_population::Wind::CALM);
+    let windy = drawn(&mut frames, sylva_population::Wind::new(8.0, 240.0).unwrap());
+    eprintln!("{} plants drawn in calm air, {} in an 8 m/s wind", calm.len(), windy.len());
+    assert!(calm.iter().all(|p| windy.binary_search(p).is_ok()), "a plant drawn in calm air was left out in the wind");
+    assert!(windy.len() > calm.len() && windy.len() < calm.len() * 6 / 5, "{} against {}", windy.len(), calm.len());
+}

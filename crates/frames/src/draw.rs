@@ -104,6 +104,21 @@ pub fn draw_frame(gpu: &Gpu, frames: &mut Frames, scene: &Scene, settings: &Fram
     Ok(draw_frame_timed(gpu, frames, scene, settings)?.0)
 }
 
+/// How far the wind may move any of the scene's plants (m, `Renderer::sway_reach`), found
+/// again when the plants or the wind change.
+fn sway_reach(frames: &mut Frames, scene: &Scene, wind: &sylva_population::Wind) -> f32 {
+    let generation = frames.index.generation();
+    match frames.sway_reach {
+        Some((g, w, m)) if g == generation && w == *wind => m,
+        _ => {
+            let mut q = scene.population.world.query::<(&SpeciesId, &Transform, &sylva_population::WorldSphere)>();
+            let m = frames.renderer.sway_reach(wind, q.iter().map(|(s, t, w)| (s.0 as usize, t, w)));
+            frames.sway_reach = Some((generation, *wind, m));
+            m
+        }
+    }
+}
+
 fn ms(t: std::time::Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
@@ -123,6 +138,8 @@ pub fn draw_frame_timed(
     let t = std::time::Instant::now();
     {
         let _s = tracing::info_span!("cull+lod").entered();
+        // In a wind a crown may lean into the frame from beyond its sphere.
+        frames.lod.sway_margin = if settings.wind.is_calm() { 0.0 } else { sway_reach(frames, scene, &settings.wind) };
         frames.lod.select(&scene.population, &frames.index, &cam, &mut frames.visible);
         if let Some(g) = &mut frames.ground {
             g.select(&scene.terrain, &cam, &mut frames.visible.ground);

@@ -36,6 +36,9 @@ pub struct Frames {
     pub(crate) ground_thinned: bool,
     /// The plant index generation the renderer's shadow heights were found for.
     pub(crate) heights_generation: Option<u64>,
+    /// How far the wind may move any plant (culling's margin, m), with the index generation
+    /// and the wind it was found for.
+    pub(crate) sway_reach: Option<(u64, sylva_population::Wind, f32)>,
     /// A streamed scene's far-field cache, where [`Lod::far`]'s nodes read their points.
     pub(crate) far_pack: Option<crate::far_pack::FarPack>,
     /// Whether cached shadow maps cover only the slice's part between the scene's lowest
@@ -155,6 +158,7 @@ impl Frames {
             ground,
             ground_thinned: false,
             heights_generation: None,
+            sway_reach: None,
             far_pack: None,
             fit_shadows_to_heights: true,
             seasons: sylva_scene::Seasons::new(scene),

@@ -264,6 +264,18 @@ pub fn crown_speed(wind: &Wind, p: &PlantSway, reach: f32) -> f32 {
     sway + gusts + branches
 }
 
+/// The farthest (m) the wind moves any part of plant `p`, whose anchors lie up to `reach`
+/// (m) from its stem, from where it stands in calm air: its top's lean in the strongest
+/// gust, swaying a quarter beyond it along the wind and 0.12 of it across, and an outer
+/// branch's sway. What culling allows for.
+pub fn displacement(wind: &Wind, p: &PlantSway, reach: f32) -> f32 {
+    if wind.is_calm() {
+        return 0.0;
+    }
+    let high = wind.speed * (1.0 + 0.9 * 1.25 * wind.gustiness);
+    lean(p, high) * 1.25f32.hypot(0.12) + (0.015 * reach * (high * high / 36.0)).min(0.08 * reach)
+}
+
 /// A blade's lean under the wind at its base's world (x, z): (x, z) of the tip's added
 /// reach over the blade's height, toward the wind, with a ripple of its own.
 pub fn blade_lean(w: &WindState, xz: Vec2) -> Vec2 {
@@ -382,6 +394,27 @@ mod tests {
             // A bound, not a guess far above: the peaks of the sway, the gusts and the
             // branches rarely meet.
             assert!(measured > 0.3 * bound, "{measured} m/s: the bound {bound} is loose");
+        }
+    }
+
+    /// No part of a tree, whatever its stem, moves farther than culling allows; a thick
+    /// stem allows for less.
+    #[test]
+    fn culling_allows_for_the_farthest_a_plant_moves() {
+        let w = Wind::new(10.0, 240.0).unwrap();
+        let tree = |stem| PlantSway { base: Vec3::ZERO, world: Vec2::new(5.0, -3.0), height: 12.0, stem, crown: 6.0 };
+        assert_eq!(displacement(&Wind::CALM, &tree(0.1), 3.0), 0.0);
+        assert!(displacement(&w, &tree(0.6), 3.0) < 0.5 * displacement(&w, &tree(0.1), 3.0));
+        for stem in [0.0, 0.05, 0.15, 0.6] {
+            let p = tree(stem);
+            let bound = displacement(&w, &p, 3.0);
+            for i in 0..600 {
+                let state = WindState::new(w, i as f32 * 0.05);
+                for q in [Vec3::new(0.0, 12.0, 0.0), Vec3::new(3.0, 9.0, 0.0), Vec3::new(-2.0, 11.0, 2.0)] {
+                    let (moved, _) = displace(&state, &p, q, q, false);
+                    assert!((moved - q).length() <= bound, "{} m against {bound} (stem {stem})", (moved - q).length());
+                }
+            }
         }
     }
 

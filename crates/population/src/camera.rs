@@ -104,6 +104,20 @@ impl Frustum {
         Frustum { planes }
     }
 
+    /// The frustum with its side and far planes moved `margin` metres outward (the near plane
+    /// stays): what may reach into the view when it moves up to `margin` (plants in a wind).
+    pub fn widened(&self, margin: f32) -> Frustum {
+        let mut planes = self.planes;
+        if margin > 0.0 {
+            for (k, p) in planes.iter_mut().enumerate() {
+                if k != 4 {
+                    p.w += margin;
+                }
+            }
+        }
+        Frustum { planes }
+    }
+
     /// The exact test: false iff the sphere lies entirely outside some plane.
     #[inline]
     pub fn intersects_sphere(&self, center: Vec3, radius: f32) -> bool {
@@ -126,6 +140,19 @@ impl Frustum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sphere just outside a side plane is inside the widened frustum; one behind the
+    /// near plane stays outside.
+    #[test]
+    fn a_widened_frustum_takes_what_may_move_into_it() {
+        let c = Camera { eye: Vec3::ZERO, target: Vec3::NEG_Z, fov_y_deg: 90.0, aspect: 1.0, near: 1.0, far: 100.0 };
+        let f = c.frustum();
+        let beside = Vec3::new(11.0, 0.0, -10.0);
+        assert!(!f.intersects_sphere(beside, 0.5));
+        assert!(f.widened(1.0).intersects_sphere(beside, 0.5));
+        assert!(!f.widened(1.0).intersects_sphere(Vec3::new(0.0, 0.0, -0.2), 0.1));
+        assert_eq!(f.widened(0.0), f);
+    }
 
     #[test]
     fn frustum_planes_match_the_camera() {

@@ -120,6 +120,9 @@ pub struct Lod {
     /// Per species, the chunks of its leaf points ([`chunk_points`]; empty: not chunked).
     /// With occlusion on, a plant draws only the chunks inside the frame and not hidden.
     pub chunks: Vec<Vec<PointChunk>>,
+    /// How far (m) a plant may be moved from its sphere by the wind this frame: the view's
+    /// frustum is widened by it, so a crown leaning into the frame is drawn (0: calm).
+    pub sway_margin: f32,
     prev: Vec<u8>,
     far_cells: Vec<bool>,
     visible: Vec<u32>,
@@ -159,6 +162,7 @@ impl Lod {
             visible: Vec::new(),
             order: Vec::new(),
             coverage: CoverageGrid::default(),
+            sway_margin: 0.0,
         }
     }
 
@@ -237,7 +241,7 @@ impl Lod {
         out.clear(pop.species.len());
         let px_per_rad = self.settings.viewport_height * 0.5 / (camera.fov_y_deg.to_radians() * 0.5).tan();
         let eye = camera.eye;
-        let frustum = camera.frustum();
+        let frustum = camera.frustum().widened(self.sway_margin);
         if !self.settings.enabled {
             index.cull(&frustum, &mut self.visible);
             let mut q = pop.world.query::<(&Transform, &SpeciesId, &WorldSphere)>();
@@ -303,7 +307,7 @@ impl Lod {
             index.cull_brute_parallel(&frustum, &mut self.visible);
         } else {
             let near_cam = Camera { far: camera.far.min(max_near.max(camera.near * 2.0)), ..*camera };
-            index.cull(&near_cam.frustum(), &mut self.visible);
+            index.cull(&near_cam.frustum().widened(self.sway_margin), &mut self.visible);
         }
         if self.prev.len() < self.cells.slot_cell.len() {
             self.prev.resize(self.cells.slot_cell.len(), u8::MAX);

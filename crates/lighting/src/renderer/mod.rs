@@ -39,6 +39,7 @@ mod readback;
 mod shadow_motion;
 mod shadow_plan;
 mod shadow_wind;
+mod sway;
 mod uniforms;
 
 use msaa::check_msaa;
@@ -257,7 +258,7 @@ impl Renderer {
             stats.shadow_instances += (c.instances() - c.count(Representation::Polygons)) as u64;
             if let Some(cache) = self.shadow_cache.get_mut(k).and_then(Option::as_mut) {
                 cache.drawn = true;
-                cache.sway = shadow_wind::casters_sway(&settings.wind, c, &forms);
+                cache.sway = sway::casters_sway(&settings.wind, c, &forms);
             }
         }
         (stats.shadow_points, stats.shadow_lines) = (points.shadow.points, points.shadow.lines);

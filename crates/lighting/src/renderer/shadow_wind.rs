@@ -5,12 +5,7 @@
 //! before it ([`wind_margin`]) and the schedule can draw it early, one map a frame
 //! ([`wind_deadline`]).
 
-use glam::{Vec2, Vec3};
-use sylva_population::{FrameDraws, Wind};
-
 use super::shadow_motion::SAFETY_FRAMES;
-use crate::species_gpu::SwayForm;
-use crate::wind::{PlantSway, crown_speed};
 
 /// Texels a cached map's casters' crowns may have moved since it was drawn before it is
 /// drawn again. The lookup filters over (2r + 1)² taps of 2 × 2 texels (r = 1: a support
@@ -59,36 +54,6 @@ pub(super) fn wind_margin(sway: f32, texel: f32, step: f64, eye_speed: f64, slac
     slack.min(eye_speed.max(BRISK_WALK * step) * (frames.floor() + 1.0))
 }
 
-/// The fastest any of a map's casters' crowns moves in `wind` (m/s, [`crown_speed`]): each
-/// plant as the shaders see it (height to its sphere's top, crown its sphere's diameter,
-/// stem its model's times its scale and stem factor) with its model's reach (`forms` by
-/// species) times its scale and crown width. Far cells' merged points and the terrain do
-/// not move.
-pub(crate) fn casters_sway(wind: &Wind, casters: &FrameDraws, forms: &[SwayForm]) -> f32 {
-    if wind.is_calm() {
-        return 0.0;
-    }
-    let mut fastest = 0.0f32;
-    for (draws, form) in casters.species.iter().zip(forms) {
-        for r in sylva_population::Representation::ALL {
-            for inst in draws.list(r) {
-                let (t, sphere) = (&inst.transform, &inst.sphere);
-                let [_, _, crown_width, stem] = t.shape.factors();
-                let plant = PlantSway {
-                    base: Vec3::ZERO,
-                    world: Vec2::ZERO,
-                    height: (sphere.center.y + sphere.radius - t.position.y).max(0.05),
-                    stem: form.stem * t.scale * stem,
-                    crown: 2.0 * sphere.radius,
-                };
-                let reach = form.reach * t.scale * crown_width.max(1.0);
-                fastest = fastest.max(crown_speed(wind, &plant, reach));
-            }
-        }
-    }
-    fastest
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,35 +85,5 @@ mod tests {
         let still = wind_margin(1.0, texel, 0.04, 0.0, 12.0);
         assert!((still - 0.24).abs() < 1e-6, "{still}");
         assert_eq!(wind_margin(1.0, texel, 0.04, 10.0, 12.0), 12.0);
-    }
-
-    /// A map's bound is its fastest caster's: a thick broadleaf's crown moves less than a
-    /// slender one's of the same height and reach, the fastest of a set counts, calm air
-    /// moves nothing.
-    #[test]
-    fn a_maps_sway_is_its_fastest_casters() {
-        use sylva_population::{Instance, Shape, SpeciesDraws, Transform, WorldSphere};
-        let tree = |x: f32, stem: f32| {
-            let t = Transform {
-                position: Vec3::new(x, 0.0, 0.0),
-                yaw: 0.0,
-                scale: 1.0,
-                shape: Shape::new(1.0, 1.0, 1.0, stem),
-            };
-            Instance::full(t, WorldSphere { center: Vec3::new(x, 6.0, 0.0), radius: 6.5 })
-        };
-        let forms = [SwayForm { stem: 0.5, reach: 5.0 }];
-        let set = |trees: Vec<Instance>| FrameDraws {
-            species: vec![SpeciesDraws { polygons: trees, ..Default::default() }],
-            ..Default::default()
-        };
-        let wind = Wind::new(6.0, 240.0).unwrap();
-        let thick = casters_sway(&wind, &set(vec![tree(0.0, 1.0)]), &forms);
-        let slender = casters_sway(&wind, &set(vec![tree(0.0, 0.4)]), &forms);
-        let both = casters_sway(&wind, &set(vec![tree(0.0, 1.0), tree(9.0, 0.4)]), &forms);
-        assert!(0.0 < thick && thick < slender, "{thick} {slender}");
-        assert_eq!(both, slender);
-        assert_eq!(casters_sway(&Wind::CALM, &set(vec![tree(0.0, 0.4)]), &forms), 0.0);
-        assert_eq!(casters_sway(&wind, &FrameDraws::default(), &forms), 0.0);
     }
 }
