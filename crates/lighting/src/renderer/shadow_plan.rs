@@ -17,7 +17,7 @@ use glam::{DVec3, UVec2, Vec3};
 use super::Renderer;
 use super::map_side::{TIGHT_STEP, seen_depth, view_resolved_side};
 use super::shadow_motion::{LEAD, SliceMotion, early_redraw, lead};
-use super::shadow_wind::{wind_deadline, wind_holds, wind_life, wind_margin};
+use super::shadow_wind::{blown, wind_deadline, wind_holds, wind_margin};
 use crate::cascades::MAX_CASCADES;
 use crate::settings::FrameSettings;
 use crate::shadow_fit::{self, LightFit};
@@ -292,11 +292,9 @@ impl Renderer {
         }
         // A map the wind outruns within a frame is drawn every frame whatever the schedule
         // does: it does not count as the frame's one redraw.
-        let every_frame = |k: usize| {
-            let life = self.shadow_cache[k].as_ref().map_or(0.0, |c| wind_life(c.sway, c.fit.texel_world));
-            life < self.shadow_motion[k].time_step
-        };
-        if !(0..n).any(|k| plans[k].redraw && !every_frame(k))
+        let step = |k: usize| self.shadow_motion[k].time_step;
+        let blown = |k: usize| self.shadow_cache[k].as_ref().is_none_or(|c| blown(c.sway, c.fit.texel_world, step(k)));
+        if !(0..n).any(|k| plans[k].redraw && !blown(k))
             && let Some(k) = early_redraw(left)
         {
             plans[k] = self.refit(k, settings, key, (slice(k), &all_points[k]), (nears[k], fars[k]));
@@ -363,7 +361,7 @@ impl Renderer {
         let prev = self.shadow_cache[k].as_ref().filter(|p| p.drawn);
         let sway =
             prev.filter(|p| p.key.wind == key.wind).map_or_else(|| crate::wind::sway_speed(&settings.wind), |p| p.sway);
-        let blown = wind_life(sway, texel) < motion.time_step;
+        let blown = blown(sway, texel, motion.time_step);
         // A tight map holds its slice inside the band where lookups take it whole (the
         // outer `overlap` of its half-width blends into the next cascade).
         let tight_side = ((size as f32 / reach / (1.0 - self.cascades.overlap).max(0.5)).ceil() as u32)

@@ -18,6 +18,11 @@ pub(super) fn wind_life(sway: f32, texel: f32) -> f64 {
     if sway <= 0.0 { f64::INFINITY } else { WIND_TEXELS * texel as f64 / sway as f64 }
 }
 
+/// Whether the wind outruns a map within a frame (`step` seconds): it is drawn every frame.
+pub(super) fn blown(sway: f32, texel: f32, step: f64) -> bool {
+    wind_life(sway, texel) < step
+}
+
 /// Whether a map drawn `age` seconds ago still holds.
 pub(super) fn wind_holds(sway: f32, texel: f32, age: f32) -> bool {
     (age.abs() as f64) < wind_life(sway, texel)
