@@ -101,8 +101,10 @@ pub(crate) fn choose_casters(frames: &mut Frames, scene: &Scene, settings: &Fram
         let _s = tracing::info_span!("casters", cascade = k).entered();
         let c = &plan.cascades[k];
         let was_crowded = frames.renderer.crowded_casters(k);
+        // In a wind a crown may lean into the light's volume from beyond its sphere.
+        let volume = c.casters.frustum.widened(frames.lod.sway_margin);
         let light = CasterLight {
-            volume: &c.casters.frustum,
+            volume: &volume,
             to_sun: settings.to_sun,
             eye_margin: c.caster_margin,
             nearest: c.near,
