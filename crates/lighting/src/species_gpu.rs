@@ -240,15 +240,6 @@ pub(crate) struct SwayForm {
     pub(crate) reach: f32,
 }
 
-impl SwayForm {
-    pub(crate) fn of(model: &sylva_plants::PlantModel) -> Self {
-        SwayForm {
-            stem: sylva_plants::anchors::base_stem_diameter(model),
-            reach: sylva_plants::anchors::horizontal_reach(model),
-        }
-    }
-}
-
 /// A species on the GPU: its parts, optics and triangle count, and what bounds its model's
 /// sway.
 pub(crate) struct SpeciesGpu {
@@ -297,7 +288,8 @@ impl SpeciesGpu {
             parts.push(Part::new(gpu, layouts, mesh, texture, uniform, mat.alpha_cutoff.is_some(), &label));
         }
         let triangles = parts.iter().map(Part::triangles).sum();
-        Ok(Self { parts, optics, triangles, sway: SwayForm::of(model) })
+        let sway = SwayForm { stem, reach: sylva_plants::anchors::horizontal_reach(model) };
+        Ok(Self { parts, optics, triangles, sway })
     }
 
     /// Applies a frame's falloff override and shift to every part.

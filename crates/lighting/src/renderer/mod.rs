@@ -36,6 +36,7 @@ use crate::timestamps::PassTimer;
 mod map_side;
 mod msaa;
 mod readback;
+mod shadow_cache;
 mod shadow_motion;
 mod shadow_plan;
 mod shadow_wind;
@@ -43,8 +44,9 @@ mod sway;
 mod uniforms;
 
 use msaa::check_msaa;
+use shadow_cache::ShadowCache;
 use shadow_motion::SliceMotion;
-use shadow_plan::{CACHE_SCALE, ShadowCache};
+use shadow_plan::CACHE_SCALE;
 pub use shadow_plan::{CascadePlan, ShadowPlan};
 pub use shadow_wind::WIND_TEXELS;
 

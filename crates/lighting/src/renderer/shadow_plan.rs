@@ -16,6 +16,7 @@ use glam::{DVec3, UVec2, Vec3};
 
 use super::Renderer;
 use super::map_side::{TIGHT_STEP, seen_depth, view_resolved_side};
+use super::shadow_cache::{ShadowCache, ShadowKey};
 use super::shadow_motion::{LEAD, SliceMotion, early_redraw, lead};
 use super::shadow_wind::{blown, wind_deadline, wind_holds, wind_margin};
 use crate::cascades::MAX_CASCADES;
@@ -73,61 +74,6 @@ impl ShadowPlan {
     pub fn drawn(&self) -> Vec<usize> {
         (0..self.cascades.len()).filter(|&k| self.cascades[k].redraw).collect()
     }
-}
-
-/// What a cached map was drawn for.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct ShadowKey {
-    heights: Option<(f32, f32)>,
-    to_sun: Vec3,
-    reach: f32,
-    fov_y_deg: f32,
-    aspect: f32,
-    near: f32,
-    generation: u64,
-    wind: sylva_population::Wind,
-}
-
-pub(super) struct ShadowCache {
-    fit: LightFit,
-    /// The eye the map was fitted at.
-    eye: DVec3,
-    /// World centre and radius of the sphere the map covers, and of the sphere it was
-    /// fitted around (the slack between them is used up as the slice moves).
-    center: DVec3,
-    radius: f64,
-    inner: f64,
-    /// The centre of the eyes the casters were chosen for (the plan's `caster_eye`).
-    caster_eye: DVec3,
-    /// How far the eye may move from `caster_eye` (the plan's `caster_margin`).
-    margin: f64,
-    key: ShadowKey,
-    pub(super) drawn: bool,
-    /// Share of the slack used up at the last frame that reused the map, and how fast it
-    /// grows (share a frame), for the redraw schedule.
-    used: f64,
-    rate: f64,
-    /// Frames the map has served, the one it was drawn for included.
-    frames: u32,
-    /// Texels of the part of its layer it fills (less than the layer's: a map fitted tight
-    /// around its slice, or one whose texels the view could not tell apart).
-    side: UVec2,
-    /// The plan's `casters` and `caster_texels`.
-    casters: LightFit,
-    caster_side: u32,
-    /// Whether it was fitted tight around its slice.
-    tight: bool,
-    /// Frames in a row its slice has been slow enough for a slack map (see
-    /// [`SLACK_AFTER_FRAMES`]).
-    slow_for: u32,
-    /// The view's heading a tight map was fitted for: its rectangle holds the slice at that
-    /// heading only.
-    heading: Vec3,
-    /// The wind's time it was drawn at: in a wind its casters have moved since.
-    time: f32,
-    /// How fast its casters move at most (m/s, `shadow_wind::casters_sway`; before they are
-    /// chosen, the last map's of this cascade or the built-in trees' bound).
-    pub(super) sway: f32,
 }
 
 /// Texels a side of a cached map per texel of the per-frame map: 12.5 % more reach, so a
