@@ -5,7 +5,7 @@
 // they cover as alpha, blended back to front over the lit frame. With model.wgsl, frame.wgsl, grass_common.wgsl,
 // grass_shape.wgsl and shadow_lookup.wgsl.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<storage, read> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(0) var<storage, read> covers: array<Cover>;

@@ -44,7 +44,7 @@ fn point_code(p: LodPoint) -> u32 {
     return 255u - (p.color >> 24u);
 }
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<storage, read> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 @group(1) @binding(0) var<uniform> material: Material;

@@ -1,6 +1,8 @@
 // Bindings of the polygon lighting pass.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+// Storage, not uniform: lavapipe recompiles a shader for each new value of uniform words that
+// decide its branches (see layouts.rs, frame_entry).
+@group(0) @binding(0) var<storage, read> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d_array;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 // The ground cover's colour over the terrain (alpha: share of cover).

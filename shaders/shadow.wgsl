@@ -1,7 +1,7 @@
 // Depth pass from the sun. Alpha-masked parts discard outside their texture's outline, so
 // leaves cast leaf-shaped shadows. Needs frame.wgsl before it.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<storage, read> frame: Frame;
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_texture: texture_2d<f32>;
 @group(1) @binding(2) var base_sampler: sampler;

@@ -2,7 +2,7 @@
 // zenith, with the sun's disc, drawn behind everything as one full-screen triangle. Needs
 // frame.wgsl, atmosphere_common.wgsl, aerial.wgsl and fullscreen.wgsl before it.
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(0) var<storage, read> frame: Frame;
 
 @fragment
 fn fs_sky(in: FullscreenOut) -> LitOut {

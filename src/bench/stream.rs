@@ -16,6 +16,7 @@ use sylva_population::{Camera, DEFAULT_FOV_DEG};
 use sylva_scene::{LoadedScene, StreamMode};
 
 use super::{fixed_exposure, write_report};
+use crate::report::memory::peak_rss_mb;
 use crate::report::stats::{median, percentile};
 use sylva_frames::{Frames, FramesConfig, draw_frame, draw_frame_timed, render_frame};
 
@@ -147,17 +148,6 @@ fn process_age_s() -> f64 {
     let up: f64 = uptime.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(0.0);
     // The kernel's USER_HZ is 100 on every Linux that exports it to /proc.
     (up - start_ticks / 100.0).max(0.0)
-}
-
-/// The process's peak resident set, MB.
-fn peak_rss_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap_or(0.0);
-    kb / 1024.0
 }
 
 /// Runs `sylva bench stream`.

@@ -301,7 +301,8 @@ fn write_report(a: &FlyArgs, gpu: &Gpu, rows: &[FrameRow], timestamps: bool, fil
         "frames_requested": a.frame_range().len(),
         "frames_done": rows.len(),
         "gpu_timestamps": timestamps,
-        "note": "total_ms is cull+LOD to device idle; readback and PNG writing are outside it. GPU pass times come from timestamp queries at pass boundaries (shadow; lighting = sky, terrain, polygons, lines and points together).",
+        "peak_rss_mb": crate::report::memory::peak_rss_mb(),
+        "note": "total_ms is cull+LOD to device idle; readback and PNG writing are outside it. peak_rss_mb is the process's peak resident set when the report was written. GPU pass times come from timestamp queries at pass boundaries (shadow; lighting = sky, terrain, polygons, lines and points together).",
         "summary": summary(rows),
         "frames": rows,
     });

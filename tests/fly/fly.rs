@@ -177,3 +177,36 @@ fn a_windy_fly_moves_from_its_first_frame_and_repeats_bit_for_bit() {
     assert!(low_diff > 100, "{low_diff} meadow pixels differ");
     std::fs::remove_dir_all(&base).ok();
 }
+
+/// A walk's memory stays what its first frames need. Lavapipe compiles a shader anew for each
+/// new value of the uniform words that decide its branches and keeps them all: with the
+/// frame's data in a uniform buffer, a turning, jittered (TAA) walk in a wind compiled ~15
+/// shaders a frame and grew by ~10 MB a frame. The frame's data is a storage buffer now
+/// (`sylva_lighting`'s layouts); this holds whatever else a frame might keep.
+#[test]
+fn a_long_walk_keeps_the_memory_of_a_short_one() {
+    let base = std::env::temp_dir().join(format!("sylva-fly-memory-{}", std::process::id()));
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes/meadow.toml");
+    // In a process of its own: the other tests of this binary share this one's memory.
+    let peak = |frames: usize| {
+        let out = base.join(frames.to_string());
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_sylva"))
+            .args(["fly", "--scene"])
+            .arg(&scene)
+            .args(["--aa", "taa", "--wind", "6,240", "--width", "160", "--height", "90", "--no-frames", "--frames"])
+            .arg(frames.to_string())
+            .arg("--out")
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(status.success(), "fly --frames {frames}: {status}");
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+        report["peak_rss_mb"].as_f64().unwrap()
+    };
+    let (short, long) = (peak(4), peak(28));
+    assert!(short > 50.0, "a peak of {short} MB is no measurement");
+    // 24 frames more: at most 1 MB a frame (the leak was 10).
+    assert!(long - short < 24.0, "4 frames peak at {short:.0} MB, 28 at {long:.0} MB");
+    std::fs::remove_dir_all(&base).ok();
+}

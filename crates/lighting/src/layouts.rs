@@ -1,8 +1,9 @@
 //! Bind-group layouts shared by the passes, and the frame uniform's bind groups.
 //!
-//! Group 0 is the frame: `basic` (the uniform alone, for passes that write the shadow map)
-//! or `scene` (uniform, shadow map, comparison sampler, cover tint, the atmosphere's sky view
-//! and aerial volume). Group 1 is what is drawn: a
+//! Group 0 is the frame: `basic` (the frame's data alone, for passes that write the shadow
+//! map) or `scene` (frame data, shadow map, comparison sampler, cover tint, the atmosphere's
+//! sky view and aerial volume). The frame's data is bound as a read-only storage buffer, not
+//! a uniform buffer: see [`frame_entry`]. Group 1 is what is drawn: a
 //! `material` (uniform, base texture, sampler) or a level-of-detail `set` (uniform, points,
 //! lines).
 
@@ -22,6 +23,26 @@ fn uniform_entry(binding: u32, size: usize) -> wgpu::BindGroupLayoutEntry {
         visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(size as u64),
+        },
+        count: None,
+    }
+}
+
+/// The frame's data (`Frame` in `frame.wgsl`) as a read-only storage buffer. Lavapipe
+/// (Mesa 22.3, the software adapter every test runs on) specialises a shader for the values
+/// of the uniform-buffer words that alone decide one of its branches, compiles it anew for
+/// each new set of values and keeps every such shader: the frame's view-projection changes
+/// each frame (the camera turns, TAA jitters it), and a walk compiled about 15 vertex shaders
+/// a frame and kept ~10 MB more a frame (a 10 M streamed forest's walk reached 17 GB).
+/// Storage buffers are not specialised. A test (`tests/fly/fly.rs`) holds a walk's memory.
+pub(crate) fn frame_entry(binding: u32, size: usize) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
             has_dynamic_offset: false,
             min_binding_size: wgpu::BufferSize::new(size as u64),
         },
@@ -82,7 +103,7 @@ impl BindLayouts {
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
         };
-        let frame = uniform_entry(0, std::mem::size_of::<FrameUniform>());
+        let frame = frame_entry(0, std::mem::size_of::<FrameUniform>());
         let material = uniform_entry(0, std::mem::size_of::<MaterialUniform>());
         Self {
             frame_basic: layout("frame (basic)", &[frame]),
@@ -159,7 +180,7 @@ impl FrameBindings {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: std::mem::size_of::<FrameUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
