@@ -50,6 +50,17 @@ pub(crate) fn frame_entry(binding: u32, size: usize) -> wgpu::BindGroupLayoutEnt
     }
 }
 
+/// A buffer of the frame's data for [`frame_entry`] bindings (and the ground's selection,
+/// which reads it as a uniform).
+pub(crate) fn frame_buffer(device: &wgpu::Device, label: &str) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: std::mem::size_of::<FrameUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
 fn storage_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
@@ -176,14 +187,7 @@ impl FrameBindings {
         cascades: usize,
     ) -> Self {
         let (tables, table_sampler) = atmosphere.views();
-        let uniform = |label: &str| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: std::mem::size_of::<FrameUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
+        let uniform = |label: &str| frame_buffer(device, label);
         let basic_group = |buffer: &wgpu::Buffer| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("frame (basic)"),

@@ -198,12 +198,7 @@ impl SunMapper {
         let depth = map_texture(device, side, DEPTH_FORMAT, "sun map depth");
         let transmit = map_texture(device, side, TRANSMIT_FORMAT, "sun map transmittance");
 
-        let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sun map frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let frame_buf = crate::layouts::frame_buffer(device, "sun map frame");
         let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sun map frame"),
             layout: &layouts.frame_basic,
