@@ -187,7 +187,6 @@ impl FrameBindings {
         cascades: usize,
     ) -> Self {
         let (tables, table_sampler) = atmosphere.views();
-        let uniform = |label: &str| frame_buffer(device, label);
         let basic_group = |buffer: &wgpu::Buffer| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("frame (basic)"),
@@ -195,7 +194,7 @@ impl FrameBindings {
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
             })
         };
-        let buffer = uniform("frame uniform");
+        let buffer = frame_buffer(device, "frame uniform");
         let compare = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow compare"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -226,7 +225,7 @@ impl FrameBindings {
         });
         let cascades = (0..cascades)
             .map(|_| {
-                let b = uniform("cascade frame uniform");
+                let b = frame_buffer(device, "cascade frame uniform");
                 let g = basic_group(&b);
                 (b, g)
             })
