@@ -267,3 +267,17 @@ fn parse_wind(s: &str) -> Result<(f32, f32), String> {
     }
     Ok((speed, direction))
 }
+
+/// Where the atmosphere's tables are kept between runs (see
+/// `sylva_lighting::atmosphere::cache`): `SYLVA_CACHE_DIR` if set (empty or `off`: kept in
+/// memory only), else `$XDG_CACHE_HOME/sylva`, else `$HOME/.cache/sylva`.
+pub fn cache_dir_from_env() -> Option<std::path::PathBuf> {
+    use std::path::PathBuf;
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    if let Some(v) = std::env::var_os("SYLVA_CACHE_DIR") {
+        return (!v.is_empty() && v != "off").then(|| PathBuf::from(v));
+    }
+    var("XDG_CACHE_HOME")
+        .map(|x| PathBuf::from(x).join("sylva"))
+        .or_else(|| var("HOME").map(|h| PathBuf::from(h).join(".cache/sylva")))
+}

@@ -240,6 +240,7 @@ fn clip(s: &str, max: usize) -> String {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     sylva::report::progress::show_engine_progress();
+    sylva_lighting::atmosphere::cache::set_cache_dir(sylva::cli::cache_dir_from_env());
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of a pipe went away (`| head`): stop quietly, as if by SIGPIPE.

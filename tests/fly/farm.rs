@@ -1,6 +1,6 @@
 //! `sylva farm` on a real Slurm: a one-node Slurm started from Debian's packages
-//! (tests/slurm/one_node.sh) runs a 4-task array over a 24-frame walk at 320×180 and the
-//! merge job after it; every merged frame is compared with a one-run fly of the same walk.
+//! (tests/slurm/one_node.sh) runs a 4-task array over a 12-frame walk of 1,000 plants at
+//! 160×90 and the merge job after it; every merged frame is compared with a one-run fly of the same walk.
 //! Then the farm's repairs: a lost frame is named by the merge and re-rendered alone by its
 //! task. Where no Slurm can start the test says so, and fails under CI.
 
@@ -10,8 +10,12 @@ use std::time::{Duration, Instant};
 
 use sylva::report::image_metrics::flip_mean;
 
-const FRAMES: usize = 24;
-const SIZE: [&str; 4] = ["--width", "320", "--height", "180"];
+const FRAMES: usize = 12;
+/// Frames each of the 4 shards renders.
+const PER_SHARD: usize = FRAMES / 4;
+/// Small enough that the one run and the array take seconds: the farm's work is the
+/// splitting, warming up and merging, whatever the frame.
+const SIZE: [&str; 6] = ["--plants", "1000", "--width", "160", "--height", "90"];
 
 fn sylva() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sylva"))
@@ -124,7 +128,7 @@ fn a_slurm_array_renders_the_walk_a_one_run_fly_renders() {
     let frames: Vec<u64> = rows.iter().map(|r| r["frame"].as_u64().unwrap()).collect();
     assert_eq!(frames, (0..FRAMES as u64).collect::<Vec<_>>());
     let shards: Vec<u64> = rows.iter().map(|r| r["shard"].as_u64().unwrap()).collect();
-    assert_eq!(shards, (0..FRAMES as u64).map(|i| i / 6).collect::<Vec<_>>());
+    assert_eq!(shards, (0..FRAMES as u64).map(|i| i / PER_SHARD as u64).collect::<Vec<_>>());
     assert!(rows.iter().all(|r| !r["host"].as_str().unwrap_or("").is_empty()));
     let flips: Vec<f64> = (0..FRAMES).map(|i| flip_mean(&png(&farm, i), &png(&one, i))).collect();
     let mean = flips.iter().sum::<f64>() / flips.len() as f64;
@@ -138,18 +142,18 @@ fn a_slurm_array_renders_the_walk_a_one_run_fly_renders() {
     }
 
     // A frame lost from its part: the merge names it, its task renders it alone.
-    let part = farm.join("parts/000006-000012");
-    std::fs::write(part.join("frames/0008.png"), b"not a png").unwrap();
+    let part = farm.join("parts/000003-000006");
+    std::fs::write(part.join("frames/0004.png"), b"not a png").unwrap();
     let out = slurm.command(env!("CARGO_BIN_EXE_sylva")).args(["farm", "merge"]).arg(&farm).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("1 of 24 frames missing: 8 "), "{err}");
+    assert!(err.contains("1 of 12 frames missing: 4 "), "{err}");
     let again = run(sylva().args(["farm", "shard"]).arg(&farm).args(["--task", "1"]));
-    assert!(again.contains("rendering frames 8..9"), "{again}");
+    assert!(again.contains("rendering frames 4..5"), "{again}");
     assert!(run(sylva().args(["farm", "shard"]).arg(&farm).args(["--task", "1"])).contains("all done"));
     run(sylva().args(["farm", "merge"]).arg(&farm));
-    let f8 = flip_mean(&png(&farm, 8), &png(&one, 8));
-    assert!(f8 <= 0.01, "re-rendered frame 8: FLIP {f8}");
+    let f4 = flip_mean(&png(&farm, 4), &png(&one, 4));
+    assert!(f4 <= 0.01, "re-rendered frame 4: FLIP {f4}");
     drop(slurm);
     std::fs::remove_dir_all(&root).ok();
 }

@@ -186,14 +186,15 @@ fn a_windy_fly_moves_from_its_first_frame_and_repeats_bit_for_bit() {
 #[test]
 fn a_long_walk_keeps_the_memory_of_a_short_one() {
     let base = std::env::temp_dir().join(format!("sylva-fly-memory-{}", std::process::id()));
-    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes/meadow.toml");
-    // In a process of its own: the other tests of this binary share this one's memory.
+    // In a process of its own: the other tests of this binary share this one's memory. A
+    // small walk: the view-projection changes every frame (the walk and TAA's jitter), which
+    // is what the compiles followed; the trees' shaders read the frame's data as every
+    // pass's do.
     let peak = |frames: usize| {
         let out = base.join(frames.to_string());
         let status = std::process::Command::new(env!("CARGO_BIN_EXE_sylva"))
-            .args(["fly", "--scene"])
-            .arg(&scene)
-            .args(["--aa", "taa", "--wind", "6,240", "--width", "160", "--height", "90", "--no-frames", "--frames"])
+            .args(["fly", "--plants", "300", "--ground", "off", "--aa", "taa", "--wind", "6,240"])
+            .args(["--width", "160", "--height", "90", "--no-frames", "--frames"])
             .arg(frames.to_string())
             .arg("--out")
             .arg(&out)
@@ -204,9 +205,11 @@ fn a_long_walk_keeps_the_memory_of_a_short_one() {
             serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
         report["peak_rss_mb"].as_f64().unwrap()
     };
-    let (short, long) = (peak(4), peak(28));
+    // The first frames still grow (buffers sized to what they first hold): 308 MB after 4,
+    // 318 after 8, 322 after 24 and 40.
+    let (short, long) = (peak(8), peak(24));
     assert!(short > 50.0, "a peak of {short} MB is no measurement");
-    // 24 frames more: at most 1 MB a frame (the leak was 10).
-    assert!(long - short < 24.0, "4 frames peak at {short:.0} MB, 28 at {long:.0} MB");
+    // 16 frames more: at most 1 MB a frame (the leak was 10).
+    assert!(long - short < 16.0, "8 frames peak at {short:.0} MB, 24 at {long:.0} MB");
     std::fs::remove_dir_all(&base).ok();
 }

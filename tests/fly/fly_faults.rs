@@ -14,9 +14,12 @@ fn out(name: &str) -> PathBuf {
     d
 }
 
+/// A small, quick fly: what these tests judge is what it leaves on disk, not its pixels (no
+/// TAA's still frames, no grass to choose).
 fn fly(dir: &Path, frames: &str) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sylva"));
-    c.args(["fly", "--plants", "300", "--width", "64", "--height", "36", "--frames", frames, "--out"]).arg(dir);
+    c.args(["fly", "--plants", "300", "--width", "64", "--height", "36", "--aa", "none", "--ground", "off"]);
+    c.args(["--frames", frames, "--out"]).arg(dir);
     c
 }
 

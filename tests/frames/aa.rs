@@ -11,8 +11,8 @@ use sylva_lighting::{FrameSettings, Gpu};
 use sylva_population::{Camera, LodSettings};
 use sylva_scene::Scene;
 
-const W: u32 = 200;
-const H: u32 = 112;
+const W: u32 = 160;
+const H: u32 = 90;
 
 fn frame(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32) -> anyhow::Result<image::RgbaImage> {
     Ok(walk(gpu, scene, w, h, samples, 1)?.remove(0))
@@ -23,14 +23,17 @@ fn walk(gpu: &Gpu, scene: &Scene, w: u32, h: u32, samples: u32, n: usize) -> any
     walk_with(gpu, scene, FramesConfig::new(w, h).lod(lod).msaa(samples), n, 1)
 }
 
-/// A walk of `n` frames, the first settled over `settle` frames (a TAA history).
+/// A walk of `n` frames, the first settled over `settle` frames (a TAA history). Its shadow
+/// maps are small (512² a cascade): what is judged is the edges the frame samples, and a
+/// default map of every full-polygon caster would take most of the test's time.
 fn walk_with(
     gpu: &Gpu,
     scene: &Scene,
-    config: FramesConfig,
+    mut config: FramesConfig,
     n: usize,
     settle: usize,
 ) -> anyhow::Result<Vec<image::RgbaImage>> {
+    config.renderer.shadow_size = 512;
     let (w, h) = (config.renderer.width, config.renderer.height);
     let mut f = Frames::new(gpu, scene, &config)?;
     let mut out = Vec::new();
@@ -61,7 +64,7 @@ fn change(frames: &[image::RgbaImage]) -> f64 {
 #[test]
 fn msaa_is_opaque_and_shimmers_less() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let scene = Scene::default_scene(1500, 1).unwrap();
+    let scene = Scene::default_scene(700, 1).unwrap();
     let msaa = match frame(&gpu, &scene, W, H, 4) {
         Ok(f) => f,
         Err(e) => {
@@ -93,7 +96,7 @@ fn msaa_is_opaque_and_shimmers_less() {
 #[test]
 fn taa_comes_closer_to_the_truth_still_and_walking() {
     let gpu = Gpu::headless().expect("a GPU adapter (lavapipe in CI)");
-    let scene = Scene::default_scene(1500, 1).unwrap();
+    let scene = Scene::default_scene(700, 1).unwrap();
     let lod = |h: u32| LodSettings { enabled: false, viewport_height: h as f32, ..Default::default() };
     let config = |w: u32, h: u32, aa: Aa| FramesConfig::new(w, h).lod(lod(h)).antialias(aa.samples(), aa.temporal());
     let n = 6;

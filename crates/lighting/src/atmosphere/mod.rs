@@ -10,6 +10,7 @@
 //! Lengths are kilometres, coefficients per kilometre; radiance is per unit irradiance of
 //! the sun above the air in each channel (linear red, green, blue at 680, 550, 440 nm).
 
+pub mod cache;
 pub mod gpu;
 pub mod light;
 pub mod monte_carlo;

@@ -17,8 +17,9 @@ use super::{
 const PI: f64 = std::f64::consts::PI;
 
 impl Tables {
-    /// The tables of the air `c`, made once a process: every renderer and test of the same
-    /// air shares them (iterating the orders takes seconds).
+    /// The tables of the air `c`, made once a process (or read from the folder set by
+    /// [`super::cache::set_cache_dir`]): every renderer and test of the same air shares them
+    /// (iterating the orders takes seconds).
     pub fn shared(c: Coefficients) -> std::sync::Arc<Tables> {
         use std::sync::{Arc, Mutex};
         static CACHE: Mutex<Vec<(Coefficients, Arc<Tables>)>> = Mutex::new(Vec::new());
@@ -26,7 +27,7 @@ impl Tables {
         if let Some((_, t)) = cache.iter().find(|(k, _)| *k == c) {
             return t.clone();
         }
-        let t = Arc::new(Tables::new(c));
+        let t = Arc::new(super::cache::load_or_make(c));
         if cache.len() >= 4 {
             cache.remove(0);
         }
