@@ -51,17 +51,23 @@ fn point_code(p: LodPoint) -> u32 {
 @group(1) @binding(1) var<storage, read> points: array<LodPoint>;
 @group(1) @binding(2) var<storage, read> lines: array<LodLine>;
 
+// What a point's (line corner's) vertex hands its fragments, packed into four slots: the
+// software rasteriser keeps every slot's plane equations for each primitive binned in a
+// pass, so a forest's million points cost memory and setup by the slot (packing seven slots
+// into four took a tenth off the 10 M forest's frame and 100 MB off its peak). Lighting
+// looks from the point's centre: across a splat of a few pixels only the view vector would
+// change.
 struct LodOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) rel_pos: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) color: vec3<f32>,
-    // The point's (line corner's) centre: its shadow is looked up there, once for the splat.
-    @location(3) center: vec3<f32>,
-    @location(4) lum: f32,
-    @location(5) corner: vec2<f32>,
+    // The point's (line corner's) centre, camera-relative: its shadow is looked up and its
+    // lighting seen from there, once for the splat; w: the luminance term.
+    @location(0) center_lum: vec4<f32>,
+    // Normal; w: the corner's x across the splat (−1..1).
+    @location(1) normal_cx: vec4<f32>,
+    // Colour (lit, with VERTEX_SHADED); w: the corner's y.
+    @location(2) color_cy: vec4<f32>,
     // What the wind moved the point's (line's) centre since the last frame (NDC).
-    @location(6) motion: vec2<f32>,
+    @location(3) motion: vec2<f32>,
 };
 
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
@@ -110,24 +116,22 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
     let l = frame.to_sun;
     var out: LodOut;
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
-    out.rel_pos = world;
-    out.center = center;
-    out.normal = n;
-    out.color = color;
+    var lum = 0.0;
     if (material.luminance_on != 0u) {
-        out.lum = mix(1.0, luminance(center, inst.sphere.xyz, inst.sphere.w, l), inst.foliage.w);
-    } else {
-        out.lum = 0.0;
+        lum = mix(1.0, luminance(center, inst.sphere.xyz, inst.sphere.w, l), inst.foliage.w);
     }
-    out.corner = corner;
-    out.motion = motion;
+    var lit = color;
     if (VERTEX_SHADED) {
-        out.color = lod_lit(center, center, n, color, out.lum);
+        lit = lod_lit(center, center, n, color, lum);
     }
+    out.center_lum = vec4<f32>(center, lum);
+    out.normal_cx = vec4<f32>(n, corner.x);
+    out.color_cy = vec4<f32>(lit, corner.y);
+    out.motion = motion;
     return out;
 }
 
-// The lit colour of a point or line at `rel_pos` (camera-relative), its shadow from `center`.
+// The lit colour of a point or line seen at `rel_pos` (camera-relative), its shadow from `center`.
 fn lod_lit(rel_pos: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, lum: f32) -> vec3<f32> {
     let effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
@@ -270,9 +274,11 @@ fn vs_lines(@builtin(vertex_index) vi: u32, inst: LodInstance) -> LodOut {
 @fragment
 fn fs_lod(in: LodOut) -> LitOut {
     // Round points: leaves are not square.
-    if (dot(in.corner, in.corner) > 1.0) { discard; }
-    if (VERTEX_SHADED) { return lit_out(vec4<f32>(in.color, 1.0), in.motion); }
-    return lit_out(vec4<f32>(lod_lit(in.rel_pos, in.center, in.normal, in.color, in.lum), 1.0), in.motion);
+    let corner = vec2<f32>(in.normal_cx.w, in.color_cy.w);
+    if (dot(corner, corner) > 1.0) { discard; }
+    if (VERTEX_SHADED) { return lit_out(vec4<f32>(in.color_cy.xyz, 1.0), in.motion); }
+    let center = in.center_lum.xyz;
+    return lit_out(vec4<f32>(lod_lit(center, center, in.normal_cx.xyz, in.color_cy.xyz, in.center_lum.w), 1.0), in.motion);
 }
 
 // Shadow pass: the same quads facing the sun.
