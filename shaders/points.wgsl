@@ -122,7 +122,7 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
     }
     var lit = color;
     if (VERTEX_SHADED) {
-        lit = lod_lit(center, center, n, color, lum);
+        lit = lod_lit(center, n, color, lum);
     }
     out.center_lum = vec4<f32>(center, lum);
     out.normal_cx = vec4<f32>(n, corner.x);
@@ -131,21 +131,22 @@ fn finish(world: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, i
     return out;
 }
 
-// The lit colour of a point or line seen at `rel_pos` (camera-relative), its shadow from `center`.
-fn lod_lit(rel_pos: vec3<f32>, center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, lum: f32) -> vec3<f32> {
+// The lit colour of a point (line corner) at `center` (camera-relative): its shadow looked up
+// and its lighting seen from there, once for the splat.
+fn lod_lit(center: vec3<f32>, n: vec3<f32>, color: vec3<f32>, lum: f32) -> vec3<f32> {
     let effects = frame.effects & ~EFFECT_ALIGN;
     var shadow = 1.0;
     if ((effects & EFFECT_SHADOWS) != 0u) { shadow = sun_shadow_by_depth(center, n); }
     if (frame.view != VIEW_LIT) {
         var c = color * debug_view_term(material, shadow, lum);
-        if (frame.view == VIEW_CASCADES) { c = c * cascade_tint(rel_pos); }
-        if (frame.view == VIEW_DISTANCE) { c = distance_code(rel_pos); }
+        if (frame.view == VIEW_CASCADES) { c = c * cascade_tint(center); }
+        if (frame.view == VIEW_DISTANCE) { c = distance_code(center); }
         if (frame.view == VIEW_SURFACE) { c = surface_code(false); }
         return c;
     }
     let p = shade_params(material, effects, n);
-    let c = shade(p, color, n, frame.to_sun, -rel_pos, shadow, lum);
-    return aerial(c, rel_pos);
+    let c = shade(p, color, n, frame.to_sun, -center, shadow, lum);
+    return aerial(c, center);
 }
 
 // A point stands for `size`² of leaf; seen from direction `d` (unit) a leaf facing `n` covers
@@ -277,8 +278,7 @@ fn fs_lod(in: LodOut) -> LitOut {
     let corner = vec2<f32>(in.normal_cx.w, in.color_cy.w);
     if (dot(corner, corner) > 1.0) { discard; }
     if (VERTEX_SHADED) { return lit_out(vec4<f32>(in.color_cy.xyz, 1.0), in.motion); }
-    let center = in.center_lum.xyz;
-    return lit_out(vec4<f32>(lod_lit(center, center, in.normal_cx.xyz, in.color_cy.xyz, in.center_lum.w), 1.0), in.motion);
+    return lit_out(vec4<f32>(lod_lit(in.center_lum.xyz, in.normal_cx.xyz, in.color_cy.xyz, in.center_lum.w), 1.0), in.motion);
 }
 
 // Shadow pass: the same quads facing the sun.
