@@ -108,9 +108,11 @@ fn along_a_walk_the_cached_map_stays_close_to_the_per_frame_map() {
     assert!(worst < 0.01, "FLIP {worst:.4} between the cached and the per-frame map");
 }
 
-/// Four cascades along a walk of 2.5 m steps: the near cascade (about 13 m of slack) is
-/// drawn again within 30 m, the far one (about 90 m) not, each reused map moved with the
-/// eye, and no frame draws more than one cascade once all are drawn.
+/// Four cascades along a walk of 2.5 m steps: the near cascade (about 13 m of slack, a slack
+/// map costing 5 tight maps' texels) is drawn again within 30 m, slack or tight, the far
+/// one (about 90 m) not, each reused map moved with the eye, and no frame draws more than
+/// one slack map once all are drawn (a tight map is a per-frame map, drawn whenever the eye
+/// moves).
 #[test]
 fn far_cascades_outlive_a_walk_through_their_margin() {
     let scene = Scene::default_scene(600, 5).unwrap();
@@ -124,16 +126,21 @@ fn far_cascades_outlive_a_walk_through_their_margin() {
         let plan = frames.renderer_mut().plan_shadow(&s, generation);
         assert_eq!(plan.cascades.len(), 4);
         let now = plan.drawn();
+        let slack: Vec<usize> = now.iter().copied().filter(|&k| !plan.cascades[k].tight).collect();
         if step == 0 {
-            assert_eq!(now, vec![0, 1, 2, 3], "the first frame draws every cascade");
+            assert_eq!(slack, vec![0, 1, 2, 3], "the first frame draws every cascade, slack");
         } else {
-            assert!(now.len() <= 1, "step {step} draws cascades {now:?}");
+            assert!(slack.len() <= 1, "step {step} draws slack maps of cascades {slack:?} (all drawn: {now:?})");
         }
         for k in now {
             drawn[k] += 1;
         }
-        let margins: Vec<f32> = plan.cascades.iter().map(|c| c.caster_margin).collect();
-        assert!(margins.iter().all(|&m| m > 5.0), "margins {margins:?}");
+        for (k, c) in plan.cascades.iter().enumerate() {
+            // A tight map's casters are chosen for this frame's eye; a slack map's for every
+            // eye within its slack.
+            let m = c.caster_margin;
+            assert!(if c.tight { m == 0.0 } else { m > 5.0 }, "step {step} cascade {k}: tight {}, margin {m}", c.tight);
+        }
         render_frame(&gpu, &mut frames, &scene, &s).unwrap();
     }
     eprintln!("cascades drawn over 12 steps of 2.5 m: {drawn:?}");

@@ -60,6 +60,9 @@ pub struct CascadePlan {
     /// casters' when it was drawn; a drawn map's is the estimate its schedule starts from
     /// (its cascade's last casters', else the built-in trees' bound). 0 in calm air.
     pub sway: f32,
+    /// Whether the map is fitted tight around its slice: a per-frame map, drawn again
+    /// whenever the eye moves (see `TIGHT_AFTER_FRAMES` in shadow_plan.rs).
+    pub tight: bool,
 }
 
 /// The shadow maps of a frame, one per cascade.
@@ -94,14 +97,23 @@ const REACH_FROM_LAST: [f32; 4] = [CACHE_SCALE, CACHE_SCALE, 1.5, 2.0];
 /// for nothing (a forest's casters cover each texel of a near map tens of times over). A
 /// tight map is a per-frame map: no lead, casters chosen for this frame's eye, reused only
 /// while the eye stands still. It goes back to slack once the slice's speed would leave a
-/// slack map lasting at least `REACH_FROM_LAST`² frames (the ratio of their texels),
+/// slack map lasting at least [`SLACK_PAYS`] times its cost (the ratio of their texels),
 /// counted without the lead, for [`SLACK_AFTER_FRAMES`] frames in a row. A slice so fast
 /// that a new slack map would serve it one frame at most goes tight at once (`outrun` in
-/// `refit`).
+/// `refit`), as does one whose slack map would not last its cost.
 pub(super) const TIGHT_AFTER_FRAMES: u32 = 1;
 
+/// A slack map must be expected to last this many times the ratio of its texels to a tight
+/// map's (frames at the slice's speed, without the lead) to be drawn instead of a tight
+/// map. In the 10 M forest's walk at 640 × 360 the nearest cascade's slack map (2304² texels
+/// of 2 cm, its casters chosen for every eye within 12 m: 1.7–2.0 M triangles) took 1.3–1.6
+/// s of shadow against 0.3–0.5 s for a tight one (880 × 1104 texels, 0.6–1.3 M triangles),
+/// and where the walk set out and at its bend slack maps drawn at the reach² rule served 1
+/// to 3 frames: the walk's slowest frames.
+pub(super) const SLACK_PAYS: f64 = 1.0;
+
 /// Frames in a row a tight map's slice must move slowly enough for a slack map (one lasting
-/// `REACH_FROM_LAST`² frames) before its cascade goes back to slack: the 100 M forest's
+/// [`SLACK_PAYS`] times its cost) before its cascade goes back to slack: the 100 M forest's
 /// walk slows to 1.5 m a frame for one frame at a bend and speeds up again, and the slack
 /// map drawn there served two frames at four times a tight map's cost (its slowest frame).
 pub(super) const SLACK_AFTER_FRAMES: u32 = 2;
@@ -154,6 +166,7 @@ impl Renderer {
                         casters: fit,
                         caster_texels: self.shadow.size,
                         sway: crate::wind::sway_speed(&settings.wind),
+                        tight: false,
                     }
                 })
                 .collect();
@@ -231,16 +244,17 @@ impl Renderer {
                     casters: cache.casters.moved((eye - cache.eye).as_vec3()),
                     caster_texels: cache.caster_side,
                     sway: cache.sway,
+                    tight: cache.tight,
                 });
                 continue;
             }
             plans.push(self.refit(k, settings, key, (slice(k), points), (nears[k], fars[k])));
         }
-        // A map the wind outruns within a frame is drawn every frame whatever the schedule
-        // does: it does not count as the frame's one redraw.
+        // A map the wind outruns within a frame, or a tight one, is drawn every frame
+        // whatever the schedule does: it does not count as the frame's one redraw.
         let step = |k: usize| self.shadow_motion[k].time_step;
         let blown = |k: usize| self.shadow_cache[k].as_ref().is_none_or(|c| blown(c.sway, c.fit.texel_world, step(k)));
-        if !(0..n).any(|k| plans[k].redraw && !blown(k))
+        if !(0..n).any(|k| plans[k].redraw && !plans[k].tight && !blown(k))
             && let Some(k) = early_redraw(left)
         {
             plans[k] = self.refit(k, settings, key, (slice(k), &all_points[k]), (nears[k], fars[k]));
@@ -313,14 +327,26 @@ impl Renderer {
         let tight_side = ((size as f32 / reach / (1.0 - self.cascades.overlap).max(0.5)).ceil() as u32)
             .div_ceil(TIGHT_STEP)
             * TIGHT_STEP;
+        // The rectangle a tight map fills: its slice seen from the sun, within the band where
+        // lookups take the map whole, on the slack map's texel grid.
+        let (rect_center, half) = shadow_fit::light_rect(points, l);
+        let band = (1.0 - self.cascades.overlap).max(0.5);
+        let rect = ((2.0 * half / texel / band).ceil().as_uvec2().map(|s| s.div_ceil(TIGHT_STEP)) * TIGHT_STEP)
+            .clamp(UVec2::splat(TIGHT_STEP), UVec2::splat(tight_side.max(TIGHT_STEP)));
+        // A slack map costs its texels' fill against a tight map's (its casters, chosen for
+        // every eye within its slack, cost more again): it pays only if it lasts at least
+        // that many frames (`SLACK_PAYS`).
+        let cost = f64::from(size).powi(2) / (f64::from(rect.x) * f64::from(rect.y));
         // Frames a slack map would last at the slice's speed, without the lead, and frames in
         // a row a tight map's slice has been that slow.
         let slack_frames = (slice_radius * (reach - 1.0)) as f64 / motion.center_velocity.length().max(1e-9);
-        let slow_for = prev.filter(|p| p.tight && slack_frames >= (reach * reach) as f64).map_or(0, |p| p.slow_for + 1);
+        let pays = slack_frames >= SLACK_PAYS * cost;
+        let slow_for = prev.filter(|p| p.tight && pays).map_or(0, |p| p.slow_for + 1);
         let tight = swept.is_none()
             && tight_side < size
             && (outrun
                 || blown
+                || !pays
                 || prev.is_some_and(|p| {
                     if p.tight { slow_for < SLACK_AFTER_FRAMES } else { p.key == key && p.frames <= TIGHT_AFTER_FRAMES }
                 }));
@@ -347,12 +373,7 @@ impl Renderer {
         // square's texels. Its casters are still chosen in the square (see
         // `CascadePlan::casters`).
         let (fit, texels) = if tight {
-            let (rect_center, half) = shadow_fit::light_rect(points, l);
-            let band = (1.0 - self.cascades.overlap).max(0.5);
-            let sides = (2.0 * half / texel / band).ceil().as_uvec2();
-            let sides = (sides.map(|s| s.div_ceil(TIGHT_STEP)) * TIGHT_STEP)
-                .clamp(UVec2::splat(TIGHT_STEP), UVec2::splat(side));
-            (shadow_fit::fit_rect(c.eye, rect_center, texel, sides, radius as f32, l, reach_sun), sides)
+            (shadow_fit::fit_rect(c.eye, rect_center, texel, rect, radius as f32, l, reach_sun), rect)
         } else {
             (square, UVec2::splat(side))
         };
@@ -392,6 +413,7 @@ impl Renderer {
             casters: square,
             caster_texels: side,
             sway,
+            tight,
         }
     }
 }
